@@ -1,0 +1,4 @@
+//! Stage `calibrate` (under construction).
+
+mod stage;
+pub use stage::CalibrateStage;

@@ -1,0 +1,12 @@
+//! `matpipe tensile ...`: direct commands of the tensile stage.
+
+use std::process::ExitCode;
+
+use clap::Subcommand;
+
+#[derive(Subcommand, Debug)]
+pub enum Command {}
+
+pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
+    match *cmd {}
+}

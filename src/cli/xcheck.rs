@@ -1,0 +1,12 @@
+//! `matpipe xcheck ...`: direct commands of the xcheck stage.
+
+use std::process::ExitCode;
+
+use clap::Subcommand;
+
+#[derive(Subcommand, Debug)]
+pub enum Command {}
+
+pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
+    match *cmd {}
+}

@@ -1,0 +1,1 @@
+//! Cubic elastic anisotropy of bonded assemblies (under construction).

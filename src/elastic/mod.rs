@@ -1,0 +1,4 @@
+//! Stage `elastic` (under construction).
+
+mod stage;
+pub use stage::ElasticStage;

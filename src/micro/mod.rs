@@ -1,0 +1,4 @@
+//! Stage `micro` (under construction).
+
+mod stage;
+pub use stage::MicroStage;

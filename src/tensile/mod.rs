@@ -1,0 +1,4 @@
+//! Stage `tensile` (under construction).
+
+mod stage;
+pub use stage::TensileStage;

@@ -1,0 +1,4 @@
+//! Stage `xcheck` (under construction).
+
+mod stage;
+pub use stage::XcheckStage;

@@ -1,0 +1,86 @@
+//! The `matpipe` binary: run/status/dag/report on small scenes, exit codes, messages.
+
+use std::fs;
+use std::path::Path;
+use std::process::Command;
+
+fn matpipe(root: &Path, args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_matpipe"))
+        .args(args)
+        .current_dir(root)
+        .output()
+        .expect("run matpipe");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn project(scene: &str) -> tempfile::TempDir {
+    let d = tempfile::tempdir().unwrap();
+    fs::create_dir_all(d.path().join("pipeline")).unwrap();
+    fs::create_dir_all(d.path().join("data")).unwrap();
+    fs::write(d.path().join("pipeline/nimonic75.toml"), scene).unwrap();
+    d
+}
+
+#[test]
+fn run_all_then_again_does_no_work_and_says_so() {
+    let d = project("[scene]\nname = \"mini\"\nstages = [\"report\"]\n");
+    let (code, out, err) = matpipe(d.path(), &["run", "all"]);
+    assert_eq!(code, 0, "{out}\n{err}");
+    assert!(out.contains("report") && out.contains("no previous outputs"), "{out}");
+    assert!(d.path().join("reports/mini/index.html").exists());
+    assert!(d.path().join("runs/mini/report/manifest.json").exists());
+    let (code, out, _) = matpipe(d.path(), &["run", "all"]);
+    assert_eq!(code, 0);
+    assert!(out.contains("nothing to do"), "{out}");
+    let (code, out, _) = matpipe(d.path(), &["status"]);
+    assert_eq!(code, 0);
+    assert!(out.contains("report") && out.contains("fresh"), "{out}");
+}
+
+#[test]
+fn dry_run_prints_plan_and_writes_nothing() {
+    let d = project("[scene]\nname = \"mini\"\nstages = [\"report\"]\n");
+    let (code, out, _) = matpipe(d.path(), &["run", "--dry-run"]);
+    assert_eq!(code, 0);
+    assert!(out.contains("would run"), "{out}");
+    assert!(!d.path().join("runs/mini/report").exists());
+}
+
+#[test]
+fn bad_scene_exits_nonzero_naming_file_and_key() {
+    let d = project("[scene]\nstages = [\"report\"]\nthreads = \"many\"\n");
+    let (code, _, err) = matpipe(d.path(), &["run", "all"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("nimonic75.toml") && err.contains("scene.threads") && err.contains("expected usize"), "{err}");
+    let d = project("[scene]\nstages = [\"reprot\"]\n");
+    let (code, _, err) = matpipe(d.path(), &["dag"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("unknown stage `reprot`"), "{err}");
+}
+
+#[test]
+fn unknown_target_stage_is_an_error() {
+    let d = project("[scene]\nname = \"mini\"\nstages = [\"report\"]\n");
+    let (code, _, err) = matpipe(d.path(), &["run", "elastic"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("elastic") && err.contains("not in scene"), "{err}");
+}
+
+#[test]
+fn bundled_scenes_parse_and_their_dag_is_ordered() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    for scene in ["pipeline/nimonic75.toml", "pipeline/nimonic75-paper.toml"] {
+        let (code, out, err) = matpipe(root, &["--scene", scene, "dag"]);
+        assert_eq!(code, 0, "{scene}: {err}");
+        let lines: Vec<&str> = out.lines().collect();
+        assert!(lines.last().unwrap().starts_with("report"), "{out}");
+        let pos = |s: &str| lines.iter().position(|l| l.starts_with(s));
+        if let (Some(e), Some(c)) = (pos("elastic"), pos("calibrate")) {
+            assert!(e < c, "{out}");
+        }
+    }
+}
