@@ -160,3 +160,51 @@ fn table(html: &mut String, md: &mut String, caption: &str, header: &[String], r
     let _ = writeln!(html, "</table>");
     let _ = writeln!(md);
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plot::{Plot, Series};
+    use crate::report::Comparison;
+
+    #[test]
+    fn html_is_self_contained_and_md_has_errors_and_images() {
+        let d = tempfile::tempdir().unwrap();
+        let stage_dir = d.path().join("stage");
+        std::fs::create_dir_all(&stage_dir).unwrap();
+        Plot::new("p", "x", "y").with(Series::line("l", vec![0.0, 1.0], vec![0.0, 1.0])).save(&stage_dir.join("fig")).unwrap();
+        let scene = Scene::parse(
+            "[scene]\nname = \"r\"\nstages = [\"report\"]\n",
+            Path::new("pipeline/r.toml"),
+            d.path(),
+            &["report"],
+        )
+        .unwrap();
+        let sec = Section {
+            stage: "elastic".into(),
+            title: "elastic constants".into(),
+            dir: stage_dir.clone(),
+            blocks: vec![
+                Block::Comparisons {
+                    caption: "constants".into(),
+                    rows: vec![Comparison::new("C11", "GPa", 210.0, Some(200.0), "seed Table 7").pm(1.5)],
+                },
+                Block::Image { path: "fig.png".into(), caption: "a <fit>".into() },
+                Block::Warning("extrapolated".into()),
+            ],
+        };
+        let timings = vec![StageTiming { stage: "elastic".into(), wall_s: 1.25, threads: 2 }];
+        let cfg = Configured { params: serde_json::json!({}), inputs: vec![] };
+        let out = d.path().join("out");
+        render(&scene, &[sec], &timings, &cfg, &out).unwrap();
+        let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+        assert!(html.contains("data:image/png;base64,iVBOR"), "PNG must be embedded");
+        assert!(html.contains("+5.00 %") && html.contains("210.0 ± 1.5"));
+        assert!(html.contains("a &lt;fit&gt;"), "captions are escaped");
+        let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+        assert!(md.contains("| C11 | GPa | 210.0 ± 1.5 | 200.0 | +5.00 % | seed Table 7 |"), "{md}");
+        assert!(md.contains("| elastic | 1.25 | 2 |"));
+        let img = md.split("](img/").nth(1).unwrap().split(')').next().unwrap();
+        assert!(out.join("img").join(img).exists());
+    }
+}
