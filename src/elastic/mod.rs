@@ -12,8 +12,11 @@
 pub mod cubic;
 pub mod energy_strain;
 pub mod eos;
+pub mod io;
 pub mod lsq;
+pub mod vasp;
 pub mod wachtman;
 
-mod stage;
+mod report;
+pub mod stage;
 pub use stage::ElasticStage;

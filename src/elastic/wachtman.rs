@@ -16,11 +16,16 @@
 //! J = [1, −T e^{−T_M/T}, B e^{−T_M/T}] and s² = RSS/(n − 3).
 //!
 //! **Honest intervals.** A 95 % profile interval for T_M is the set where
-//! RSS(T_M) ≤ RSS_min (1 + t²/(n − 3)). When it reaches the end of the grid the data
-//! do not determine T_M (e.g. C₁₂ of Ni, which is nearly flat), and this is reported.
+//! RSS(T_M) ≤ RSS_min (1 + t²/(n − 3)). When it reaches the end of the grid, or
+//! spans more than a factor of 3, the data do not determine T_M (e.g. C₁₂ of Ni,
+//! which is nearly flat), and this is reported.
 //! [`WachtmanFit::ci`] is the union of the delta-method interval and the envelope of
 //! the linear (C⁰, B) intervals over every T_M in the profile interval, so a free T_M
-//! widens the band instead of hiding behind a precise-looking number.
+//! widens the band instead of hiding behind a precise-looking number. Residuals of
+//! measured series are usually correlated (smooth systematic misfit, e.g. the
+//! magnetic anomaly of Ni near its Curie point); s² is therefore inflated by the
+//! AR(1) factor (1 + ρ)/(1 − ρ), ρ the lag-1 autocorrelation of the residuals in
+//! temperature order, both in the covariance and in the profile threshold.
 
 use nalgebra::{DMatrix, Matrix3};
 use serde::Serialize;
@@ -83,7 +88,8 @@ pub struct WachtmanFit {
     pub n: usize,
     /// 95 % profile interval of T_M, K.
     pub tm_interval: (f64, f64),
-    /// T_M is determined by the data (its profile interval closes inside the grid).
+    /// T_M is determined by the data: its profile interval closes inside the grid
+    /// and spans less than a factor of 3.
     pub tm_determined: bool,
     /// B is distinguishable from 0 (|B| > 2σ).
     pub b_determined: bool,
@@ -93,6 +99,12 @@ pub struct WachtmanFit {
     pub profile: Vec<ProfilePoint>,
     /// t quantile used (95 %, n − 3 dof).
     pub t_factor: f64,
+    /// Lag-1 autocorrelation ρ of the residuals in temperature order (clamped to
+    /// [0, 0.95]): systematic misfit, not independent noise.
+    pub residual_autocorrelation: f64,
+    /// Variance inflation (1 + ρ)/(1 − ρ) applied to s² (AR(1) correction), so that
+    /// correlated residuals do not give intervals that only look precise.
+    pub variance_inflation: f64,
 }
 
 struct Lin {
@@ -179,10 +191,13 @@ pub fn fit_wachtman(t_k: &[f64], c_pa: &[f64]) -> Result<WachtmanFit> {
     }
     let best = lin_fit(t_k, c_pa, tm).ok_or_else(|| Error::numerical(ctx, "singular fit at the optimum"))?;
     let dof = n - 3;
-    let s2 = best.rss / dof as f64;
+    let residuals: Vec<f64> = (0..n).map(|i| c_pa[i] - (best.c0 - best.b * shape(t_k[i], tm))).collect();
+    let rho = lag1_autocorrelation(t_k, &residuals);
+    let inflation = (1.0 + rho) / (1.0 - rho);
+    let s2 = inflation * best.rss / dof as f64;
     let tf = t975(dof);
     // Profile interval.
-    let thresh = best.rss * (1.0 + tf * tf / dof as f64) + f64::MIN_POSITIVE;
+    let thresh = best.rss * (1.0 + inflation * tf * tf / dof as f64) + f64::MIN_POSITIVE;
     let mut profile = Vec::new();
     let (mut lo, mut hi) = (tm, tm);
     let mut touches_edge = false;
@@ -239,9 +254,8 @@ pub fn fit_wachtman(t_k: &[f64], c_pa: &[f64]) -> Result<WachtmanFit> {
         cov[1][1] = lin_cov[1][1];
         cov[2][2] = tm_var_profile;
     }
-    let tm_determined = !touches_edge && !singular;
+    let tm_determined = !touches_edge && !singular && hi < 3.0 * lo;
     let b_determined = best.b.abs() > 2.0 * cov[1][1].max(0.0).sqrt();
-    let residuals: Vec<f64> = (0..n).map(|i| c_pa[i] - (best.c0 - best.b * shape(t_k[i], tm))).collect();
     let rms = (residuals.iter().map(|r| r * r).sum::<f64>() / n as f64).sqrt();
     Ok(WachtmanFit {
         c0: best.c0,
@@ -257,7 +271,22 @@ pub fn fit_wachtman(t_k: &[f64], c_pa: &[f64]) -> Result<WachtmanFit> {
         t_range: (tmin, tmax),
         profile,
         t_factor: tf,
+        residual_autocorrelation: rho,
+        variance_inflation: inflation,
     })
+}
+
+/// Lag-1 autocorrelation of the residuals in temperature order, clamped to [0, 0.95].
+fn lag1_autocorrelation(t: &[f64], r: &[f64]) -> f64 {
+    let mut idx: Vec<usize> = (0..t.len()).collect();
+    idx.sort_by(|&a, &b| t[a].total_cmp(&t[b]));
+    let m = r.iter().sum::<f64>() / r.len() as f64;
+    let c0: f64 = r.iter().map(|x| (x - m).powi(2)).sum();
+    if !(c0 > 0.0) {
+        return 0.0;
+    }
+    let c1: f64 = idx.windows(2).map(|w| (r[w[0]] - m) * (r[w[1]] - m)).sum();
+    (c1 / c0).clamp(0.0, 0.95)
 }
 
 impl WachtmanFit {
