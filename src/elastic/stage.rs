@@ -244,7 +244,7 @@ pub fn derived_json(c: &Cubic) -> Result<Value> {
     let (ev, gv, nv) = c.voigt();
     let (er, gr, nr) = c.reuss();
     let (eh, gh, nh) = c.hill();
-    let y = c.young_min_max()?;
+    let y = c.young_min_max().ok();
     let g = 1e-9;
     Ok(json!({
         "C11_GPa": c.c11 * g, "C12_GPa": c.c12 * g, "C44_GPa": c.c44 * g,
@@ -253,8 +253,8 @@ pub fn derived_json(c: &Cubic) -> Result<Value> {
         "voigt": {"E_GPa": ev * g, "G_GPa": gv * g, "nu": nv},
         "reuss": {"E_GPa": er * g, "G_GPa": gr * g, "nu": nr},
         "hill": {"E_GPa": eh * g, "G_GPa": gh * g, "nu": nh},
-        "young_min_GPa": y.e_min * g, "young_min_dir": y.dir_min,
-        "young_max_GPa": y.e_max * g, "young_max_dir": y.dir_max,
+        "young_min_GPa": y.map(|y| y.e_min * g), "young_min_dir": y.map(|y| y.dir_min),
+        "young_max_GPa": y.map(|y| y.e_max * g), "young_max_dir": y.map(|y| y.dir_max),
         "born": c.born_criteria().iter().map(|b| json!({"criterion": b.name, "value_GPa": b.value * g, "ok": b.ok})).collect::<Vec<_>>(),
         "born_stable": c.born_stable(),
         "mandel_eigenvalues_GPa": c.eigenvalues_mandel().iter().map(|v| v * g).collect::<Vec<_>>(),
