@@ -50,13 +50,23 @@ pub fn blocks(out: &Path) -> Result<Vec<Block>> {
         )));
     }
     if let Some(u) = t["TM_undetermined"].as_array() {
-        if !u.is_empty() {
-            let names: Vec<&str> = u.iter().filter_map(|x| x.as_str()).collect();
+        for n in u.iter().filter_map(|x| x.as_str()) {
+            let w = &r["wachtman"][n];
             b.push(Block::Warning(format!(
-                "T_M is not determined by the data for {}: its 95 % profile interval reaches the end of the search range, so the interval shown is the envelope over all admissible T_M rather than a single fit's error.",
-                names.join(", ")
+                "T_M of {n} is not determined by the {base} data: its 95 % profile interval [{}, {}] K is open or spans more than a factor of 3 (best fit {} K). The interval shown for {n} is the envelope over all admissible T_M, not a single fit's error.",
+                fmt_sig(f(&w["TM_interval_K"][0]), 3),
+                fmt_sig(f(&w["TM_interval_K"][1]), 3),
+                fmt_sig(f(&w["TM_K"]), 3),
             )));
         }
+    }
+    let no_dft_err = ["base", "alloy"].iter().all(|k| {
+        r["zero_K"][*k]["stderr_GPa"].as_array().is_some_and(|a| a.iter().all(|x| f(x) == 0.0))
+    });
+    if no_dft_err {
+        b.push(Block::Text(
+            "The 0 K DFT constants carry no stated uncertainty, so the intervals reflect the temperature fit only.".into(),
+        ));
     }
     // Both readings side by side.
     let at = &r["at_temperature"];
