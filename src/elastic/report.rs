@@ -138,6 +138,37 @@ pub fn blocks(out: &Path) -> Result<Vec<Block>> {
             for (file, cap) in [("eos", "E(V) with the polynomial (Eq. 12) and Birch–Murnaghan fits"), ("tetragonal", "tetragonal strain (Eq. 13–15)"), ("orthorhombic", "orthorhombic strain (Eq. 16–18)")] {
                 b.push(Block::Image { path: PathBuf::from(format!("{file}_{tag}.png")), caption: format!("{m}: {cap}") });
             }
+            if let Some(grid) = e["convergence_grid"].as_array() {
+                let mut ranges: Vec<f64> = grid.iter().map(|x| f(&x["max_strain"])).collect();
+                ranges.sort_by(f64::total_cmp);
+                ranges.dedup();
+                let mut rows = Vec::new();
+                for q in ["B", "Cprime", "C44"] {
+                    for order in 2..=6u64 {
+                        let cells: Vec<String> = ranges
+                            .iter()
+                            .map(|&m| {
+                                grid.iter()
+                                    .find(|x| x["quantity"].as_str() == Some(q) && x["order"].as_u64() == Some(order) && f(&x["max_strain"]) == m)
+                                    .map(|x| format!("{} ± {}", s3(f(&x["value_GPa"])), fmt_sig(f(&x["stderr_GPa"]), 2)))
+                                    .unwrap_or_else(|| "—".into())
+                            })
+                            .collect();
+                        if cells.iter().any(|c| c != "—") {
+                            let mut row = vec![q.to_string(), order.to_string()];
+                            row.extend(cells);
+                            rows.push(row);
+                        }
+                    }
+                }
+                let mut header = vec!["modulus".to_string(), "order".to_string()];
+                header.extend(ranges.iter().map(|m| format!("|δ| ≤ {}", fmt_sig(*m, 2))));
+                b.push(Block::Table {
+                    caption: format!("{m}: modulus (GPa, ± 1σ) against polynomial order and strain range (ElaStic-style check; — = too few points)"),
+                    header,
+                    rows,
+                });
+            }
             if let Some(cv) = e["convergence"].as_array() {
                 let rows: Vec<Vec<String>> = cv
                     .iter()

@@ -391,6 +391,7 @@ fn energy_outputs(out: &Path, material: &str, f: &CubicFit) -> Result<Value> {
         "V0_A3": f.eos_poly.v0 * 1e30,
         "cprime_axis_spread_GPa": f.cprime_axis_spread * g, "c44_axis_spread_GPa": f.c44_axis_spread * g,
         "axes": f.modes.iter().map(|m| json!({"mode": m.mode.name(), "axis": m.axis, "modulus_GPa": m.modulus.value * g, "stderr_GPa": m.modulus.stderr * g, "n": m.strain.len()})).collect::<Vec<_>>(),
+        "convergence_grid": f.convergence.iter().map(|r| json!({"quantity": r.quantity, "order": r.order, "max_strain": r.max_strain, "n": r.n, "value_GPa": r.value * g, "stderr_GPa": r.stderr * g})).collect::<Vec<_>>(),
         "convergence": f.convergence_summary.iter().map(|c| json!({"quantity": c.quantity, "variation_rel": c.variation_rel, "converged": c.converged})).collect::<Vec<_>>(),
         "rms_meV": {"eos": f.eos_poly.rms / super::io::EV * 1e3},
         "poly_order": f.options.poly_order,
