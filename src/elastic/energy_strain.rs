@@ -351,7 +351,7 @@ fn core(points: &[EnergyPoint], order: usize, max_strain: Option<f64>, origin: O
         .copied()
         .filter(|&i| {
             let s = if points[i].strain != 0.0 { points[i].strain } else { volume_strain(points[i].volume_m3, vref) };
-            max_strain.map_or(true, |m| s.abs() <= m * (1.0 + 1e-9))
+            max_strain.is_none_or(|m| s.abs() <= m * (1.0 + 1e-9))
         })
         .collect();
     let vv: Vec<f64> = vol_idx.iter().map(|&i| points[i].volume_m3).collect();
@@ -373,7 +373,7 @@ fn core(points: &[EnergyPoint], order: usize, max_strain: Option<f64>, origin: O
     // Strain modes, grouped by (mode, axis).
     let mut groups: BTreeMap<(StrainMode, usize), Vec<usize>> = BTreeMap::new();
     for (i, p) in points.iter().enumerate() {
-        if p.mode != StrainMode::Volume && max_strain.map_or(true, |m| p.strain.abs() <= m * (1.0 + 1e-9)) {
+        if p.mode != StrainMode::Volume && max_strain.is_none_or(|m| p.strain.abs() <= m * (1.0 + 1e-9)) {
             groups.entry((p.mode, p.axis)).or_default().push(i);
         }
     }
@@ -480,7 +480,7 @@ fn convergence_table(points: &[EnergyPoint], opts: &FitOptions, chosen: &Core) -
         .iter()
         .filter(|p| p.mode != StrainMode::Volume && p.strain != 0.0)
         .map(|p| p.strain.abs())
-        .filter(|s| opts.max_strain.map_or(true, |m| *s <= m * (1.0 + 1e-9)))
+        .filter(|s| opts.max_strain.is_none_or(|m| *s <= m * (1.0 + 1e-9)))
         .collect();
     ranges.sort_by(f64::total_cmp);
     ranges.dedup_by(|a, b| (*a - *b).abs() <= 1e-9 * b.abs());

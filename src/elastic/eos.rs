@@ -112,7 +112,7 @@ impl Curve {
                     }
                 }
                 let r = 0.5 * (x0 + x1);
-                if best.map_or(true, |bb| (r - near).abs() < (bb - near).abs()) {
+                if best.is_none_or(|bb| (r - near).abs() < (bb - near).abs()) {
                     best = Some(r);
                 }
             }

@@ -9,6 +9,11 @@
 //!   temperature series, VASP `vasprun.xml`/`OUTCAR` and folders of runs).
 //! * [`stage`]: the pipeline stage and its report.
 
+// `!(x > 0.0)` is used on purpose: it is also true for NaN, which must be refused.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+// Index loops over small fixed-size matrices read like the formulas they implement.
+#![allow(clippy::needless_range_loop)]
+
 pub mod cubic;
 pub mod energy_strain;
 pub mod eos;
