@@ -135,7 +135,7 @@ pub fn blocks(out: &Path) -> Result<Vec<Block>> {
                     });
                 }
             }
-            for (file, cap) in [("eos", "E(V) with the polynomial (Eq. 12) and Birch–Murnaghan fits"), ("tetragonal", "tetragonal strain (Eq. 13–15)"), ("orthorhombic", "orthorhombic strain (Eq. 16–18)")] {
+            for (file, cap) in [("eos", "E(V) with the polynomial (Eq. 12) and Birch–Murnaghan fits"), ("tetragonal", "tetragonal strain (Eq. 13–15)"), ("orthorhombic", "orthorhombic strain (Eq. 16–18)"), ("residuals", "residuals of all energy–strain fits")] {
                 b.push(Block::Image { path: PathBuf::from(format!("{file}_{tag}.png")), caption: format!("{m}: {cap}") });
             }
             if let Some(grid) = e["convergence_grid"].as_array() {
@@ -244,6 +244,9 @@ pub fn blocks(out: &Path) -> Result<Vec<Block>> {
     }
     cmp.push(Comparison::new(&format!("ν Hill, {tk:.0} K"), "", f(&a["hill"]["nu"]), None, ""));
     b.push(Block::Comparisons { caption: "Polycrystal Young's modulus beside the measured values".into(), rows: cmp });
+    b.push(Block::Text(
+        "The two sets of measurements differ: Table 2 (tensile curves, R² procedure, four strain rates) gives 152–176 GPa, Table 14 (experiments 1–3) 195–200 GPa. The Voigt and Reuss averages bound an untextured polycrystal; the Hill average is the usual single estimate.".into(),
+    ));
     b.push(Block::Image { path: PathBuf::from("polycrystal_E.png"), caption: "Voigt, Hill and Reuss E(T) of the alloy with the measured polycrystal E".into() });
 
     // Derived properties and stability.

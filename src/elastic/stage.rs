@@ -381,6 +381,23 @@ fn energy_outputs(out: &Path, material: &str, f: &CubicFit) -> Result<Value> {
         }
         pl.save(&out.join(format!("{}_{tag}", mode.name())))?;
     }
+    {
+        let mut pl = Plot::new(&format!("{material}: energy–strain fit residuals"), "strain δ (volume: (V/V₀)^{1/3} − 1)", "data − fit (meV)");
+        let v0 = f.eos_poly.v0;
+        pl = pl.with(PSeries::points(
+            "volume",
+            f.eos_volume_m3.iter().map(|v| (v / v0).cbrt() - 1.0).collect(),
+            f.eos_poly.residuals.iter().map(|r| r / super::io::EV * 1e3).collect(),
+        ));
+        for m in &f.modes {
+            pl = pl.with(PSeries::points(
+                &format!("{} axis {}", m.mode.name(), m.axis),
+                m.strain.clone(),
+                m.residuals.iter().map(|r| r / super::io::EV * 1e3).collect(),
+            ));
+        }
+        pl.save(&out.join(format!("residuals_{tag}")))?;
+    }
     let est = |e: &super::energy_strain::Estimate| json!(e.value * g);
     let se = |e: &super::energy_strain::Estimate| json!(e.stderr * g);
     Ok(json!({
