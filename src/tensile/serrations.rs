@@ -8,10 +8,10 @@
 //! is the RMS residual of the elastic fit (or given).
 //!
 //! **Primary and secondary drops** (Figure 18a). In mixed serrations (A+B, C+B) the
-//! drop magnitudes form two populations: the sorted magnitudes are split at the largest
-//! ratio between neighbours when that ratio exceeds `gap_ratio` and both groups hold at
-//! least two drops and 10 % of all; the larger are primary (Type A or C), the smaller
-//! secondary (the mixed Type B).
+//! drop magnitudes form two populations, and the type changes along the strain, so the
+//! split is local: a drop is secondary (the mixed Type B) when a drop more than
+//! `gap_ratio` times larger lies among its ten neighbours on either side; otherwise it
+//! is primary (Type A, B or C).
 //!
 //! **Types** (seed's descriptions): relative to the general level of the curve (a moving
 //! median over about two primary periods),
@@ -56,7 +56,7 @@ pub struct SerrationOptions {
 }
 
 fn d_k() -> f64 {
-    5.0
+    8.0
 }
 fn d_min_drop() -> f64 {
     0.2
@@ -185,32 +185,22 @@ fn median(v: &mut [f64]) -> Option<f64> {
     Some(if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) })
 }
 
-/// Split drops into primary/secondary by the largest magnitude gap (see module docs).
-/// Returns the threshold magnitude (Pa) when the drops are mixed.
-pub fn split_populations(drops: &mut [StressDrop], gap_ratio: f64) -> Option<f64> {
-    let mut m: Vec<f64> = drops.iter().map(|d| d.drop_pa).collect();
-    m.sort_by(|a, b| a.total_cmp(b));
-    let n = m.len();
-    let min_group = 2usize.max(n.div_ceil(10));
-    let mut best: Option<(usize, f64)> = None;
-    for k in min_group..=n.saturating_sub(min_group) {
-        if k == 0 || k >= n {
-            continue;
-        }
-        let r = m[k] / m[k - 1].max(f64::MIN_POSITIVE);
-        if r > best.map_or(0.0, |b| b.1) {
-            best = Some((k, r));
+/// Mark drops primary or secondary (see module docs): a drop is secondary when the
+/// largest drop among its `half_window` neighbours on each side is more than
+/// `gap_ratio` times larger. Returns the number of secondary drops.
+pub fn split_populations(drops: &mut [StressDrop], gap_ratio: f64, half_window: usize) -> usize {
+    let mags: Vec<f64> = drops.iter().map(|d| d.drop_pa).collect();
+    let mut n_sec = 0;
+    for (i, d) in drops.iter_mut().enumerate() {
+        let lo = i.saturating_sub(half_window);
+        let hi = (i + half_window + 1).min(mags.len());
+        let local_max = mags[lo..hi].iter().copied().fold(0.0, f64::max);
+        d.primary = local_max <= gap_ratio * d.drop_pa;
+        if !d.primary {
+            n_sec += 1;
         }
     }
-    let (k, r) = best?;
-    if r < gap_ratio {
-        return None;
-    }
-    let cut = (m[k] * m[k - 1]).sqrt();
-    for d in drops.iter_mut() {
-        d.primary = d.drop_pa > cut;
-    }
-    Some(cut)
+    n_sec
 }
 
 fn moving_average(points: &[(f64, f64)], w: usize) -> Vec<(f64, f64)> {
@@ -250,19 +240,22 @@ pub fn analyse(strain: &[f64], stress: &[f64], from: usize, to: usize, noise_pa:
         out.drops = drops;
         return out;
     }
-    let mixed = split_populations(&mut drops, opts.gap_ratio).is_some();
-    // General level: moving median over ~two primary periods (in points).
+    split_populations(&mut drops, opts.gap_ratio, 10);
+    // General level: the median stress between the neighbouring primary peaks (one
+    // local period on each side; the first and last drop mirror their one neighbour).
     let prim: Vec<usize> = drops.iter().filter(|d| d.primary).map(|d| d.peak_index).collect();
-    let mut gaps: Vec<f64> = prim.windows(2).map(|w| (w[1] - w[0]) as f64).collect();
-    let period = median(&mut gaps).unwrap_or(10.0).max(2.0);
-    let half = period.round() as usize;
     let to_c = to.min(stress.len());
+    let mut j = 0usize;
     for d in drops.iter_mut().filter(|d| d.primary) {
-        let lo = d.peak_index.saturating_sub(half).max(from);
-        let hi = (d.peak_index + half + 1).min(to_c);
+        let i = d.peak_index;
+        let before = if j > 0 { i - prim[j - 1] } else { prim.get(1).map_or(10, |n| n - i) };
+        let after = if j + 1 < prim.len() { prim[j + 1] - i } else { before };
+        let lo = i.saturating_sub(before).max(from);
+        let hi = (i + after + 1).min(to_c);
         let mut win: Vec<f64> = stress[lo..hi].to_vec();
-        let level = median(&mut win).unwrap_or(stress[d.peak_index]);
-        d.position = ((stress[d.peak_index] - level) / d.drop_pa).clamp(-1.0, 2.0);
+        let level = median(&mut win).unwrap_or(stress[i]);
+        d.position = ((stress[i] - level) / d.drop_pa).clamp(-1.0, 2.0);
+        j += 1;
     }
     // Per-primary labels.
     let primaries: Vec<StressDrop> = drops.iter().copied().filter(|d| d.primary).collect();
@@ -277,8 +270,7 @@ pub fn analyse(strain: &[f64], stress: &[f64], from: usize, to: usize, noise_pa:
         };
         let prev = if j > 0 { primaries[j - 1].peak_index } else { from };
         let next = primaries.get(j + 1).map_or(to_c, |q| q.peak_index);
-        let sec_near = mixed
-            && drops.iter().any(|d| !d.primary && d.peak_index > prev && d.peak_index < next);
+        let sec_near = drops.iter().any(|d| !d.primary && d.peak_index > prev && d.peak_index < next);
         labels.push(if sec_near && base != "B" { format!("{base}+B") } else { base.to_owned() });
     }
     // Majority smoothing over five neighbours.
@@ -305,20 +297,29 @@ pub fn analyse(strain: &[f64], stress: &[f64], from: usize, to: usize, noise_pa:
             _ => out.segments.push(Segment { from_strain: p.strain, to_strain: p.strain, kind: kind.clone(), drops: 1 }),
         }
     }
-    // Merge single-drop segments into the previous one (isolated outliers).
+    // Merge single-drop segments into a neighbour (isolated outliers).
     let mut merged: Vec<Segment> = Vec::new();
+    let mut pending: Option<Segment> = None;
     for s in out.segments.drain(..) {
+        if s.drops == 1 && merged.is_empty() && pending.is_none() {
+            pending = Some(s);
+            continue;
+        }
+        let mut s = s;
+        if let Some(p) = pending.take() {
+            s.from_strain = p.from_strain;
+            s.drops += p.drops;
+        }
         match merged.last_mut() {
-            Some(m) if s.drops == 1 => {
-                m.to_strain = s.to_strain;
-                m.drops += 1;
-            }
-            Some(m) if m.kind == s.kind => {
+            Some(m) if s.drops == 1 || m.kind == s.kind => {
                 m.to_strain = s.to_strain;
                 m.drops += s.drops;
             }
             _ => merged.push(s),
         }
+    }
+    if let Some(p) = pending {
+        merged.push(p);
     }
     out.segments = merged;
     out.kind = out.segments.iter().map(|s| s.kind.as_str()).collect::<Vec<_>>().join(" → ");
@@ -356,9 +357,9 @@ mod tests {
             .enumerate()
             .map(|(i, &m)| StressDrop { peak_index: i, min_index: i, strain: 0.0, drop_pa: m, primary: true, position: 0.5 })
             .collect();
-        assert!(split_populations(&mut d, 2.5).is_some());
+        assert_eq!(split_populations(&mut d, 2.5, 10), 4);
         assert_eq!(d.iter().filter(|x| x.primary).count(), 4);
         let mut one: Vec<StressDrop> = d.iter().filter(|x| x.primary).copied().collect();
-        assert!(split_populations(&mut one, 2.5).is_none());
+        assert_eq!(split_populations(&mut one, 2.5, 10), 0);
     }
 }
