@@ -99,6 +99,9 @@ pub struct ModulusFit {
     pub residual_rms_pa: f64,
     /// R² against the high bound, for the chosen start.
     pub r2_curve: Vec<R2Point>,
+    /// The maximum sits at the smallest admissible section (`min_points`): the curve is
+    /// too coarsely sampled in its elastic part to resolve the proportional limit.
+    pub at_min_section: bool,
 }
 
 struct Sums {
@@ -248,6 +251,7 @@ pub fn fit_modulus(strain: &[f64], stress: &[f64], opts: &ModulusOptions) -> Res
         strain_shift: -b / e,
         residual_rms_pa: rms,
         r2_curve,
+        at_min_section: end + 1 == start + opts.min_points,
     })
 }
 

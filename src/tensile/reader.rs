@@ -168,18 +168,22 @@ fn is_missing(s: &str) -> bool {
     t.is_empty() || t.eq_ignore_ascii_case("nan") || t.eq_ignore_ascii_case("na") || t.eq_ignore_ascii_case("null")
 }
 
+/// A data row: at least two numeric cells, and numbers (or blanks/NaN) in at least half
+/// of the cells (a text column such as a specimen label is allowed; a header is not).
 fn numeric_row(fields: &[String]) -> bool {
-    let mut any = false;
+    let mut num = 0usize;
+    let mut text = 0usize;
     for f in fields {
         if is_missing(f) {
             continue;
         }
-        if f.parse::<f64>().is_err() {
-            return false;
+        if f.parse::<f64>().is_ok() {
+            num += 1;
+        } else {
+            text += 1;
         }
-        any = true;
     }
-    any
+    num >= 2 && num >= text
 }
 
 impl RawTable {

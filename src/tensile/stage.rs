@@ -413,6 +413,12 @@ impl Stage for TensileStage {
                 g
             });
             let summary = a.summary();
+            if a.modulus.at_min_section {
+                warnings.push(format!(
+                    "curve `{}`: the R² maximum lies at the smallest fitting section ({} points): the elastic part is too coarsely sampled to resolve the proportional limit ({:.1} MPa is an upper bound of the resolution, not a measurement)",
+                    c.name, p.analysis.modulus.min_points, a.modulus.proportional_limit_pa / 1e6
+                ));
+            }
             if loaded.dropped_rows > 0 {
                 warnings.push(format!(
                     "curve `{}`: {} row(s) with blank/NaN cells dropped (lines {:?}…)",
