@@ -415,7 +415,7 @@ impl Stage for TensileStage {
             let summary = a.summary();
             if a.modulus.at_min_section {
                 warnings.push(format!(
-                    "curve `{}`: the R² maximum lies at the smallest fitting section ({} points): the elastic part is too coarsely sampled to resolve the proportional limit ({:.1} MPa is an upper bound of the resolution, not a measurement)",
+                    "curve `{}`: the R² maximum lies at the smallest fitting section ({} points): the elastic part is too coarsely sampled to resolve the proportional limit (the {:.1} MPa found is set by the sampling, not by the material)",
                     c.name, p.analysis.modulus.min_points, a.modulus.proportional_limit_pa / 1e6
                 ));
             }
