@@ -12,7 +12,7 @@
 //! | [`creep`] | minimum/steady creep rate, rate at a time, time to a strain, Norton exponent (Tables 5–6, Figure 21) |
 //! | [`analysis`] | one curve end to end |
 //! | [`seed_tables`] | the seed's Tables 2–6 shipped in `data/tensile/` and the DEM targets derived from them |
-//! | `stage` | the pipeline stage |
+//! | [`stage`] | the pipeline stage (scene keys, outputs, report) |
 
 pub mod analysis;
 pub mod creep;
@@ -24,6 +24,6 @@ pub mod properties;
 pub mod reader;
 pub mod serrations;
 pub mod seed_tables;
-mod stage;
+pub mod stage;
 
 pub use stage::TensileStage;
