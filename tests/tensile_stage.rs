@@ -1,0 +1,212 @@
+//! The tensile stage in the pipeline: DEM targets from the seed's tables, Eq. 4 with and
+//! without the micro stage's Taylor factor, a known-answer curve file through the scene,
+//! creep summaries against Table 5, the report section, and scene errors.
+
+use std::fs;
+use std::path::Path;
+
+use matpipe::pipeline::{normalise, Configured, Dep, Engine, ReportContext, RunContext, RunOptions, Scene, Stage};
+use matpipe::report::Block;
+use matpipe::tensile::TensileStage;
+use matpipe::Result;
+
+/// Stand-in for the micro stage: writes a Taylor factor.
+struct FakeMicro;
+impl Stage for FakeMicro {
+    fn name(&self) -> &'static str {
+        "micro"
+    }
+    fn summary(&self) -> &'static str {
+        "fake micro"
+    }
+    fn deps(&self) -> &'static [Dep] {
+        &[]
+    }
+    fn configure(&self, _scene: &Scene) -> Result<Configured> {
+        Ok(Configured { params: normalise(&serde_json::json!({})), inputs: vec![] })
+    }
+    fn run(&self, _cfg: &Configured, ctx: &mut RunContext<'_>) -> Result<()> {
+        matpipe::io::write_json(&ctx.out_dir.join("results.json"), &serde_json::json!({"taylor_factor": 2.9}))
+    }
+    fn report(&self, _ctx: &ReportContext<'_>) -> Result<Vec<Block>> {
+        Ok(vec![])
+    }
+}
+
+fn registry() -> Vec<Box<dyn Stage>> {
+    vec![Box::new(FakeMicro), Box::new(TensileStage), Box::new(matpipe::report::ReportStage)]
+}
+
+const E: f64 = 150e9;
+
+/// A known-answer curve file in MPa and percent with a metadata line, a blank cell and an
+/// unloading segment: E = 150 GPa, proportional limit 200 MPa, Voce to 400 MPa, fracture.
+fn write_curve(path: &Path) {
+    let mut s = String::from("# specimen K1, synthetic\nstrain_pct\tstress_MPa\n");
+    let f = |e: f64| if e <= 200e6 / E { E * e } else { 200e6 + 200e6 * (1.0 - (-(e - 200e6 / E) / 0.01).exp()) };
+    for i in 0..4000 {
+        let e = i as f64 * 2.5e-5;
+        s.push_str(&format!("{}\t{}\n", 100.0 * e, f(e) / 1e6));
+        if i == 2000 {
+            for j in 1..20 {
+                s.push_str(&format!("{}\t{}\n", 100.0 * (e - j as f64 * 1e-5), (f(e) - E * j as f64 * 1e-5) / 1e6));
+            }
+            s.push_str(&format!("{}\tNaN\n", 100.0 * e));
+        }
+    }
+    s.push_str(&format!("{}\t{}\n", 100.0 * 0.1, 5.0));
+    fs::write(path, s).unwrap();
+}
+
+fn fixture(with_micro: bool, extra: &str) -> tempfile::TempDir {
+    let d = tempfile::tempdir().unwrap();
+    let root = d.path();
+    fs::create_dir_all(root.join("data/tensile")).unwrap();
+    fs::create_dir_all(root.join("pipeline")).unwrap();
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/tensile");
+    for f in ["table2_modulus_crss.csv", "table3_plateau.csv", "table4_fracture.csv", "table5_creep_certified.csv", "table6_creep_samples.csv"] {
+        fs::copy(src.join(f), root.join("data/tensile").join(f)).unwrap();
+    }
+    write_curve(&root.join("data/tensile/k1.tsv"));
+    let stages = if with_micro { r#"["micro", "tensile", "report"]"# } else { r#"["tensile", "report"]"# };
+    let scene = format!(
+        r#"[scene]
+name = "t"
+stages = {stages}
+
+[tensile]
+{extra}
+
+[[tensile.curves]]
+name = "k1"
+file = "data/tensile/k1.tsv"
+material = "synthetic"
+strain_rate_per_s = 1e-3
+columns = {{ strain_col = "strain_pct", strain_unit = "percent", stress_col = "stress_MPa", stress_unit = "MPa" }}
+
+[[tensile.creep]]
+name = "netl"
+file = "data/tensile/table6_creep_samples.csv"
+stress_MPa = 160.0
+rate_at_h = [400.0]
+time_to_strain = [0.02, 0.04]
+columns = {{ time_col = "time_h", time_unit = "h", strain_col = "creep_strain", strain_unit = "fraction" }}
+"#
+    );
+    fs::write(root.join("pipeline/t.toml"), scene).unwrap();
+    d
+}
+
+fn run(root: &Path) -> std::result::Result<serde_json::Value, String> {
+    let reg = registry();
+    let names: Vec<&str> = reg.iter().map(|s| s.name()).collect();
+    let scene = Scene::load(&root.join("pipeline/t.toml"), root, &names).map_err(|e| e.to_string())?;
+    let mut e = Engine::new(scene, &reg).map_err(|e| e.to_string())?;
+    e.quiet = true;
+    let s = e.run(&RunOptions::default()).map_err(|e| e.to_string())?;
+    if s.failed() {
+        return Err(format!("{:?}", s.stages));
+    }
+    let txt = fs::read_to_string(root.join("runs/t/tensile/results.json")).unwrap();
+    Ok(serde_json::from_str(&txt).unwrap())
+}
+
+#[test]
+fn targets_from_seed_tables_at_the_target_rate() {
+    let d = fixture(false, "");
+    let v = run(d.path()).unwrap();
+    let t = &v["targets"];
+    let close = |k: &str, x: f64| assert!((t[k].as_f64().unwrap() - x).abs() < 1e-9 * x.abs().max(1.0), "{k}: {}", t[k]);
+    close("E_GPa", 175.62);
+    close("proportional_limit_MPa", 212.18);
+    close("crss_MPa", 212.18 / (208.84 / 23.1));
+    close("yield_0p2_MPa", 220.0);
+    close("uts_MPa", (486.68 + 464.8 + 451.49) / 3.0);
+    close("failure_strain", (0.25929 + 0.26506 + 0.26548) / 3.0);
+    close("strain_rate_per_s", 1.43e-3);
+    assert_eq!(v["taylor_factor"].as_f64().unwrap(), 3.06);
+}
+
+#[test]
+fn table2_crss_column_reproduced_by_eq4_with_seed_numbers() {
+    let d = fixture(false, "");
+    let v = run(d.path()).unwrap();
+    let mf = v["crss_calibration"]["mf"].as_f64().unwrap();
+    assert!((mf - 9.04).abs() < 0.005);
+    let rows = v["seed_table2_check"].as_array().unwrap();
+    assert_eq!(rows.len(), 4);
+    for r in rows {
+        let (eq4, tab) = (r["crss_eq4_MPa"].as_f64().unwrap(), r["crss_table_MPa"].as_f64().unwrap());
+        let rate = r["strain_rate_per_s"].as_f64().unwrap();
+        if (rate - 1.43e-2).abs() < 1e-9 {
+            // the seed prints 23.40; 216.92/9.04 = 23.99 (misprint, flagged)
+            assert!((eq4 - 23.99).abs() < 0.01);
+        } else {
+            assert!((eq4 - tab).abs() < 0.006, "{rate}: {eq4} vs {tab}");
+        }
+    }
+    assert!(v["warnings"].as_array().unwrap().iter().any(|w| w.as_str().unwrap().contains("misprint")));
+}
+
+#[test]
+fn micro_taylor_factor_changes_f_not_crss() {
+    let a = run(fixture(false, "").path()).unwrap();
+    let b = run(fixture(true, "").path()).unwrap();
+    assert_eq!(b["taylor_factor"].as_f64().unwrap(), 2.9);
+    assert!(b["taylor_source"].as_str().unwrap().contains("micro"));
+    let fa = a["crss_calibration"]["strengthening_factor"].as_f64().unwrap();
+    let fb = b["crss_calibration"]["strengthening_factor"].as_f64().unwrap();
+    assert!((fa * 3.06 - fb * 2.9).abs() < 1e-9);
+    assert_eq!(a["curves"][0]["crss_MPa"], b["curves"][0]["crss_MPa"]);
+}
+
+#[test]
+fn known_answer_curve_through_the_scene_and_report() {
+    let d = fixture(false, "");
+    let v = run(d.path()).unwrap();
+    let c = &v["curves"][0];
+    let p = &c["properties"];
+    assert!((p["E_GPa"].as_f64().unwrap() / 150.0 - 1.0).abs() < 0.01);
+    assert!((p["proportional_limit_MPa"].as_f64().unwrap() - 200.0).abs() < 4.0);
+    assert_eq!(c["dropped_rows"].as_u64().unwrap(), 1);
+    assert_eq!(p["unloading_segments"].as_u64().unwrap(), 1);
+    assert!(p["fracture_strain"].as_f64().is_some());
+    assert_eq!(c["metadata"][0].as_str().unwrap(), "# specimen K1, synthetic");
+    let crss = c["crss_MPa"].as_f64().unwrap();
+    assert!((crss - p["proportional_limit_MPa"].as_f64().unwrap() / (208.84 / 23.1)).abs() < 1e-9);
+    // creep against Table 5 (NETL): 6.2e-5 /h, 320 h, 640 h (extrapolated)
+    let cr = &v["creep"][0];
+    assert!((cr["rate_at"][0]["rate_per_h"].as_f64().unwrap() / 6.2e-5 - 1.0).abs() < 0.01);
+    assert!(!cr["time_to_strain"][0]["extrapolated"].as_bool().unwrap());
+    assert!(cr["time_to_strain"][1]["extrapolated"].as_bool().unwrap());
+    // outputs and report
+    let out = d.path().join("runs/t/tensile");
+    for f in ["curve_k1.png", "r2_k1.png", "r2_k1.csv", "properties.parquet", "groups.csv", "creep_netl.png", "rate_sensitivity.png"] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let md = fs::read_to_string(d.path().join("reports/t/report.md")).unwrap();
+    assert!(md.contains("DEM targets") && md.contains("seed Table 2") && md.contains("time to 2.00% creep strain"));
+}
+
+#[test]
+fn scene_errors_name_the_key() {
+    let d = fixture(false, "target_rate_per_s = -1.0");
+    let e = run(d.path()).unwrap_err();
+    assert!(e.contains("tensile.target_rate_per_s") && e.contains("out of range"), "{e}");
+    let d = fixture(false, "colour = 3");
+    let e = run(d.path()).unwrap_err();
+    assert!(e.contains("colour"), "{e}");
+    let d = fixture(false, "target_rate_per_s = 1e-1");
+    let e = run(d.path()).unwrap_err();
+    assert!(e.contains("target_rate_per_s") && e.contains("Table 2"), "{e}");
+}
+
+#[test]
+fn missing_unit_is_an_error_naming_the_column() {
+    let d = fixture(false, "");
+    let p = d.path().join("pipeline/t.toml");
+    let s = fs::read_to_string(&p).unwrap().replace(", stress_unit = \"MPa\"", "");
+    fs::write(&p, s).unwrap();
+    let e = run(d.path()).unwrap_err();
+    assert!(e.contains("stress_MPa") && e.contains("stress_unit"), "{e}");
+}
