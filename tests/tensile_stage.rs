@@ -58,6 +58,24 @@ fn write_curve(path: &Path) {
     fs::write(path, s).unwrap();
 }
 
+/// Type-C serrations (8 MPa drops every 0.2 % strain from 0.5 % strain) on linear
+/// hardening after a 200 MPa proportional limit, in Pa and fraction.
+fn write_serrated(path: &Path) {
+    let mut s = String::from("e,s\n");
+    for i in 0..6000 {
+        let e = i as f64 * 1e-5;
+        let base = if e <= 200e6 / E { E * e } else { 200e6 + 2e9 * (e - 200e6 / E) };
+        let ser = if e > 0.005 {
+            let phi = ((e - 0.005) / 0.002).fract();
+            if phi < 0.03 { -8e6 * phi / 0.03 } else if phi < 0.33 { -8e6 * (1.0 - (phi - 0.03) / 0.3) } else { 0.0 }
+        } else {
+            0.0
+        };
+        s.push_str(&format!("{e},{}\n", base + ser));
+    }
+    fs::write(path, s).unwrap();
+}
+
 fn fixture(with_micro: bool, extra: &str) -> tempfile::TempDir {
     let d = tempfile::tempdir().unwrap();
     let root = d.path();
@@ -68,6 +86,7 @@ fn fixture(with_micro: bool, extra: &str) -> tempfile::TempDir {
         fs::copy(src.join(f), root.join("data/tensile").join(f)).unwrap();
     }
     write_curve(&root.join("data/tensile/k1.tsv"));
+    write_serrated(&root.join("data/tensile/k2.csv"));
     let stages = if with_micro { r#"["micro", "tensile", "report"]"# } else { r#"["tensile", "report"]"# };
     let scene = format!(
         r#"[scene]
@@ -83,6 +102,13 @@ file = "data/tensile/k1.tsv"
 material = "synthetic"
 strain_rate_per_s = 1e-3
 columns = {{ strain_col = "strain_pct", strain_unit = "percent", stress_col = "stress_MPa", stress_unit = "MPa" }}
+
+[[tensile.curves]]
+name = "k2"
+file = "data/tensile/k2.csv"
+material = "synthetic"
+strain_rate_per_s = 1e-4
+columns = {{ strain_col = "e", strain_unit = "fraction", stress_col = "s", stress_unit = "Pa" }}
 
 [[tensile.creep]]
 name = "netl"
@@ -158,6 +184,7 @@ fn micro_taylor_factor_changes_f_not_crss() {
     let fb = b["crss_calibration"]["strengthening_factor"].as_f64().unwrap();
     assert!((fa * 3.06 - fb * 2.9).abs() < 1e-9);
     assert_eq!(a["curves"][0]["crss_MPa"], b["curves"][0]["crss_MPa"]);
+    assert_eq!(a["groups"].as_array().unwrap().len(), 2);
 }
 
 #[test]
@@ -174,6 +201,15 @@ fn known_answer_curve_through_the_scene_and_report() {
     assert_eq!(c["metadata"][0].as_str().unwrap(), "# specimen K1, synthetic");
     let crss = c["crss_MPa"].as_f64().unwrap();
     assert!((crss - p["proportional_limit_MPa"].as_f64().unwrap() / (208.84 / 23.1)).abs() < 1e-9);
+    // serrated curve: Type C from 0.5 % strain, in the serration map
+    let k2 = &v["curves"][1]["properties"]["serrations"];
+    assert_eq!(k2["type"].as_str().unwrap(), "C");
+    assert!((k2["onset_strain"].as_f64().unwrap() - 0.005).abs() < 1e-4, "{k2}");
+    assert!((k2["median_drop_MPa"].as_f64().unwrap() - 8.0).abs() < 0.5);
+    let map = v["serration_map"].as_array().unwrap();
+    assert!(map.iter().any(|m| m["curve"] == "k2" && m["type"] == "C"));
+    assert!(d.path().join("runs/t/tensile/serration_map.png").exists());
+    assert!(d.path().join("runs/t/tensile/serrations_k2.png").exists());
     // creep against Table 5 (NETL): 6.2e-5 /h, 320 h, 640 h (extrapolated)
     let cr = &v["creep"][0];
     assert!((cr["rate_at"][0]["rate_per_h"].as_f64().unwrap() / 6.2e-5 - 1.0).abs() < 0.01);
