@@ -876,6 +876,9 @@ fn plot_creep(out: &Path, c: &CreepEntry, cc: &CreepCurve, j: &serde_json::Value
 fn f(x: f64) -> String {
     fmt_sig(x, 4)
 }
+fn f4(x: f64) -> String {
+    fmt_sig(x, 4)
+}
 fn fo(x: Option<f64>) -> String {
     x.map_or("—".into(), f)
 }
@@ -956,6 +959,30 @@ pub fn report_blocks(dir: &Path) -> Result<Vec<Block>> {
         rows: t4
             .iter()
             .map(|r| vec![format!("{:.2e}", r.rate_per_s), f(r.fracture_stress_mpa), f(r.fracture_strain), f(r.reduction_of_area)])
+            .collect(),
+    });
+    let mut rates4: Vec<f64> = t4.iter().map(|r| r.rate_per_s).collect();
+    rates4.sort_by(|a, b| a.total_cmp(b));
+    rates4.dedup();
+    b.push(Block::Table {
+        caption: "Seed Table 4 per rate: mean ± sample standard deviation of the three specimens".into(),
+        header: vec!["rate (1/s)".into(), "n".into(), "fracture stress (MPa)".into(), "fracture strain".into(), "reduction of area".into()],
+        rows: rates4
+            .iter()
+            .map(|&r| {
+                let g: Vec<&Table4Row> = t4.iter().filter(|x| x.rate_per_s == r).collect();
+                let ms = |f: &dyn Fn(&Table4Row) -> f64| {
+                    let (m, s) = mean_sd(&g.iter().map(|x| f(x)).collect::<Vec<_>>());
+                    format!("{} ± {}", f4(m), fmt_sig(s, 2))
+                };
+                vec![
+                    format!("{r:.2e}"),
+                    g.len().to_string(),
+                    ms(&|x| x.fracture_stress_mpa),
+                    ms(&|x| x.fracture_strain),
+                    ms(&|x| x.reduction_of_area),
+                ]
+            })
             .collect(),
     });
     // Curves.
