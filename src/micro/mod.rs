@@ -20,6 +20,7 @@ pub mod analysis;
 pub mod csl;
 pub mod ebsd;
 pub mod grains;
+pub mod inputs;
 pub mod mackenzie;
 pub mod orientation;
 pub mod quat;
@@ -28,5 +29,6 @@ pub mod taylor;
 pub mod tessellation;
 pub mod texture;
 
+mod plots;
 mod stage;
-pub use stage::MicroStage;
+pub use stage::{phase_id, MicroStage};
