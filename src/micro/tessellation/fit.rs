@@ -9,8 +9,10 @@
 //! scheme rather than a general optimiser):
 //!
 //! 1. voxelise, measure cell volumes `V_i` and centroids `c_i`;
-//! 2. weights `w_i ← w_i + η (V_target,i^{2/3} − V_i^{2/3})` (η = 0.5: a cell's volume
-//!    grows about linearly with its weight, `ΔV ≈ π R Δw`), seeds move half-way to
+//! 2. weights `w_i ← w_i + η (V_target,i^{2/3} − V_i^{2/3})` (η = 0.3: a cell's volume
+//!    grows about linearly with its weight, `ΔV ≈ π R Δw`; each change is limited to
+//!    a fifth of the squared mean seed spacing, and an empty cell gets that increase),
+//!    seeds move half-way to
 //!    their centroids (damped Lloyd step: more regular, foam-like cells);
 //! 3. cut the voxel image by planes normal to x, y and z (spacing ≈ half a mean
 //!    grain), take section diameters `d = 2√(A/π)`; because the geometry is
@@ -159,21 +161,29 @@ pub fn fit(p: &FitParams, target: &Target, mut progress: impl FnMut(usize)) -> R
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(p.seed ^ 0x7e55_e11a);
     let mut z: Vec<f64> = (0..n).map(|i| normal_quantile((i as f64 + 0.5) / n as f64)).collect();
     z.shuffle(&mut rng);
-    let mut sigma3 = tln.sigma;
+    // sections of equal cells already spread (σ ≈ 0.45 in ln d for foam-like
+    // cells): start from the difference in quadrature
+    let mut sigma3 = (tln.sigma * tln.sigma - 0.2).max(0.01).sqrt();
+    let n_long = ((n * p.voxels_per_grain) as f64).cbrt().round() as usize;
+    // smallest target: 20 voxels (the resolution limit of the fit)
+    let v_min = 20.0 / (n_long as f64).powi(3);
     let target_vols = |sigma3: f64| -> Vec<f64> {
         let d3: Vec<f64> = z.iter().map(|zi| (3.0 * sigma3 * zi).exp()).collect();
         let s: f64 = d3.iter().sum();
-        d3.iter().map(|v| v / s).collect()
+        let v: Vec<f64> = d3.iter().map(|v| (v / s).max(v_min)).collect();
+        let s2: f64 = v.iter().sum();
+        v.iter().map(|x| x / s2).collect()
     };
     let mut vt = target_vols(sigma3);
     let bx = [1.0; 3];
     let mut st = State {
         seeds: (0..n).map(|_| [rng.gen::<f64>(), rng.gen::<f64>(), rng.gen::<f64>()]).collect(),
-        weights: vt.iter().map(|v| (3.0 * v / (4.0 * std::f64::consts::PI)).powf(2.0 / 3.0)).collect(),
+        weights: vec![0.0; n],
     };
-    let n_long = ((n * p.voxels_per_grain) as f64).cbrt().round() as usize;
     let every = ((n_long as f64 / (n as f64).cbrt()) * 0.5).round().max(1.0) as usize;
     let mut history = Vec::new();
+    // largest weight change per iteration: a fifth of the squared mean seed spacing
+    let dw_max = 0.2 * (1.0 / n as f64).powf(2.0 / 3.0);
     let mut best: Option<(f64, f64, Laguerre, Voxels, Vec<f64>, Vec<f64>, f64)> = None;
     for it in 0..p.iterations {
         progress(it);
@@ -194,18 +204,20 @@ pub fn fit(p: &FitParams, target: &Target, mut progress: impl FnMut(usize)) -> R
         let l2 = stats::l2(&stats::histogram(&scaled, None, &edges), &h_t);
         let verr = vols.iter().zip(&vt).map(|(v, t)| (v - t).abs() / t).sum::<f64>() / n as f64;
         history.push(FitStep { iteration: it, wall_s: t0.elapsed().as_secs_f64(), ks_distance: ks, l2_distance: l2, volume_error: verr, sigma3 });
-        if best.as_ref().map_or(true, |b| ks < b.0) {
+        let has_empty = vols.iter().any(|v| *v == 0.0);
+        if !has_empty && best.as_ref().map_or(true, |b| ks < b.0) {
             best = Some((ks, l2, tess.clone(), vox.clone(), vols.clone(), scaled.clone(), scale));
         }
         if it + 1 == p.iterations {
             break;
         }
         if it % 4 == 3 && sd_s > 0.0 {
-            sigma3 = (sigma3 * (tln.sigma / sd_s).powf(0.8)).clamp(0.02, 2.5);
+            sigma3 = (sigma3 * (tln.sigma / sd_s).powf(0.8)).clamp(0.02, 1.5);
             vt = target_vols(sigma3);
         }
         for i in 0..n {
-            st.weights[i] += 0.5 * (vt[i].powf(2.0 / 3.0) - vols[i].powf(2.0 / 3.0));
+            let dw = if vols[i] == 0.0 { dw_max } else { (0.3 * (vt[i].powf(2.0 / 3.0) - vols[i].powf(2.0 / 3.0))).clamp(-dw_max, dw_max) };
+            st.weights[i] += dw;
             for k in 0..3 {
                 let mut d = cents[i][k] - st.seeds[i][k];
                 if p.periodic {
@@ -221,19 +233,17 @@ pub fn fit(p: &FitParams, target: &Target, mut progress: impl FnMut(usize)) -> R
             *w -= wmax;
         }
     }
-    let (ks, l2, tess, mut vox, vols, scaled, s) = best.ok_or_else(|| Error::numerical("tessellation fit", "no iteration ran"))?;
+    let (ks, l2, tess, mut vox, vols, scaled, s) = best.ok_or_else(|| {
+        Error::numerical(
+            "tessellation fit",
+            format!("every iterate left some cells without a voxel (the target is too broad for {} voxels per grain); raise voxels_per_grain or iterations", p.voxels_per_grain),
+        )
+    })?;
     let box_um = [s; 3];
     let seeds: Vec<[f64; 3]> = tess.seeds.iter().map(|p| p.map(|v| (v * s).min(s))).collect();
     let weights: Vec<f64> = tess.weights.iter().map(|w| w * s * s).collect();
     let tess = Laguerre::new(box_um, p.periodic, seeds, weights)?;
     vox.h = vox.h.map(|h| h * s);
-    let empty = vols.iter().filter(|v| **v == 0.0).count();
-    if empty > 0 {
-        return Err(Error::numerical(
-            "tessellation fit",
-            format!("{empty} cells have no voxel at the fit resolution (weights too small); raise voxels_per_grain"),
-        ));
-    }
     Ok(Fitted {
         volumes_um3: vols.iter().map(|v| v * s * s * s).collect(),
         tess,

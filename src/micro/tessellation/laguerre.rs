@@ -10,12 +10,15 @@
 //! Adding one constant to every weight changes nothing, so weights are stored shifted
 //! to `max w = 0`. With a periodic box the distance is the minimum-image distance.
 //!
-//! **Lookup.** Seeds are binned into a uniform grid of buckets of edge `h`. A query
-//! visits buckets in rings of growing Chebyshev radius `k` around its own bucket;
-//! every seed outside rings `0..=k` is at least `k h` away, so its power distance is at
-//! least `(k h)² − max w = (k h)²`, and the search stops as soon as the best power
-//! distance found is below that bound. The result is exact (ties go to the lower
-//! index), and each query costs a few dozen distance evaluations.
+//! **Lookup.** With weights shifted to `w_i ≤ 0`, the power distance is a Euclidean
+//! distance in four dimensions: `|x − s_i|² − w_i = |(x, 0) − (s_i, h_i)|²` with
+//! `h_i = √(−w_i)`. The seeds are lifted to `(s_i, h_i)` and stored in a 4-D k-d tree
+//! (median splits on the widest dimension, leaves of 8); a query is an exact
+//! nearest-neighbour search, pruned by the distance to each node's bounding box, so
+//! strongly weighted diagrams (a few very large cells) cost no more than Voronoi ones.
+//! In a periodic box the 26 neighbouring images of the query are searched as well,
+//! each only when the box image is closer than the best power distance found. Ties go
+//! to the lower seed index.
 
 use crate::error::{Error, Result};
 
@@ -31,15 +34,95 @@ pub struct Laguerre {
     /// Weights, µm² (shifted so that the largest is 0).
     pub weights: Vec<f64>,
     #[serde(skip)]
-    grid: Buckets,
+    tree: KdTree,
 }
 
 #[derive(Debug, Clone, Default)]
-struct Buckets {
-    n: [usize; 3],
-    h: [f64; 3],
-    start: Vec<usize>,
-    items: Vec<u32>,
+struct KdTree {
+    pts: Vec<[f64; 4]>,
+    idx: Vec<u32>,
+    nodes: Vec<KdNode>,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct KdNode {
+    lo: [f64; 4],
+    hi: [f64; 4],
+    start: u32,
+    end: u32,
+    left: u32,
+    right: u32,
+}
+
+const LEAF: u32 = u32::MAX;
+
+impl KdTree {
+    fn new(pts: Vec<[f64; 4]>) -> Self {
+        let n = pts.len();
+        let mut t = KdTree { pts, idx: (0..n as u32).collect(), nodes: Vec::with_capacity(2 * n / 8 + 2) };
+        if n > 0 {
+            t.build(0, n);
+        }
+        t
+    }
+    fn build(&mut self, start: usize, end: usize) -> u32 {
+        let mut lo = [f64::INFINITY; 4];
+        let mut hi = [f64::NEG_INFINITY; 4];
+        for &i in &self.idx[start..end] {
+            let p = self.pts[i as usize];
+            for k in 0..4 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        let id = self.nodes.len() as u32;
+        self.nodes.push(KdNode { lo, hi, start: start as u32, end: end as u32, left: LEAF, right: LEAF });
+        if end - start > 8 {
+            let dim = (0..4).max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b]))).unwrap_or(0);
+            let mid = (start + end) / 2;
+            let pts = &self.pts;
+            self.idx[start..end].select_nth_unstable_by(mid - start, |a, b| pts[*a as usize][dim].total_cmp(&pts[*b as usize][dim]));
+            let l = self.build(start, mid);
+            let r = self.build(mid, end);
+            self.nodes[id as usize].left = l;
+            self.nodes[id as usize].right = r;
+        }
+        id
+    }
+    #[inline]
+    fn box_d2(n: &KdNode, q: &[f64; 4]) -> f64 {
+        let mut d = 0.0;
+        for k in 0..4 {
+            let v = if q[k] < n.lo[k] { n.lo[k] - q[k] } else if q[k] > n.hi[k] { q[k] - n.hi[k] } else { 0.0 };
+            d += v * v;
+        }
+        d
+    }
+    fn nearest(&self, node: u32, q: &[f64; 4], best: &mut (f64, u32)) {
+        let n = &self.nodes[node as usize];
+        if Self::box_d2(n, q) > best.0 {
+            return;
+        }
+        if n.left == LEAF {
+            for &i in &self.idx[n.start as usize..n.end as usize] {
+                let p = &self.pts[i as usize];
+                let d = (0..4).map(|k| (p[k] - q[k]) * (p[k] - q[k])).sum::<f64>();
+                if d < best.0 || (d == best.0 && i < best.1) {
+                    *best = (d, i);
+                }
+            }
+            return;
+        }
+        let (a, b) = (n.left, n.right);
+        let (da, db) = (Self::box_d2(&self.nodes[a as usize], q), Self::box_d2(&self.nodes[b as usize], q));
+        if da <= db {
+            self.nearest(a, q, best);
+            self.nearest(b, q, best);
+        } else {
+            self.nearest(b, q, best);
+            self.nearest(a, q, best);
+        }
+    }
 }
 
 impl Laguerre {
@@ -70,96 +153,37 @@ impl Laguerre {
         }
         let wmax = weights.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let weights: Vec<f64> = weights.iter().map(|w| w - wmax).collect();
-        let mut t = Laguerre { box_um, periodic, seeds, weights, grid: Buckets::default() };
+        let mut t = Laguerre { box_um, periodic, seeds, weights, tree: KdTree::default() };
         t.rebuild();
         t.check_coincident()?;
         Ok(t)
     }
 
-    /// Rebuild the bucket grid (after deserialising, or after moving seeds).
+    /// Rebuild the search tree (after deserialising, or after moving seeds).
     pub fn rebuild(&mut self) {
-        let n = self.seeds.len();
-        let vol = self.box_um[0] * self.box_um[1] * self.box_um[2];
-        let h0 = (vol / n as f64).cbrt();
-        let mut nb = [1usize; 3];
-        let mut h = [0.0; 3];
-        for k in 0..3 {
-            nb[k] = ((self.box_um[k] / h0).floor() as usize).clamp(1, 256);
-            h[k] = self.box_um[k] / nb[k] as f64;
-        }
-        let mut count = vec![0usize; nb[0] * nb[1] * nb[2] + 1];
-        let cell: Vec<usize> = self.seeds.iter().map(|s| self.bucket_of(s, nb, h)).collect();
-        for &c in &cell {
-            count[c + 1] += 1;
-        }
-        for i in 1..count.len() {
-            count[i] += count[i - 1];
-        }
-        let mut fill = count.clone();
-        let mut items = vec![0u32; n];
-        for (i, &c) in cell.iter().enumerate() {
-            items[fill[c]] = i as u32;
-            fill[c] += 1;
-        }
-        self.grid = Buckets { n: nb, h, start: count, items };
-    }
-
-    fn bucket_of(&self, p: &[f64; 3], nb: [usize; 3], h: [f64; 3]) -> usize {
-        let mut idx = [0usize; 3];
-        for k in 0..3 {
-            idx[k] = ((p[k] / h[k]).floor().max(0.0) as usize).min(nb[k] - 1);
-        }
-        (idx[2] * nb[1] + idx[1]) * nb[0] + idx[0]
+        let pts = self.seeds.iter().zip(&self.weights).map(|(s, w)| [s[0], s[1], s[2], (-w).max(0.0).sqrt()]).collect();
+        self.tree = KdTree::new(pts);
     }
 
     fn check_coincident(&self) -> Result<()> {
         let tol = 1e-9 * self.box_um.iter().copied().fold(0.0, f64::max);
-        for i in 0..self.seeds.len() {
-            let s = self.seeds[i];
-            let mut hit = None;
-            self.visit_ring_buckets(&s, 1, |j| {
-                if j as usize != i && self.dist2(&s, &self.seeds[j as usize]) <= tol * tol {
-                    hit = Some(j);
+        let mut order: Vec<usize> = (0..self.seeds.len()).collect();
+        order.sort_by(|&a, &b| self.seeds[a][0].total_cmp(&self.seeds[b][0]).then(a.cmp(&b)));
+        for (k, &i) in order.iter().enumerate() {
+            for &j in &order[k + 1..] {
+                if self.seeds[j][0] - self.seeds[i][0] > tol {
+                    break;
                 }
-            });
-            if let Some(j) = hit {
-                return Err(Error::invalid(
-                    "seeds",
-                    format!("seeds {} and {} coincide at {:?}; their cells are undefined", i.min(j as usize), i.max(j as usize), s),
-                ));
+                let d2: f64 = (0..3).map(|c| (self.seeds[i][c] - self.seeds[j][c]).powi(2)).sum();
+                if d2 <= tol * tol {
+                    return Err(Error::invalid(
+                        "seeds",
+                        format!("seeds {} and {} coincide at {:?}; their cells are undefined", i.min(j), i.max(j), self.seeds[i]),
+                    ));
+                }
             }
         }
         Ok(())
-    }
-
-    /// Visit the seeds of all buckets within Chebyshev radius `r` of p's bucket.
-    fn visit_ring_buckets(&self, p: &[f64; 3], r: usize, mut f: impl FnMut(u32)) {
-        let g = &self.grid;
-        let c = [0, 1, 2].map(|k| ((p[k] / g.h[k]).floor().max(0.0) as i64).min(g.n[k] as i64 - 1));
-        let r = r as i64;
-        let span = |k: usize| -> Vec<i64> {
-            let n = g.n[k] as i64;
-            if self.periodic {
-                if 2 * r + 1 >= n {
-                    (0..n).collect()
-                } else {
-                    (c[k] - r..=c[k] + r).map(|v| v.rem_euclid(n)).collect()
-                }
-            } else {
-                (c[k] - r..=c[k] + r).filter(|&v| v >= 0 && v < n).collect()
-            }
-        };
-        let (sx, sy, sz) = (span(0), span(1), span(2));
-        for &z in &sz {
-            for &y in &sy {
-                for &x in &sx {
-                    let b = ((z as usize) * g.n[1] + y as usize) * g.n[0] + x as usize;
-                    for &it in &g.items[g.start[b]..g.start[b + 1]] {
-                        f(it);
-                    }
-                }
-            }
-        }
     }
 
     /// Squared (minimum-image when periodic) distance.
@@ -201,61 +225,33 @@ impl Laguerre {
             let l = self.box_um[k];
             q[k] = if self.periodic { q[k].rem_euclid(l) } else { q[k].clamp(0.0, l) };
         }
-        let g = &self.grid;
-        let c = [0, 1, 2].map(|k| ((q[k] / g.h[k]).floor().max(0.0) as i64).min(g.n[k] as i64 - 1));
-        let hmin = g.h.iter().copied().fold(f64::INFINITY, f64::min);
-        let nmax = *g.n.iter().max().unwrap_or(&1) as i64;
-        let mut best = (f64::INFINITY, usize::MAX);
-        let consider = |i: u32, best: &mut (f64, usize)| {
-            let pw = self.power(&q, i as usize);
-            if pw < best.0 || (pw == best.0 && (i as usize) < best.1) {
-                *best = (pw, i as usize);
-            }
-        };
-        let limit = if self.periodic { (nmax - 1) / 2 } else { nmax };
-        for r in 0..=limit {
-            // shell of Chebyshev radius r
-            for dz in -r..=r {
-                for dy in -r..=r {
-                    for dx in -r..=r {
-                        if dx.abs().max(dy.abs()).max(dz.abs()) != r {
+        let mut best = (f64::INFINITY, u32::MAX);
+        self.tree.nearest(0, &[q[0], q[1], q[2], 0.0], &mut best);
+        if self.periodic {
+            let l = self.box_um;
+            for sx in -1i32..=1 {
+                for sy in -1i32..=1 {
+                    for sz in -1i32..=1 {
+                        if sx == 0 && sy == 0 && sz == 0 {
                             continue;
                         }
-                        let idx = [c[0] + dx, c[1] + dy, c[2] + dz];
-                        let mut b = [0usize; 3];
-                        let mut ok = true;
+                        let s = [sx, sy, sz];
+                        // distance from the query to the image box [S, S + L]
+                        let mut d2 = 0.0;
+                        let mut qi = [0.0; 4];
                         for k in 0..3 {
-                            let n = g.n[k] as i64;
-                            if self.periodic {
-                                b[k] = idx[k].rem_euclid(n) as usize;
-                            } else if idx[k] < 0 || idx[k] >= n {
-                                ok = false;
-                            } else {
-                                b[k] = idx[k] as usize;
-                            }
+                            qi[k] = q[k] - s[k] as f64 * l[k];
+                            let v = if qi[k] < 0.0 { -qi[k] } else if qi[k] > l[k] { qi[k] - l[k] } else { 0.0 };
+                            d2 += v * v;
                         }
-                        if !ok {
-                            continue;
-                        }
-                        let bi = (b[2] * g.n[1] + b[1]) * g.n[0] + b[0];
-                        for &it in &g.items[g.start[bi]..g.start[bi + 1]] {
-                            consider(it, &mut best);
+                        if d2 <= best.0 {
+                            self.tree.nearest(0, &qi, &mut best);
                         }
                     }
                 }
             }
-            let bound = (r as f64 * hmin).powi(2);
-            if best.1 != usize::MAX && best.0 <= bound {
-                return best.1;
-            }
         }
-        if self.periodic {
-            // rings wrapped around the whole box: make sure by a full scan
-            for i in 0..self.len() {
-                consider(i as u32, &mut best);
-            }
-        }
-        best.1
+        best.1 as usize
     }
 }
 
