@@ -1,20 +1,167 @@
 //! `matpipe dem ...`: direct commands of the DEM engine.
 
+use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::Subcommand;
+use clap::{Args, Subcommand};
 
 use super::dem_anisotropy;
+use matpipe::dem::assembly::{Assembly, AssemblyParams};
+use matpipe::dem::bench;
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
+    /// Generate a bonded assembly (seed §2.2.4.2) and report its statistics.
+    Generate(GenerateArgs),
+    /// Time bonded steps under uniaxial strain (full parallel bonds).
+    Bench(BenchArgs),
     /// Cubic-anisotropy commands (analytic model, stiffness tensor).
     #[command(flatten)]
     Anisotropy(dem_anisotropy::Command),
 }
 
+#[derive(Args, Debug)]
+pub struct GenerateArgs {
+    /// Number of elements placed.
+    #[arg(long, default_value_t = 2000)]
+    pub elements: usize,
+    /// Target void fraction.
+    #[arg(long, default_value_t = 0.40)]
+    pub void_fraction: f64,
+    /// Bonding gap cutoff g_max / R̄ (Eq. 8).
+    #[arg(long, default_value_t = 0.17)]
+    pub gap_max_rel: f64,
+    /// Mean element radius, m.
+    #[arg(long, default_value_t = 1e-3)]
+    pub mean_radius_m: f64,
+    /// Random seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Worker threads (0 = all cores).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Write the assembly as LAMMPS data (with bonds) and VTK files into this folder.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print JSON (keys elements, bonds, coordination, void_fraction, wall_s, ...).
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Elements of the synthetic (jittered-FCC, coordination 7.7) assembly.
+    #[arg(long, default_value_t = 30700)]
+    pub elements: usize,
+    /// Timed steps.
+    #[arg(long, default_value_t = 1000)]
+    pub steps: u64,
+    /// Worker threads (0 = all cores).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Run a benchmark folder instead (spheres.txt.gz, bonds.txt.gz, bench_params.json),
+    /// e.g. shared/data/dem/bench30k, with its own time step and load case.
+    #[arg(long)]
+    pub assembly: Option<PathBuf>,
+    /// Untimed warm-up steps.
+    #[arg(long, default_value_t = 20)]
+    pub warmup: u64,
+    /// Random seed of the synthetic assembly.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Write the assembly as a LAMMPS data file (bpm/rotational bonds) here and exit
+    /// after the run (used by scripts/bench_vs_lammps.sh).
+    #[arg(long)]
+    pub lammps_data: Option<PathBuf>,
+    /// Print JSON (keys elements, bonds, threads, ns_per_bond_step, steps_per_s, wall_s).
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn pool(threads: usize) -> anyhow::Result<rayon::ThreadPool> {
+    Ok(rayon::ThreadPoolBuilder::new().num_threads(threads).build()?)
+}
+
 pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
     match cmd {
+        Command::Generate(a) => {
+            let p = AssemblyParams {
+                elements: a.elements,
+                void_fraction: a.void_fraction,
+                gap_max_rel: a.gap_max_rel,
+                mean_radius_m: a.mean_radius_m,
+                ..AssemblyParams::default()
+            };
+            let asm = pool(a.threads)?.install(|| Assembly::generate(&p, a.seed, |_| {}))?;
+            if let Some(dir) = &a.out {
+                std::fs::create_dir_all(dir)?;
+                matpipe::dem::output::write_lammps_data(&dir.join("assembly.data"), &asm.sim, asm.lo, asm.hi)?;
+                matpipe::dem::output::write_vtu(&dir.join("assembly.vtu"), &asm.sim)?;
+            }
+            let r = &asm.report;
+            if a.json {
+                super::print_json(&serde_json::json!({
+                    "elements": r.elements,
+                    "bonds": r.bonds,
+                    "coordination": r.coordination,
+                    "void_fraction": r.void_fraction,
+                    "wall_s": r.wall_s,
+                    "floaters_removed": r.floaters_removed,
+                    "packing_steps": r.packing_steps,
+                    "coordination_curve": r.coordination_curve.iter().map(|(g, z)| serde_json::json!({"gap_max_rel": g, "coordination": z})).collect::<Vec<_>>(),
+                    "box_m": [asm.hi.x - asm.lo.x, asm.hi.y - asm.lo.y, asm.hi.z - asm.lo.z],
+                }))?;
+            } else {
+                println!(
+                    "elements {}  bonds {}  coordination {:.3}  void fraction {:.4}  floaters removed {}  ({:.2} s)",
+                    r.elements, r.bonds, r.coordination, r.void_fraction, r.floaters_removed, r.wall_s
+                );
+                for (g, z) in &r.coordination_curve {
+                    println!("  g_max/R = {g:<8} coordination {z:.3}");
+                }
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Bench(a) => {
+            let pl = pool(a.threads)?;
+            let r = pl.install(|| -> anyhow::Result<bench::BenchResult> {
+                let (mut sim, _case) = match &a.assembly {
+                    Some(d) => bench::load_dir(d)?,
+                    None => bench::lattice(a.elements, a.seed)?,
+                };
+                if let Some(p) = &a.lammps_data {
+                    let (lo, hi) = sim.elements.bounds();
+                    matpipe::dem::output::write_lammps_data(p, &sim, lo, hi)?;
+                }
+                Ok(bench::run(&mut sim, a.steps, a.warmup)?)
+            })?;
+            if a.json {
+                super::print_json(&serde_json::json!({
+                    "elements": r.elements,
+                    "bonds": r.bonds,
+                    "threads": r.threads,
+                    "steps": r.steps,
+                    "ns_per_bond_step": r.ns_per_bond_step,
+                    "steps_per_s": r.steps_per_s,
+                    "ms_per_step": 1e3 / r.steps_per_s,
+                    "wall_s": r.wall_s,
+                    "dt_s": r.dt_s,
+                    "stress_zz_Pa": r.stress_zz_pa,
+                }))?;
+            } else {
+                println!(
+                    "{} elements, {} bonds, {} threads: {:.3} ms/step, {:.1} ns per bond-step ({} steps, {:.3} s)",
+                    r.elements,
+                    r.bonds,
+                    r.threads,
+                    1e3 / r.steps_per_s,
+                    r.ns_per_bond_step,
+                    r.steps,
+                    r.wall_s
+                );
+            }
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Anisotropy(c) => dem_anisotropy::run(c),
     }
 }

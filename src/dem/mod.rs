@@ -1,5 +1,99 @@
-//! Stage `dem` and the bonded-particle DEM engine (under construction).
+//! Stage `dem` and the bonded-particle DEM engine.
+//!
+//! Spherical elements joined by Potyondy–Cundall parallel bonds (seed §2.2.1, Eq. 5–8,
+//! 56–57), integrated with PFC's centred differences and local damping, in parallel
+//! and bitwise deterministic for any thread count.
+//!
+//! | module | concept |
+//! |---|---|
+//! | [`elements`] | spheres as a structure of arrays (x, v, ω, R, m, I = 2/5 mR²) |
+//! | [`bonds`] | the parallel-bond law (scalar kₙ/kₛ or optional 3×3 per bond), bond stresses |
+//! | [`contacts`] | linear frictional element contacts and planar walls (packing) |
+//! | [`neighbor`] | cell lists, Morton ordering |
+//! | [`timestep`] | critical time step |
+//! | [`sim`] | the simulation: stepping, damping, grips, stability guard, Love–Weber stress |
+//! | [`loading`] | grip sets and velocity fields (uniaxial, shear) |
+//! | [`measure`] | measurement spheres: local stress, velocity gradient, strain |
+//! | [`assembly`] | assembly generation (placement, radius expansion, bonding, grips) |
+//! | [`output`] | CSV/Parquet series, VTK `.vtu`, LAMMPS dump and data files |
+//! | [`bench`] | the `matpipe dem bench` workload |
+//!
+//! # Using the engine (stable API)
+//!
+//! ```no_run
+//! use matpipe::dem::assembly::{Assembly, AssemblyParams};
+//! use matpipe::dem::loading;
+//! use matpipe::dem::measure::{tensor_stats, MeasurementSpheres};
+//! use nalgebra::Matrix3;
+//!
+//! # fn main() -> matpipe::Result<()> {
+//! // 1. Generate: elements, bonds (with their initial unit direction `bonds.n0`), faces.
+//! let p = AssemblyParams { elements: 3000, ..AssemblyParams::default() };
+//! let mut asm = Assembly::generate(&p, 42, |_| {})?;
+//!
+//! // 2. Per-bond stiffness from the initial direction: kₙ, kₛ per unit area (Pa/m) …
+//! asm.sim.bonds.set_stiffness_with(|n0| (1e12 * (1.0 + n0.x * n0.x), 3e11))?;
+//! // … or a full 3×3 translational stiffness (global frame at the bond's initial
+//! // orientation; stored in the bond frame and rotating with it) plus (kₙ, kₛ) for the
+//! // bending and twisting moments:
+//! asm.sim.bonds.set_matrix_with(|n0| {
+//!     let k = Matrix3::from_diagonal_element(3e11) + n0 * n0.transpose() * 7e11;
+//!     (k, (1e12, 3e11))
+//! })?;
+//!
+//! // 3. Drive grips with v = L·(x − centre), laterally free or fixed per axis.
+//! let l = loading::uniaxial(2, 1e-2); // ε̇_zz = 0.01 /s
+//! let grips = asm.axial_grips(2, true); // z faces, x and y free
+//! asm.sim.set_loading(l, asm.centre(), grips)?; // or asm.all_face_grips() for any L
+//! asm.sim.params.local_damping = 0.7; // default
+//! let mut spheres = MeasurementSpheres::random(&asm.sim, 50, 4.0e-3, asm.lo, asm.hi, 7)?;
+//! asm.sim.run_with(2000, 10, |_| Ok(()))?; // safe Δt chosen automatically
+//! # let every_dt = 10.0 * asm.sim.dt();
+//! # spheres.integrate(&asm.sim, every_dt);
+//!
+//! // 4. Stress and strain as nalgebra Matrix3<f64>.
+//! let sigma: Matrix3<f64> = asm.sim.stress();           // Love–Weber, whole assembly, Pa
+//! let eps: Matrix3<f64> = asm.sim.grip_strain();        // least-squares fit of the grips
+//! let (sig_mean, sig_sd) = tensor_stats(&spheres.stress(&asm.sim)); // per sphere
+//! let (eps_mean, _) = tensor_stats(&spheres.strain);   // ∫ sym(L) dt per sphere
+//! # let _ = (sigma, eps, sig_mean, sig_sd, eps_mean);
+//! # Ok(()) }
+//! ```
+//!
+//! Loops of [`sim::Simulation::run_with`] call back every `n` steps: integrate the
+//! measurement spheres there ([`measure::MeasurementSpheres::integrate`] with `n·Δt`).
+//! Stiffnesses may be changed between runs (the time step is recomputed at each
+//! `run`); after adding or removing bonds call [`sim::Simulation::bonds_changed`].
+//!
+//! # Design for later issues
+//!
+//! * Per-bond parameters are plain arrays (`kn`, `ks`, `radius`, `len0`, `n0`); a bond
+//!   law that needs more (anisotropic functions, strengths, hardening state) adds its
+//!   own optional array, as the 3×3 law does ([`bonds::BondMatrices`]), so that the
+//!   plain case pays nothing.
+//! * Breakage and re-formation remove and add bonds ([`bonds::Bonds::retain`],
+//!   [`bonds::Bonds::push`], then `bonds_changed`); the step never tests a flag.
+//! * Extra pairwise terms (a pair potential) are another interaction list with its own
+//!   kernel and incidence gather, as [`contacts::Contacts`] are.
 
 pub mod anisotropy;
+pub mod assembly;
+pub mod bench;
+pub mod bonds;
+pub mod contacts;
+pub mod elements;
+pub mod loading;
+pub mod measure;
+pub mod neighbor;
+pub mod output;
+pub mod par;
+pub mod sim;
 mod stage;
+pub mod timestep;
+
+pub use bonds::{BondLaw, BondMatrices, BondState, Bonds};
+pub use contacts::{ContactModel, Contacts, Wall};
+pub use elements::Elements;
+pub use loading::Grip;
+pub use sim::{SimParams, Simulation};
 pub use stage::DemStage;

@@ -1,0 +1,594 @@
+//! The simulation: elements, bonds, optional contacts and walls, grips, stepping.
+//!
+//! **Time integration** — PFC's centred differences (leapfrog; equivalent to velocity
+//! Verlet for positions), chosen because PFC's local damping is defined on it:
+//!
+//! ```text
+//!     v(t+Δt/2) = v(t−Δt/2) + Δt·[F(t) + F_d(t)]/m,    x(t+Δt) = x(t) + Δt·v(t+Δt/2)
+//!     ω(t+Δt/2) = ω(t−Δt/2) + Δt·[T(t) + T_d(t)]/I
+//! ```
+//!
+//! with local non-viscous damping `F_d,a = −α·|F_a|·sign(v_a)` per component (α = 0.7
+//! by default, PFC), optional viscous damping `−c·m·v`, no gravity unless asked.
+//! Spheres have isotropic inertia, so the rotational equation has no gyroscopic term.
+//!
+//! **One step** = (1) every bond's force and moment in parallel ([`Bonds::compute`]),
+//! (2) contacts, if any, likewise, (3) one parallel pass over elements that gathers
+//! the forces of its bonds and contacts *in a fixed order* (CSR of element → bond
+//! incidences, sorted by bond), adds wall forces and damping, applies the grip
+//! constraints and integrates. Nothing is allocated in the step, no atomics are used,
+//! and the result is bitwise identical for any number of threads.
+//!
+//! **Stability** — the step is `safety·Δt_crit` ([`super::timestep`]) unless the user
+//! asks for one; a requested step above `Δt_crit` is refused. Every
+//! [`Simulation::CHECK_EVERY`] steps the state is checked: a non-finite value, or an
+//! element moving more than half its radius in one step (runaway kinetic energy),
+//! stops the run with a diagnostic.
+
+use nalgebra::{Matrix3, Vector3};
+use rayon::prelude::*;
+
+use super::bonds::Bonds;
+use super::contacts::{Contacts, Wall};
+use super::elements::Elements;
+use super::loading::{spin_of, Grip, FIX_ROTATION, OWN_VELOCITY};
+use super::par;
+use super::timestep;
+use crate::error::{Error, Result};
+
+/// Integration and damping parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimParams {
+    /// Local non-viscous damping coefficient α (PFC; 0.7 for quasi-static runs, 0 = none).
+    pub local_damping: f64,
+    /// Viscous damping rate c, 1/s (force −c·m·v, torque −c·I·ω; 0 = none).
+    pub viscous_per_s: f64,
+    /// Gravity, m/s² (zero by default).
+    pub gravity: Vector3<f64>,
+    /// Safety factor on the critical step for the automatic step.
+    pub dt_safety: f64,
+    /// Requested time step, s (`None`: automatic). Refused when above the critical step,
+    /// unless `reduce_dt`.
+    pub dt: Option<f64>,
+    /// Reduce a requested step above the critical step to `dt_safety·Δt_crit` (with a
+    /// warning) instead of refusing it.
+    pub reduce_dt: bool,
+}
+
+impl Default for SimParams {
+    fn default() -> Self {
+        SimParams { local_damping: 0.7, viscous_per_s: 0.0, gravity: Vector3::zeros(), dt_safety: 0.8, dt: None, reduce_dt: false }
+    }
+}
+
+/// Element → interaction incidences (CSR): entry `(k << 1) | end`, `end` = 1 when the
+/// element is the interaction's `j`.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Incidence {
+    pub start: Vec<u32>,
+    pub list: Vec<u32>,
+    pub built_for: usize,
+}
+
+impl Incidence {
+    pub fn build(n: usize, i: &[u32], j: &[u32]) -> Self {
+        let mut start = vec![0u32; n + 1];
+        for k in 0..i.len() {
+            start[i[k] as usize + 1] += 1;
+            start[j[k] as usize + 1] += 1;
+        }
+        for e in 0..n {
+            start[e + 1] += start[e];
+        }
+        let mut fill = start.clone();
+        let mut list = vec![0u32; 2 * i.len()];
+        for k in 0..i.len() {
+            let a = i[k] as usize;
+            list[fill[a] as usize] = (k as u32) << 1;
+            fill[a] += 1;
+            let b = j[k] as usize;
+            list[fill[b] as usize] = ((k as u32) << 1) | 1;
+            fill[b] += 1;
+        }
+        Incidence { start, list, built_for: i.len() }
+    }
+}
+
+/// A bonded-particle simulation.
+#[derive(Debug, Clone)]
+pub struct Simulation {
+    /// The elements.
+    pub elements: Elements,
+    /// The parallel bonds.
+    pub bonds: Bonds,
+    /// Element–element contacts (packing only; `None` = zero element stiffness).
+    pub contacts: Option<Contacts>,
+    /// Planar walls.
+    pub walls: Vec<Wall>,
+    /// Integration parameters.
+    pub params: SimParams,
+    /// Velocity gradient `L` of the grip field `v = L·(x − centre)`, 1/s.
+    pub velocity_gradient: Matrix3<f64>,
+    /// Centre of the grip field, m.
+    pub centre: Vector3<f64>,
+    /// Volume of the assembly in the reference state, m³ (for the average stress).
+    pub reference_volume: f64,
+    grips: Vec<Grip>,
+    grip_mask: Vec<u8>,
+    grip_vel: Vec<Vector3<f64>>,
+    grip_ref: Vec<(u32, Vector3<f64>)>,
+    bond_inc: Incidence,
+    contact_inc: Incidence,
+    dt: f64,
+    dt_crit: f64,
+    time: f64,
+    steps: u64,
+    applied: Matrix3<f64>,
+}
+
+impl Simulation {
+    /// Steps between two health checks.
+    pub const CHECK_EVERY: u64 = 50;
+
+    /// A simulation of `elements` joined by `bonds`; the reference volume is that of the
+    /// elements' bounding box until set.
+    pub fn new(elements: Elements, bonds: Bonds, params: SimParams) -> Self {
+        let (lo, hi) = elements.bounds();
+        let vol = if elements.is_empty() { 0.0 } else { (hi - lo).product() };
+        let n = elements.len();
+        let mut s = Simulation {
+            elements,
+            bonds,
+            contacts: None,
+            walls: vec![],
+            params,
+            velocity_gradient: Matrix3::zeros(),
+            centre: (lo + hi) * 0.5,
+            reference_volume: vol,
+            grips: vec![],
+            grip_mask: vec![0; n],
+            grip_vel: vec![],
+            grip_ref: vec![],
+            bond_inc: Incidence::default(),
+            contact_inc: Incidence::default(),
+            dt: 0.0,
+            dt_crit: f64::INFINITY,
+            time: 0.0,
+            steps: 0,
+            applied: Matrix3::zeros(),
+        };
+        s.bonds_changed();
+        s
+    }
+
+    /// Call after adding or removing bonds (not needed after changing stiffnesses).
+    pub fn bonds_changed(&mut self) {
+        self.bond_inc = Incidence::build(self.elements.len(), &self.bonds.i, &self.bonds.j);
+    }
+
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The time step in use (set by the last [`Simulation::run`] or [`Simulation::update_dt`]), s.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// The critical step estimate, s (∞ when nothing is connected).
+    pub fn dt_critical(&self) -> f64 {
+        self.dt_crit
+    }
+
+    /// ∫ sym(L) dt: the strain the grip field has applied so far.
+    pub fn applied_strain(&self) -> Matrix3<f64> {
+        self.applied
+    }
+
+    /// The grips in force.
+    pub fn grips(&self) -> &[Grip] {
+        &self.grips
+    }
+
+    /// Recompute the critical step and choose the step (refusing a requested step
+    /// above the limit). Called by [`Simulation::run`].
+    pub fn update_dt(&mut self) -> Result<f64> {
+        let crit = timestep::critical(&self.elements, &self.bonds, self.contacts.as_ref(), &self.walls);
+        self.dt_crit = crit.map(|c| c.0).unwrap_or(f64::INFINITY);
+        let dt = match self.params.dt {
+            Some(req) => {
+                if !(req > 0.0 && req.is_finite()) {
+                    return Err(Error::invalid("dt", format!("time step must be positive and finite, got {req}")));
+                }
+                if req > self.dt_crit {
+                    let (_, el) = crit.expect("finite limit");
+                    let msg = format!(
+                        "requested Δt = {req:.4e} s is above the critical step {:.4e} s (set by element {el}, \
+                         R = {:.3e} m, m = {:.3e} kg); use Δt ≤ {:.4e} s or leave it automatic",
+                        self.dt_crit,
+                        self.elements.radius[el],
+                        self.elements.mass[el],
+                        self.params.dt_safety * self.dt_crit
+                    );
+                    if !self.params.reduce_dt {
+                        return Err(Error::numerical("time step", msg));
+                    }
+                    tracing::warn!("{msg}: reduced to {:.4e} s", self.params.dt_safety * self.dt_crit);
+                    self.params.dt_safety * self.dt_crit
+                } else {
+                    req
+                }
+            }
+            None => {
+                if !self.dt_crit.is_finite() {
+                    return Err(Error::numerical("time step", "no stiffness acts on any element: give a time step"));
+                }
+                self.params.dt_safety * self.dt_crit
+            }
+        };
+        self.dt = dt;
+        Ok(dt)
+    }
+
+    /// Drive grips with the homogeneous velocity field `v = L·(x − centre)`. Replaces
+    /// earlier grips; the grip elements' current positions become the reference of
+    /// [`Simulation::grip_displacement_gradient`].
+    pub fn set_loading(&mut self, l: Matrix3<f64>, centre: Vector3<f64>, grips: Vec<Grip>) -> Result<()> {
+        if !l.iter().all(|v| v.is_finite()) {
+            return Err(Error::invalid("velocity gradient", "L must be finite"));
+        }
+        let n = self.elements.len();
+        self.grip_mask = vec![0; n];
+        self.grip_vel = vec![Vector3::zeros(); n];
+        self.grip_ref.clear();
+        for g in &grips {
+            if let Some(v) = g.velocity {
+                if !v.iter().all(|c| c.is_finite()) {
+                    return Err(Error::invalid("grip velocity", "must be finite"));
+                }
+            }
+            for &e in &g.elements {
+                if e as usize >= n {
+                    return Err(Error::invalid("grip", format!("element {e} does not exist ({n} elements)")));
+                }
+                self.grip_mask[e as usize] |= g.mask();
+                if let Some(v) = g.velocity {
+                    self.grip_vel[e as usize] = v;
+                }
+            }
+        }
+        for e in 0..n {
+            if self.grip_mask[e] != 0 {
+                self.grip_ref.push((e as u32, self.elements.x[e]));
+            }
+        }
+        self.velocity_gradient = l;
+        self.centre = centre;
+        self.grips = grips;
+        self.applied = Matrix3::zeros();
+        Ok(())
+    }
+
+    /// Change the velocity gradient, keeping grips and reference (e.g. to unload).
+    pub fn set_velocity_gradient(&mut self, l: Matrix3<f64>) {
+        self.velocity_gradient = l;
+    }
+
+    /// Least-squares displacement gradient `H` of the grip elements since
+    /// [`Simulation::set_loading`]: minimises `Σ |u − ū − H·(X − X̄)|²`.
+    pub fn grip_displacement_gradient(&self) -> Matrix3<f64> {
+        let pts: Vec<(Vector3<f64>, Vector3<f64>)> =
+            self.grip_ref.iter().map(|&(e, x0)| (x0, self.elements.x[e as usize] - x0)).collect();
+        displacement_gradient(&pts).unwrap_or_else(Matrix3::zeros)
+    }
+
+    /// Small strain `sym(H)` of the grips.
+    pub fn grip_strain(&self) -> Matrix3<f64> {
+        let h = self.grip_displacement_gradient();
+        (h + h.transpose()) * 0.5
+    }
+
+    /// Current volume: the reference volume times det(1 + H) of the grips.
+    pub fn volume(&self) -> f64 {
+        let h = self.grip_displacement_gradient();
+        self.reference_volume * (Matrix3::identity() + h).determinant()
+    }
+
+    /// Σ over bonds and contacts of −sym(F ⊗ d) (N·m), `d = xⱼ − xᵢ`, `F` the force on `j`.
+    pub fn stress_moment(&self) -> Matrix3<f64> {
+        let e = &self.elements;
+        let b = &self.bonds;
+        let part = |lo: usize, hi: usize, f: &dyn Fn(usize) -> (Vector3<f64>, usize, usize)| {
+            let mut s = Matrix3::zeros();
+            for k in lo..hi {
+                let (fo, i, j) = f(k);
+                let d = e.x[j] - e.x[i];
+                s -= fo * d.transpose();
+            }
+            s
+        };
+        let chunked = |n: usize, f: &(dyn Fn(usize) -> (Vector3<f64>, usize, usize) + Sync)| -> Matrix3<f64> {
+            let parts: Vec<Matrix3<f64>> = (0..par::chunks(n))
+                .into_par_iter()
+                .map(|c| part(c * par::CHUNK, ((c + 1) * par::CHUNK).min(n), f))
+                .collect();
+            parts.into_iter().fold(Matrix3::zeros(), |a, x| a + x)
+        };
+        let mut s = chunked(b.len(), &|k| (b.state[k].force, b.i[k] as usize, b.j[k] as usize));
+        if let Some(c) = &self.contacts {
+            s += chunked(c.len(), &|k| (c.force[k], c.i[k] as usize, c.j[k] as usize));
+        }
+        (s + s.transpose()) * 0.5
+    }
+
+    /// Love–Weber average stress of the whole assembly, Pa (tension positive):
+    /// `σ = −(1/V)·Σ_c sym(F_c ⊗ d_c)` over bonds and contacts, `V` = [`Simulation::volume`].
+    pub fn stress(&self) -> Matrix3<f64> {
+        self.stress_moment() / self.volume()
+    }
+
+    /// Kinetic energy (of the stored half-step velocities), J.
+    pub fn kinetic_energy(&self) -> f64 {
+        self.elements.kinetic_energy()
+    }
+
+    /// Elastic energy in the bonds, J.
+    pub fn bond_energy(&self) -> f64 {
+        self.bonds.total_energy(&self.elements)
+    }
+
+    /// Inertial number `I = γ̇·d/√(P/ρ)` (seed §2.2.4.2) of the current loading: γ̇ the
+    /// largest absolute principal rate of sym(L), d the mean diameter, P the magnitude of
+    /// the mean stress (or of the stress norm when the mean stress vanishes), ρ the density
+    /// with mass scaling. `None` without loading or stress.
+    pub fn inertial_number(&self) -> Option<f64> {
+        let l = self.velocity_gradient;
+        let d = (l + l.transpose()) * 0.5;
+        let rate = d.symmetric_eigenvalues().iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let s = self.stress();
+        let p = (s.trace() / 3.0).abs().max(s.norm() / 3f64.sqrt());
+        let rho = self.elements.density * self.elements.mass_scale;
+        if rate == 0.0 || p <= 0.0 || !p.is_finite() {
+            return None;
+        }
+        Some(rate * 2.0 * self.elements.mean_radius() / (p / rho).sqrt())
+    }
+
+    /// Re-order elements along the Morton curve and bonds by `(i, j)` (memory locality).
+    /// Grips follow; contacts are rebuilt at the next step. Do it before taking element
+    /// indices elsewhere (e.g. measurement spheres).
+    pub fn sort_morton(&mut self) {
+        let cell = 2.0 * self.elements.mean_radius().max(f64::MIN_POSITIVE);
+        let perm = super::neighbor::morton_order(&self.elements.x, cell);
+        self.permute(&perm);
+    }
+
+    /// Apply a permutation of the elements (new k = old `perm[k]`).
+    pub fn permute(&mut self, perm: &[u32]) {
+        let mut inv = vec![0u32; perm.len()];
+        for (k, &o) in perm.iter().enumerate() {
+            inv[o as usize] = k as u32;
+        }
+        self.elements.permute(perm);
+        self.bonds.renumber(perm);
+        self.grip_mask = perm.iter().map(|&o| self.grip_mask[o as usize]).collect();
+        if !self.grip_vel.is_empty() {
+            self.grip_vel = perm.iter().map(|&o| self.grip_vel[o as usize]).collect();
+        }
+        for g in &mut self.grips {
+            for e in &mut g.elements {
+                *e = inv[*e as usize];
+            }
+            g.elements.sort_unstable();
+        }
+        for r in &mut self.grip_ref {
+            r.0 = inv[r.0 as usize];
+        }
+        self.grip_ref.sort_by_key(|r| r.0);
+        if let Some(c) = &mut self.contacts {
+            c.invalidate();
+        }
+        self.bonds_changed();
+    }
+
+    /// Advance `steps` steps (time step from [`Simulation::update_dt`]).
+    pub fn run(&mut self, steps: u64) -> Result<()> {
+        self.run_with(steps, 0, |_| Ok(()))
+    }
+
+    /// Advance `steps` steps, calling `every_fn(self)` after every `every` steps
+    /// (0 = never), e.g. to integrate measurement-sphere strains or record a series.
+    pub fn run_with(&mut self, steps: u64, every: u64, mut every_fn: impl FnMut(&Simulation) -> Result<()>) -> Result<()> {
+        self.update_dt()?;
+        if self.bond_inc.built_for != self.bonds.len() || self.bond_inc.start.len() != self.elements.len() + 1 {
+            self.bonds_changed();
+        }
+        for s in 1..=steps {
+            self.step();
+            if self.steps % Self::CHECK_EVERY == 0 || s == steps {
+                self.check_health()?;
+            }
+            if every > 0 && s % every == 0 {
+                every_fn(self)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// One step (no health check; [`Simulation::run`] is the safe entry point).
+    pub fn step(&mut self) {
+        let dt = self.dt;
+        self.bonds.compute(&self.elements, dt);
+        if let Some(c) = &mut self.contacts {
+            if c.refresh(&self.elements) {
+                self.contact_inc = Incidence::build(self.elements.len(), &c.i, &c.j);
+            }
+            c.compute(&self.elements, dt);
+        }
+        self.integrate(dt);
+        self.time += dt;
+        self.steps += 1;
+        let l = self.velocity_gradient;
+        self.applied += (l + l.transpose()) * (0.5 * dt);
+    }
+
+    fn integrate(&mut self, dt: f64) {
+        let p = self.params;
+        let e = &mut self.elements;
+        let (radius, mass, inertia) = (&e.radius, &e.mass, &e.inertia);
+        let bi = &self.bond_inc;
+        let bstate = &self.bonds.state;
+        let btq = &self.bonds.torque;
+        let (ci, cforce, ctq) = match &self.contacts {
+            Some(c) => (Some(&self.contact_inc), &c.force[..], &c.torque[..]),
+            None => (None, &[][..], &[][..]),
+        };
+        let walls = &self.walls[..];
+        let mask = &self.grip_mask[..];
+        let gvel = &self.grip_vel[..];
+        let l = self.velocity_gradient;
+        let centre = self.centre;
+        let spin = spin_of(&l);
+        let alpha = p.local_damping;
+        let visc = p.viscous_per_s;
+        let g = p.gravity;
+        par::for_chunks3(&mut e.x, &mut e.v, &mut e.w, |c, xs, vs, ws| {
+            let off = c * par::CHUNK;
+            for k in 0..xs.len() {
+                let el = off + k;
+                let m = mass[el];
+                let mut f = g * m;
+                let mut t = Vector3::zeros();
+                for &code in &bi.list[bi.start[el] as usize..bi.start[el + 1] as usize] {
+                    let b = (code >> 1) as usize;
+                    if code & 1 == 1 {
+                        f += bstate[b].force;
+                        t += btq[b][1];
+                    } else {
+                        f -= bstate[b].force;
+                        t += btq[b][0];
+                    }
+                }
+                if let Some(ci) = ci {
+                    for &code in &ci.list[ci.start[el] as usize..ci.start[el + 1] as usize] {
+                        let b = (code >> 1) as usize;
+                        let end = (code & 1) as usize;
+                        if end == 1 {
+                            f += cforce[b];
+                        } else {
+                            f -= cforce[b];
+                        }
+                        t += ctq[b][end];
+                    }
+                }
+                let x = xs[k];
+                for w in walls {
+                    let ov = w.overlap(&x, radius[el]);
+                    if ov > 0.0 {
+                        f += w.normal * (w.kn * ov);
+                    }
+                }
+                let mut v = vs[k];
+                let mut om = ws[k];
+                if alpha > 0.0 {
+                    for a in 0..3 {
+                        if v[a] != 0.0 {
+                            f[a] -= alpha * f[a].abs() * v[a].signum();
+                        }
+                        if om[a] != 0.0 {
+                            t[a] -= alpha * t[a].abs() * om[a].signum();
+                        }
+                    }
+                }
+                if visc > 0.0 {
+                    f -= v * (visc * m);
+                    t -= om * (visc * inertia[el]);
+                }
+                v += f * (dt / m);
+                om += t * (dt / inertia[el]);
+                let gm = mask[el];
+                if gm != 0 {
+                    let (vp, sp) = if gm & OWN_VELOCITY != 0 { (gvel[el], Vector3::zeros()) } else { (l * (x - centre), spin) };
+                    for a in 0..3 {
+                        if gm & (1 << a) != 0 {
+                            v[a] = vp[a];
+                        }
+                    }
+                    if gm & FIX_ROTATION != 0 {
+                        om = sp;
+                    }
+                }
+                xs[k] = x + v * dt;
+                vs[k] = v;
+                ws[k] = om;
+            }
+        });
+    }
+
+    /// Check for non-finite values and runaway motion.
+    pub fn check_health(&self) -> Result<()> {
+        let e = &self.elements;
+        let mut worst = (0.0f64, 0usize);
+        for k in 0..e.len() {
+            let (x, v, w) = (e.x[k], e.v[k], e.w[k]);
+            if !(x.iter().chain(v.iter()).chain(w.iter()).all(|c| c.is_finite())) {
+                return Err(Error::numerical(
+                    "DEM run",
+                    format!(
+                        "element {k} (id {}) has a non-finite position or velocity at step {} (t = {:.4e} s, Δt = {:.3e} s, \
+                         Δt_crit = {:.3e} s): the run diverged",
+                        e.id[k], self.steps, self.time, self.dt, self.dt_crit
+                    ),
+                ));
+            }
+            let r = (v.norm() * self.dt / e.radius[k]).max(w.norm() * self.dt);
+            if r > worst.0 {
+                worst = (r, k);
+            }
+        }
+        if worst.0 > 0.5 {
+            let k = worst.1;
+            return Err(Error::numerical(
+                "DEM run",
+                format!(
+                    "runaway motion at step {}: element {k} (id {}) moves {:.2} radii (or rad) per step, kinetic energy \
+                     {:.3e} J (Δt = {:.3e} s, Δt_crit = {:.3e} s): the run diverged",
+                    self.steps,
+                    e.id[k],
+                    worst.0,
+                    e.kinetic_energy(),
+                    self.dt,
+                    self.dt_crit
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Least-squares displacement (or velocity) gradient from `(X, u)` pairs:
+/// `H = [Σ ũ X̃ᵀ]·[Σ X̃ X̃ᵀ]⁻¹` with centred `X̃, ũ`. `None` when the points do not span 3-D.
+pub fn displacement_gradient(pts: &[(Vector3<f64>, Vector3<f64>)]) -> Option<Matrix3<f64>> {
+    if pts.len() < 4 {
+        return None;
+    }
+    let n = pts.len() as f64;
+    let xm = pts.iter().fold(Vector3::zeros(), |a, p| a + p.0) / n;
+    let um = pts.iter().fold(Vector3::zeros(), |a, p| a + p.1) / n;
+    let mut a = Matrix3::zeros();
+    let mut b = Matrix3::zeros();
+    for (x, u) in pts {
+        let xt = x - xm;
+        b += (u - um) * xt.transpose();
+        a += xt * xt.transpose();
+    }
+    let inv = a.try_inverse()?;
+    let h = b * inv;
+    h.iter().all(|v| v.is_finite()).then_some(h)
+}
