@@ -30,8 +30,10 @@
 //! **Rotation with the bond.** Before the increments are added, `F`, `M` (and, for the
 //! matrix law, the bond frame) are rotated with the bond by its incremental rotation
 //! over the step: the turn of the branch vector `d = xⱼ − xᵢ`,
-//! `(d_prev × d)/|d|² = Δt·(d × Δv)/|d|²`, plus the mean spin `½(ωᵢ + ωⱼ)·n·Δt` about
-//! `n`. It is applied in Cayley form, `x ← x + 2/(1+|t|²)·(t × x + t × (t × x))` with
+//! `(d_prev × d)/|d|² = Δt·(d × Δv)/|d|²`, plus the mean spin `½(ωᵢ + ωⱼ)·m·Δt` about
+//! the mid-step axis `m = (d − Δv·Δt/2)/|d|` (the relative velocity of the contact
+//! point uses the same mid-step arms, so a rigid rotation produces no increment up to
+//! O(ω³Δt³)). It is applied in Cayley form, `x ← x + 2/(1+|t|²)·(t × x + t × (t × x))` with
 //! `t = θ/2`, which is exactly orthogonal (no trigonometry, no square root): a
 //! rigid-body rotation of any size leaves |F| and |M| unchanged, and as the normal
 //! force is recomputed from the length and the shear part is projected on the current
@@ -464,19 +466,25 @@ fn kernel<const MAT: bool>(
     let len = len2.sqrt();
     let inv = 1.0 / len;
     let n = d * inv;
-    // Incremental rotation of the bond over the step, as a Cayley vector t = tan(θ/2)·axis:
+    // Incremental rotation of the bond over the step, as a Cayley vector t ≈ θ/2:
     // the turn of the branch vector, x(t − Δt) = x(t) − v(t − Δt/2)·Δt so that
-    // (d − Δv·Δt) × d = Δt·(d × Δv), plus the mean spin about n.
+    // (d − Δv·Δt) × d = Δt·(d × Δv), plus the mean spin about the bond axis.
+    // Both parts refer to the mid-step direction dm, so that their sum is the bond's
+    // rotation vector to second order (ω·Δt exactly for a rigid rotation).
     let dv = vj - vi;
-    let tv = (d.cross(&dv) * (inv * inv) + n * (0.5 * (wi + wj).dot(&n))) * (0.5 * dt);
+    let dm = (d - dv * (0.5 * dt)) * inv;
+    let tv = (d.cross(&dv) * (inv * inv) + dm * (0.5 * (wi + wj).dot(&dm))) * (0.5 * dt);
     let sc = 2.0 / (1.0 + tv.norm_squared());
     let mut f = cayley(s.force, &tv, sc);
     let mut m = cayley(s.moment, &tv, sc);
     let gap = len - ri - rj;
     let ai = ri + 0.5 * gap;
     let aj = rj + 0.5 * gap;
-    let vci = vi + wi.cross(&(n * ai));
-    let vcj = vj - wj.cross(&(n * aj));
+    // Contact-point velocities with the arms along the mid-step branch vector
+    // d − Δv·Δt/2 (second-order accurate: a rigid rotation gives no shear increment
+    // up to O(ω³Δt³)).
+    let vci = vi + wi.cross(&(dm * ai));
+    let vcj = vj - wj.cross(&(dm * aj));
     let du = (vcj - vci) * dt;
     let (a, ib, jb) = disc(rb);
     let dl = len - len0;
