@@ -58,7 +58,8 @@ pub struct AssemblyParams {
     pub bond_radius_factor: f64,
     /// Bond modulus E_b, Pa: kₙ = E_b/(Rᵢ + Rⱼ) (PFC convention), Pa/m.
     pub bond_modulus_Pa: f64,
-    /// kₛ / kₙ of the bonds.
+    /// kₛ / kₙ of the bonds (0.2 puts the assembly's Poisson ratio in the seed's
+    /// 0.18–0.25 band, §2.2.4.4; 0.3 gives ≈ 0.17).
     pub ks_over_kn: f64,
     /// Friction coefficient of the packing contacts.
     pub packing_friction: f64,
@@ -81,7 +82,7 @@ impl Default for AssemblyParams {
             gap_max_rel: 0.17,
             bond_radius_factor: 1.0,
             bond_modulus_Pa: 1e9,
-            ks_over_kn: 0.3,
+            ks_over_kn: 0.2,
             packing_friction: 0.3,
             growth_steps: 3000,
             max_relax_steps: 4000,

@@ -82,6 +82,7 @@ pub mod bench;
 pub mod bonds;
 pub mod contacts;
 pub mod elements;
+pub mod isotropic;
 pub mod loading;
 pub mod measure;
 pub mod neighbor;

@@ -1,0 +1,104 @@
+//! Assembly-level physics: generation, determinism, tension–compression symmetry,
+//! Young's modulus linear in bond stiffness, Poisson ratio, measurement spheres.
+
+use matpipe::dem::assembly::{Assembly, AssemblyParams};
+use matpipe::dem::measure::{tensor_stats, MeasurementSpheres};
+use matpipe::dem::{bench, isotropic, loading};
+use std::sync::OnceLock;
+
+fn small() -> &'static Assembly {
+    static A: OnceLock<Assembly> = OnceLock::new();
+    A.get_or_init(|| {
+        let p = AssemblyParams { elements: 800, growth_steps: 2000, max_relax_steps: 2000, ..AssemblyParams::default() };
+        Assembly::generate(&p, 11, |_| {}).unwrap()
+    })
+}
+
+#[test]
+fn generation_is_deterministic_and_meets_its_targets() {
+    let a = small();
+    let r = &a.report;
+    assert!((r.void_fraction - 0.40).abs() < 0.01, "void fraction {}", r.void_fraction);
+    assert!(r.coordination > 5.0 && r.coordination < 10.0, "coordination {}", r.coordination);
+    // Coordination grows with the gap cutoff (Figure 48b).
+    assert!(r.coordination_curve.windows(2).all(|w| w[1].1 >= w[0].1));
+    // Same seed, other thread count: the same assembly, bit for bit.
+    let p = AssemblyParams { elements: 800, growth_steps: 2000, max_relax_steps: 2000, ..AssemblyParams::default() };
+    let b = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| Assembly::generate(&p, 11, |_| {}).unwrap());
+    assert_eq!(a.sim.elements.x, b.sim.elements.x);
+    assert_eq!(a.sim.bonds.i, b.sim.bonds.i);
+    assert_eq!(a.sim.bonds.j, b.sim.bonds.j);
+    assert_eq!(a.faces, b.faces);
+}
+
+#[test]
+fn steps_are_bitwise_identical_for_one_and_two_threads() {
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| {
+            let (mut sim, _) = bench::lattice(6000, 3).unwrap();
+            sim.run(40).unwrap();
+            (sim.elements.x.clone(), sim.elements.w.clone(), sim.bonds.state.clone(), sim.stress())
+        })
+    };
+    let (x1, w1, s1, t1) = run(1);
+    let (x2, w2, s2, t2) = run(2);
+    assert!(x1 == x2 && w1 == w2 && s1 == s2, "trajectories differ");
+    assert_eq!(t1, t2);
+    assert!(s1.iter().any(|s| s.force.norm() > 0.0), "the bonds carry load");
+}
+
+#[test]
+fn tension_and_compression_are_symmetric_with_zero_element_stiffness() {
+    let a = small();
+    let t = isotropic::uniaxial(a, 2, 1e-4, 1500, 1000).unwrap();
+    let c = isotropic::uniaxial(a, 2, -1e-4, 1500, 1000).unwrap();
+    assert!(t.stress_pa > 0.0 && c.stress_pa < 0.0);
+    let asym = (t.e_pa - c.e_pa).abs() / t.e_pa;
+    assert!(asym < 1e-3, "E tension {} vs compression {} ({asym:e})", t.e_pa, c.e_pa);
+    assert!(t.inertial_number < 1e-3, "quasi-static: I = {}", t.inertial_number);
+}
+
+#[test]
+fn youngs_modulus_scales_with_bond_stiffness_and_poisson_ratio_is_in_the_seed_band() {
+    let a = small();
+    let r1 = isotropic::uniaxial(a, 2, 1e-4, 1500, 1000).unwrap();
+    let mut stiff = a.clone();
+    for b in 0..stiff.sim.bonds.len() {
+        stiff.sim.bonds.kn[b] = 3.0 * a.sim.bonds.kn[b];
+        stiff.sim.bonds.ks[b] = 3.0 * a.sim.bonds.ks[b];
+    }
+    let r3 = isotropic::uniaxial(&stiff, 2, 1e-4, 1500, 1000).unwrap();
+    let ratio = r3.e_pa / r1.e_pa;
+    assert!((ratio - 3.0).abs() < 0.01, "E ratio {ratio}");
+    assert!((r3.nu - r1.nu).abs() < 0.01);
+    assert!(r1.nu > 0.18 && r1.nu < 0.25, "Poisson ratio {} outside the seed's 0.18–0.25 (§2.2.4.4)", r1.nu);
+}
+
+#[test]
+fn measurement_spheres_see_the_applied_strain_and_stress() {
+    let a = small();
+    let mut sim = a.sim.clone();
+    sim.update_dt().unwrap();
+    let steps = 1500u64;
+    let strain = 1e-4;
+    let rate = strain / (steps as f64 * sim.dt());
+    sim.set_loading(loading::uniaxial(2, rate), a.centre(), a.all_face_grips()).unwrap();
+    let rbar = sim.elements.mean_radius();
+    let mut sp = MeasurementSpheres::random(&sim, 30, 3.0 * rbar, a.lo, a.hi, 5).unwrap();
+    assert!(sp.counts().iter().all(|&c| c >= 10));
+    let every = 10u64;
+    let dt = sim.dt();
+    let mut spc = sp.clone();
+    sim.run_with(steps, every, |s| {
+        spc.integrate(s, every as f64 * dt);
+        Ok(())
+    })
+    .unwrap();
+    sp.strain = spc.strain;
+    let (eps, eps_sd) = tensor_stats(&sp.strain);
+    assert!((eps[(2, 2)] - strain).abs() < 0.1 * strain, "sphere strain {} ± {}", eps[(2, 2)], eps_sd[(2, 2)]);
+    assert!(eps[(0, 0)].abs() < 0.1 * strain, "lateral strain held at zero: {}", eps[(0, 0)]);
+    let (sig, _) = tensor_stats(&sp.stress(&sim));
+    let whole = sim.stress();
+    assert!(sig[(2, 2)] > 0.0 && (sig[(2, 2)] - whole[(2, 2)]).abs() < 0.25 * whole[(2, 2)], "sphere σzz {} vs assembly {}", sig[(2, 2)], whole[(2, 2)]);
+}
