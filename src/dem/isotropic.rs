@@ -50,7 +50,7 @@ pub fn uniaxial(asm: &Assembly, axis: usize, strain: f64, load_steps: u64, hold_
     sim.update_dt()?;
     let rate = strain / (load_steps as f64 * sim.dt());
     sim.set_loading(loading::uniaxial(axis, rate), asm.centre(), asm.axial_grips(axis, true))?;
-    let mut curve = vec![];
+    let mut curve = vec![(0.0, 0.0)];
     let mut inertial: f64 = 0.0;
     let every = (load_steps / 20).max(1);
     sim.run_with(load_steps, every, |s| {

@@ -1,37 +1,348 @@
-//! The `dem` pipeline stage.
+//! The `dem` pipeline stage: generate the scene's assembly and run the isotropic
+//! elastic checks of seed §2.2.4 (Figures 39–43, 48b).
+//!
+//! 1. Generate the assembly (§2.2.4.2); its coordination against g_max (Fig. 48b).
+//! 2. Scale the bond modulus so that the assembly's Young's modulus matches the
+//!    `tensile` stage's `targets.E_GPa` when that stage is in the scene (E is linear in
+//!    the bond stiffness), else use `bond_modulus_GPa`.
+//! 3. Uniaxial tension and compression (lateral faces free): E, ν, and the
+//!    tension–compression symmetry (Fig. 40–41, 43); a second run at twice the bond
+//!    stiffness checks that E scales linearly; the inertial numbers (quasi-static < 10⁻³).
+//! 4. A small benchmark (ns per bond-step against N).
+//!
+//! Outputs: `results.json`, `coordination.{csv,parquet,png,svg}`,
+//! `stress_strain.{csv,parquet,png,svg}`, `series_tension.{csv,parquet}`,
+//! `bench.{csv,parquet,png,svg}`, and the assembly as `assembly.vtu` (ParaView),
+//! `assembly.data` (LAMMPS data with bonds) and `assembly.dump` (OVITO).
+
+use std::path::Path;
+use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
+use super::assembly::{Assembly, AssemblyParams};
+use super::{bench, isotropic, output};
 use crate::error::{Error, Result};
+use crate::io::{read_json, write_json, write_table, Table};
 use crate::pipeline::{normalise, Configured, Dep, ReportContext, RunContext, Scene, Stage};
-use crate::report::Block;
+use crate::plot::{Plot, Series};
+use crate::report::{fmt_sig, Block, Comparison};
 
 /// `[dem]` parameters.
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Params {}
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+#[allow(non_snake_case)]
+pub struct Params {
+    /// Elements placed.
+    pub elements: usize,
+    /// Target void fraction (seed 0.40).
+    pub void_fraction: f64,
+    /// Bonding gap cutoff g_max/R̄ (seed MRV 0.17).
+    pub gap_max_rel: f64,
+    /// Mean element radius, m (mass-scaled elements).
+    pub mean_radius_m: f64,
+    /// Element density, kg/m³ (Nimonic 75: 8370).
+    pub density_kg_m3: f64,
+    /// Bond modulus E_b (kₙ = E_b/(Rᵢ + Rⱼ)), GPa, used without a tensile target.
+    pub bond_modulus_GPa: f64,
+    /// Bond kₛ/kₙ.
+    pub ks_over_kn: f64,
+    /// Axial strain of the elastic tests.
+    pub strain: f64,
+    /// Loading steps of each elastic test.
+    pub load_steps: u64,
+    /// Holding (relaxation) steps after loading.
+    pub hold_steps: u64,
+    /// Radius-growth steps of the packing.
+    pub growth_steps: u64,
+    /// Largest number of relaxation steps of the packing.
+    pub max_relax_steps: u64,
+    /// Element counts of the benchmark (empty: none).
+    pub bench_elements: Vec<usize>,
+    /// Timed steps per benchmark point.
+    pub bench_steps: u64,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params {
+            elements: 2000,
+            void_fraction: 0.40,
+            gap_max_rel: 0.17,
+            mean_radius_m: 1e-3,
+            density_kg_m3: 8370.0,
+            bond_modulus_GPa: 200.0,
+            ks_over_kn: 0.2,
+            strain: 1e-4,
+            load_steps: 1500,
+            hold_steps: 1000,
+            growth_steps: 3000,
+            max_relax_steps: 4000,
+            bench_elements: vec![5000, 20000],
+            bench_steps: 100,
+        }
+    }
+}
 
 /// The `dem` stage.
 pub struct DemStage;
+
+const SEED_NU: (f64, f64) = (0.18, 0.25);
+const SEED_COORD: f64 = 7.7;
+
+fn tensile_target(dir: &Path) -> Result<Option<f64>> {
+    let p = dir.join("results.json");
+    if !p.is_file() {
+        return Ok(None);
+    }
+    let v: serde_json::Value = read_json(&p)?;
+    match v.get("targets").and_then(|t| t.get("E_GPa")) {
+        None => Ok(None),
+        Some(x) => match x.as_f64() {
+            Some(e) if e > 0.0 && e.is_finite() => Ok(Some(e)),
+            _ => Err(Error::input(&p, None, Some("targets.E_GPa"), format!("expected a positive number, got {x}"))),
+        },
+    }
+}
 
 impl Stage for DemStage {
     fn name(&self) -> &'static str {
         "dem"
     }
     fn summary(&self) -> &'static str {
-        "dem (under construction)"
+        "bonded-particle DEM: assembly generation, isotropic elastic checks, benchmark"
     }
     fn deps(&self) -> &'static [Dep] {
-        &[]
+        &[Dep { stage: "tensile", required: false }]
     }
     fn configure(&self, scene: &Scene) -> Result<Configured> {
         let p: Params = scene.section("dem")?;
+        scene.check_range("dem.elements", p.elements as f64, 50.0, 5e6, "elements")?;
+        scene.check_range("dem.void_fraction", p.void_fraction, 0.3, 0.6, "")?;
+        scene.check_range("dem.gap_max_rel", p.gap_max_rel, 0.0, 1.0, "× R̄")?;
+        scene.check_range("dem.mean_radius_m", p.mean_radius_m, 1e-9, 10.0, "m")?;
+        scene.check_range("dem.density_kg_m3", p.density_kg_m3, 1.0, 1e6, "kg/m³")?;
+        scene.check_range("dem.bond_modulus_GPa", p.bond_modulus_GPa, 1e-9, 1e4, "GPa")?;
+        scene.check_range("dem.ks_over_kn", p.ks_over_kn, 0.0, 10.0, "")?;
+        scene.check_range("dem.strain", p.strain, 1e-7, 1e-2, "")?;
+        scene.check_range("dem.load_steps", p.load_steps as f64, 10.0, 1e8, "steps")?;
+        for &n in &p.bench_elements {
+            scene.check_range("dem.bench_elements", n as f64, 32.0, 1e7, "elements")?;
+        }
         Ok(Configured { params: normalise(&p), inputs: vec![] })
     }
-    fn run(&self, _cfg: &Configured, _ctx: &mut RunContext<'_>) -> Result<()> {
-        Err(Error::stage("dem", "not built yet"))
+
+    fn run(&self, cfg: &Configured, ctx: &mut RunContext<'_>) -> Result<()> {
+        let p: Params = serde_json::from_value(cfg.params.clone()).map_err(|e| Error::stage("dem", e.to_string()))?;
+        let out = ctx.out_dir.clone();
+        let mut warnings: Vec<String> = vec![];
+        // 1. Generation.
+        let ap = AssemblyParams {
+            elements: p.elements,
+            mean_radius_m: p.mean_radius_m,
+            void_fraction: p.void_fraction,
+            density_kg_m3: p.density_kg_m3,
+            gap_max_rel: p.gap_max_rel,
+            bond_modulus_Pa: p.bond_modulus_GPa * 1e9,
+            ks_over_kn: p.ks_over_kn,
+            growth_steps: p.growth_steps,
+            max_relax_steps: p.max_relax_steps,
+            ..AssemblyParams::default()
+        };
+        let pb = ctx.progress(100, "generating assembly");
+        let mut asm = Assembly::generate(&ap, ctx.seed ^ 0xd3e0_0001, |f| pb.set_position((100.0 * f) as u64))?;
+        pb.finish_and_clear();
+        let r = asm.report.clone();
+        let (gs, zs): (Vec<f64>, Vec<f64>) = r.coordination_curve.iter().cloned().unzip();
+        write_table(&out.join("coordination"), &Table::new().f64("gap_max_rel", gs.clone()).f64("coordination", zs.clone()))?;
+        Plot::new("Coordination against the gap cutoff (Fig. 48b)", "g_max / R̄", "coordination number")
+            .with(Series::line("this assembly", gs, zs))
+            .with(Series::points("seed MRV (0.17 R̄, 7.7)", vec![0.17], vec![SEED_COORD]))
+            .save(&out.join("coordination"))?;
+        // 2. Bond modulus from the tensile target.
+        let target = match ctx.upstream_dir("tensile") {
+            Some(d) => tensile_target(d)?,
+            None => None,
+        };
+        let t_tests = Instant::now();
+        let pb = ctx.progress(5, "elastic checks");
+        let mut scale = 1.0;
+        let mut tension = isotropic::uniaxial(&asm, 2, p.strain, p.load_steps, p.hold_steps)?;
+        if let Some(e_target) = target {
+            scale = e_target * 1e9 / tension.e_pa;
+            for b in 0..asm.sim.bonds.len() {
+                asm.sim.bonds.kn[b] *= scale;
+                asm.sim.bonds.ks[b] *= scale;
+            }
+            tension = isotropic::uniaxial(&asm, 2, p.strain, p.load_steps, p.hold_steps)?;
+        }
+        pb.inc(1);
+        let compression = isotropic::uniaxial(&asm, 2, -p.strain, p.load_steps, p.hold_steps)?;
+        pb.inc(1);
+        let lateral = isotropic::uniaxial(&asm, 0, p.strain, p.load_steps, p.hold_steps)?;
+        pb.inc(1);
+        let mut stiff = asm.clone();
+        for b in 0..stiff.sim.bonds.len() {
+            stiff.sim.bonds.kn[b] *= 2.0;
+            stiff.sim.bonds.ks[b] *= 2.0;
+        }
+        let doubled = isotropic::uniaxial(&stiff, 2, p.strain, p.load_steps, p.hold_steps)?;
+        pb.finish_and_clear();
+        let tests_s = t_tests.elapsed().as_secs_f64();
+        for (name, t) in [("tension", &tension), ("compression", &compression)] {
+            if t.inertial_number > 1e-3 {
+                warnings.push(format!(
+                    "{name} test: inertial number {:.2e} above 10⁻³ (not quasi-static, §2.2.4.2): use more load_steps",
+                    t.inertial_number
+                ));
+            }
+        }
+        let nu_mean = (tension.nu + compression.nu) / 2.0;
+        if nu_mean < SEED_NU.0 || nu_mean > SEED_NU.1 {
+            warnings.push(format!("Poisson ratio {nu_mean:.3} outside the seed's 0.18–0.25 band (§2.2.4.4)"));
+        }
+        let curve = |t: &isotropic::Uniaxial| -> (Vec<f64>, Vec<f64>) { t.curve.iter().map(|&(e, s)| (e, s / 1e6)).unzip() };
+        let (te, ts) = curve(&tension);
+        let (ce, cs) = curve(&compression);
+        write_table(
+            &out.join("stress_strain"),
+            &Table::new()
+                .str("test", te.iter().map(|_| "tension".to_string()).chain(ce.iter().map(|_| "compression".to_string())).collect())
+                .f64("strain_zz", te.iter().chain(&ce).cloned().collect())
+                .f64("stress_zz_MPa", ts.iter().chain(&cs).cloned().collect()),
+        )?;
+        Plot::new("Uniaxial tension and compression (Fig. 43)", "strain ε_zz", "stress σ_zz (MPa)")
+            .with(Series::line("tension", te, ts))
+            .with(Series::line("compression", ce, cs))
+            .save(&out.join("stress_strain"))?;
+        // Snapshot outputs.
+        output::write_vtu(&out.join("assembly.vtu"), &asm.sim)?;
+        output::write_lammps_data(&out.join("assembly.data"), &asm.sim, asm.lo, asm.hi)?;
+        output::write_lammps_dump(&out.join("assembly.dump"), &asm.sim, asm.lo, asm.hi)?;
+        // Short recorded run (time series).
+        {
+            let mut sim = asm.sim.clone();
+            sim.update_dt()?;
+            let rate = p.strain / (p.load_steps as f64 * sim.dt());
+            sim.set_loading(super::loading::uniaxial(2, rate), asm.centre(), asm.axial_grips(2, true))?;
+            let mut series = output::Series::default();
+            let every = (p.load_steps / 50).max(1);
+            sim.run_with(p.load_steps, every, |s| {
+                series.record(s, &s.grip_strain(), &s.stress(), 0);
+                Ok(())
+            })?;
+            series.write(&out.join("series_tension"))?;
+        }
+        // 4. Benchmark.
+        let mut bench_rows: Vec<bench::BenchResult> = vec![];
+        if !p.bench_elements.is_empty() {
+            let pb = ctx.progress(p.bench_elements.len() as u64, "benchmark");
+            for &n in &p.bench_elements {
+                let (mut sim, _) = bench::lattice(n, ctx.seed)?;
+                bench_rows.push(bench::run(&mut sim, p.bench_steps, 10)?);
+                pb.inc(1);
+            }
+            pb.finish_and_clear();
+            let ns: Vec<f64> = bench_rows.iter().map(|b| b.elements as f64).collect();
+            let ms: Vec<f64> = bench_rows.iter().map(|b| 1e3 / b.steps_per_s).collect();
+            write_table(
+                &out.join("bench"),
+                &Table::new()
+                    .i64("elements", bench_rows.iter().map(|b| b.elements as i64).collect())
+                    .i64("bonds", bench_rows.iter().map(|b| b.bonds as i64).collect())
+                    .i64("threads", bench_rows.iter().map(|b| b.threads as i64).collect())
+                    .f64("ms_per_step", ms.clone())
+                    .f64("ns_per_bond_step", bench_rows.iter().map(|b| b.ns_per_bond_step).collect()),
+            )?;
+            Plot::new(&format!("Step time against size ({} threads)", ctx.threads), "elements", "ms per step")
+                .with(Series::line("matpipe dem bench", ns, ms))
+                .save(&out.join("bench"))?;
+        }
+        let res = serde_json::json!({
+            "assembly": {
+                "elements": r.elements, "bonds": r.bonds, "coordination": r.coordination,
+                "void_fraction": r.void_fraction, "floaters_removed": r.floaters_removed,
+                "packing_steps": r.packing_steps, "generation_wall_s": r.wall_s,
+                "box_m": [asm.hi.x - asm.lo.x, asm.hi.y - asm.lo.y, asm.hi.z - asm.lo.z],
+            },
+            "bond_modulus_GPa": p.bond_modulus_GPa * scale,
+            "E_target_GPa": target,
+            "tension": {"E_GPa": tension.e_pa / 1e9, "nu": tension.nu, "stress_MPa": tension.stress_pa / 1e6, "strain": tension.strain, "inertial_number": tension.inertial_number},
+            "compression": {"E_GPa": compression.e_pa / 1e9, "nu": compression.nu, "stress_MPa": compression.stress_pa / 1e6, "strain": compression.strain, "inertial_number": compression.inertial_number},
+            "lateral_x": {"E_GPa": lateral.e_pa / 1e9, "nu": lateral.nu},
+            "doubled_bond_stiffness": {"E_GPa": doubled.e_pa / 1e9, "nu": doubled.nu},
+            "E_ratio_doubled": doubled.e_pa / tension.e_pa,
+            "tension_compression_asymmetry": (tension.e_pa - compression.e_pa).abs() / tension.e_pa,
+            "elastic_tests_wall_s": tests_s,
+            "bench": bench_rows,
+            "warnings": warnings,
+        });
+        write_json(&out.join("results.json"), &res)
     }
-    fn report(&self, _ctx: &ReportContext<'_>) -> Result<Vec<Block>> {
-        Ok(vec![])
+
+    fn report(&self, ctx: &ReportContext<'_>) -> Result<Vec<Block>> {
+        let v: serde_json::Value = read_json(&ctx.out_dir.join("results.json"))?;
+        let f = |path: &[&str]| -> f64 {
+            let mut x = &v;
+            for k in path {
+                x = &x[*k];
+            }
+            x.as_f64().unwrap_or(f64::NAN)
+        };
+        let mut blocks = vec![Block::Text(format!(
+            "Assembly of {} elements and {} bonds (void fraction {:.3}, coordination {:.2}), generated in {:.1} s; \
+             bond modulus {:.4} GPa, kₛ/kₙ from the scene. Elastic tests (tension, compression, lateral, doubled stiffness) {:.1} s.",
+            f(&["assembly", "elements"]),
+            f(&["assembly", "bonds"]),
+            f(&["assembly", "void_fraction"]),
+            f(&["assembly", "coordination"]),
+            f(&["assembly", "generation_wall_s"]),
+            f(&["bond_modulus_GPa"]),
+            f(&["elastic_tests_wall_s"]),
+        ))];
+        for w in v["warnings"].as_array().into_iter().flatten() {
+            blocks.push(Block::Warning(w.as_str().unwrap_or_default().to_string()));
+        }
+        let mut rows = vec![
+            Comparison::new("void fraction", "", f(&["assembly", "void_fraction"]), Some(0.40), "seed §2.2.4.2"),
+            Comparison::new("coordination at g_max = 0.17 R̄", "", f(&["assembly", "coordination"]), Some(SEED_COORD), "seed Fig. 48b (MRV)"),
+            Comparison::new("Poisson ratio (tension)", "", f(&["tension", "nu"]), Some(0.215), "seed §2.2.4.4: 0.18–0.25"),
+            Comparison::new("Poisson ratio (compression)", "", f(&["compression", "nu"]), Some(0.215), "seed §2.2.4.4: 0.18–0.25"),
+            Comparison::new("E_compression / E_tension", "", f(&["compression", "E_GPa"]) / f(&["tension", "E_GPa"]), Some(1.0), "seed Fig. 40–41 (symmetry)"),
+            Comparison::new("E_x / E_z (isotropy)", "", f(&["lateral_x", "E_GPa"]) / f(&["tension", "E_GPa"]), Some(1.0), "isotropic assembly"),
+            Comparison::new("E(2·k_bond) / E(k_bond)", "", f(&["E_ratio_doubled"]), Some(2.0), "seed §2.2.4.4 (E adjustable by bond stiffness)"),
+        ];
+        let et = v["E_target_GPa"].as_f64();
+        rows.push(Comparison::new(
+            "Young's modulus (tension)",
+            "GPa",
+            f(&["tension", "E_GPa"]),
+            et,
+            if et.is_some() { "tensile stage target" } else { "no tensile target in the scene" },
+        ));
+        blocks.push(Block::Comparisons { caption: "Isotropic elasticity of the bonded assembly".into(), rows });
+        blocks.push(Block::Image { path: "stress_strain.png".into(), caption: "Stress–strain in tension and compression (cf. Fig. 43)".into() });
+        blocks.push(Block::Image { path: "coordination.png".into(), caption: "Coordination against the gap cutoff (cf. Fig. 48b)".into() });
+        if let Some(b) = v["bench"].as_array().filter(|b| !b.is_empty()) {
+            let rows: Vec<Vec<String>> = b
+                .iter()
+                .map(|r| {
+                    vec![
+                        r["elements"].to_string(),
+                        r["bonds"].to_string(),
+                        r["threads"].to_string(),
+                        fmt_sig(1e3 / r["steps_per_s"].as_f64().unwrap_or(f64::NAN), 3),
+                        fmt_sig(r["ns_per_bond_step"].as_f64().unwrap_or(f64::NAN), 3),
+                    ]
+                })
+                .collect();
+            blocks.push(Block::Table {
+                caption: "Benchmark (cost): uniaxial strain, full parallel bonds".into(),
+                header: vec!["elements".into(), "bonds".into(), "threads".into(), "ms/step".into(), "ns/bond-step".into()],
+                rows,
+            });
+            blocks.push(Block::Image { path: "bench.png".into(), caption: "Step time against the number of elements".into() });
+        }
+        Ok(blocks)
     }
 }
