@@ -406,11 +406,8 @@ impl Bonds {
         match &mut self.matrices {
             None => par::for_chunks2(&mut self.state, &mut self.torque, |c, st, tq| {
                 let off = c * par::CHUNK;
-                for k in 0..st.len() {
-                    let b = off + k;
-                    let ctx = Pair { i: ii[b] as usize, j: jj[b] as usize };
-                    tq[k] = kernel::<false>(e, ctx, rad[b], l0[b], kn[b], ks[b], dt, &mut st[k], None);
-                }
+                let cols = Cols { i: &ii[off..], j: &jj[off..], rad: &rad[off..], l0: &l0[off..], kn: &kn[off..], ks: &ks[off..] };
+                scalar_chunk(e, &cols, dt, st, tq);
             }),
             Some(m) => {
                 let kk = &m.k;
@@ -424,6 +421,46 @@ impl Bonds {
                 });
             }
         }
+    }
+}
+
+/// Per-bond parameter columns of one chunk.
+struct Cols<'a> {
+    i: &'a [u32],
+    j: &'a [u32],
+    rad: &'a [f64],
+    l0: &'a [f64],
+    kn: &'a [f64],
+    ks: &'a [f64],
+}
+
+/// Scalar-law kernel over one chunk; compiled for AVX2 as well and picked at run time
+/// (no fused multiply-add is used, so both give bitwise the same result).
+fn scalar_chunk(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState], tq: &mut [[Vector3<f64>; 2]]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            unsafe { scalar_chunk_avx2(e, c, dt, st, tq) };
+            return;
+        }
+    }
+    scalar_chunk_generic(e, c, dt, st, tq);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn scalar_chunk_avx2(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState], tq: &mut [[Vector3<f64>; 2]]) {
+    scalar_chunk_generic(e, c, dt, st, tq)
+}
+
+#[inline(always)]
+fn scalar_chunk_generic(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState], tq: &mut [[Vector3<f64>; 2]]) {
+    let n = st.len();
+    let (ci, cj, cr, cl, ckn, cks) = (&c.i[..n], &c.j[..n], &c.rad[..n], &c.l0[..n], &c.kn[..n], &c.ks[..n]);
+    for k in 0..n {
+        let p = Pair { i: ci[k] as usize, j: cj[k] as usize };
+        tq[k] = kernel::<false>(e, p, cr[k], cl[k], ckn[k], cks[k], dt, &mut st[k], None);
     }
 }
 
@@ -474,7 +511,9 @@ fn kernel<const MAT: bool>(
     let dv = vj - vi;
     let dm = (d - dv * (0.5 * dt)) * inv;
     let tv = (d.cross(&dv) * (inv * inv) + dm * (0.5 * (wi + wj).dot(&dm))) * (0.5 * dt);
-    let sc = 2.0 / (1.0 + tv.norm_squared());
+    let t2 = tv.norm_squared();
+    // 2/(1 + t²) = 2·(1 − t²) + O(t⁴): below rounding for the angles of a stable step.
+    let sc = if t2 < 1e-8 { 2.0 - 2.0 * t2 } else { 2.0 / (1.0 + t2) };
     let mut f = cayley(s.force, &tv, sc);
     let mut m = cayley(s.moment, &tv, sc);
     let gap = len - ri - rj;

@@ -458,77 +458,10 @@ impl Simulation {
         let alpha = p.local_damping;
         let visc = p.viscous_per_s;
         let g = p.gravity;
-        par::for_chunks3(&mut e.x, &mut e.v, &mut e.w, |c, xs, vs, ws| {
-            let off = c * par::CHUNK;
-            for k in 0..xs.len() {
-                let el = off + k;
-                let m = mass[el];
-                let mut f = g * m;
-                let mut t = Vector3::zeros();
-                for &code in &bi.list[bi.start[el] as usize..bi.start[el + 1] as usize] {
-                    let b = (code >> 1) as usize;
-                    if code & 1 == 1 {
-                        f += bstate[b].force;
-                        t += btq[b][1];
-                    } else {
-                        f -= bstate[b].force;
-                        t += btq[b][0];
-                    }
-                }
-                if let Some(ci) = ci {
-                    for &code in &ci.list[ci.start[el] as usize..ci.start[el + 1] as usize] {
-                        let b = (code >> 1) as usize;
-                        let end = (code & 1) as usize;
-                        if end == 1 {
-                            f += cforce[b];
-                        } else {
-                            f -= cforce[b];
-                        }
-                        t += ctq[b][end];
-                    }
-                }
-                let x = xs[k];
-                for w in walls {
-                    let ov = w.overlap(&x, radius[el]);
-                    if ov > 0.0 {
-                        f += w.normal * (w.kn * ov);
-                    }
-                }
-                let mut v = vs[k];
-                let mut om = ws[k];
-                if alpha > 0.0 {
-                    for a in 0..3 {
-                        if v[a] != 0.0 {
-                            f[a] -= alpha * f[a].abs() * v[a].signum();
-                        }
-                        if om[a] != 0.0 {
-                            t[a] -= alpha * t[a].abs() * om[a].signum();
-                        }
-                    }
-                }
-                if visc > 0.0 {
-                    f -= v * (visc * m);
-                    t -= om * (visc * inertia[el]);
-                }
-                v += f * (dt / m);
-                om += t * (dt / inertia[el]);
-                let gm = mask[el];
-                if gm != 0 {
-                    let (vp, sp) = if gm & OWN_VELOCITY != 0 { (gvel[el], Vector3::zeros()) } else { (l * (x - centre), spin) };
-                    for a in 0..3 {
-                        if gm & (1 << a) != 0 {
-                            v[a] = vp[a];
-                        }
-                    }
-                    if gm & FIX_ROTATION != 0 {
-                        om = sp;
-                    }
-                }
-                xs[k] = x + v * dt;
-                vs[k] = v;
-                ws[k] = om;
-            }
-        });
+        let cx = StepCtx {
+            radius, mass, inertia, bi, bstate, btq, ci, cforce, ctq, walls, mask, gvel, l, centre, spin, alpha, visc, g, dt,
+        };
+        par::for_chunks3(&mut e.x, &mut e.v, &mut e.w, |c, xs, vs, ws| element_chunk(&cx, c * par::CHUNK, xs, vs, ws));
     }
 
     /// Check for non-finite values and runaway motion.
@@ -591,4 +524,120 @@ pub fn displacement_gradient(pts: &[(Vector3<f64>, Vector3<f64>)]) -> Option<Mat
     let inv = a.try_inverse()?;
     let h = b * inv;
     h.iter().all(|v| v.is_finite()).then_some(h)
+}
+
+/// Everything the element pass reads.
+struct StepCtx<'a> {
+    radius: &'a [f64],
+    mass: &'a [f64],
+    inertia: &'a [f64],
+    bi: &'a Incidence,
+    bstate: &'a [super::bonds::BondState],
+    btq: &'a [[Vector3<f64>; 2]],
+    ci: Option<&'a Incidence>,
+    cforce: &'a [Vector3<f64>],
+    ctq: &'a [[Vector3<f64>; 2]],
+    walls: &'a [Wall],
+    mask: &'a [u8],
+    gvel: &'a [Vector3<f64>],
+    l: Matrix3<f64>,
+    centre: Vector3<f64>,
+    spin: Vector3<f64>,
+    alpha: f64,
+    visc: f64,
+    g: Vector3<f64>,
+    dt: f64,
+}
+
+/// The element pass over one chunk (gather, damping, constraints, integration); also
+/// compiled for AVX2 and picked at run time (same results: no fused multiply-add).
+fn element_chunk(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], vs: &mut [Vector3<f64>], ws: &mut [Vector3<f64>]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            unsafe { element_chunk_avx2(cx, off, xs, vs, ws) };
+            return;
+        }
+    }
+    element_chunk_generic(cx, off, xs, vs, ws);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn element_chunk_avx2(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], vs: &mut [Vector3<f64>], ws: &mut [Vector3<f64>]) {
+    element_chunk_generic(cx, off, xs, vs, ws)
+}
+
+#[inline(always)]
+fn element_chunk_generic(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], vs: &mut [Vector3<f64>], ws: &mut [Vector3<f64>]) {
+    let StepCtx { radius, mass, inertia, bi, bstate, btq, ci, cforce, ctq, walls, mask, gvel, l, centre, spin, alpha, visc, g, dt } = *cx;
+        for k in 0..xs.len() {
+            let el = off + k;
+            let m = mass[el];
+            let mut f = g * m;
+            let mut t = Vector3::zeros();
+            for &code in &bi.list[bi.start[el] as usize..bi.start[el + 1] as usize] {
+                let b = (code >> 1) as usize;
+                if code & 1 == 1 {
+                    f += bstate[b].force;
+                    t += btq[b][1];
+                } else {
+                    f -= bstate[b].force;
+                    t += btq[b][0];
+                }
+            }
+            if let Some(ci) = ci {
+                for &code in &ci.list[ci.start[el] as usize..ci.start[el + 1] as usize] {
+                    let b = (code >> 1) as usize;
+                    let end = (code & 1) as usize;
+                    if end == 1 {
+                        f += cforce[b];
+                    } else {
+                        f -= cforce[b];
+                    }
+                    t += ctq[b][end];
+                }
+            }
+            let x = xs[k];
+            for w in walls {
+                let ov = w.overlap(&x, radius[el]);
+                if ov > 0.0 {
+                    f += w.normal * (w.kn * ov);
+                }
+            }
+            let mut v = vs[k];
+            let mut om = ws[k];
+            if alpha > 0.0 {
+                for a in 0..3 {
+                    if v[a] != 0.0 {
+                        f[a] -= alpha * f[a].abs() * v[a].signum();
+                    }
+                    if om[a] != 0.0 {
+                        t[a] -= alpha * t[a].abs() * om[a].signum();
+                    }
+                }
+            }
+            if visc > 0.0 {
+                f -= v * (visc * m);
+                t -= om * (visc * inertia[el]);
+            }
+            v += f * (dt / m);
+            om += t * (dt / inertia[el]);
+            let gm = mask[el];
+            if gm != 0 {
+                let (vp, sp) = if gm & OWN_VELOCITY != 0 { (gvel[el], Vector3::zeros()) } else { (l * (x - centre), spin) };
+                for a in 0..3 {
+                    if gm & (1 << a) != 0 {
+                        v[a] = vp[a];
+                    }
+                }
+                if gm & FIX_ROTATION != 0 {
+                    om = sp;
+                }
+            }
+            xs[k] = x + v * dt;
+            vs[k] = v;
+            ws[k] = om;
+        }
 }
