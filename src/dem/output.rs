@@ -161,8 +161,8 @@ pub fn write_lammps_dump(path: &Path, sim: &Simulation, lo: Vector3<f64>, hi: Ve
 }
 
 /// LAMMPS data file, `atom_style bpm/sphere` (columns `atom-ID molecule-ID atom-type
-/// diameter density x y z`, SI units: `units si`), with the bond list (one bond type),
-/// ids 1-based in the current element order.
+/// diameter density x y z`, SI units: `units si`), with the bond list (one bond type);
+/// atom ids are the elements' original ids + 1 ([`crate::dem::Elements::id`]).
 pub fn write_lammps_data(path: &Path, sim: &Simulation, lo: Vector3<f64>, hi: Vector3<f64>) -> Result<()> {
     let e = &sim.elements;
     let b = &sim.bonds;
@@ -183,11 +183,11 @@ pub fn write_lammps_data(path: &Path, sim: &Simulation, lo: Vector3<f64>, hi: Ve
     let dens = e.density * e.mass_scale;
     for k in 0..e.len() {
         let x = e.x[k];
-        let _ = writeln!(s, "{} 1 1 {:.12e} {:e} {:.12e} {:.12e} {:.12e}", k + 1, 2.0 * e.radius[k], dens, x.x, x.y, x.z);
+        let _ = writeln!(s, "{} 1 1 {:.12e} {:e} {:.12e} {:.12e} {:.12e}", e.id[k] + 1, 2.0 * e.radius[k], dens, x.x, x.y, x.z);
     }
     s.push_str("\nBonds\n\n");
     for k in 0..b.len() {
-        let _ = writeln!(s, "{} 1 {} {}", k + 1, b.i[k] + 1, b.j[k] + 1);
+        let _ = writeln!(s, "{} 1 {} {}", k + 1, e.id[b.i[k] as usize] + 1, e.id[b.j[k] as usize] + 1);
     }
     atomic_write(path, s.as_bytes())
 }
