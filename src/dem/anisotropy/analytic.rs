@@ -46,6 +46,9 @@ use crate::error::{Error, Result};
 pub const ACCURATE_N: usize = 192;
 /// Quadrature order for dense sampling (≲ 5·10⁻⁴).
 pub const FAST_N: usize = 64;
+/// Octant quadrature order of the fast path used in calibration and sampling
+/// (≈ the full-sphere accuracy of `2·OCTANT_N`).
+pub const OCTANT_N: usize = 64;
 
 /// Seed Table 10: (a_n, a_s, a_k, Δ12, Δ44) of the eight Z<1 sets i–viii.
 pub const TABLE10: [(f64, f64, f64, f64, f64); 8] = [
@@ -188,6 +191,64 @@ pub fn model_tensor(m: &StiffnessModel, q: &SphereQuadrature) -> Matrix6<f64> {
     }
     symmetrise_upper(&mut c);
     c
+}
+
+/// Octant quadrature for cubic-symmetric integrands (crystal axes): Gauss–Legendre in
+/// z ∈ [0, 1] times the midpoint rule in φ ∈ [0, π/2], `n` × `n` nodes, weights summing
+/// to one. By the cubic symmetry of k_n and k_s (Appendix B) the orientation averages
+/// of the fully symmetrised kernels over the octant equal those over the sphere.
+#[derive(Debug, Clone)]
+pub struct OctantQuadrature {
+    /// Unit directions in the first octant.
+    pub nodes: Vec<Vector3<f64>>,
+    /// Weights summing to one.
+    pub weights: Vec<f64>,
+}
+
+impl OctantQuadrature {
+    /// `n` × `n` nodes.
+    pub fn new(n: usize) -> Self {
+        let n = n.max(2);
+        let (z, wz) = gauss_legendre(n);
+        let mut nodes = Vec::with_capacity(n * n);
+        let mut weights = Vec::with_capacity(n * n);
+        for (zi, wi) in z.iter().zip(&wz) {
+            let zz = 0.5 * (zi + 1.0);
+            let s = (1.0 - zz * zz).max(0.0).sqrt();
+            for j in 0..n {
+                let p = (j as f64 + 0.5) * std::f64::consts::FRAC_PI_2 / n as f64;
+                nodes.push(Vector3::new(s * p.cos(), s * p.sin(), zz));
+                weights.push(0.5 * wi / n as f64);
+            }
+        }
+        Self { nodes, weights }
+    }
+}
+
+/// Fast mean-field C11, C12, C44 (units of k0·ρ_b⟨A l²⟩) of a model in its crystal
+/// axes, from the cubic-averaged kernels
+/// C11 = ⟨(k_n−k_s)(n_x⁴+n_y⁴+n_z⁴)/3 + k_s/3⟩, C12 = ⟨(k_n−k_s) S/3⟩,
+/// C44 = ⟨(k_n−k_s) S/3 + k_s/6⟩ with S = n_x²n_y² + n_y²n_z² + n_z²n_x²,
+/// integrated over one octant. The orientation of `m` is ignored (crystal frame).
+pub fn cubic_fast(m: &StiffnessModel, q: &OctantQuadrature) -> Cubic {
+    let (mut c11, mut c12, mut c44) = (0.0, 0.0, 0.0);
+    for (n, w) in q.nodes.iter().zip(&q.weights) {
+        let (kn, ks) = m.shape_crystal(n);
+        let (x2, y2, z2) = (n.x * n.x, n.y * n.y, n.z * n.z);
+        let q4 = x2 * x2 + y2 * y2 + z2 * z2;
+        let s = x2 * y2 + y2 * z2 + z2 * x2;
+        let d = kn - ks;
+        c11 += w * (d * q4 + ks) / 3.0;
+        c12 += w * d * s / 3.0;
+        c44 += w * (d * s / 3.0 + ks / 6.0);
+    }
+    Cubic { c11, c12, c44 }
+}
+
+/// Ratios (C12/C11, C44/C11) of [`cubic_fast`].
+pub fn ratios_fast(m: &StiffnessModel, q: &OctantQuadrature) -> [f64; 2] {
+    let c = cubic_fast(m, q);
+    [c.c12 / c.c11, c.c44 / c.c11]
 }
 
 /// Mean-field cubic constants normalised by C11, with the full normalised tensor.
@@ -336,6 +397,21 @@ mod tests {
             }
         }
         assert!(worst < 1e-4, "worst difference {worst:.2e}");
+    }
+
+    #[test]
+    fn octant_fast_path_agrees_with_the_full_sphere() {
+        let q = SphereQuadrature::new(ACCURATE_N);
+        let o = OctantQuadrature::new(OCTANT_N);
+        for (fam, an, as_, ak) in [(Family::ZGt1, 4.31, 10.0, 0.355), (Family::ZLt1, 0.022, 5.0, 0.1), (Family::ZLt1, 1.3, 0.03, 0.33)] {
+            let m = StiffnessModel::new(fam, an, as_, ak, 1.0).unwrap();
+            let r = analytic(&m, &q).unwrap();
+            let f = ratios_fast(&m, &o);
+            assert!((f[0] - r.c12_c11).abs() < 1e-4 && (f[1] - r.c44_c11).abs() < 1e-4, "{f:?} vs {} {}", r.c12_c11, r.c44_c11);
+            let c = cubic_fast(&m, &o);
+            let full = model_tensor(&m, &q)[(0, 0)];
+            assert!((c.c11 - full).abs() < 5e-4 * c.c11, "{} vs {full}", c.c11);
+        }
     }
 
     #[test]

@@ -18,8 +18,12 @@
 //! - [`domain`]: the accessible domain, literature crystals, maps.
 
 pub mod analytic;
+pub mod calibration;
+pub mod domain;
 pub mod imposed;
+pub mod invariance;
 pub mod stiffness;
+pub mod surrogate;
 pub mod tensor;
 pub mod voigt;
 

@@ -177,6 +177,14 @@ impl StiffnessModel {
         Ok(self)
     }
 
+    /// With the ⟨110⟩ extension of weight `w`, *without* the positivity check of the
+    /// shear stiffness: only for mean-field exploration of the seed's Appendix C
+    /// domain (a DEM with negative bond stiffness is unstable).
+    pub fn with_110_unchecked(mut self, w: f64) -> Self {
+        self.w110 = w;
+        self
+    }
+
     /// With crystal axes `r` (columns, in the assembly frame; must be a rotation).
     pub fn with_orientation(mut self, r: Matrix3<f64>) -> Result<Self> {
         check_rotation(&r)?;
@@ -356,7 +364,7 @@ mod tests {
     fn spheroid_has_constant_volume() {
         // Volume of r(ψ): (2π/3)∫ r³ sin ψ dψ = 4π/3 for any a.
         for a in [0.05f64, 0.3, 1.0, 4.0, 30.0] {
-            let m = 20000;
+            let m = 400_000;
             let mut v = 0.0;
             for i in 0..m {
                 let c = -1.0 + (i as f64 + 0.5) * 2.0 / m as f64;
