@@ -19,6 +19,7 @@
 
 pub mod analytic;
 pub mod calibration;
+pub mod dem_run;
 pub mod domain;
 pub mod imposed;
 pub mod invariance;

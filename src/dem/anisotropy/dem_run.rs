@@ -1,0 +1,324 @@
+//! DEM runs of the cubic model: assign stiffnesses, drive the strain paths, measure
+//! (seed sections 2.2.5.3.2–2.2.5.3.5).
+//!
+//! Each path drives *all* face elements (the seed's grip elements, bonded to the box
+//! walls) with v = γ̇ L̂ (x − x_c) (Eq. 37–42, 48), with local damping 0.7 and the
+//! engine's automatic safe time step. The rate is chosen so that the path reaches
+//! `max_strain` (10⁻³) in `steps` steps, `steps` scaled by √(k_max/k_mean) so that a
+//! wide stiffness contrast (needle-like distributions, section 2.2.5.3.14) gets the
+//! longer relaxation its smaller time step demands; past `max_steps` the run is
+//! refused with the reason. Stress and strain are the averages over measurement
+//! spheres (Love–Weber stress, integrated least-squares velocity gradient; section
+//! 2.2.5.3.3), sampled along the path and fitted linearly in time (Eq. 43–44).
+
+use std::time::Instant;
+
+use nalgebra::{Matrix3, Matrix6, Vector3};
+
+use super::analytic::affine_tensor;
+use super::calibration::{Measurement, Oracle};
+use super::imposed;
+use super::stiffness::StiffnessModel;
+use super::tensor::{solve21, solve_combined, Path, Record, TensorFit};
+use super::voigt::{stress_to_voigt, strain_to_voigt, Cubic, Uncertainty};
+use crate::dem::assembly::{Assembly, AssemblyParams};
+use crate::dem::measure::{tensor_stats, MeasurementSpheres};
+use crate::error::{Error, Result};
+
+/// How a DEM stiffness measurement is run.
+#[derive(Debug, Clone)]
+pub struct RunConfig {
+    /// Strain reached at the end of each path.
+    pub max_strain: f64,
+    /// Steps per path for a uniform stiffness (scaled by √(k_max/k_mean)).
+    pub steps: u64,
+    /// Refuse runs that would need more steps than this per path.
+    pub max_steps: u64,
+    /// Samples recorded per path.
+    pub samples: usize,
+    /// Fraction of the samples skipped at the start of a path (start-up transient).
+    pub skip: f64,
+    /// Number of measurement spheres.
+    pub spheres: usize,
+    /// Measurement-sphere radius in mean element radii (seed: 6).
+    pub sphere_radius_rel: f64,
+    /// Seed for sphere placement.
+    pub seed: u64,
+}
+
+impl Default for RunConfig {
+    fn default() -> Self {
+        RunConfig { max_strain: 1e-3, steps: 1500, max_steps: 40_000, samples: 16, skip: 0.3, spheres: 200, sphere_radius_rel: 6.0, seed: 1 }
+    }
+}
+
+/// Bond stiffness assignment.
+#[derive(Debug, Clone)]
+pub enum BondModel {
+    /// The spheroid model (normal/shear stiffness per bond).
+    Spheroid(StiffnessModel),
+    /// The imposed approach: full 3×3 K of Eq. 23–25 from fitted C* (Pa), crystal axes
+    /// as columns of the matrix.
+    Imposed(Cubic, Matrix3<f64>),
+}
+
+/// Assign the bond stiffnesses of `asm`. Returns (k_max/k_mean of the normal stiffness,
+/// flags).
+pub fn assign(asm: &mut Assembly, bm: &BondModel) -> Result<(f64, Vec<String>)> {
+    let mut flags = Vec::new();
+    match bm {
+        BondModel::Spheroid(m) => {
+            asm.sim.bonds.clear_matrices();
+            asm.sim.bonds.set_stiffness_with(|n0| m.kn_ks(n0))?;
+            // needle-like distributions: how many bonds sit near the stiff directions?
+            let kn = &asm.sim.bonds.kn;
+            let kmax = kn.iter().copied().fold(0.0, f64::max);
+            let mean = kn.iter().sum::<f64>() / kn.len().max(1) as f64;
+            let peak = m.k0_pa_per_m * {
+                let (na, _) = m.family.axes();
+                let ax = na.axes()[0];
+                m.shape_crystal(&Vector3::new(ax[0], ax[1], ax[2])).0
+            };
+            let stiff = kn.iter().filter(|&&k| k >= 0.5 * peak).count();
+            if stiff < 100 && peak > 2.0 * mean {
+                flags.push(format!(
+                    "only {stiff} of {} bonds carry more than half the peak normal stiffness (k_peak/k_mean = {:.1}): \
+                     the distribution is too needle-like for this assembly size (seed §2.2.5.3.14); use more elements",
+                    kn.len(),
+                    peak / mean
+                ));
+            }
+            Ok((kmax / mean.max(f64::MIN_POSITIVE), flags))
+        }
+        BondModel::Imposed(c, q) => {
+            // validate the constants once (the closure below cannot fail)
+            imposed::k_local_shape(0.3, 0.2, c)?;
+            let rc_mean = asm.sim.bonds.radius.iter().sum::<f64>() / asm.sim.bonds.len().max(1) as f64;
+            asm.sim.bonds.set_matrix_with(|n0| {
+                let kg = imposed_k(n0, c, q, rc_mean).unwrap_or_else(|_| Matrix3::zeros());
+                let kn = (n0.transpose() * kg * n0)[(0, 0)];
+                (kg, (kn, kn * c.c44 / c.c11))
+            })?;
+            let m = asm.sim.bonds.matrices.as_ref().map(|m| m.k.iter().map(|k| k.symmetric_eigenvalues().max()).collect::<Vec<_>>()).unwrap_or_default();
+            let kmax = m.iter().copied().fold(0.0, f64::max);
+            let mean = m.iter().sum::<f64>() / m.len().max(1) as f64;
+            Ok((kmax / mean.max(f64::MIN_POSITIVE), flags))
+        }
+    }
+}
+
+/// One DEM stiffness measurement.
+#[derive(Debug, Clone)]
+pub struct DemResult {
+    /// Fitted tensor (six paths) or the cubic matrix (combined path), Pa.
+    pub c: Matrix6<f64>,
+    /// Cubic constants, Pa.
+    pub cubic: Cubic,
+    /// Uncertainty metrics, Pa (six paths; zero terms undefined for the combined path).
+    pub uncertainty: Uncertainty,
+    /// Relative residual of the fit.
+    pub residual_rel: f64,
+    /// The 21-constant fit (six paths only).
+    pub fit: Option<TensorFit>,
+    /// Affine (mean-field) tensor of the actual bond list, Pa.
+    pub affine: Matrix6<f64>,
+    /// Normalised measurement-sphere strain noise (normal, shear): sd/|mean| (Table 10).
+    pub strain_noise: [f64; 2],
+    /// Steps per path.
+    pub steps_per_path: u64,
+    /// Time step, s.
+    pub dt_s: f64,
+    /// Warnings.
+    pub flags: Vec<String>,
+    /// Wall time of the loading (not the generation), s.
+    pub wall_s: f64,
+}
+
+/// Global bond stiffness per unit area (Pa/m) of the imposed approach for a bond
+/// along `n0` (assembly frame), crystal axes `q`, contact radius `rc`.
+fn imposed_k(n0: &Vector3<f64>, c: &Cubic, q: &Matrix3<f64>, rc: f64) -> Result<Matrix3<f64>> {
+    let nc = q.transpose() * n0;
+    Ok(q * imposed::k_global_per_area(&nc, rc, c)? * q.transpose())
+}
+
+/// Run `paths` on `asm` with bond model `bm` and return the stiffness.
+pub fn measure(asm: &mut Assembly, bm: &BondModel, paths: &[Path], cfg: &RunConfig) -> Result<DemResult> {
+    let t0 = Instant::now();
+    let (contrast, flags) = assign(asm, bm)?;
+    let steps = ((cfg.steps as f64) * contrast.sqrt().max(1.0)).ceil() as u64;
+    if steps > cfg.max_steps {
+        return Err(Error::numerical(
+            "DEM stiffness run",
+            format!(
+                "bond stiffness contrast k_max/k_mean = {contrast:.1} needs {steps} steps per path for a quasi-static \
+                 response (limit {}): the parameters are too extreme for this assembly",
+                cfg.max_steps
+            ),
+        ));
+    }
+    let sim0 = asm.sim.clone();
+    let rbar = asm.sim.elements.mean_radius();
+    let mut spheres0 = MeasurementSpheres::random(&asm.sim, cfg.spheres, cfg.sphere_radius_rel * rbar, asm.lo, asm.hi, cfg.seed)
+        .or_else(|_| {
+            let side = (asm.hi - asm.lo).min();
+            MeasurementSpheres::random(&asm.sim, cfg.spheres, 0.35 * side, asm.lo, asm.hi, cfg.seed)
+        })?;
+    spheres0.strain.iter_mut().for_each(|s| *s = Matrix3::zeros());
+    let grips = asm.all_face_grips();
+    let centre = asm.centre();
+    let every = (steps / cfg.samples.max(2) as u64).max(1);
+    let integrate_every = every.min(10).max(1);
+    let mut records = Vec::new();
+    let mut noise = [0.0; 2];
+    let mut dt = 0.0;
+    for &path in paths {
+        asm.sim = sim0.clone();
+        asm.sim.set_loading(Matrix3::zeros(), centre, grips.clone())?;
+        dt = asm.sim.update_dt()?;
+        let rate = cfg.max_strain / (steps as f64 * dt);
+        asm.sim.set_loading(path.gradient() * rate, centre, grips.clone())?;
+        let mut sp = spheres0.clone();
+        let mut rec = Record::default();
+        let mut k = 0u64;
+        let mut err: Option<Error> = None;
+        let t_start = asm.sim.time();
+        asm.sim.run_with(steps, integrate_every, |sim| {
+            k += integrate_every;
+            sp.integrate(sim, integrate_every as f64 * sim.dt());
+            if k % every == 0 {
+                let (s, _) = tensor_stats(&sp.stress(sim));
+                let (e, _) = tensor_stats(&sp.strain);
+                if !s.iter().chain(e.iter()).all(|v| v.is_finite()) {
+                    err = Some(Error::numerical("DEM stiffness run", "non-finite stress or strain"));
+                }
+                rec.t.push(sim.time() - t_start);
+                rec.stress.push(stress_to_voigt(&s));
+                rec.strain.push(strain_to_voigt(&e));
+            }
+            Ok(())
+        })?;
+        if let Some(e) = err {
+            return Err(e);
+        }
+        // Table 10 noise: the driven normal and shear components
+        let (m, sd) = tensor_stats(&sp.strain);
+        let comp = |i: usize, j: usize| if m[(i, j)].abs() > 0.0 { sd[(i, j)] / m[(i, j)].abs() } else { 0.0 };
+        match path {
+            Path::Six(0) => noise[0] = comp(0, 0),
+            Path::Six(3) => noise[1] = comp(1, 2),
+            Path::Combined => noise = [comp(1, 1), comp(0, 2)],
+            _ => {}
+        }
+        records.push(rec);
+    }
+    // affine tensor of the bond list
+    let b = &asm.sim.bonds;
+    let affine = match bm {
+        BondModel::Spheroid(_) => affine_tensor(
+            (0..b.len()).map(|k| {
+                let n = b.n0[k];
+                let a = std::f64::consts::PI * b.radius[k] * b.radius[k];
+                (n, a, b.len0[k], super::analytic::kn_ks_matrix(&n, b.kn[k], b.ks[k]))
+            }),
+            asm.sim.reference_volume,
+        ),
+        BondModel::Imposed(c, q) => {
+            let rc_mean = b.radius.iter().sum::<f64>() / b.len().max(1) as f64;
+            affine_tensor(
+                (0..b.len()).map(|k| {
+                    let n = b.n0[k];
+                    let a = std::f64::consts::PI * b.radius[k] * b.radius[k];
+                    (n, a, b.len0[k], imposed_k(&n, c, q, rc_mean).unwrap_or_else(|_| Matrix3::zeros()))
+                }),
+                asm.sim.reference_volume,
+            )
+        }
+    };
+    asm.sim = sim0;
+    let wall_s = t0.elapsed().as_secs_f64();
+    if paths.len() == 6 {
+        let mut a = [nalgebra::Vector6::zeros(); 6];
+        let mut bb = [nalgebra::Vector6::zeros(); 6];
+        for k in 0..6 {
+            (a[k], bb[k]) = records[k].slopes(cfg.skip)?;
+        }
+        let fit = solve21(&a, &bb)?;
+        fit.cubic.check_stable("DEM stiffness tensor")?;
+        Ok(DemResult {
+            c: fit.c,
+            cubic: fit.cubic,
+            uncertainty: fit.uncertainty,
+            residual_rel: fit.residual_rel,
+            fit: Some(fit),
+            affine,
+            strain_noise: noise,
+            steps_per_path: steps,
+            dt_s: dt,
+            flags,
+            wall_s,
+        })
+    } else if paths == [Path::Combined] {
+        let (a, bb) = records[0].slopes(cfg.skip)?;
+        let (cub, res) = solve_combined(&a, &bb)?;
+        cub.check_stable("DEM cubic constants (combined path)")?;
+        // uncertainty of the combined path: the residual scaled to C11
+        let u = res * cub.c11;
+        Ok(DemResult {
+            c: cub.matrix(),
+            cubic: cub,
+            uncertainty: Uncertainty { c11: u, c12: u, c44: u, zero_terms: f64::NAN, zero_terms_max: f64::NAN },
+            residual_rel: res,
+            fit: None,
+            affine,
+            strain_noise: noise,
+            steps_per_path: steps,
+            dt_s: dt,
+            flags,
+            wall_s,
+        })
+    } else {
+        Err(Error::invalid("paths", "give the six paths or the combined path"))
+    }
+}
+
+/// The six paths of Eq. 37–42.
+pub fn six_paths() -> Vec<Path> {
+    (0..6).map(Path::Six).collect()
+}
+
+/// A DEM oracle for calibration: one assembly, the combined path per evaluation.
+pub struct DemOracle {
+    /// The assembly (generated once).
+    pub asm: Assembly,
+    /// Run settings.
+    pub cfg: RunConfig,
+    /// Use the six paths instead of the combined one.
+    pub six: bool,
+    /// Results of every evaluation with their wall time.
+    pub log: Vec<(StiffnessModel, DemResult)>,
+}
+
+impl Oracle for DemOracle {
+    fn measure(&mut self, m: &StiffnessModel) -> Result<Measurement> {
+        let paths = if self.six { six_paths() } else { vec![Path::Combined] };
+        let r = measure(&mut self.asm, &BondModel::Spheroid(m.clone()), &paths, &self.cfg)?;
+        let c11 = r.cubic.c11;
+        let sd = (r.uncertainty.c12.max(r.uncertainty.c44)) / c11;
+        let out = Measurement {
+            ratios: [r.cubic.c12 / c11, r.cubic.c44 / c11],
+            c11_pa: c11,
+            ratio_sd: if sd.is_finite() { sd } else { 2e-3 },
+            strain_noise: Some(r.strain_noise),
+            flags: r.flags.clone(),
+        };
+        self.log.push((m.clone(), r));
+        Ok(out)
+    }
+}
+
+/// Generate an assembly for stiffness runs (the engine's generation with the seed's
+/// gap 0.17 R̄ by default).
+pub fn generate(elements: usize, seed: u64) -> Result<Assembly> {
+    let p = AssemblyParams { elements, ..AssemblyParams::default() };
+    Assembly::generate(&p, seed, |_| {})
+}
