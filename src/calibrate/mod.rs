@@ -1,4 +1,6 @@
-//! Stage `calibrate` (under construction).
+//! Stage `calibrate`: the elastic stage's target cubic constants → parameters of the
+//! DEM's cubic bond-stiffness model (the model itself lives in
+//! [`crate::dem::anisotropy`]).
 
 mod stage;
-pub use stage::CalibrateStage;
+pub use stage::{read_target, CalibrateStage, Params};

@@ -1,37 +1,581 @@
-//! The `calibrate` pipeline stage.
+//! The `calibrate` pipeline stage: target cubic constants (from `elastic`) → DEM
+//! bond-stiffness parameters (seed sections 2.2.5.3.4–2.2.5.3.16).
+//!
+//! Steps, each written to the stage folder:
+//!
+//! 1. read the target C11, C12, C44 from `elastic/results.json` (`"target"`, GPa);
+//! 2. mean-field nearest solution of each model family (Z > 1, Z < 1, both with the
+//!    ⟨110⟩ extension) and of the imposed approach (`families.csv`);
+//! 3. surrogate-corrected DEM calibration of the best family
+//!    ([`crate::dem::anisotropy::calibration`]): error against DEM runs and wall time
+//!    (`calibration_steps.csv`, `calibration_error.png`), one DEM run at the mean-field
+//!    optimum of the ⟨110⟩ extension and one with the imposed 3×3 bonds at C* = target;
+//! 4. the full tensor from six strain paths at the seed's MRV parameter set (a_n = 4.31,
+//!    a_s = 10, a_k = 0.355; Eq. 49–50), its uncertainty, and the rotational-invariance
+//!    test with the seed's rotation (Eq. 51–54) (`tensor.csv`, `invariance.csv`);
+//! 5. the minimum-representative-volume table: constants against element count with
+//!    wall time, and reproducibility over assembly seeds (Table 9) (`mrv.csv`);
+//! 6. the accessible domain (mean-field samples of both families, the DEM runs, the
+//!    literature crystals, the target; `domain.png`) and slices of the fitted surrogate
+//!    on the equal-anisotropy plane a_n = a_s (Figure 56; `slices_*.png`).
 
+use std::path::Path;
+use std::time::Instant;
+
+use nalgebra::Matrix6;
 use serde::{Deserialize, Serialize};
+use serde_json::{json, Value};
 
+use crate::dem::anisotropy::analytic::{mean_field, OctantQuadrature, SphereQuadrature, ACCURATE_N, OCTANT_N};
+use crate::dem::anisotropy::calibration::{analytic_solution, calibrate, Calibration, Criterion, Options, Space};
+use crate::dem::anisotropy::dem_run::{generate, measure, six_paths, BondModel, DemOracle, DemResult, RunConfig};
+use crate::dem::anisotropy::domain::{contour_points, domain_plot, read_crystals, sample_analytic};
+use crate::dem::anisotropy::imposed;
+use crate::dem::anisotropy::invariance::compare;
+use crate::dem::anisotropy::stiffness::seed_rotation_eq51;
+use crate::dem::anisotropy::surrogate::Gp;
+use crate::dem::anisotropy::tensor::Path as StrainPath;
+use crate::dem::anisotropy::voigt::{rows_str, to_nested, Cubic};
+use crate::dem::anisotropy::{AlphaBox, Family, StiffnessModel};
 use crate::error::{Error, Result};
+use crate::io::{read_json, write_json, write_table, Table};
 use crate::pipeline::{normalise, Configured, Dep, ReportContext, RunContext, Scene, Stage};
-use crate::report::Block;
+use crate::plot::{Plot, Series};
+use crate::report::{fmt_sig, Block, Comparison};
 
 /// `[calibrate]` parameters.
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Params {}
+#[allow(non_snake_case)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Params {
+    /// Elements of the calibration assembly.
+    pub elements: usize,
+    /// `least-heterogeneity` or `equal-anisotropy`.
+    pub criterion: Criterion,
+    /// DEM runs at most in the calibration loop.
+    pub max_runs: usize,
+    /// Stop when the DEM ratios are within this distance of the target.
+    pub tol: f64,
+    /// Steps per strain path (uniform stiffness; scaled with the stiffness contrast).
+    pub steps: u64,
+    /// Measurement spheres per run.
+    pub spheres: usize,
+    /// Initial stiffness magnitude k0, Pa/m.
+    pub k0_Pa_per_m: f64,
+    /// Elements of the six-path tensor and invariance runs (0 = skip them).
+    pub tensor_elements: usize,
+    /// Element counts of the MRV table (empty = skip).
+    pub mrv_elements: Vec<usize>,
+    /// Assembly seeds per MRV size at the calibration size (reproducibility, Table 9).
+    pub reproducibility_seeds: usize,
+    /// Mean-field samples per family for the domain plot.
+    pub domain_samples: usize,
+    /// Literature cubic crystals.
+    pub crystals: String,
+    /// Also run the ⟨110⟩ extension and the imposed approach with the DEM.
+    pub extensions: bool,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params {
+            elements: 1500,
+            criterion: Criterion::LeastHeterogeneity,
+            max_runs: 4,
+            tol: 0.01,
+            steps: 1000,
+            spheres: 100,
+            k0_Pa_per_m: 1e14,
+            tensor_elements: 1000,
+            mrv_elements: vec![750, 1500, 3000],
+            reproducibility_seeds: 3,
+            domain_samples: 1500,
+            crystals: "data/calibrate/cubic_crystals.csv".into(),
+            extensions: true,
+        }
+    }
+}
 
 /// The `calibrate` stage.
 pub struct CalibrateStage;
+
+/// Read the target constants (Pa) and temperature from `elastic/results.json`.
+pub fn read_target(path: &Path) -> Result<(Cubic, Option<f64>)> {
+    let v: Value = read_json(path)?;
+    let t = v.get("target").ok_or_else(|| Error::input(path, None, Some("target"), "missing object `target` with C11_GPa, C12_GPa, C44_GPa"))?;
+    let get = |k: &str| -> Result<f64> {
+        t.get(k)
+            .and_then(Value::as_f64)
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| Error::input(path, None, Some(&format!("target.{k}")), "missing or not a finite number (GPa)"))
+    };
+    let c = Cubic { c11: get("C11_GPa")? * 1e9, c12: get("C12_GPa")? * 1e9, c44: get("C44_GPa")? * 1e9 };
+    c.check_stable(&format!("{}: target", path.display()))?;
+    Ok((c, t.get("T_K").and_then(Value::as_f64)))
+}
+
+fn run_cfg(p: &Params, seed: u64) -> RunConfig {
+    RunConfig { steps: p.steps, spheres: p.spheres, seed, ..RunConfig::default() }
+}
+
+/// Mean-field ratios of the imposed approach for constants `c`.
+fn imposed_ratios(c: &Cubic, q: &SphereQuadrature) -> Result<[f64; 2]> {
+    imposed::k_local_shape(0.3, 0.2, c)?;
+    let t = mean_field(|n| imposed::k_global_per_area(n, 1.0, c).unwrap_or_else(|_| nalgebra::Matrix3::zeros()), q);
+    let cub = Cubic::symmetrise(&t);
+    Ok([cub.c12 / cub.c11, cub.c44 / cub.c11])
+}
 
 impl Stage for CalibrateStage {
     fn name(&self) -> &'static str {
         "calibrate"
     }
     fn summary(&self) -> &'static str {
-        "calibrate (under construction)"
+        "target cubic constants → DEM bond-stiffness parameters (mean-field guess, surrogate-corrected DEM runs, tensor, MRV)"
     }
     fn deps(&self) -> &'static [Dep] {
-        &[]
+        &[Dep { stage: "elastic", required: true }]
     }
     fn configure(&self, scene: &Scene) -> Result<Configured> {
         let p: Params = scene.section("calibrate")?;
-        Ok(Configured { params: normalise(&p), inputs: vec![] })
+        let crystals = scene.input_path("calibrate.crystals", &p.crystals)?;
+        scene.check_range("calibrate.elements", p.elements as f64, 100.0, 1e6, "elements")?;
+        scene.check_range("calibrate.max_runs", p.max_runs as f64, 1.0, 50.0, "runs")?;
+        scene.check_range("calibrate.tol", p.tol, 1e-4, 0.5, "")?;
+        scene.check_range("calibrate.steps", p.steps as f64, 100.0, 1e6, "steps")?;
+        scene.check_range("calibrate.spheres", p.spheres as f64, 1.0, 1e5, "spheres")?;
+        scene.check_range("calibrate.k0_Pa_per_m", p.k0_Pa_per_m, 1e6, 1e20, "Pa/m")?;
+        scene.check_range("calibrate.reproducibility_seeds", p.reproducibility_seeds as f64, 0.0, 20.0, "seeds")?;
+        scene.check_range("calibrate.domain_samples", p.domain_samples as f64, 0.0, 1e6, "samples")?;
+        if p.tensor_elements != 0 {
+            scene.check_range("calibrate.tensor_elements", p.tensor_elements as f64, 100.0, 1e6, "elements")?;
+        }
+        for (i, &n) in p.mrv_elements.iter().enumerate() {
+            scene.check_range(&format!("calibrate.mrv_elements[{i}]"), n as f64, 100.0, 1e6, "elements")?;
+        }
+        Ok(Configured { params: normalise(&p), inputs: vec![crystals] })
     }
-    fn run(&self, _cfg: &Configured, _ctx: &mut RunContext<'_>) -> Result<()> {
-        Err(Error::stage("calibrate", "not built yet"))
+
+    fn run(&self, cfg: &Configured, ctx: &mut RunContext<'_>) -> Result<()> {
+        let p: Params = serde_json::from_value(cfg.params.clone()).map_err(|e| Error::stage("calibrate", e.to_string()))?;
+        let up = ctx.upstream_dir("elastic").ok_or_else(|| Error::stage("calibrate", "needs the `elastic` stage's outputs"))?;
+        let (target, t_k) = read_target(&up.join("results.json"))?;
+        let tr = [target.c12 / target.c11, target.c44 / target.c11];
+        let crystals = read_crystals(&cfg.inputs[0])?;
+        let out = ctx.out_dir.clone();
+        let seed = ctx.seed ^ 0xca11_b4a7;
+        let oq = OctantQuadrature::new(OCTANT_N);
+        let sq = SphereQuadrature::new(48);
+        let bx = AlphaBox::seed();
+        let t_stage = Instant::now();
+
+        // 2. mean-field reach of every family
+        let spaces = [
+            Space { family: Family::ZGt1, w110: 0.0, bx },
+            Space { family: Family::ZLt1, w110: 0.0, bx },
+            Space { family: Family::ZGt1, w110: 0.5, bx },
+            Space { family: Family::ZLt1, w110: 0.5, bx },
+        ];
+        let pb = ctx.progress(4, "mean-field reach");
+        let mut fam_rows = Vec::new();
+        for s in &spaces {
+            let (al, r, d) = analytic_solution(s, p.criterion, tr, &oq);
+            fam_rows.push((s.name(), bx.from_alpha(al), r, d));
+            pb.inc(1);
+        }
+        pb.finish_and_clear();
+        // imposed approach: mean-field C* that best matches (2-D search over C12*/C11*, C44*/C11*)
+        let imp_f = |v: &[f64]| -> f64 {
+            let c = Cubic { c11: 1.0, c12: -0.5 + 1.45 * v[0], c44: 0.02 + 2.0 * v[1] };
+            imposed_ratios(&c, &sq).map(|r| (r[0] - tr[0]).powi(2) + (r[1] - tr[1]).powi(2)).unwrap_or(1e6)
+        };
+        let mut imp_best = (vec![0.5, 0.5], f64::INFINITY);
+        for s0 in [[0.3, 0.3], [0.7, 0.3], [0.5, 0.7], [0.8, 0.6]] {
+            let r = crate::dem::anisotropy::surrogate::nelder_mead(&imp_f, &s0, 0.15, 200);
+            if r.1 < imp_best.1 {
+                imp_best = r;
+            }
+        }
+        let imp_c = Cubic { c11: 1.0, c12: -0.5 + 1.45 * imp_best.0[0], c44: 0.02 + 2.0 * imp_best.0[1] };
+        let imp_r = imposed_ratios(&imp_c, &sq)?;
+        let imp_target_r = imposed_ratios(&target.scaled(1.0 / target.c11), &sq)?;
+        fam_rows.push(("imposed".into(), [imp_c.c12, imp_c.c44, f64::NAN], imp_r, imp_best.1.sqrt()));
+
+        // 3. DEM calibration of the best basic family
+        let best_space = if fam_rows[0].3 <= fam_rows[1].3 { spaces[0] } else { spaces[1] };
+        let pb = ctx.progress(1, "generating assembly");
+        let asm = generate(p.elements, seed)?;
+        pb.finish_and_clear();
+        let gen_report = asm.report.clone();
+        let mut oracle = DemOracle { asm, cfg: run_cfg(&p, seed), six: false, log: Vec::new() };
+        let pb = ctx.progress(p.max_runs as u64, "DEM calibration");
+        let cal: Calibration = calibrate(&best_space, p.criterion, &target, &mut oracle, &oq, Options { tol: p.tol, max_runs: p.max_runs, k0_pa_per_m: p.k0_Pa_per_m }, |_| pb.inc(1))?;
+        pb.finish_and_clear();
+        let best_dem = &oracle.log[cal.best].1;
+        let scale = cal.k0_pa_per_m / p.k0_Pa_per_m;
+        let final_cubic = best_dem.cubic.scaled(scale);
+
+        // extensions with the DEM
+        let mut ext_rows: Vec<(String, [f64; 2], f64, f64)> = Vec::new();
+        if p.extensions {
+            let pb = ctx.progress(2, "⟨110⟩ and imposed DEM runs");
+            let ext_space = if best_space.family == Family::ZGt1 { spaces[2] } else { spaces[3] };
+            let (al, _, _) = analytic_solution(&ext_space, p.criterion, tr, &oq);
+            let m = ext_space.model(al, p.k0_Pa_per_m)?;
+            let r = measure(&mut oracle.asm, &BondModel::Spheroid(m), &[StrainPath::Combined], &oracle.cfg)?;
+            let rr = [r.cubic.c12 / r.cubic.c11, r.cubic.c44 / r.cubic.c11];
+            ext_rows.push((ext_space.name(), rr, ((rr[0] - tr[0]).powi(2) + (rr[1] - tr[1]).powi(2)).sqrt(), r.wall_s));
+            pb.inc(1);
+            // imposed: C* equal to the target (scaled down to a moderate bond stiffness)
+            let cstar = target.scaled(p.k0_Pa_per_m * 2e-3 / target.c11);
+            match measure(&mut oracle.asm, &BondModel::Imposed(cstar, nalgebra::Matrix3::identity()), &[StrainPath::Combined], &oracle.cfg) {
+                Ok(r) => {
+                    let rr = [r.cubic.c12 / r.cubic.c11, r.cubic.c44 / r.cubic.c11];
+                    ext_rows.push(("imposed (C* = target)".into(), rr, ((rr[0] - tr[0]).powi(2) + (rr[1] - tr[1]).powi(2)).sqrt(), r.wall_s));
+                }
+                Err(e) => ctx.note(&format!("imposed-approach DEM run failed: {e}")),
+            }
+            pb.finish_and_clear();
+        }
+
+        // 4. six-path tensor and invariance at the seed's MRV parameters
+        let mut tensor_json = Value::Null;
+        if p.tensor_elements > 0 {
+            let pb = ctx.progress(2, "six-path tensor + invariance");
+            let mut asm_t = generate(p.tensor_elements, seed ^ 0x7e)?;
+            let m0 = StiffnessModel::new(Family::ZGt1, 4.31, 10.0, 0.355, p.k0_Pa_per_m)?;
+            let r0 = measure(&mut asm_t, &BondModel::Spheroid(m0.clone()), &six_paths(), &run_cfg(&p, seed))?;
+            pb.inc(1);
+            let q = seed_rotation_eq51().transpose();
+            let r1 = measure(&mut asm_t, &BondModel::Spheroid(m0.clone().with_orientation(q)?), &six_paths(), &run_cfg(&p, seed))?;
+            pb.finish_and_clear();
+            let inv = compare(&r0.c, &r1.c, &q);
+            let mf = crate::dem::anisotropy::analytic::analytic(&m0, &SphereQuadrature::new(ACCURATE_N))?;
+            let tab = |c: &Matrix6<f64>| (0..6).map(|i| (0..6).map(|j| c[(i, j)] * 1e-9).collect::<Vec<_>>()).collect::<Vec<_>>();
+            let mut t = Table::new();
+            for (name, c) in [("C_Eq49", &r0.c), ("C_rotated_predicted_Eq52", &inv.predicted), ("C_rotated_measured_Eq53", &inv.measured)] {
+                let rows = tab(c);
+                for i in 0..6 {
+                    t = t.f64(&format!("{name}_row{}_GPa", i + 1), rows[i].clone());
+                }
+            }
+            write_table(&out.join("tensor"), &t)?;
+            let s = inv.summary;
+            tensor_json = json!({
+                "params": {"family": "z-gt-1", "a_n": 4.31, "a_s": 10.0, "a_k": 0.355, "k0_Pa_per_m": p.k0_Pa_per_m},
+                "elements": asm_t.report.elements, "bonds": asm_t.report.bonds, "coordination": asm_t.report.coordination,
+                "C_GPa": to_nested(&r0.c, 1e-9),
+                "cubic_GPa": {"C11": r0.cubic.c11 * 1e-9, "C12": r0.cubic.c12 * 1e-9, "C44": r0.cubic.c44 * 1e-9},
+                "ratios": [r0.cubic.c12 / r0.cubic.c11, r0.cubic.c44 / r0.cubic.c11], "zener": r0.cubic.zener(),
+                "uncertainty_GPa": {"C11": r0.uncertainty.c11 * 1e-9, "C12": r0.uncertainty.c12 * 1e-9, "C44": r0.uncertainty.c44 * 1e-9, "zero_terms_mean": r0.uncertainty.zero_terms * 1e-9, "zero_terms_max": r0.uncertainty.zero_terms_max * 1e-9},
+                "residual_rel": r0.residual_rel,
+                "mean_field_ratios": [mf.c12_c11, mf.c44_c11],
+                "strain_noise": r0.strain_noise,
+                "wall_s": r0.wall_s,
+                "invariance": {
+                    "rotation": "seed Eq. 51 (stiffness functions rotated by R⁻¹)",
+                    "C_rotated_predicted_GPa": to_nested(&inv.predicted, 1e-9),
+                    "C_rotated_measured_GPa": to_nested(&inv.measured, 1e-9),
+                    "max_abs_diff_GPa": s.max_abs_diff * 1e-9, "mean_abs_diff_GPa": s.mean_abs_diff * 1e-9,
+                    "back_rotated_GPa": {"C11": s.back_rotated.c11 * 1e-9, "C12": s.back_rotated.c12 * 1e-9, "C44": s.back_rotated.c44 * 1e-9},
+                    "back_uncertainty_GPa": {"C11": s.back_uncertainty.c11 * 1e-9, "C12": s.back_uncertainty.c12 * 1e-9, "C44": s.back_uncertainty.c44 * 1e-9, "zero_terms_mean": s.back_uncertainty.zero_terms * 1e-9},
+                    "delta_GPa": s.delta().iter().map(|d| d * 1e-9).collect::<Vec<_>>(),
+                    "within_uncertainty": s.within(1.0, 0.0),
+                },
+            });
+        }
+
+        // 5. MRV and reproducibility at the calibrated parameters
+        let final_model = best_space.model(bx.to_alpha(cal.params), cal.k0_pa_per_m)?;
+        let mut mrv: Vec<(usize, u64, usize, usize, f64, Cubic, f64, f64)> = Vec::new();
+        let mut jobs: Vec<(usize, u64)> = p.mrv_elements.iter().map(|&n| (n, seed)).collect();
+        for k in 1..p.reproducibility_seeds {
+            jobs.push((p.elements, seed.wrapping_add(k as u64 * 7919)));
+        }
+        let pb = ctx.progress(jobs.len() as u64, "MRV and reproducibility");
+        for (n, s) in jobs {
+            let t0 = Instant::now();
+            let r: DemResult;
+            let (ne, nb, coord);
+            if n == p.elements && s == seed {
+                r = measure(&mut oracle.asm, &BondModel::Spheroid(final_model.clone()), &[StrainPath::Combined], &oracle.cfg)?;
+                (ne, nb, coord) = (oracle.asm.report.elements, oracle.asm.report.bonds, oracle.asm.report.coordination);
+            } else {
+                let mut a = generate(n, s)?;
+                r = measure(&mut a, &BondModel::Spheroid(final_model.clone()), &[StrainPath::Combined], &run_cfg(&p, s))?;
+                (ne, nb, coord) = (a.report.elements, a.report.bonds, a.report.coordination);
+            }
+            mrv.push((n, s, ne, nb, coord, r.cubic, r.wall_s, t0.elapsed().as_secs_f64()));
+            pb.inc(1);
+        }
+        pb.finish_and_clear();
+        if !mrv.is_empty() {
+            let t = Table::new()
+                .i64("elements_requested", mrv.iter().map(|r| r.0 as i64).collect())
+                .i64("assembly_seed", mrv.iter().map(|r| r.1 as i64).collect())
+                .i64("elements", mrv.iter().map(|r| r.2 as i64).collect())
+                .i64("bonds", mrv.iter().map(|r| r.3 as i64).collect())
+                .f64("coordination", mrv.iter().map(|r| r.4).collect())
+                .f64("C11_GPa", mrv.iter().map(|r| r.5.c11 * 1e-9).collect())
+                .f64("C12_GPa", mrv.iter().map(|r| r.5.c12 * 1e-9).collect())
+                .f64("C44_GPa", mrv.iter().map(|r| r.5.c44 * 1e-9).collect())
+                .f64("C12_C11", mrv.iter().map(|r| r.5.c12 / r.5.c11).collect())
+                .f64("C44_C11", mrv.iter().map(|r| r.5.c44 / r.5.c11).collect())
+                .f64("loading_wall_s", mrv.iter().map(|r| r.6).collect())
+                .f64("total_wall_s", mrv.iter().map(|r| r.7).collect());
+            write_table(&out.join("mrv"), &t)?;
+        }
+
+        // calibration steps table and plot
+        let st = &cal.steps;
+        write_table(
+            &out.join("calibration_steps"),
+            &Table::new()
+                .i64("run", st.iter().map(|s| s.run as i64).collect())
+                .f64("a_n", st.iter().map(|s| s.params[0]).collect())
+                .f64("a_s", st.iter().map(|s| s.params[1]).collect())
+                .f64("a_k", st.iter().map(|s| s.params[2]).collect())
+                .f64("predicted_C12_C11", st.iter().map(|s| s.predicted[0]).collect())
+                .f64("predicted_C44_C11", st.iter().map(|s| s.predicted[1]).collect())
+                .f64("predicted_sd_C12_C11", st.iter().map(|s| s.predicted_sd[0]).collect())
+                .f64("predicted_sd_C44_C11", st.iter().map(|s| s.predicted_sd[1]).collect())
+                .f64("dem_C12_C11", st.iter().map(|s| s.measured[0]).collect())
+                .f64("dem_C44_C11", st.iter().map(|s| s.measured[1]).collect())
+                .f64("error", st.iter().map(|s| s.error).collect())
+                .f64("wall_s", st.iter().map(|s| s.wall_s).collect()),
+        )?;
+        Plot::new("Calibration error against DEM runs", "DEM runs", "distance from target in (C12/C11, C44/C11)")
+            .with(Series::line("surrogate-corrected DEM", st.iter().map(|s| (s.run + 1) as f64).collect(), st.iter().map(|s| s.error).collect()))
+            .with(Series::thin("tolerance", vec![1.0, st.len().max(2) as f64], vec![p.tol, p.tol]))
+            .save(&out.join("calibration_error"))?;
+
+        // 6. domain and slices
+        let pb = ctx.progress(2, "domain maps");
+        let mut clouds = Vec::new();
+        if p.domain_samples > 0 {
+            for s in &spaces[..2] {
+                let pts = sample_analytic(s, p.domain_samples, seed ^ 0xd0, &OctantQuadrature::new(32), true);
+                clouds.push((format!("mean field {}", s.name()), pts.iter().map(|x| x.1).collect::<Vec<_>>()));
+            }
+        }
+        clouds.push(("DEM runs".into(), oracle.log.iter().map(|(_, r)| [r.cubic.c12 / r.cubic.c11, r.cubic.c44 / r.cubic.c11]).collect()));
+        domain_plot(&out.join("domain"), "Accessible domain (Figure 51 / C.1)", &clouds, &crystals, Some(("target".into(), tr)))?;
+        pb.inc(1);
+        // surrogate on the a_n = a_s plane: mean field + GP discrepancy from the DEM runs
+        let xs: Vec<[f64; 3]> = cal.steps.iter().map(|s| s.alpha).collect();
+        let d12: Vec<f64> = cal.steps.iter().map(|s| s.measured[0] - crate::dem::anisotropy::analytic::ratios_fast(&best_space.model(s.alpha, 1.0).unwrap_or_else(|_| final_model.clone()), &oq)[0]).collect();
+        let d44: Vec<f64> = cal.steps.iter().map(|s| s.measured[1] - crate::dem::anisotropy::analytic::ratios_fast(&best_space.model(s.alpha, 1.0).unwrap_or_else(|_| final_model.clone()), &oq)[1]).collect();
+        let g12 = Gp::fit(&xs, &d12, 5e-3, 0.01)?;
+        let g44 = Gp::fit(&xs, &d44, 5e-3, 0.01)?;
+        let oq24 = OctantQuadrature::new(24);
+        let sur = |u: f64, v: f64, which: usize| -> f64 {
+            let al = [u, u, v];
+            let Ok(m) = best_space.model(al, 1.0) else { return f64::NAN };
+            let r = crate::dem::anisotropy::analytic::ratios_fast(&m, &oq24);
+            if which == 0 {
+                r[0] + g12.predict(&al).0
+            } else {
+                r[1] + g44.predict(&al).0
+            }
+        };
+        let mut sp = Plot::new(
+            &format!("Surrogate on the a_n = a_s plane ({})", best_space.name()),
+            "α_n = α_s (Eq. 36)",
+            "α_k (Eq. 36)",
+        );
+        sp.x_range = Some((0.0, 1.0));
+        sp.y_range = Some((0.0, 1.0));
+        for (which, name, levels) in [(0usize, "C12/C11", [0.15, 0.25, 0.35, 0.45]), (1, "C44/C11", [0.3, 0.4, 0.5, 0.6])] {
+            for lv in levels {
+                let (x, y) = contour_points(&|u, v| sur(u, v, which), lv, 40);
+                if !x.is_empty() {
+                    sp = sp.with(Series::points(&format!("{name} = {lv}"), x, y));
+                }
+            }
+        }
+        sp = sp.with(Series::points("DEM runs", xs.iter().map(|a| 0.5 * (a[0] + a[1])).collect(), xs.iter().map(|a| a[2]).collect()));
+        sp.save(&out.join("slices_equal_anisotropy"))?;
+        pb.finish_and_clear();
+
+        let fm = cal.final_measurement.clone();
+        let results = json!({
+            "target": {"T_K": t_k, "C11_GPa": target.c11 * 1e-9, "C12_GPa": target.c12 * 1e-9, "C44_GPa": target.c44 * 1e-9,
+                        "c12_c11": tr[0], "c44_c11": tr[1], "zener": target.zener()},
+            "criterion": p.criterion,
+            "families": fam_rows.iter().map(|(n, a, r, d)| json!({"space": n, "params": a.iter().map(|x| if x.is_finite() { json!(x) } else { json!(null) }).collect::<Vec<_>>(), "mean_field_ratios": r, "distance": d})).collect::<Vec<_>>(),
+            "imposed_mean_field_at_target": imp_target_r,
+            "calibration": {
+                "space": cal.space, "reachable": cal.reachable, "tol": p.tol,
+                "a_n": cal.params[0], "a_s": cal.params[1], "a_k": cal.params[2], "k0_Pa_per_m": cal.k0_pa_per_m,
+                "analytic_first_guess": bx.from_alpha(cal.analytic_alpha), "analytic_distance": cal.analytic_error,
+                "dem_ratios": st[cal.best].measured, "distance": st[cal.best].error, "surrogate_sd": cal.final_sd,
+                "C11_GPa": final_cubic.c11 * 1e-9, "C12_GPa": final_cubic.c12 * 1e-9, "C44_GPa": final_cubic.c44 * 1e-9,
+                "zener": final_cubic.zener(),
+                "uncertainty_GPa": best_dem.uncertainty.c11 * scale * 1e-9,
+                "strain_noise": fm.as_ref().and_then(|m| m.strain_noise),
+                "flags": fm.as_ref().map(|m| m.flags.clone()).unwrap_or_default(),
+                "dem_runs": st.len(), "wall_s": st.last().map(|s| s.wall_s),
+                "assembly": {"elements": gen_report.elements, "bonds": gen_report.bonds, "coordination": gen_report.coordination, "generation_s": gen_report.wall_s},
+            },
+            "extensions": ext_rows.iter().map(|(n, r, d, w)| json!({"space": n, "dem_ratios": r, "distance": d, "wall_s": w})).collect::<Vec<_>>(),
+            "tensor": tensor_json,
+            "mrv_rows": mrv.len(),
+            "wall_s": t_stage.elapsed().as_secs_f64(),
+        });
+        write_json(&out.join("results.json"), &results)?;
+        Ok(())
     }
-    fn report(&self, _ctx: &ReportContext<'_>) -> Result<Vec<Block>> {
-        Ok(vec![])
+
+    fn report(&self, ctx: &ReportContext<'_>) -> Result<Vec<Block>> {
+        let dir = ctx.out_dir;
+        let r: Value = read_json(&dir.join("results.json"))?;
+        let f = |v: &Value| v.as_f64().unwrap_or(f64::NAN);
+        let mut b = Vec::new();
+        let t = &r["target"];
+        let c = &r["calibration"];
+        b.push(Block::Text(format!(
+            "Target (elastic stage, {} K): C11 = {} GPa, C12 = {} GPa, C44 = {} GPa; C12/C11 = {}, C44/C11 = {}, Zener ratio {}. \
+             Calibrated family {}, criterion {}: a_n = {}, a_s = {}, a_k = {}, k0 = {} Pa/m after {} DEM runs ({} s).",
+            fmt_sig(f(&t["T_K"]), 4),
+            fmt_sig(f(&t["C11_GPa"]), 4),
+            fmt_sig(f(&t["C12_GPa"]), 4),
+            fmt_sig(f(&t["C44_GPa"]), 4),
+            fmt_sig(f(&t["c12_c11"]), 3),
+            fmt_sig(f(&t["c44_c11"]), 3),
+            fmt_sig(f(&t["zener"]), 3),
+            c["space"].as_str().unwrap_or("?"),
+            r["criterion"].as_str().unwrap_or("?"),
+            fmt_sig(f(&c["a_n"]), 3),
+            fmt_sig(f(&c["a_s"]), 3),
+            fmt_sig(f(&c["a_k"]), 3),
+            fmt_sig(f(&c["k0_Pa_per_m"]), 3),
+            c["dem_runs"],
+            fmt_sig(f(&c["wall_s"]), 3),
+        )));
+        if c["reachable"] == Value::Bool(false) {
+            b.push(Block::Warning(format!(
+                "The target lies outside what the {} family reaches: the nearest DEM point is (C12/C11, C44/C11) = ({}, {}), \
+                 {} from the target (tolerance {}). The mean-field model cannot give C12 > C44 (Appendix D); the table of \
+                 families below gives each family's nearest point.",
+                c["space"].as_str().unwrap_or("?"),
+                fmt_sig(f(&c["dem_ratios"][0]), 3),
+                fmt_sig(f(&c["dem_ratios"][1]), 3),
+                fmt_sig(f(&c["distance"]), 3),
+                fmt_sig(f(&c["tol"]), 2),
+            )));
+        }
+        for fl in c["flags"].as_array().into_iter().flatten() {
+            b.push(Block::Warning(fl.as_str().unwrap_or("").to_string()));
+        }
+        let sd = &c["surrogate_sd"];
+        b.push(Block::Comparisons {
+            caption: "Calibrated DEM constants against the target".into(),
+            rows: vec![
+                Comparison::new("C11", "GPa", f(&c["C11_GPa"]), Some(f(&t["C11_GPa"])), "elastic stage target").pm(f(&c["uncertainty_GPa"])),
+                Comparison::new("C12", "GPa", f(&c["C12_GPa"]), Some(f(&t["C12_GPa"])), "elastic stage target").pm(f(&c["uncertainty_GPa"])),
+                Comparison::new("C44", "GPa", f(&c["C44_GPa"]), Some(f(&t["C44_GPa"])), "elastic stage target").pm(f(&c["uncertainty_GPa"])),
+                Comparison::new("C12/C11", "", f(&c["dem_ratios"][0]), Some(f(&t["c12_c11"])), "elastic stage target").pm(f(&sd[0])),
+                Comparison::new("C44/C11", "", f(&c["dem_ratios"][1]), Some(f(&t["c44_c11"])), "elastic stage target").pm(f(&sd[1])),
+                Comparison::new("Zener ratio", "", f(&c["zener"]), Some(f(&t["zener"])), "elastic stage target"),
+            ],
+        });
+        let mut rows = Vec::new();
+        for fam in r["families"].as_array().into_iter().flatten() {
+            let pr = fam["params"].as_array().cloned().unwrap_or_default();
+            let ps = pr.iter().map(|v| v.as_f64().map(|x| fmt_sig(x, 3)).unwrap_or("—".into())).collect::<Vec<_>>().join(", ");
+            rows.push(vec![
+                format!("{} (mean field)", fam["space"].as_str().unwrap_or("?")),
+                ps,
+                fmt_sig(f(&fam["mean_field_ratios"][0]), 3),
+                fmt_sig(f(&fam["mean_field_ratios"][1]), 3),
+                fmt_sig(f(&fam["distance"]), 3),
+            ]);
+        }
+        for e in r["extensions"].as_array().into_iter().flatten() {
+            rows.push(vec![
+                format!("{} (DEM)", e["space"].as_str().unwrap_or("?")),
+                "—".into(),
+                fmt_sig(f(&e["dem_ratios"][0]), 3),
+                fmt_sig(f(&e["dem_ratios"][1]), 3),
+                fmt_sig(f(&e["distance"]), 3),
+            ]);
+        }
+        rows.push(vec![
+            format!("{} (DEM, calibrated)", c["space"].as_str().unwrap_or("?")),
+            format!("{}, {}, {}", fmt_sig(f(&c["a_n"]), 3), fmt_sig(f(&c["a_s"]), 3), fmt_sig(f(&c["a_k"]), 3)),
+            fmt_sig(f(&c["dem_ratios"][0]), 3),
+            fmt_sig(f(&c["dem_ratios"][1]), 3),
+            fmt_sig(f(&c["distance"]), 3),
+        ]);
+        b.push(Block::Table {
+            caption: "How close each model gets to the target (params: a_n, a_s, a_k; imposed: C12*/C11*, C44*/C11*)".into(),
+            header: vec!["model".into(), "params".into(), "C12/C11".into(), "C44/C11".into(), "distance".into()],
+            rows,
+        });
+        b.push(Block::Image { path: "calibration_error.png".into(), caption: "Distance from the target against the number of DEM runs".into() });
+        if let Ok(csv) = std::fs::read_to_string(dir.join("calibration_steps.csv")) {
+            let mut lines = csv.lines();
+            let header: Vec<String> = lines.next().unwrap_or("").split(',').map(String::from).collect();
+            let rows: Vec<Vec<String>> = lines.map(|l| l.split(',').map(|x| x.parse::<f64>().map(|v| fmt_sig(v, 4)).unwrap_or(x.to_string())).collect()).collect();
+            b.push(Block::Table { caption: "Calibration: error against DEM runs and wall time".into(), header, rows });
+        }
+        let tj = &r["tensor"];
+        if !tj.is_null() {
+            b.push(Block::Heading("Full stiffness tensor and rotational invariance".into()));
+            let cm: Vec<f64> = tj["C_GPa"].as_array().into_iter().flatten().flat_map(|row| row.as_array().cloned().unwrap_or_default()).map(|v| f(&v)).collect();
+            if cm.len() == 36 {
+                let m = Matrix6::from_row_slice(&cm);
+                b.push(Block::Table {
+                    caption: format!(
+                        "DEM tensor (GPa) from six strain paths at the seed's MRV parameters (a_n = 4.31, a_s = 10, a_k = 0.355; {} elements, coordination {})",
+                        tj["elements"],
+                        fmt_sig(f(&tj["coordination"]), 3)
+                    ),
+                    header: (1..=6).map(|j| format!("j={j}")).collect(),
+                    rows: rows_str(&m, 1.0, 2),
+                });
+            }
+            let u = &tj["uncertainty_GPa"];
+            let ratio = |k: &str| f(&tj["cubic_GPa"][k]) / f(&tj["cubic_GPa"]["C11"]);
+            b.push(Block::Comparisons {
+                caption: "Six-path tensor against the seed's Eq. 50 (ratios; the seed's assembly has 30,700 elements and coordination 7.7)".into(),
+                rows: vec![
+                    Comparison::new("C12/C11", "", ratio("C12"), Some(30.6 / 76.0), "seed Eq. 50").pm(f(&u["C12"]) / f(&tj["cubic_GPa"]["C11"])),
+                    Comparison::new("C44/C11", "", ratio("C44"), Some(28.6 / 76.0), "seed Eq. 50").pm(f(&u["C44"]) / f(&tj["cubic_GPa"]["C11"])),
+                    Comparison::new("Zener ratio", "", f(&tj["zener"]), Some(2.0 * 28.6 / (76.0 - 30.6)), "seed Eq. 50"),
+                    Comparison::new("mean-field C12/C11", "", f(&tj["mean_field_ratios"][0]), Some(ratio("C12")), "this DEM tensor"),
+                    Comparison::new("mean-field C44/C11", "", f(&tj["mean_field_ratios"][1]), Some(ratio("C44")), "this DEM tensor"),
+                    Comparison::new("mean |vanishing terms| / C11", "", f(&u["zero_terms_mean"]) / f(&tj["cubic_GPa"]["C11"]), Some(0.15 / 76.0), "seed §2.2.5.3.9"),
+                ],
+            });
+            let iv = &tj["invariance"];
+            b.push(Block::Text(format!(
+                "Invariance (seed Eq. 51 rotation, stiffness functions rotated by R⁻¹): the measured rotated tensor differs from the \
+                 rotated unrotated tensor by at most {} GPa (mean {} GPa); rotated back and symmetrised, C11, C12, C44 differ from the \
+                 unrotated ones by {}, {}, {} GPa, against uncertainties of {}, {}, {} GPa (seed: 0.1, 0.2, 0.2 GPa of 76 GPa). {}",
+                fmt_sig(f(&iv["max_abs_diff_GPa"]), 3),
+                fmt_sig(f(&iv["mean_abs_diff_GPa"]), 3),
+                fmt_sig(f(&iv["delta_GPa"][0]), 2),
+                fmt_sig(f(&iv["delta_GPa"][1]), 2),
+                fmt_sig(f(&iv["delta_GPa"][2]), 2),
+                fmt_sig(f(&iv["back_uncertainty_GPa"]["C11"]), 2),
+                fmt_sig(f(&iv["back_uncertainty_GPa"]["C12"]), 2),
+                fmt_sig(f(&iv["back_uncertainty_GPa"]["C44"]), 2),
+                if iv["within_uncertainty"] == Value::Bool(true) { "Within the uncertainty." } else { "Not within the uncertainty metrics." }
+            )));
+        }
+        if let Ok(csv) = std::fs::read_to_string(dir.join("mrv.csv")) {
+            let mut lines = csv.lines();
+            let header: Vec<String> = lines.next().unwrap_or("").split(',').map(String::from).collect();
+            let rows: Vec<Vec<String>> = lines.map(|l| l.split(',').map(|x| x.parse::<f64>().map(|v| fmt_sig(v, 4)).unwrap_or(x.to_string())).collect()).collect();
+            b.push(Block::Table {
+                caption: "Minimum representative volume (Figure 48a) and reproducibility over assembly seeds (Table 9): constants at the calibrated parameters against element count, with wall time".into(),
+                header,
+                rows,
+            });
+        }
+        b.push(Block::Image { path: "domain.png".into(), caption: "Accessible domain: mean-field samples, DEM runs, literature crystals (Simmons & Wang 1971) and the target".into() });
+        b.push(Block::Image { path: "slices_equal_anisotropy.png".into(), caption: "Contours of the DEM surrogate (mean field + Gaussian-process discrepancy) on the a_n = a_s plane (Figure 56)".into() });
+        Ok(b)
     }
 }

@@ -166,8 +166,10 @@ pub fn measure(asm: &mut Assembly, bm: &BondModel, paths: &[Path], cfg: &RunConf
     spheres0.strain.iter_mut().for_each(|s| *s = Matrix3::zeros());
     let grips = asm.all_face_grips();
     let centre = asm.centre();
-    let every = (steps / cfg.samples.max(2) as u64).max(1);
-    let integrate_every = every.min(10).max(1);
+    // integrate sphere strains every `ie` steps; sample every `every` steps (a multiple of `ie`)
+    let raw = (steps / cfg.samples.max(2) as u64).max(1);
+    let integrate_every = raw.min(10);
+    let every = (raw / integrate_every).max(1) * integrate_every;
     let mut records = Vec::new();
     let mut noise = [0.0; 2];
     let mut dt = 0.0;
