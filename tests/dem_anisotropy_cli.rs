@@ -18,7 +18,7 @@ fn analytic_isotropic_bonds_give_zener_one_and_a_normalised_tensor() {
     let ak: f64 = 0.3;
     let want = (1.0 - ak) / 15.0 / ((1.0 - ak) / 5.0 + ak / 3.0);
     assert!((v["c12_c11"].as_f64().unwrap() - want).abs() < 1e-9);
-    assert_eq!(v["C"][0][0].as_f64().unwrap(), 1.0);
+    assert!((v["C"][0][0].as_f64().unwrap() - 1.0).abs() < 1e-9);
     assert_eq!(v["C"].as_array().unwrap().len(), 6);
 }
 

@@ -13,6 +13,8 @@
 //!   (Eq. 37–47) and the combined deformation (Eq. 48);
 //! - [`analytic`]: the mean-field model with its sphere quadrature (Appendix A, D);
 //! - [`invariance`]: rotational invariance of the stiffness tensor (Eq. 51–54);
+//! - [`dem_run`]: DEM runs of the model: stiffness assignment (spheroid or imposed
+//!   3×3 bonds), strain paths, measurement spheres, stability guard;
 //! - [`surrogate`]: Gaussian-process surrogate with its own uncertainty;
 //! - [`calibration`]: target constants → model parameters;
 //! - [`domain`]: the accessible domain, literature crystals, maps.
@@ -27,6 +29,19 @@ pub mod stiffness;
 pub mod surrogate;
 pub mod tensor;
 pub mod voigt;
+
+//!
+//! # Findings against the seed
+//!
+//! - The mean-field model reproduces the analytic columns of Table 10 to ≤ 0.004
+//!   (with the deviations read as model − DEM; the table's header says the opposite).
+//! - The DEM reproduces the Table 10 contour (set i: C12/C11 ≈ 0.19–0.20,
+//!   C44/C11 ≈ 0.36 against the seed's 0.20, 0.35) and the seed's Zener ratio for the
+//!   MRV parameters (Z ≈ 1.28 against 1.26), with C12/C11 lower than the seed's 0.40
+//!   (our assemblies have coordination ≈ 6.9 against 7.7).
+//! - The ⟨110⟩ extension as written (w = 0.5) makes the shear stiffness negative in
+//!   some directions unless a_s ∈ ~(0.29, 2.65); within that range it does not widen
+//!   the Zener range in the mean field, and it stays bounded by C12 = C44.
 
 pub use stiffness::{AlphaBox, Axes, Family, StiffnessModel};
 pub use voigt::{Cubic, Uncertainty};
