@@ -1,34 +1,49 @@
 #!/usr/bin/env bash
 # Install matpipe's optional external tools, idempotently:
-#   - LAMMPS (PyPI `lammps` wheel; Debian's `lammps` + `lammps-data` as an alternative),
+#   - LAMMPS (PyPI `lammps` wheel with its MPI runtime `mpich`; the wheel ships the `lmp`
+#     executable and the potential files under site-packages/lammps/share/lammps/potentials;
+#     Debian's `lammps` + `lammps-data` work too and are found on PATH),
 #   - PySCF and spglib (PyPI),
 # into a virtual environment under the project: .venv/
 #
 # matpipe's main pipeline needs none of them; the `xcheck` stage and its tests use them
-# when present and say how to enable them (this script) when not.
+# when present and say how to enable them (this script) when not. Needs only python3
+# (>= 3.8) with the venv module; rerunning it installs nothing that already works.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 VENV=.venv
 PY=${PYTHON:-python3}
 
+if ! command -v "$PY" >/dev/null 2>&1; then
+    echo "setup: $PY not found; install python3 (with venv) first" >&2
+    exit 1
+fi
 if [ ! -x "$VENV/bin/python" ]; then
     echo "setup: creating $VENV"
-    "$PY" -m venv "$VENV"
+    "$PY" -m venv "$VENV" || { echo "setup: '$PY -m venv' failed (Debian: apt-get install python3-venv)" >&2; exit 1; }
 fi
-"$VENV/bin/python" -m pip install --quiet --upgrade pip >/dev/null 2>&1 || true
+VPY="$VENV/bin/python"
+"$VPY" -m pip install --quiet --upgrade pip >/dev/null 2>&1 || true
 
-want() { "$VENV/bin/python" -c "import $1" >/dev/null 2>&1 && echo "setup: $1 already installed" && return 1 || return 0; }
+have() { "$VPY" -c "import $1" >/dev/null 2>&1; }
 
-if want lammps; then
-    echo "setup: installing lammps (PyPI wheel)"
-    "$VENV/bin/python" -m pip install --quiet "lammps"
+# LAMMPS: the wheel's `lmp` links libmpi.so.12, which the `mpich` wheel provides.
+lmp_works() {
+    [ -x "$VENV/bin/lmp" ] && echo "info" | "$VENV/bin/lmp" -log none -screen none >/dev/null 2>&1
+}
+if lmp_works; then
+    echo "setup: lammps already installed"
+else
+    echo "setup: installing lammps + mpich (PyPI wheels)"
+    "$VPY" -m pip install --quiet "lammps" "mpich"
+    lmp_works || { echo "setup: $VENV/bin/lmp does not run" >&2; exit 1; }
 fi
-if want pyscf; then
-    echo "setup: installing pyscf"
-    "$VENV/bin/python" -m pip install --quiet "pyscf"
-fi
-if want spglib; then
-    echo "setup: installing spglib"
-    "$VENV/bin/python" -m pip install --quiet "spglib"
-fi
+for pkg in pyscf spglib; do
+    if have "$pkg"; then
+        echo "setup: $pkg already installed"
+    else
+        echo "setup: installing $pkg"
+        "$VPY" -m pip install --quiet "$pkg"
+    fi
+done
 echo "setup: done ($VENV)"

@@ -1,0 +1,312 @@
+//! Periodic DFT energy–strain check with PySCF on a one-atom FCC cell.
+//!
+//! `scripts/xcheck/pyscf_strain.py` computes PBE energies (GTH pseudopotentials and
+//! basis sets that ship with PySCF, Fermi smearing, spin polarisation for Ni) of the
+//! primitive FCC cell under deformation gradients F. From the seed's volume-conserving
+//! strains, C′ = (1/2V) dΔE/d(ε²) (Eq. 13–15) and C44 = (1/2V) dΔE/d(ε²) (Eq. 16–18),
+//! each as the slope of a least-squares line of ΔE against ε². A convergence study
+//! (seed Figure 33) repeats this over k-meshes and basis sets and reports, per setting,
+//! the constants, their difference from the most converged setting and the wall time.
+//!
+//! Cubic consistency: the tetragonal strain along x and the same strain along y
+//! (a cyclic permutation) are related by a cube symmetry, so their energies must agree;
+//! the check reports the difference.
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use serde::{Deserialize, Serialize};
+
+use super::elastic_md::deformation;
+use super::fits::es::StrainMode;
+use super::fits::line;
+use crate::error::{Error, Result};
+
+/// Hartree → J.
+pub const HARTREE: f64 = 4.359_744_722_2071e-18;
+/// Bohr → m.
+pub const BOHR: f64 = 0.529_177_210_903e-10;
+
+/// The one line shown when PySCF is missing.
+pub const MISSING: &str = "PySCF not found in .venv (python -c 'import pyscf' failed); run scripts/setup.sh to enable";
+
+/// The Python that has PySCF: `<root>/.venv/bin/python`, else `python3` on PATH.
+pub fn find_python(root: &Path) -> Option<PathBuf> {
+    let mut c = vec![root.join(".venv/bin/python")];
+    c.push(PathBuf::from("python3"));
+    c.into_iter().find(|p| {
+        Command::new(p)
+            .args(["-c", "import pyscf.pbc.dft"])
+            .env("OMP_NUM_THREADS", "1")
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .status()
+            .map(|s| s.success())
+            .unwrap_or(false)
+    })
+}
+
+/// One DFT setting.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Setting {
+    /// Element symbol ("Ni", "Al").
+    pub element: String,
+    /// Lattice parameter, Å.
+    pub a_angstrom: f64,
+    /// Monkhorst–Pack mesh (Γ-centred), per direction.
+    pub kmesh: usize,
+    /// Basis set name (PySCF), e.g. "gth-szv-molopt-sr".
+    pub basis: String,
+    /// Pseudopotential (PySCF), e.g. "gth-pbe".
+    #[serde(default = "default_pseudo")]
+    pub pseudo: String,
+    /// Plane-wave cutoff of the density, Hartree (None: PySCF's default for the basis).
+    #[serde(default)]
+    pub ke_cutoff_hartree: Option<f64>,
+    /// Fermi smearing width, Hartree.
+    #[serde(default = "default_sigma")]
+    pub smearing_hartree: f64,
+    /// Spin-polarised (ferromagnetic Ni).
+    #[serde(default)]
+    pub spin_polarised: bool,
+    /// Strain magnitudes ε (each used as +ε; axis-1 copy of the first for the symmetry check).
+    #[serde(default = "default_strains")]
+    pub strains: Vec<f64>,
+}
+
+fn default_pseudo() -> String {
+    "gth-pbe".into()
+}
+fn default_sigma() -> f64 {
+    0.005
+}
+fn default_strains() -> Vec<f64> {
+    vec![0.01, 0.02]
+}
+
+/// Result of one setting.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct DftResult {
+    /// The setting.
+    pub setting: Setting,
+    /// C′, Pa, and its standard error.
+    pub cprime: (f64, f64),
+    /// C44, Pa, and its standard error.
+    pub c44: (f64, f64),
+    /// |E(tetragonal along x) − E(same along y)|, J (cubic consistency).
+    pub symmetry_gap_j: f64,
+    /// Magnetic moment per atom at zero strain, μ_B.
+    pub moment_bohr_magneton: f64,
+    /// SCF runs.
+    pub scf_runs: usize,
+    /// Wall time, s.
+    pub wall_s: f64,
+    /// Every SCF converged.
+    pub converged: bool,
+}
+
+#[derive(Deserialize)]
+struct Line_ {
+    id: usize,
+    energy_hartree: f64,
+    volume_bohr3: f64,
+    converged: bool,
+    moment_bohr_magneton: f64,
+}
+
+/// States of a setting: 0; (tetragonal, +ε) and (orthorhombic, +ε) for each ε; and the
+/// first tetragonal strain along axis 1.
+pub fn states(s: &Setting) -> Vec<(Option<StrainMode>, usize, f64)> {
+    let mut v = vec![(None, 0, 0.0)];
+    for &e in &s.strains {
+        v.push((Some(StrainMode::Tetragonal), 0, e));
+        v.push((Some(StrainMode::Orthorhombic), 0, e));
+    }
+    if let Some(&e) = s.strains.first() {
+        v.push((Some(StrainMode::Tetragonal), 1, e));
+    }
+    v
+}
+
+/// Run one setting with `python` in folder `dir`; `progress(i, n)` after each SCF.
+pub fn run_setting(
+    python: &Path,
+    script: &Path,
+    dir: &Path,
+    name: &str,
+    s: &Setting,
+    timeout: Duration,
+    mut progress: impl FnMut(usize, usize),
+) -> Result<DftResult> {
+    if s.strains.is_empty() || s.strains.iter().any(|e| !(e.is_finite() && *e > 0.0 && *e < 0.1)) {
+        return Err(Error::invalid("strains", format!("{:?}: expected strains 0 < ε < 0.1", s.strains)));
+    }
+    if s.kmesh == 0 || s.kmesh > 12 {
+        return Err(Error::invalid("kmesh", format!("{}: expected 1 ≤ k ≤ 12", s.kmesh)));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let st = states(s);
+    let job = serde_json::json!({
+        "element": s.element, "a_angstrom": s.a_angstrom, "kmesh": [s.kmesh, s.kmesh, s.kmesh],
+        "basis": s.basis, "pseudo": s.pseudo, "xc": "pbe", "ke_cutoff_hartree": s.ke_cutoff_hartree,
+        "smearing_hartree": s.smearing_hartree, "spin_polarised": s.spin_polarised, "initial_moment": 0.6,
+        "states": st.iter().enumerate().map(|(i, (m, ax, e))| {
+            let f = match m { Some(m) => deformation(*m, *e, *ax), None => nalgebra::Matrix3::identity() };
+            serde_json::json!({"id": i, "F": [[f[(0,0)], f[(0,1)], f[(0,2)]], [f[(1,0)], f[(1,1)], f[(1,2)]], [f[(2,0)], f[(2,1)], f[(2,2)]]]})
+        }).collect::<Vec<_>>(),
+    });
+    let jf = dir.join(format!("{name}.json"));
+    crate::io::write_json(&jf, &job)?;
+    let out_f = dir.join(format!("{name}.out"));
+    let err_f = dir.join(format!("{name}.err"));
+    let errfile = std::fs::File::create(&err_f).map_err(|e| Error::io(&err_f, e))?;
+    let t0 = Instant::now();
+    let mut child = Command::new(python)
+        .arg(script)
+        .arg(&jf)
+        .env("OMP_NUM_THREADS", "1")
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::from(errfile))
+        .spawn()
+        .map_err(|e| Error::external("pyscf", format!("{}: cannot start: {e}", python.display())))?;
+    let stdout = child.stdout.take().ok_or_else(|| Error::external("pyscf", "no stdout"))?;
+    // Timeout: a watchdog kills the process; reading ends when it dies.
+    let pid = child.id();
+    let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let d2 = done.clone();
+    let watchdog = std::thread::spawn(move || {
+        let t = Instant::now();
+        while !d2.load(std::sync::atomic::Ordering::Relaxed) {
+            if t.elapsed() > timeout {
+                let _ = Command::new("kill").arg(pid.to_string()).status();
+                return true;
+            }
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        false
+    });
+    let mut lines = vec![];
+    let mut raw = String::new();
+    for l in BufReader::new(stdout).lines() {
+        let l = l.map_err(|e| Error::io(&out_f, e))?;
+        raw.push_str(&l);
+        raw.push('\n');
+        if let Ok(p) = serde_json::from_str::<Line_>(&l) {
+            lines.push(p);
+            progress(lines.len(), st.len());
+        }
+    }
+    let status = child.wait().map_err(|e| Error::external("pyscf", e.to_string()))?;
+    done.store(true, std::sync::atomic::Ordering::Relaxed);
+    let killed = watchdog.join().unwrap_or(false);
+    crate::io::atomic_write(&out_f, raw.as_bytes())?;
+    let wall_s = t0.elapsed().as_secs_f64();
+    if killed {
+        return Err(Error::external("pyscf", format!("{}: timeout after {:.0} s ({} of {} SCF runs done)", jf.display(), wall_s, lines.len(), st.len())));
+    }
+    if !status.success() || lines.len() != st.len() {
+        let err = std::fs::read_to_string(&err_f).unwrap_or_default();
+        let tail: Vec<&str> = err.lines().rev().take(6).collect();
+        return Err(Error::external(
+            "pyscf",
+            format!("{} failed ({status}, {} of {} states); last stderr lines:\n{}", jf.display(), lines.len(), st.len(), tail.into_iter().rev().collect::<Vec<_>>().join("\n")),
+        ));
+    }
+    lines.sort_by_key(|l| l.id);
+    analyse(s, &st, &lines, wall_s, &out_f)
+}
+
+fn analyse(s: &Setting, st: &[(Option<StrainMode>, usize, f64)], lines: &[Line_], wall_s: f64, file: &Path) -> Result<DftResult> {
+    for l in lines {
+        if !l.energy_hartree.is_finite() {
+            return Err(Error::input(file, Some(l.id + 1), Some("energy_hartree"), "not finite"));
+        }
+    }
+    let e0 = lines[0].energy_hartree * HARTREE;
+    let v0 = lines[0].volume_bohr3 * BOHR.powi(3);
+    let fit = |mode: StrainMode| -> Result<(f64, f64)> {
+        let mut x = vec![0.0];
+        let mut y = vec![0.0];
+        for (k, (m, ax, e)) in st.iter().enumerate() {
+            if *m == Some(mode) && *ax == 0 {
+                x.push(e * e);
+                y.push(lines[k].energy_hartree * HARTREE - e0);
+            }
+        }
+        let l = line(&x, &y, "PySCF energy–strain")?;
+        Ok((l.b / (2.0 * v0), l.se_b / (2.0 * v0)))
+    };
+    let cprime = fit(StrainMode::Tetragonal)?;
+    let c44 = fit(StrainMode::Orthorhombic)?;
+    let e_first = s.strains[0];
+    let i_x = st.iter().position(|(m, ax, e)| *m == Some(StrainMode::Tetragonal) && *ax == 0 && *e == e_first).unwrap_or(1);
+    let i_y = st.len() - 1;
+    let symmetry_gap_j = (lines[i_x].energy_hartree - lines[i_y].energy_hartree).abs() * HARTREE;
+    Ok(DftResult {
+        setting: s.clone(),
+        cprime,
+        c44,
+        symmetry_gap_j,
+        moment_bohr_magneton: lines[0].moment_bohr_magneton,
+        scf_runs: lines.len(),
+        wall_s,
+        converged: lines.iter().all(|l| l.converged),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn setting() -> Setting {
+        Setting {
+            element: "Ni".into(),
+            a_angstrom: 3.52,
+            kmesh: 2,
+            basis: "gth-szv-molopt-sr".into(),
+            pseudo: "gth-pbe".into(),
+            ke_cutoff_hartree: None,
+            smearing_hartree: 0.005,
+            spin_polarised: true,
+            strains: vec![0.01, 0.02],
+        }
+    }
+
+    #[test]
+    fn quadratic_energies_give_back_the_moduli() {
+        // ΔE = 2 V C′ ε² (Eq. 14) and 2 V C44 ε² (Eq. 17) with C′ = 55.7, C44 = 128.8 GPa.
+        let s = setting();
+        let st = states(&s);
+        let v_b3 = 73.0;
+        let v = v_b3 * BOHR.powi(3);
+        let lines: Vec<Line_> = st
+            .iter()
+            .enumerate()
+            .map(|(i, (m, _, e))| {
+                let c = match m {
+                    Some(StrainMode::Tetragonal) => 55.7e9,
+                    Some(StrainMode::Orthorhombic) => 128.8e9,
+                    _ => 0.0,
+                };
+                Line_ { id: i, energy_hartree: -170.0 + 2.0 * v * c * e * e / HARTREE, volume_bohr3: v_b3, converged: true, moment_bohr_magneton: 0.6 }
+            })
+            .collect();
+        let r = analyse(&s, &st, &lines, 1.0, Path::new("x")).unwrap();
+        assert!((r.cprime.0 / 55.7e9 - 1.0).abs() < 1e-9, "{:?}", r.cprime);
+        assert!((r.c44.0 / 128.8e9 - 1.0).abs() < 1e-9);
+        assert!(r.symmetry_gap_j < 1e-30);
+        assert_eq!(st.len(), 6);
+    }
+
+    #[test]
+    fn bad_settings_are_refused_before_any_run() {
+        let mut s = setting();
+        s.strains = vec![0.5];
+        let e = run_setting(Path::new("/nonexistent"), Path::new("x"), Path::new("/tmp"), "t", &s, Duration::from_secs(1), |_, _| {}).unwrap_err();
+        assert!(e.to_string().contains("strains"), "{e}");
+    }
+}
