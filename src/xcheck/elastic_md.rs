@@ -5,7 +5,7 @@
 //! **0 K energy route** (seed Eq. 11–18): the relaxed cell is deformed by
 //! F = I + ε with the hydrostatic strain ε·I (Eq. 11), the volume-conserving tetragonal
 //! strain diag(ε, −ε, ε²/(1−ε²)) (Eq. 13) and the volume-conserving orthorhombic strain
-//! ε(e_x e_y + e_y e_x) + ε²/(1−ε²) e_z e_z (Eq. 16), along each of the three ⟨100⟩ axes
+//! ε(e_x e_y + e_y e_x) + ε²/(1+ε²) e_z e_z (Eq. 16, as the seed and the elastic stage write it), along each of the three ⟨100⟩ axes
 //! (cyclic permutations) so that non-cubic cells (SQS) are averaged. Energies go to the
 //! elastic stage's fitter: B = V₀ d²E/dV² (Eq. 12), C′ = (1/2V) dΔE/d(ε²) (Eq. 15),
 //! C44 = (1/2V) dΔE/d(ε²) (Eq. 18).
@@ -173,11 +173,10 @@ impl Job<'_> {
 /// Deformation gradient of the seed's strain `mode` with magnitude `e` along ⟨100⟩
 /// axis `axis` (0: as written in Eq. 11/13/16; 1, 2: cyclic permutations x→y→z).
 pub fn deformation(mode: StrainMode, e: f64, axis: usize) -> Matrix3<f64> {
-    let z = e * e / (1.0 - e * e);
     let m = match mode {
         StrainMode::Volume => Matrix3::identity() * e,
-        StrainMode::Tetragonal => Matrix3::from_diagonal(&Vector3::new(e, -e, z)),
-        StrainMode::Orthorhombic => Matrix3::new(0.0, e, 0.0, e, 0.0, 0.0, 0.0, 0.0, z),
+        StrainMode::Tetragonal => Matrix3::from_diagonal(&Vector3::new(e, -e, e * e / (1.0 - e * e))),
+        StrainMode::Orthorhombic => Matrix3::new(0.0, e, 0.0, e, 0.0, 0.0, 0.0, 0.0, e * e / (1.0 + e * e)),
     };
     Matrix3::identity() + permute(&m, axis)
 }
@@ -257,7 +256,7 @@ pub fn zero_k(job: &Job<'_>, cell: &Cell, name: &str, o: &ZeroKOptions) -> Resul
         .zip(&states)
         .map(|(&(mode, axis, strain), &(e, v, _))| EnergyPoint { mode, axis, strain, volume_m3: v, energy_j: e })
         .collect();
-    let fit = fit_cubic(&points, &FitOptions::default())?;
+    let fit = fit_cubic(&points, &FitOptions { convergence: false, ..FitOptions::default() })?;
     let energy = Cij {
         c11: fit.c11.value,
         c12: fit.c12.value,
@@ -471,7 +470,7 @@ pub fn parse_replica(log: &Log, k: usize, file: &Path) -> Result<Cij> {
     let col = |b: &super::lammps::ThermoBlock, c: &str| {
         b.column(c).ok_or_else(|| Error::input(file, None, Some(c), format!("thermo column `{c}` missing")))
     };
-    let lx = col(uni, &format!("L{ax}").replace("Lx", "Lx").replace("Ly", "Ly").replace("Lz", "Lz"))?;
+    let lx = col(uni, &format!("L{ax}"))?;
     let l0 = 0.5 * (lx[0] + lx[lx.len() - 1]);
     let eps: Vec<f64> = lx.iter().map(|v| v / l0 - 1.0).collect();
     let p = |i: usize| ["Pxx", "Pyy", "Pzz"][i];

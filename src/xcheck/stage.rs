@@ -1,37 +1,978 @@
-//! The `xcheck` pipeline stage.
+//! The `xcheck` pipeline stage: LAMMPS EAM/MEAM and PySCF cross-checks of the
+//! elastic constants (seed sections 2.2.3.1–2.2.3.2, Figures 33–38).
+//!
+//! Cross-checks only: nothing downstream reads them. Parts whose tool is missing are
+//! skipped with one line saying how to enable them (`scripts/setup.sh`).
 
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use serde_json::{json, Value};
 
+use super::cells::{atomic_fraction_cr, pair_correlations, sqs, sqs_objective, Cell};
+use super::elastic_md::{deformation, replica, zero_k, Cij, Job, MdOptions, Replica, ZeroK, ZeroKOptions};
+use super::fits::es::StrainMode;
+use super::fits::{line, mean_se};
+use super::lammps::{Lammps, MISSING};
+use super::potentials::{self, Element};
+use super::pyscf::{self, Setting};
+use super::symmetry::{space_group, SYMPREC_A};
+use crate::elastic::cubic::Cubic;
+use crate::elastic::wachtman::fit_wachtman;
 use crate::error::{Error, Result};
+use crate::io::{read_json, write_json, write_table, Table};
 use crate::pipeline::{normalise, Configured, Dep, ReportContext, RunContext, Scene, Stage};
-use crate::report::Block;
+use crate::plot::{Plot, Series};
+use crate::report::{fmt_sig, Block, Comparison};
+
+/// Seed Table 7, pure Ni (2×2×2 supercell), GPa: C11, C12, C44.
+pub const SEED_DFT_NI_GPA: [f64; 3] = [274.3, 163.0, 128.8];
+/// Mishin et al. 1999, Ni99 potential, 0 K, GPa.
+pub const NI99_PUBLISHED_GPA: [f64; 3] = [247.0, 147.0, 125.0];
 
 /// `[xcheck]` parameters.
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Params {}
+#[allow(non_snake_case)]
+pub struct Params {
+    /// Pure-Ni potentials for the 0 K runs (names in `xcheck::potentials`).
+    #[serde(default = "d_pots")]
+    pub potentials: Vec<String>,
+    /// Conventional cells per edge of the pure-Ni 0 K cell.
+    #[serde(default = "d_three")]
+    pub ni_cell: usize,
+    /// Potential for the Ni–Cr alloy cells.
+    #[serde(default = "d_alloy_pot")]
+    pub alloy_potential: String,
+    /// Cr mass fraction of the alloy (0.20 = Ni-20Cr).
+    #[serde(default = "d_wcr")]
+    pub alloy_cr_mass_fraction: f64,
+    /// Alloy cell sizes (conventional cells per edge: 3 → 108 atoms, 8 → 2048 atoms).
+    #[serde(default = "d_alloy_cells")]
+    pub alloy_cells: Vec<usize>,
+    /// SQS reverse-Monte-Carlo trial swaps per atom.
+    #[serde(default = "d_sweeps")]
+    pub sqs_sweeps: usize,
+    /// Neighbour shells matched by the SQS.
+    #[serde(default = "d_shells")]
+    pub sqs_shells: usize,
+    /// Random draws the SQS is compared with.
+    #[serde(default = "d_draws")]
+    pub sqs_random_draws: usize,
+    /// Run the 0 K LAMMPS routes on the alloy cells.
+    #[serde(default = "d_true")]
+    pub alloy_zero_k: bool,
+    /// Potential of the finite-temperature runs.
+    #[serde(default = "d_md_pot")]
+    pub md_potential: String,
+    /// Pure-Ni MD cell sizes (conventional cells per edge).
+    #[serde(default = "d_md_cells")]
+    pub md_cells: Vec<usize>,
+    /// MD temperatures, K.
+    #[serde(default = "d_temps")]
+    pub md_temperatures_K: Vec<f64>,
+    /// Replicas per temperature.
+    #[serde(default = "d_reps")]
+    pub md_replicas: usize,
+    /// NPT equilibration steps.
+    #[serde(default = "d_eq")]
+    pub md_equil_steps: u64,
+    /// Steps of each deformation.
+    #[serde(default = "d_def")]
+    pub md_deform_steps: u64,
+    /// Largest strain of the MD deformation.
+    #[serde(default = "d_maxs")]
+    pub md_max_strain: f64,
+    /// MD time step, ps.
+    #[serde(default = "d_dt")]
+    pub md_timestep_ps: f64,
+    /// Also run MD on the Ni–Cr SQS and random cells (with `alloy_potential`).
+    #[serde(default)]
+    pub md_alloy: bool,
+    /// Timeout of one LAMMPS run, s.
+    #[serde(default = "d_timeout")]
+    pub lammps_timeout_s: f64,
+    /// PySCF: "off", "smoke" (seconds-long Al check) or "study" (Ni k-mesh/basis study).
+    #[serde(default = "d_pyscf")]
+    pub pyscf: String,
+    /// k-meshes of the PySCF study.
+    #[serde(default = "d_kmeshes")]
+    pub pyscf_kmeshes: Vec<usize>,
+    /// Basis sets of the PySCF study.
+    #[serde(default = "d_bases")]
+    pub pyscf_bases: Vec<String>,
+    /// Strains of the PySCF study.
+    #[serde(default = "d_pstrains")]
+    pub pyscf_strains: Vec<f64>,
+    /// Timeout of one PySCF setting, s.
+    #[serde(default = "d_ptimeout")]
+    pub pyscf_timeout_s: f64,
+}
+
+fn d_pots() -> Vec<String> {
+    vec!["ni99".into(), "ni_u3".into(), "ni_smf7".into(), "meam2nn".into()]
+}
+fn d_three() -> usize {
+    3
+}
+fn d_alloy_pot() -> String {
+    "meam2nn".into()
+}
+fn d_wcr() -> f64 {
+    0.20
+}
+fn d_alloy_cells() -> Vec<usize> {
+    vec![3]
+}
+fn d_sweeps() -> usize {
+    200
+}
+fn d_shells() -> usize {
+    4
+}
+fn d_draws() -> usize {
+    20
+}
+fn d_true() -> bool {
+    true
+}
+fn d_md_pot() -> String {
+    "ni99".into()
+}
+fn d_md_cells() -> Vec<usize> {
+    vec![3]
+}
+fn d_temps() -> Vec<f64> {
+    vec![300.0, 500.0, 700.0, 900.0]
+}
+fn d_reps() -> usize {
+    2
+}
+fn d_eq() -> u64 {
+    2000
+}
+fn d_def() -> u64 {
+    4000
+}
+fn d_maxs() -> f64 {
+    0.015
+}
+fn d_dt() -> f64 {
+    0.002
+}
+fn d_timeout() -> f64 {
+    600.0
+}
+fn d_pyscf() -> String {
+    "smoke".into()
+}
+fn d_kmeshes() -> Vec<usize> {
+    vec![1, 2, 3]
+}
+fn d_bases() -> Vec<String> {
+    vec!["gth-szv-molopt-sr".into(), "gth-dzvp-molopt-sr".into()]
+}
+fn d_pstrains() -> Vec<f64> {
+    vec![0.01, 0.02]
+}
+fn d_ptimeout() -> f64 {
+    3600.0
+}
 
 /// The `xcheck` stage.
 pub struct XcheckStage;
+
+fn check(scene: &Scene, p: &Params) -> Result<()> {
+    for (i, n) in p.potentials.iter().enumerate() {
+        let pot = potentials::by_name(n).map_err(|e| scene.error(&format!("xcheck.potentials[{i}]"), e.to_string()))?;
+        if !pot.covers(&[Element::Ni]) {
+            return Err(scene.error(&format!("xcheck.potentials[{i}]"), format!("`{n}` has no Ni")));
+        }
+    }
+    let ap = potentials::by_name(&p.alloy_potential).map_err(|e| scene.error("xcheck.alloy_potential", e.to_string()))?;
+    if !ap.covers(&[Element::Ni, Element::Cr]) {
+        return Err(scene.error("xcheck.alloy_potential", format!("`{}` does not cover Ni and Cr (use meam2nn)", ap.name)));
+    }
+    potentials::by_name(&p.md_potential).map_err(|e| scene.error("xcheck.md_potential", e.to_string()))?;
+    scene.check_range("xcheck.ni_cell", p.ni_cell as f64, 1.0, 12.0, "conventional cells")?;
+    scene.check_range("xcheck.alloy_cr_mass_fraction", p.alloy_cr_mass_fraction, 0.0, 0.5, "")?;
+    for (i, n) in p.alloy_cells.iter().chain(&p.md_cells).enumerate() {
+        scene.check_range(&format!("xcheck cell size [{i}]"), *n as f64, 2.0, 12.0, "conventional cells")?;
+    }
+    scene.check_range("xcheck.sqs_shells", p.sqs_shells as f64, 1.0, 4.0, "shells (fit a 3×3×3 cell)")?;
+    scene.check_range("xcheck.sqs_sweeps", p.sqs_sweeps as f64, 0.0, 1e5, "swaps per atom")?;
+    for (i, t) in p.md_temperatures_K.iter().enumerate() {
+        scene.check_range(&format!("xcheck.md_temperatures_K[{i}]"), *t, 1.0, 3000.0, "K")?;
+    }
+    scene.check_range("xcheck.md_replicas", p.md_replicas as f64, 1.0, 100.0, "")?;
+    scene.check_range("xcheck.md_max_strain", p.md_max_strain, 1e-4, 0.05, "")?;
+    scene.check_range("xcheck.md_timestep_ps", p.md_timestep_ps, 1e-4, 0.005, "ps")?;
+    scene.check_range("xcheck.md_equil_steps", p.md_equil_steps as f64, 100.0, 1e8, "steps")?;
+    scene.check_range("xcheck.md_deform_steps", p.md_deform_steps as f64, 100.0, 1e8, "steps")?;
+    scene.check_range("xcheck.lammps_timeout_s", p.lammps_timeout_s, 1.0, 1e6, "s")?;
+    scene.check_range("xcheck.pyscf_timeout_s", p.pyscf_timeout_s, 1.0, 1e6, "s")?;
+    if !["off", "smoke", "study"].contains(&p.pyscf.as_str()) {
+        return Err(scene.error("xcheck.pyscf", format!("`{}`: expected \"off\", \"smoke\" or \"study\"", p.pyscf)));
+    }
+    for (i, k) in p.pyscf_kmeshes.iter().enumerate() {
+        scene.check_range(&format!("xcheck.pyscf_kmeshes[{i}]"), *k as f64, 1.0, 8.0, "k-points per direction")?;
+    }
+    for (i, e) in p.pyscf_strains.iter().enumerate() {
+        scene.check_range(&format!("xcheck.pyscf_strains[{i}]"), *e, 1e-4, 0.05, "")?;
+    }
+    Ok(())
+}
+
+fn gpa(c: &Cij) -> Value {
+    json!({"C11_GPa": c.c11 / 1e9, "C12_GPa": c.c12 / 1e9, "C44_GPa": c.c44 / 1e9,
+           "C11_se_GPa": c.se11 / 1e9, "C12_se_GPa": c.se12 / 1e9, "C44_se_GPa": c.se44 / 1e9})
+}
+
+/// The PySCF smoke setting: one-atom FCC Al, 2×2×2 k-mesh, minimal basis, coarse grid.
+pub fn smoke_setting() -> Setting {
+    Setting {
+        element: "Al".into(),
+        a_angstrom: 4.04,
+        kmesh: 2,
+        basis: "gth-szv".into(),
+        pseudo: "gth-pbe".into(),
+        ke_cutoff_hartree: Some(15.0),
+        smearing_hartree: 0.02,
+        spin_polarised: false,
+        strains: vec![0.03],
+    }
+}
 
 impl Stage for XcheckStage {
     fn name(&self) -> &'static str {
         "xcheck"
     }
     fn summary(&self) -> &'static str {
-        "xcheck (under construction)"
+        "cross-checks: LAMMPS EAM/MEAM elastic constants (0 K, finite T), SQS, symmetry, PySCF DFT"
     }
     fn deps(&self) -> &'static [Dep] {
         &[]
     }
     fn configure(&self, scene: &Scene) -> Result<Configured> {
         let p: Params = scene.section("xcheck")?;
-        Ok(Configured { params: normalise(&p), inputs: vec![] })
+        check(scene, &p)?;
+        let mut inputs = vec![];
+        let ni99 = scene.root.join("data/xcheck/potentials/Ni99.eam.alloy");
+        if ni99.is_file() {
+            inputs.push(ni99);
+        }
+        inputs.push(scene.input_path("xcheck (Alers data)", "data/xcheck/ni_alers1960.csv")?);
+        Ok(Configured { params: normalise(&p), inputs })
     }
-    fn run(&self, _cfg: &Configured, _ctx: &mut RunContext<'_>) -> Result<()> {
-        Err(Error::stage("xcheck", "not built yet"))
+
+    fn run(&self, cfg: &Configured, ctx: &mut RunContext<'_>) -> Result<()> {
+        let p: Params = serde_json::from_value(cfg.params.clone()).map_err(|e| Error::stage("xcheck", e.to_string()))?;
+        let root = ctx.scene.root.clone();
+        let out = ctx.out_dir.clone();
+        let mut res = serde_json::Map::new();
+
+        // --- Cells and symmetry (no external tool).
+        let x_cr = atomic_fraction_cr(p.alloy_cr_mass_fraction);
+        let mut sym_rows = vec![];
+        let ideal = Cell::fcc(1, 3.52)?;
+        let e = 0.01;
+        for (label, f) in [
+            ("ideal FCC", nalgebra::Matrix3::identity()),
+            ("hydrostatic (Eq. 11)", deformation(StrainMode::Volume, e, 0)),
+            ("tetragonal (Eq. 13)", deformation(StrainMode::Tetragonal, e, 0)),
+            ("orthorhombic (Eq. 16)", deformation(StrainMode::Orthorhombic, e, 0)),
+            ("uniaxial x (stress route)", nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(1.0 + e, 1.0, 1.0))),
+        ] {
+            let s = space_group(&ideal.deformed(&f), SYMPREC_A)?;
+            sym_rows.push(json!({"cell": label, "atoms": 4, "number": s.number, "symbol": s.symbol, "laue": s.laue, "n_elastic": s.n_elastic, "needs_100_average": s.needs_100_average()}));
+        }
+        let mut alloy_cells: Vec<(String, Cell)> = vec![];
+        let mut sqs_rows = vec![];
+        for &n in &p.alloy_cells {
+            let mut rng = ChaCha8Rng::seed_from_u64(ctx.seed ^ 0x5157_0000 ^ n as u64);
+            let s = sqs(n, 3.52, x_cr, p.sqs_shells, p.sqs_sweeps, &mut rng)?;
+            let shells = s.cell.shells(p.sqs_shells)?;
+            let c = s.cell.count(Element::Cr) as f64 / s.cell.len() as f64;
+            let mut qs = vec![];
+            let mut pis = vec![vec![]; p.sqs_shells];
+            let mut rcell = Cell::fcc(n, 3.52)?;
+            for _ in 0..p.sqs_random_draws.max(1) {
+                rcell.randomise(x_cr, &mut rng)?;
+                let pi = pair_correlations(&rcell.species, &shells);
+                qs.push(sqs_objective(&pi, c));
+                for (k, v) in pi.iter().enumerate() {
+                    pis[k].push(*v);
+                }
+            }
+            let (qm, _) = mean_se(&qs);
+            sqs_rows.push(json!({"n": n, "atoms": s.cell.len(), "n_cr": s.cell.count(Element::Cr), "x_cr": c,
+                "pi_target": (1.0 - 2.0 * c).powi(2), "pi_sqs": s.pi, "pi_random_mean": pis.iter().map(|v| mean_se(v).0).collect::<Vec<_>>(),
+                "q_sqs": s.q_end, "q_start": s.q_start, "q_random_mean": qm, "q_random_min": qs.iter().cloned().fold(f64::INFINITY, f64::min),
+                "accepted_swaps": s.accepted}));
+            for (label, cell) in [(format!("SQS {n}³ ({} atoms)", s.cell.len()), s.cell.clone()), (format!("random {n}³ ({} atoms)", rcell.len()), rcell.clone())] {
+                let sy = space_group(&cell, SYMPREC_A)?;
+                sym_rows.push(json!({"cell": label, "atoms": cell.len(), "number": sy.number, "symbol": sy.symbol, "laue": sy.laue, "n_elastic": sy.n_elastic, "needs_100_average": sy.needs_100_average()}));
+                alloy_cells.push((label, cell));
+            }
+        }
+        res.insert("symmetry".into(), json!(sym_rows));
+        res.insert("sqs".into(), json!(sqs_rows));
+
+        // --- LAMMPS.
+        let lmp = Lammps::find(&root);
+        let timeout = Duration::from_secs_f64(p.lammps_timeout_s);
+        match &lmp {
+            None => {
+                ctx.note(MISSING);
+                res.insert("lammps".into(), json!({"available": false, "message": MISSING}));
+            }
+            Some(l) => {
+                res.insert("lammps".into(), json!({"available": true, "exe": l.exe.display().to_string()}));
+                let mut zk = vec![];
+                let pb = ctx.progress((p.potentials.len() + if p.alloy_zero_k { alloy_cells.len() } else { 0 }) as u64, "0 K routes");
+                for name in &p.potentials {
+                    let pot = potentials::by_name(name)?;
+                    let files = pot.resolve(&root, l.potentials_dir.as_deref())?;
+                    let job = Job { lmp: l, pot, files, dir: out.join("lammps").join(format!("zero_k_{name}")), timeout };
+                    let cell = Cell::fcc(p.ni_cell, pot.a0_ni)?;
+                    let z = zero_k(&job, &cell, "ni", &ZeroKOptions::default())?;
+                    zk.push(zero_k_json(name, pot.source, "Ni FCC", cell.len(), &z));
+                    pb.inc(1);
+                }
+                if p.alloy_zero_k {
+                    let pot = potentials::by_name(&p.alloy_potential)?;
+                    let files = pot.resolve(&root, l.potentials_dir.as_deref())?;
+                    for (i, (label, cell)) in alloy_cells.iter().enumerate() {
+                        let job = Job { lmp: l, pot, files: files.clone(), dir: out.join("lammps").join(format!("zero_k_alloy_{i}")), timeout };
+                        let z = zero_k(&job, cell, "alloy", &ZeroKOptions::default())?;
+                        zk.push(zero_k_json(pot.name, pot.source, label, cell.len(), &z));
+                        pb.inc(1);
+                    }
+                }
+                pb.finish_and_clear();
+                res.insert("zero_k".into(), json!(zk));
+                // Finite temperature.
+                let md = run_md(&p, l, &root, &out, &alloy_cells, ctx, timeout)?;
+                res.insert("md".into(), md);
+            }
+        }
+
+        // --- PySCF.
+        res.insert("pyscf".into(), run_pyscf(&p, &root, &out, ctx)?);
+        let v = Value::Object(res);
+        write_tables(&v, &out)?;
+        write_plots(&v, &root, &out)?;
+        write_json(&out.join("results.json"), &v)
     }
-    fn report(&self, _ctx: &ReportContext<'_>) -> Result<Vec<Block>> {
-        Ok(vec![])
+
+    fn report(&self, ctx: &ReportContext<'_>) -> Result<Vec<Block>> {
+        let v: Value = read_json(&ctx.out_dir.join("results.json"))?;
+        report_blocks(&v, ctx.out_dir, ctx.scene.meta.temperature_K)
+    }
+}
+
+fn zero_k_json(pot: &str, source: &str, cell: &str, atoms: usize, z: &ZeroK) -> Value {
+    json!({"potential": pot, "source": source, "cell": cell, "atoms": atoms, "a0_angstrom": z.a0_angstrom,
+           "e_atom_eV": z.e_atom_ev, "B_GPa": z.bulk / 1e9, "Cprime_GPa": z.cprime / 1e9,
+           "energy": gpa(&z.energy), "stress": gpa(&z.stress), "wall_s": z.wall_s})
+}
+
+/// One MD job of the temperature series.
+struct MdJob {
+    group: String,
+    pot: &'static potentials::Potential,
+    cell: Cell,
+    t_k: f64,
+    index: usize,
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_md(p: &Params, l: &Lammps, root: &Path, out: &Path, alloy: &[(String, Cell)], ctx: &RunContext<'_>, timeout: Duration) -> Result<Value> {
+    let opts = MdOptions {
+        dt_ps: p.md_timestep_ps,
+        equil_steps: p.md_equil_steps,
+        deform_steps: p.md_deform_steps,
+        max_strain: p.md_max_strain,
+        sample_every: 10,
+    };
+    let mut groups: Vec<(String, &'static potentials::Potential, Cell)> = vec![];
+    let mdpot = potentials::by_name(&p.md_potential)?;
+    let rel_dir = out.join("lammps").join("md_relax");
+    for &n in &p.md_cells {
+        let files = mdpot.resolve(root, l.potentials_dir.as_deref())?;
+        let job = Job { lmp: l, pot: mdpot, files, dir: rel_dir.clone(), timeout };
+        let (cell, _) = job.relax(&Cell::fcc(n, mdpot.a0_ni)?, &format!("ni{n}"))?;
+        groups.push((format!("Ni {} atoms ({})", cell.len(), mdpot.name), mdpot, cell));
+    }
+    if p.md_alloy {
+        let apot = potentials::by_name(&p.alloy_potential)?;
+        let files = apot.resolve(root, l.potentials_dir.as_deref())?;
+        for (i, (label, c)) in alloy.iter().enumerate() {
+            let job = Job { lmp: l, pot: apot, files: files.clone(), dir: rel_dir.clone(), timeout };
+            let (cell, _) = job.relax(c, &format!("alloy{i}"))?;
+            groups.push((format!("Ni-20Cr {label} ({})", apot.name), apot, cell));
+        }
+    }
+    let mut jobs = vec![];
+    for (g, pot, cell) in &groups {
+        for &t in &p.md_temperatures_K {
+            for r in 0..p.md_replicas {
+                jobs.push(MdJob { group: g.clone(), pot, cell: cell.clone(), t_k: t, index: r });
+            }
+        }
+    }
+    let total_steps = opts.steps() as f64 * jobs.iter().map(|j| j.cell.len() as f64).sum::<f64>();
+    ctx.note(&format!("MD: {} runs, {:.2e} atom-steps", jobs.len(), total_steps));
+    let pb = ctx.progress(jobs.len() as u64, "finite-T MD");
+    let results: Vec<Result<Replica>> = jobs
+        .par_iter()
+        .enumerate()
+        .map(|(i, j)| {
+            let files = j.pot.resolve(root, l.potentials_dir.as_deref())?;
+            let job = Job { lmp: l, pot: j.pot, files, dir: out.join("lammps").join(format!("md_{i:03}")), timeout };
+            let seed = ctx.seed ^ (0x4d44_0000 + i as u64 * 7919);
+            let r = replica(&job, &j.cell, j.t_k, j.index, seed, &opts, "md");
+            pb.inc(1);
+            r
+        })
+        .collect();
+    pb.finish_and_clear();
+    let mut reps = vec![];
+    for (j, r) in jobs.iter().zip(results) {
+        reps.push((j, r?));
+    }
+    // Aggregate per group and temperature.
+    let mut series = vec![];
+    let mut cost = vec![];
+    let mut wacht = serde_json::Map::new();
+    for (g, _, cell) in &groups {
+        let mut ts = vec![];
+        let mut cs: [Vec<f64>; 3] = [vec![], vec![], vec![]];
+        let mut ses_all: [Vec<f64>; 3] = [vec![], vec![], vec![]];
+        let mut wall_g = 0.0;
+        for &t in &p.md_temperatures_K {
+            let these: Vec<&Replica> = reps.iter().filter(|(j, _)| &j.group == g && j.t_k == t).map(|(_, r)| r).collect();
+            let mut row = json!({"group": g, "atoms": cell.len(), "T_K": t, "replicas": these.len()});
+            for (k, name) in ["C11", "C12", "C44"].iter().enumerate() {
+                let v: Vec<f64> = these.iter().map(|r| r.c.values()[k]).collect();
+                let (m, se) = mean_se(&v);
+                let se = if these.len() > 1 { se } else { these[0].c.errors()[k] };
+                row[format!("{name}_GPa")] = json!(m / 1e9);
+                row[format!("{name}_se_GPa")] = json!(se / 1e9);
+                cs[k].push(m);
+                ses_all[k].push(se);
+            }
+            let w: f64 = these.iter().map(|r| r.wall_s).sum();
+            wall_g += w;
+            row["T_mean_K"] = json!(mean_se(&these.iter().map(|r| r.t_mean_k).collect::<Vec<_>>()).0);
+            row["wall_s"] = json!(w);
+            ts.push(t);
+            series.push(row);
+        }
+        // Cost: SE against replicas (sd/√k from the replica spread) and wall time.
+        let nrep = p.md_replicas;
+        let wall_per = wall_g / (nrep * p.md_temperatures_K.len()) as f64;
+        for k in 1..=nrep.max(1) {
+            let mut row = json!({"group": g, "atoms": cell.len(), "replicas": k, "steps_per_replica": opts.steps(),
+                                 "atom_steps": (cell.len() as u64 * opts.steps() * k as u64), "wall_s_per_T": wall_per * k as f64});
+            for (c, name) in ["C11", "C12", "C44"].iter().enumerate() {
+                let mean_se_all = mean_se(&ses_all[c]).0 * (nrep as f64 / k as f64).sqrt();
+                row[format!("{name}_se_GPa")] = json!(mean_se_all / 1e9);
+            }
+            cost.push(row);
+        }
+        // Wachtman fits (elastic stage) when the series is long enough.
+        let mut wg = serde_json::Map::new();
+        for (c, name) in ["C11", "C12", "C44"].iter().enumerate() {
+            match fit_wachtman(&ts, &cs[c]) {
+                Ok(w) => {
+                    wg.insert(name.to_string(), json!({"C0_GPa": w.c0 / 1e9, "B_GPa_per_K": w.b / 1e9, "TM_K": w.tm, "rms_GPa": w.rms / 1e9, "tm_determined": w.tm_determined}));
+                }
+                Err(e) => {
+                    wg.insert(name.to_string(), json!({"error": e.to_string()}));
+                }
+            }
+        }
+        wacht.insert(g.clone(), Value::Object(wg));
+    }
+    let rep_rows: Vec<Value> = reps
+        .iter()
+        .map(|(j, r)| json!({"group": j.group, "atoms": j.cell.len(), "T_K": r.t_k, "replica": r.index, "axis": r.index % 3, "T_mean_K": r.t_mean_k, "wall_s": r.wall_s, "c": gpa(&r.c)}))
+        .collect();
+    Ok(json!({"potential": mdpot.name, "source": mdpot.source, "options": opts, "rate_per_s": opts.rate_per_s(), "series": series, "replicas": rep_rows, "cost": cost, "wachtman": wacht}))
+}
+
+fn run_pyscf(p: &Params, root: &Path, out: &Path, ctx: &RunContext<'_>) -> Result<Value> {
+    if p.pyscf == "off" {
+        return Ok(json!({"available": Value::Null, "mode": "off"}));
+    }
+    let py = match pyscf::find_python(root) {
+        Some(py) => py,
+        None => {
+            ctx.note(pyscf::MISSING);
+            return Ok(json!({"available": false, "mode": p.pyscf, "message": pyscf::MISSING}));
+        }
+    };
+    let script = root.join("scripts/xcheck/pyscf_strain.py");
+    let settings: Vec<Setting> = if p.pyscf == "smoke" {
+        vec![smoke_setting()]
+    } else {
+        let mut v = vec![];
+        for b in &p.pyscf_bases {
+            for &k in &p.pyscf_kmeshes {
+                v.push(Setting {
+                    element: "Ni".into(),
+                    a_angstrom: 3.52,
+                    kmesh: k,
+                    basis: b.clone(),
+                    pseudo: "gth-pbe".into(),
+                    ke_cutoff_hartree: None,
+                    smearing_hartree: 0.005,
+                    spin_polarised: true,
+                    strains: p.pyscf_strains.clone(),
+                });
+            }
+        }
+        v
+    };
+    let n_scf: usize = settings.iter().map(|s| pyscf::states(s).len()).sum();
+    if p.pyscf == "study" {
+        // 72 s per SCF for one-atom Ni, minimal basis, 2×2×2 k-mesh, on 2 cores; cost ∝ k³.
+        let est: f64 = settings
+            .iter()
+            .map(|s| pyscf::states(s).len() as f64 * 72.0 * (s.kmesh.pow(3) as f64 / 8.0).max(0.125) * if s.basis.contains("dzvp") { 4.0 } else { 1.0 })
+            .sum();
+        ctx.note(&format!("PySCF study: {} settings, {n_scf} SCF runs, estimated {:.0} min", settings.len(), est / 60.0));
+    }
+    let pb = ctx.progress(n_scf as u64, "PySCF SCF runs");
+    let mut rows = vec![];
+    for (i, s) in settings.iter().enumerate() {
+        let r = pyscf::run_setting(&py, &script, &out.join("pyscf"), &format!("setting_{i}"), s, Duration::from_secs_f64(p.pyscf_timeout_s), |_, _| pb.inc(1))?;
+        rows.push(r);
+    }
+    pb.finish_and_clear();
+    let reference = rows.last().map(|r| (r.cprime.0, r.c44.0));
+    let out_rows: Vec<Value> = rows
+        .iter()
+        .map(|r| {
+            let (rc, r44) = reference.unwrap_or((r.cprime.0, r.c44.0));
+            json!({"element": r.setting.element, "kmesh": r.setting.kmesh, "basis": r.setting.basis, "spin_polarised": r.setting.spin_polarised,
+                   "Cprime_GPa": r.cprime.0 / 1e9, "Cprime_se_GPa": r.cprime.1 / 1e9, "C44_GPa": r.c44.0 / 1e9, "C44_se_GPa": r.c44.1 / 1e9,
+                   "dCprime_GPa": (r.cprime.0 - rc) / 1e9, "dC44_GPa": (r.c44.0 - r44) / 1e9,
+                   "symmetry_gap_meV": r.symmetry_gap_j / 1.602_176_634e-22, "moment_muB": r.moment_bohr_magneton,
+                   "scf_runs": r.scf_runs, "converged": r.converged, "wall_s": r.wall_s})
+        })
+        .collect();
+    Ok(json!({"available": true, "mode": p.pyscf, "python": py.display().to_string(), "settings": out_rows}))
+}
+
+fn arr<'a>(v: &'a Value, k: &str) -> &'a [Value] {
+    v.get(k).and_then(|x| x.as_array()).map(|a| a.as_slice()).unwrap_or(&[])
+}
+fn num(v: &Value, k: &str) -> f64 {
+    v.get(k).and_then(|x| x.as_f64()).unwrap_or(f64::NAN)
+}
+fn text(v: &Value, k: &str) -> String {
+    v.get(k).map(|x| x.as_str().map(str::to_owned).unwrap_or_else(|| x.to_string())).unwrap_or_default()
+}
+
+/// Alers et al. (1960) Ni: (T_K, C11, C12, C44) in Pa.
+pub fn read_alers(path: &Path) -> Result<Vec<(f64, [f64; 3])>> {
+    let t = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let mut out = vec![];
+    let mut header = false;
+    for (i, l) in t.lines().enumerate() {
+        let l = l.trim();
+        if l.is_empty() || l.starts_with('#') {
+            continue;
+        }
+        if !header {
+            if l != "T_K,C11_GPa,C12_GPa,C44_GPa" {
+                return Err(Error::input(path, Some(i + 1), None, "expected header T_K,C11_GPa,C12_GPa,C44_GPa"));
+            }
+            header = true;
+            continue;
+        }
+        let f: Vec<&str> = l.split(',').collect();
+        if f.len() != 4 {
+            return Err(Error::input(path, Some(i + 1), None, format!("expected 4 fields, found {}", f.len())));
+        }
+        let mut v = [0.0; 4];
+        for (k, s) in f.iter().enumerate() {
+            v[k] = s.trim().parse().map_err(|_| Error::input(path, Some(i + 1), Some(["T_K", "C11_GPa", "C12_GPa", "C44_GPa"][k]), format!("`{s}` is not a number")))?;
+        }
+        out.push((v[0], [v[1] * 1e9, v[2] * 1e9, v[3] * 1e9]));
+    }
+    Ok(out)
+}
+
+fn alers_at(a: &[(f64, [f64; 3])], t: f64) -> Option<[f64; 3]> {
+    let w = a.windows(2).find(|w| w[0].0 <= t && t <= w[1].0)?;
+    let s = (t - w[0].0) / (w[1].0 - w[0].0);
+    Some([0, 1, 2].map(|k| w[0].1[k] + s * (w[1].1[k] - w[0].1[k])))
+}
+
+fn write_tables(v: &Value, out: &Path) -> Result<()> {
+    let zk = arr(v, "zero_k");
+    if !zk.is_empty() {
+        let mut t = Table::new()
+            .str("potential", zk.iter().map(|r| text(r, "potential")).collect())
+            .str("cell", zk.iter().map(|r| text(r, "cell")).collect())
+            .f64("a0_angstrom", zk.iter().map(|r| num(r, "a0_angstrom")).collect());
+        for route in ["energy", "stress"] {
+            for c in ["C11", "C12", "C44"] {
+                t = t.f64(&format!("{c}_{route}_GPa"), zk.iter().map(|r| num(&r[route], &format!("{c}_GPa"))).collect());
+                t = t.f64(&format!("{c}_{route}_se_GPa"), zk.iter().map(|r| num(&r[route], &format!("{c}_se_GPa"))).collect());
+            }
+        }
+        t = t.f64("wall_s", zk.iter().map(|r| num(r, "wall_s")).collect());
+        write_table(&out.join("zero_k"), &t)?;
+    }
+    if let Some(md) = v.get("md") {
+        let s = arr(md, "series");
+        let mut t = Table::new()
+            .str("group", s.iter().map(|r| text(r, "group")).collect())
+            .f64("T_K", s.iter().map(|r| num(r, "T_K")).collect())
+            .i64("replicas", s.iter().map(|r| num(r, "replicas") as i64).collect());
+        for c in ["C11", "C12", "C44"] {
+            t = t.f64(&format!("{c}_GPa"), s.iter().map(|r| num(r, &format!("{c}_GPa"))).collect());
+            t = t.f64(&format!("{c}_se_GPa"), s.iter().map(|r| num(r, &format!("{c}_se_GPa"))).collect());
+        }
+        t = t.f64("wall_s", s.iter().map(|r| num(r, "wall_s")).collect());
+        write_table(&out.join("md_series"), &t)?;
+    }
+    Ok(())
+}
+
+fn write_plots(v: &Value, root: &Path, out: &Path) -> Result<()> {
+    let Some(md) = v.get("md") else { return Ok(()) };
+    let alers = read_alers(&root.join("data/xcheck/ni_alers1960.csv"))?;
+    let at: Vec<f64> = alers.iter().map(|a| a.0).collect();
+    let s = arr(md, "series");
+    let groups: Vec<String> = {
+        let mut g: Vec<String> = s.iter().map(|r| text(r, "group")).collect();
+        g.dedup();
+        g
+    };
+    let mut p36 = Plot::new("Elastic constants against temperature (cf. seed Figure 36)", "T (K)", "C (GPa)");
+    let mut p37a = Plot::new("Anisotropy ratio 2C44/(C11−C12) (cf. Figure 37)", "T (K)", "A");
+    let mut p37b = Plot::new("⟨100⟩ Poisson ratio C12/(C11+C12) (cf. Figure 37)", "T (K)", "ν");
+    let mut p38 = Plot::new("Polycrystal Young's modulus, Voigt and Reuss (cf. Figure 38)", "T (K)", "E (GPa)");
+    for (k, c) in ["C11", "C12", "C44"].iter().enumerate() {
+        p36 = p36.with(Series::thin(&format!("{c} Alers 1960"), at.clone(), alers.iter().map(|a| a.1[k] / 1e9).collect()));
+    }
+    let derived = |c: [f64; 3]| -> Option<(f64, f64, f64, f64)> {
+        let cu = Cubic::new(c[0], c[1], c[2]).ok()?;
+        Some((cu.zener(), cu.poisson_100(), cu.voigt().0 / 1e9, cu.reuss().0 / 1e9))
+    };
+    let ad: Vec<_> = alers.iter().filter_map(|a| derived(a.1).map(|d| (a.0, d))).collect();
+    p37a = p37a.with(Series::thin("Ni, Alers 1960", ad.iter().map(|x| x.0).collect(), ad.iter().map(|x| x.1 .0).collect()));
+    p37b = p37b.with(Series::thin("Ni, Alers 1960", ad.iter().map(|x| x.0).collect(), ad.iter().map(|x| x.1 .1).collect()));
+    p38 = p38.with(Series::thin("Voigt, Alers 1960", ad.iter().map(|x| x.0).collect(), ad.iter().map(|x| x.1 .2).collect()));
+    p38 = p38.with(Series::thin("Reuss, Alers 1960", ad.iter().map(|x| x.0).collect(), ad.iter().map(|x| x.1 .3).collect()));
+    for g in &groups {
+        let rows: Vec<&Value> = s.iter().filter(|r| &text(r, "group") == g).collect();
+        let t: Vec<f64> = rows.iter().map(|r| num(r, "T_K")).collect();
+        for c in ["C11", "C12", "C44"] {
+            p36 = p36.with(Series::points(&format!("{c} MD {g}"), t.clone(), rows.iter().map(|r| num(r, &format!("{c}_GPa"))).collect()));
+        }
+        let d: Vec<_> = rows
+            .iter()
+            .filter_map(|r| derived([num(r, "C11_GPa") * 1e9, num(r, "C12_GPa") * 1e9, num(r, "C44_GPa") * 1e9]).map(|d| (num(r, "T_K"), d)))
+            .collect();
+        let tx: Vec<f64> = d.iter().map(|x| x.0).collect();
+        p37a = p37a.with(Series::points(&format!("MD {g}"), tx.clone(), d.iter().map(|x| x.1 .0).collect()));
+        p37b = p37b.with(Series::points(&format!("MD {g}"), tx.clone(), d.iter().map(|x| x.1 .1).collect()));
+        p38 = p38.with(Series::points(&format!("Voigt MD {g}"), tx.clone(), d.iter().map(|x| x.1 .2).collect()));
+        p38 = p38.with(Series::points(&format!("Reuss MD {g}"), tx.clone(), d.iter().map(|x| x.1 .3).collect()));
+    }
+    p36.save(&out.join("fig36_cij_T"))?;
+    p37a.save(&out.join("fig37_anisotropy_T"))?;
+    p37b.save(&out.join("fig37_poisson_T"))?;
+    p38.save(&out.join("fig38_young_T"))?;
+    Ok(())
+}
+
+/// Report blocks from `results.json` (`v`); `t_target` is the scene's temperature.
+pub fn report_blocks(v: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>> {
+    let mut b = vec![Block::Text(
+        "Cross-checks only: LAMMPS EAM/MEAM and PySCF DFT runs beside the elastic stage's DFT constants and experiment. Nothing downstream uses them.".into(),
+    )];
+    // Symmetry.
+    b.push(Block::Heading("Symmetry (moyo)".into()));
+    b.push(Block::Table {
+        caption: "Space groups of the cells and the independent elastic constants they imply; below cubic, the constants are averaged over the three ⟨100⟩ directions (seed 2.2.3.1).".into(),
+        header: ["cell", "atoms", "space group", "Laue class", "independent C_ij", "⟨100⟩ averaging"].map(String::from).to_vec(),
+        rows: arr(v, "symmetry")
+            .iter()
+            .map(|r| {
+                vec![text(r, "cell"), text(r, "atoms"), format!("{} ({})", text(r, "symbol"), text(r, "number")), text(r, "laue"), text(r, "n_elastic"), if r["needs_100_average"].as_bool() == Some(true) { "needed".into() } else { "not needed".into() }]
+            })
+            .collect(),
+    });
+    // SQS.
+    if !arr(v, "sqs").is_empty() {
+        b.push(Block::Heading("Special quasi-random structures".into()));
+        b.push(Block::Table {
+            caption: "Pair correlations Π_s (σ = +1 Ni, −1 Cr) of the SQS against the random-alloy value (1−2c)² and random draws; Q = Σ(Π_s − (1−2c)²)².".into(),
+            header: ["atoms", "Cr atoms", "target Π", "Π SQS (shells 1..)", "Π random draws (mean)", "Q SQS", "Q random (mean)", "Q random (best)"].map(String::from).to_vec(),
+            rows: arr(v, "sqs")
+                .iter()
+                .map(|r| {
+                    let f = |k: &str| arr(r, k).iter().map(|x| fmt_sig(x.as_f64().unwrap_or(f64::NAN), 3)).collect::<Vec<_>>().join(", ");
+                    vec![text(r, "atoms"), text(r, "n_cr"), fmt_sig(num(r, "pi_target"), 4), f("pi_sqs"), f("pi_random_mean"), fmt_sig(num(r, "q_sqs"), 3), fmt_sig(num(r, "q_random_mean"), 3), fmt_sig(num(r, "q_random_min"), 3)]
+                })
+                .collect(),
+        });
+    }
+    // LAMMPS.
+    if v["lammps"]["available"].as_bool() != Some(true) {
+        b.push(Block::Warning(format!("LAMMPS runs skipped: {}", text(&v["lammps"], "message"))));
+    } else {
+        b.push(Block::Heading("0 K constants from LAMMPS".into()));
+        let mut rows = vec![];
+        for r in arr(v, "zero_k") {
+            let pot = text(r, "potential");
+            let cell = text(r, "cell");
+            for (k, c) in ["C11", "C12", "C44"].iter().enumerate() {
+                let e = &r["energy"];
+                let val = num(e, &format!("{c}_GPa"));
+                let se = num(e, &format!("{c}_se_GPa"));
+                let (rf, src) = if pot == "ni99" && cell == "Ni FCC" {
+                    (Some(NI99_PUBLISHED_GPA[k]), "Mishin et al. 1999 (published Ni99 value)")
+                } else if cell == "Ni FCC" {
+                    (Some(SEED_DFT_NI_GPA[k]), "seed Table 7 (DFT, pure Ni)")
+                } else {
+                    (Some([284.1, 164.1, 131.7][k]), "seed Table 7 (DFT, Ni-20Cr SQS)")
+                };
+                rows.push(Comparison::new(&format!("{c} {pot}, {cell}, energy route"), "GPa", val, rf, src).pm(se));
+                let s = &r["stress"];
+                rows.push(
+                    Comparison::new(&format!("{c} {pot}, {cell}, stress route"), "GPa", num(s, &format!("{c}_GPa")), Some(val), "energy route (same potential)")
+                        .pm(num(s, &format!("{c}_se_GPa"))),
+                );
+            }
+        }
+        b.push(Block::Comparisons { caption: "0 K elastic constants: energy–strain route (elastic stage's fitter) against the published/DFT values, and the stress–strain route against the energy route.".into(), rows });
+        b.push(Block::Table {
+            caption: "0 K constants side by side: potentials, DFT (seed Table 7) and experiment (Alers 1960, extrapolated to 0 K).".into(),
+            header: ["source", "cell", "a0 (Å)", "C11 (GPa)", "C12 (GPa)", "C44 (GPa)", "ΔC11 vs expt", "ΔC12 vs expt", "ΔC44 vs expt", "wall (s)"].map(String::from).to_vec(),
+            rows: {
+                let ex = [261.2, 150.8, 131.7];
+                let mut rows: Vec<Vec<String>> = arr(v, "zero_k")
+                    .iter()
+                    .map(|r| {
+                        let e = &r["energy"];
+                        let c = [num(e, "C11_GPa"), num(e, "C12_GPa"), num(e, "C44_GPa")];
+                        vec![format!("{} ({})", text(r, "potential"), text(r, "source")), text(r, "cell"), fmt_sig(num(r, "a0_angstrom"), 5), fmt_sig(c[0], 4), fmt_sig(c[1], 4), fmt_sig(c[2], 4), fmt_sig(c[0] - ex[0], 3), fmt_sig(c[1] - ex[1], 3), fmt_sig(c[2] - ex[2], 3), fmt_sig(num(r, "wall_s"), 3)]
+                    })
+                    .collect();
+                let d = SEED_DFT_NI_GPA;
+                rows.push(vec!["DFT, seed Table 7".into(), "Ni 2×2×2".into(), "3.518".into(), fmt_sig(d[0], 4), fmt_sig(d[1], 4), fmt_sig(d[2], 4), fmt_sig(d[0] - ex[0], 3), fmt_sig(d[1] - ex[1], 3), fmt_sig(d[2] - ex[2], 3), "".into()]);
+                rows.push(vec!["DFT, seed Table 7".into(), "Ni-20Cr SQS".into(), "3.523".into(), "284.1".into(), "164.1".into(), "131.7".into(), "".into(), "".into(), "".into(), "".into()]);
+                rows.push(vec!["experiment, Alers 1960 (0 K)".into(), "Ni".into(), "".into(), "261.2".into(), "150.8".into(), "131.7".into(), "0".into(), "0".into(), "0".into(), "".into()]);
+                rows
+            },
+        });
+        if let Some(md) = v.get("md") {
+            b.extend(md_blocks(md, out, t_target)?);
+        }
+    }
+    // PySCF.
+    let py = &v["pyscf"];
+    match py["available"].as_bool() {
+        None => b.push(Block::Text("PySCF check off in this scene (xcheck.pyscf = \"off\").".into())),
+        Some(false) => b.push(Block::Warning(format!("PySCF check skipped: {}", text(py, "message")))),
+        Some(true) => {
+            b.push(Block::Heading(format!("PySCF DFT check ({})", text(py, "mode"))));
+            let rows: Vec<Vec<String>> = arr(py, "settings")
+                .iter()
+                .map(|r| {
+                    vec![text(r, "element"), format!("{0}×{0}×{0}", text(r, "kmesh")), text(r, "basis"), format!("{} ± {}", fmt_sig(num(r, "Cprime_GPa"), 4), fmt_sig(num(r, "Cprime_se_GPa"), 2)), format!("{} ± {}", fmt_sig(num(r, "C44_GPa"), 4), fmt_sig(num(r, "C44_se_GPa"), 2)), fmt_sig(num(r, "dCprime_GPa"), 3), fmt_sig(num(r, "dC44_GPa"), 3), fmt_sig(num(r, "symmetry_gap_meV"), 2), fmt_sig(num(r, "moment_muB"), 3), text(r, "scf_runs"), fmt_sig(num(r, "wall_s"), 3)]
+                })
+                .collect();
+            b.push(Block::Table {
+                caption: "PBE/GTH energy–strain runs on a one-atom FCC cell (cf. seed Figure 33): C′ and C44 per setting, their difference from the last (most converged) setting, the cubic-symmetry gap |E(tetragonal ∥x) − E(∥y)| and the wall time.".into(),
+                header: ["element", "k-mesh", "basis", "C′ (GPa)", "C44 (GPa)", "ΔC′ (GPa)", "ΔC44 (GPa)", "symmetry gap (meV)", "moment (μB)", "SCF runs", "wall (s)"].map(String::from).to_vec(),
+                rows,
+            });
+            if text(py, "mode") == "study" {
+                if let Some(last) = arr(py, "settings").last() {
+                    let cp_seed = (SEED_DFT_NI_GPA[0] - SEED_DFT_NI_GPA[1]) / 2.0;
+                    b.push(Block::Comparisons {
+                        caption: "Most converged PySCF setting against the seed's VASP values for pure Ni (Table 7).".into(),
+                        rows: vec![
+                            Comparison::new("C′ PySCF", "GPa", num(last, "Cprime_GPa"), Some(cp_seed), "seed Table 7 (55.7 GPa)").pm(num(last, "Cprime_se_GPa")),
+                            Comparison::new("C44 PySCF", "GPa", num(last, "C44_GPa"), Some(SEED_DFT_NI_GPA[2]), "seed Table 7").pm(num(last, "C44_se_GPa")),
+                        ],
+                    });
+                }
+            } else {
+                b.push(Block::Text("Smoke case (Al, coarse settings) checks the DFT energy–strain path end to end; its constants are not converged. Set xcheck.pyscf = \"study\" for the Ni convergence study.".into()));
+            }
+        }
+    }
+    Ok(b)
+}
+
+fn md_blocks(md: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>> {
+    let mut b = vec![Block::Heading(format!("Finite temperature: NPT then NVE deformation ({})", text(md, "source")))];
+    let o = &md["options"];
+    b.push(Block::Text(format!(
+        "Each replica: NPT at P = 0 for {} steps of {} ps, then NVE deformation from −{} to +{} strain over {} steps (engineering rate {:.2e} 1/s), uniaxial and shear, axis = replica mod 3. Adiabatic constants; standard errors over replicas.",
+        text(o, "equil_steps"), text(o, "dt_ps"), text(o, "max_strain"), text(o, "max_strain"), text(o, "deform_steps"), num(md, "rate_per_s")
+    )));
+    let s = arr(md, "series");
+    let mut rows = vec![];
+    for r in s {
+        let t = num(r, "T_K");
+        let ex = alers_interp(t);
+        for (k, c) in ["C11", "C12", "C44"].iter().enumerate() {
+            rows.push(
+                Comparison::new(&format!("{c} {} at {t} K", text(r, "group")), "GPa", num(r, &format!("{c}_GPa")), ex.map(|e| e[k]), "Alers et al. 1960 (Ni, experiment)")
+                    .pm(num(r, &format!("{c}_se_GPa"))),
+            );
+        }
+    }
+    b.push(Block::Comparisons { caption: "MD elastic constants against experiment (Alers 1960 data end at 760 K).".into(), rows });
+    // Softening: slope dC/dT of MD against Alers over the common range.
+    let mut soft = vec![];
+    let groups: Vec<String> = {
+        let mut g: Vec<String> = s.iter().map(|r| text(r, "group")).collect();
+        g.dedup();
+        g
+    };
+    for g in &groups {
+        let rr: Vec<&Value> = s.iter().filter(|r| &text(r, "group") == g).collect();
+        let t: Vec<f64> = rr.iter().map(|r| num(r, "T_K")).collect();
+        if t.len() < 2 {
+            continue;
+        }
+        for c in ["C11", "C12", "C44"] {
+            let y: Vec<f64> = rr.iter().map(|r| num(r, &format!("{c}_GPa"))).collect();
+            let Ok(fm) = line(&t, &y, "MD softening") else { continue };
+            let lo = t.iter().cloned().fold(f64::INFINITY, f64::min);
+            let hi = t.iter().cloned().fold(f64::NEG_INFINITY, f64::max).min(760.0);
+            let ta: Vec<f64> = (0..=20).map(|i| lo + (hi - lo) * i as f64 / 20.0).collect();
+            let k = ["C11", "C12", "C44"].iter().position(|x| *x == c).unwrap_or(0);
+            let ya: Vec<f64> = ta.iter().filter_map(|&x| alers_interp(x).map(|e| e[k])).collect();
+            let verdict = match line(&ta[..ya.len()], &ya, "Alers softening") {
+                Ok(fa) if hi > lo => {
+                    let r = fm.b / fa.b;
+                    let v = if (fm.b - fa.b).abs() < 2.0 * fm.se_b {
+                        "agrees within 2σ".to_string()
+                    } else if r > 1.0 {
+                        format!("overestimates the softening ({:.1}×)", r)
+                    } else {
+                        format!("underestimates the softening ({:.1}×)", r)
+                    };
+                    vec![g.clone(), c.to_string(), format!("{} ± {}", fmt_sig(fm.b * 1e3, 3), fmt_sig(fm.se_b * 1e3, 2)), fmt_sig(fa.b * 1e3, 3), v]
+                }
+                _ => vec![g.clone(), c.to_string(), format!("{} ± {}", fmt_sig(fm.b * 1e3, 3), fmt_sig(fm.se_b * 1e3, 2)), "".into(), "no experimental overlap".into()],
+            };
+            soft.push(verdict);
+        }
+    }
+    b.push(Block::Table {
+        caption: "Softening dC/dT (MPa/K) of the potential against experiment over the common temperature range (the seed found EAM overestimates the softening of C12 and underestimates that of C11 and C44).".into(),
+        header: ["cell", "constant", "MD dC/dT (MPa/K)", "Alers dC/dT (MPa/K)", "verdict"].map(String::from).to_vec(),
+        rows: soft,
+    });
+    // Wachtman.
+    let mut wr = vec![];
+    if let Some(w) = md["wachtman"].as_object() {
+        for (g, cs) in w {
+            for c in ["C11", "C12", "C44"] {
+                let x = &cs[c];
+                if let Some(e) = x.get("error") {
+                    wr.push(vec![g.clone(), c.into(), "".into(), "".into(), "".into(), "".into(), e.as_str().unwrap_or("").into()]);
+                } else {
+                    let c0 = num(x, "C0_GPa");
+                    let bb = num(x, "B_GPa_per_K");
+                    let tm = num(x, "TM_K");
+                    let at = c0 - bb * t_target * (-tm / t_target).exp();
+                    wr.push(vec![g.clone(), c.into(), fmt_sig(c0, 4), fmt_sig(bb * 1e3, 3), fmt_sig(tm, 3), fmt_sig(at, 4), if x["tm_determined"].as_bool() == Some(true) { "".into() } else { "T_M not determined by the data".into() }]);
+                }
+            }
+        }
+    }
+    b.push(Block::Table {
+        caption: format!("Wachtman fits C(T) = C⁰ − B·T·exp(−T_M/T) (elastic stage's fitter, seed Eq. 20) to the MD series, evaluated at {t_target} K."),
+        header: ["cell", "constant", "C⁰ (GPa)", "B (MPa/K)", "T_M (K)", &format!("C({t_target} K) (GPa)"), "note"].map(String::from).to_vec(),
+        rows: wr,
+    });
+    for (f, cap) in [
+        ("fig36_cij_T.png", "C11, C12, C44 from MD (points) and experiment (Alers 1960, lines), cf. seed Figure 36."),
+        ("fig37_anisotropy_T.png", "Anisotropy ratio 2C44/(C11−C12), cf. seed Figure 37 (left)."),
+        ("fig37_poisson_T.png", "⟨100⟩ Poisson ratio C12/(C11+C12), cf. seed Figure 37 (right)."),
+        ("fig38_young_T.png", "Voigt and Reuss polycrystal Young's modulus from the MD and experimental constants, cf. seed Figure 38."),
+    ] {
+        if out.join(f).is_file() {
+            b.push(Block::Image { path: PathBuf::from(f), caption: cap.into() });
+        }
+    }
+    // Cost.
+    b.push(Block::Table {
+        caption: "Error against run time (MD): standard error of the constants per temperature against replicas (σ/√k from the measured replica spread) and wall time.".into(),
+        header: ["cell", "atoms", "replicas", "steps/replica", "atom-steps", "wall per T (s)", "SE C11 (GPa)", "SE C12 (GPa)", "SE C44 (GPa)"].map(String::from).to_vec(),
+        rows: arr(md, "cost")
+            .iter()
+            .map(|r| vec![text(r, "group"), text(r, "atoms"), text(r, "replicas"), text(r, "steps_per_replica"), text(r, "atom_steps"), fmt_sig(num(r, "wall_s_per_T"), 3), fmt_sig(num(r, "C11_se_GPa"), 3), fmt_sig(num(r, "C12_se_GPa"), 3), fmt_sig(num(r, "C44_se_GPa"), 3)])
+            .collect(),
+    });
+    Ok(b)
+}
+
+/// Alers 1960 data embedded for the report (same numbers as data/xcheck/ni_alers1960.csv,
+/// read at run time for the plots): linear interpolation, GPa; `None` outside 0–760 K.
+fn alers_interp(t: f64) -> Option<[f64; 3]> {
+    const A: &[(f64, [f64; 3])] = &[
+        (0.0, [261.2, 150.8, 131.7]),
+        (100.0, [259.5, 150.7, 130.4]),
+        (200.0, [255.3, 150.1, 127.0]),
+        (300.0, [250.8, 150.0, 123.5]),
+        (400.0, [245.4, 149.6, 119.8]),
+        (500.0, [239.6, 149.0, 115.9]),
+        (600.0, [232.2, 147.8, 111.8]),
+        (700.0, [226.1, 147.3, 107.9]),
+        (760.0, [223.2, 146.4, 105.8]),
+    ];
+    alers_at(A, t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_params_are_valid_and_unknown_keys_refused() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let s = Scene::parse("[scene]\nstages=[\"xcheck\"]\n", Path::new("t.toml"), root, &["xcheck"]).unwrap();
+        XcheckStage.configure(&s).unwrap();
+        let s = Scene::parse("[scene]\nstages=[\"xcheck\"]\n[xcheck]\npotentials=[\"ni00\"]\n", Path::new("t.toml"), root, &["xcheck"]).unwrap();
+        let e = XcheckStage.configure(&s).unwrap_err().to_string();
+        assert!(e.contains("xcheck.potentials[0]"), "{e}");
+        let s = Scene::parse("[scene]\nstages=[\"xcheck\"]\n[xcheck]\nalloy_potential=\"ni99\"\n", Path::new("t.toml"), root, &["xcheck"]).unwrap();
+        assert!(XcheckStage.configure(&s).unwrap_err().to_string().contains("Cr"));
+        let s = Scene::parse("[scene]\nstages=[\"xcheck\"]\n[xcheck]\npyscf=\"maybe\"\n", Path::new("t.toml"), root, &["xcheck"]).unwrap();
+        assert!(XcheckStage.configure(&s).unwrap_err().to_string().contains("xcheck.pyscf"));
+    }
+
+    #[test]
+    fn alers_table_matches_the_shipped_csv() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let a = read_alers(&root.join("data/xcheck/ni_alers1960.csv")).unwrap();
+        for t in [0.0, 300.0, 500.0, 760.0] {
+            let x = alers_at(&a, t).unwrap();
+            let y = alers_interp(t).unwrap();
+            for k in 0..3 {
+                assert!((x[k] / 1e9 - y[k]).abs() < 1e-9, "{t} {k}");
+            }
+        }
+        assert!(alers_interp(900.0).is_none());
     }
 }

@@ -7,7 +7,7 @@
 //! (Nye, *Physical Properties of Crystals*, ch. VIII). An ideal FCC cell is Fm−3m
 //! (No. 225, cubic: C11, C12, C44). The seed's strains lower it: the volume-conserving
 //! tetragonal strain diag(ε, −ε, ε²/(1−ε²)) (Eq. 13) gives Fmmm (No. 69), the
-//! orthorhombic strain with ε_xy = ε (Eq. 16) gives Immm (No. 71), a uniaxial strain
+//! orthorhombic strain with ε_xy = ε, ε_zz = ε²/(1+ε²) (Eq. 16) gives Immm (No. 71), a uniaxial strain
 //! along x gives I4/mmm (No. 139). An SQS has no cubic symmetry in its decoration, so
 //! one strain direction is not enough: the constants must be averaged over the three
 //! ⟨100⟩ directions (seed section 2.2.3.1) — [`Symmetry::needs_100_average`].
@@ -102,7 +102,7 @@ mod tests {
         let cases = [
             (Matrix3::identity() * (1.0 + e), 225),
             (Matrix3::from_diagonal(&nalgebra::Vector3::new(1.0 + e, 1.0 - e, 1.0 + e * e / (1.0 - e * e))), 69),
-            (Matrix3::new(1.0, e, 0.0, e, 1.0, 0.0, 0.0, 0.0, 1.0 + e * e / (1.0 - e * e)), 71),
+            (Matrix3::new(1.0, e, 0.0, e, 1.0, 0.0, 0.0, 0.0, 1.0 + e * e / (1.0 + e * e)), 71),
             (Matrix3::from_diagonal(&nalgebra::Vector3::new(1.0 + e, 1.0, 1.0)), 139),
         ];
         for (f, want) in cases {
