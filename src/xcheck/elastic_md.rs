@@ -205,7 +205,7 @@ pub struct ZeroKOptions {
 
 impl Default for ZeroKOptions {
     fn default() -> Self {
-        Self { max_strain_energy: 0.01, points: 7, strain_stress: 0.002, all_axes: true }
+        Self { max_strain_energy: 0.003, points: 9, strain_stress: 0.001, all_axes: true }
     }
 }
 
@@ -457,20 +457,31 @@ pub fn replica(job: &Job<'_>, cell: &Cell, t_k: f64, index: usize, seed: u64, o:
     Ok(Replica { t_k, index, c, t_mean_k, wall_s: t0.elapsed().as_secs_f64() })
 }
 
-/// Constants of one replica from its log (the last two thermo blocks: uniaxial, shear).
+/// Constants of one replica from its log: the last thermo block with the axis length
+/// and pressures (uniaxial run) and the last with the tilt (shear run).
 pub fn parse_replica(log: &Log, k: usize, file: &Path) -> Result<Cij> {
-    let n = log.thermo.len();
-    if n < 2 {
-        return Err(Error::input(file, None, None, format!("expected the two deformation runs, found {n} thermo blocks")));
-    }
-    let uni = &log.thermo[n - 2];
-    let sh = &log.thermo[n - 1];
     let ax = AX[k];
+    let (tl, den, pt) = tilt(k);
+    let cap = |s: &str| {
+        let mut c = s.chars();
+        c.next().map(|f| f.to_uppercase().collect::<String>() + c.as_str()).unwrap_or_default()
+    };
+    let lname = format!("L{ax}");
+    let find = |need: &[&str]| {
+        log.thermo
+            .iter()
+            .rev()
+            .find(|b| need.iter().all(|c| b.columns.iter().any(|x| x == c)) && b.rows.len() >= 3)
+            .ok_or_else(|| Error::input(file, None, Some(need[0]), format!("no deformation run with thermo columns {need:?} ({} blocks)", log.thermo.len())))
+    };
+    let uni = find(&[lname.as_str(), "Pxx", "Pyy", "Pzz"])?;
+    let (ct, cd, cp) = (cap(tl), cap(den), cap(pt));
+    let sh = find(&[ct.as_str(), cd.as_str(), cp.as_str()])?;
     let (l, m) = ((k + 1) % 3, (k + 2) % 3);
     let col = |b: &super::lammps::ThermoBlock, c: &str| {
         b.column(c).ok_or_else(|| Error::input(file, None, Some(c), format!("thermo column `{c}` missing")))
     };
-    let lx = col(uni, &format!("L{ax}"))?;
+    let lx = col(uni, &lname)?;
     let l0 = 0.5 * (lx[0] + lx[lx.len() - 1]);
     let eps: Vec<f64> = lx.iter().map(|v| v / l0 - 1.0).collect();
     let p = |i: usize| ["Pxx", "Pyy", "Pzz"][i];
@@ -480,15 +491,10 @@ pub fn parse_replica(log: &Log, k: usize, file: &Path) -> Result<Cij> {
     let strans: Vec<f64> = sll.iter().zip(&smm).map(|(a, b)| -0.5 * (a + b) * BAR).collect();
     let f11 = line(&eps, &skk, "MD C11")?;
     let f12 = line(&eps, &strans, "MD C12")?;
-    let (tl, den, pt) = tilt(k);
-    let cap = |s: &str| {
-        let mut c = s.chars();
-        c.next().map(|f| f.to_uppercase().collect::<String>() + c.as_str()).unwrap_or_default()
-    };
-    let tilt_v = col(sh, &cap(tl))?;
-    let den_v = col(sh, &cap(den))?;
+    let tilt_v = col(sh, &ct)?;
+    let den_v = col(sh, &cd)?;
     let gam: Vec<f64> = tilt_v.iter().zip(&den_v).map(|(t, l)| t / l).collect();
-    let sxy: Vec<f64> = col(sh, &cap(pt))?.iter().map(|v| -v * BAR).collect();
+    let sxy: Vec<f64> = col(sh, &cp)?.iter().map(|v| -v * BAR).collect();
     let f44 = line(&gam, &sxy, "MD C44")?;
     Ok(Cij { c11: f11.b, c12: f12.b, c44: f44.b, se11: f11.se_b, se12: f12.se_b, se44: f44.se_b })
 }
