@@ -53,11 +53,14 @@ def main():
         if mesh is None:
             mesh = [int(m) for m in cell.mesh]
         nelec = cell.nelectron
-        if polar and nelec % 2 == 1:
-            cell.spin = 1
-            cell.build()
         kmesh = job["kmesh"]
         gamma = list(kmesh) == [1, 1, 1]
+        # Γ-point UKS needs Nα − Nβ of the parity of N; with k-points PySCF checks the
+        # parity over the k-point supercell (N·N_k). Smearing with fix_spin=False then
+        # lets the moment float.
+        if polar and gamma and nelec % 2 == 1:
+            cell.spin = 1
+            cell.build()
         if gamma:
             mf = dft.UKS(cell) if polar else dft.RKS(cell)
         else:
@@ -85,7 +88,6 @@ def main():
         moment = 0.0
         if polar:
             try:
-                ne = mf.nelec if hasattr(mf, "nelec") else None
                 occ = mf.mo_occ
                 if gamma:
                     moment = float(np.sum(occ[0]) - np.sum(occ[1]))

@@ -19,5 +19,5 @@ pub mod lammps;
 pub mod potentials;
 pub mod pyscf;
 pub mod symmetry;
-mod stage;
+pub mod stage;
 pub use stage::XcheckStage;

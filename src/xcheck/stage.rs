@@ -550,9 +550,17 @@ fn run_pyscf(p: &Params, root: &Path, out: &Path, ctx: &RunContext<'_>) -> Resul
     }
     let pb = ctx.progress(n_scf as u64, "PySCF SCF runs");
     let mut rows = vec![];
+    let mut errors = vec![];
     for (i, s) in settings.iter().enumerate() {
-        let r = pyscf::run_setting(&py, &script, &out.join("pyscf"), &format!("setting_{i}"), s, Duration::from_secs_f64(p.pyscf_timeout_s), |_, _| pb.inc(1))?;
-        rows.push(r);
+        // A failed DFT setting (SCF trouble, timeout) is reported, not fatal: the
+        // cross-check is optional and the other settings still mean something.
+        match pyscf::run_setting(&py, &script, &out.join("pyscf"), &format!("setting_{i}"), s, Duration::from_secs_f64(p.pyscf_timeout_s), |_, _| pb.inc(1)) {
+            Ok(r) => rows.push(r),
+            Err(e) => {
+                ctx.note(&format!("PySCF setting {i} failed: {e}"));
+                errors.push(format!("setting {i} (k = {}, {}): {e}", s.kmesh, s.basis));
+            }
+        }
     }
     pb.finish_and_clear();
     let reference = rows.last().map(|r| (r.cprime.0, r.c44.0));
@@ -567,7 +575,7 @@ fn run_pyscf(p: &Params, root: &Path, out: &Path, ctx: &RunContext<'_>) -> Resul
                    "scf_runs": r.scf_runs, "converged": r.converged, "wall_s": r.wall_s})
         })
         .collect();
-    Ok(json!({"available": true, "mode": p.pyscf, "python": py.display().to_string(), "settings": out_rows}))
+    Ok(json!({"available": true, "mode": p.pyscf, "python": py.display().to_string(), "settings": out_rows, "errors": errors}))
 }
 
 fn arr<'a>(v: &'a Value, k: &str) -> &'a [Value] {
@@ -789,6 +797,9 @@ pub fn report_blocks(v: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>>
         Some(false) => b.push(Block::Warning(format!("PySCF check skipped: {}", text(py, "message")))),
         Some(true) => {
             b.push(Block::Heading(format!("PySCF DFT check ({})", text(py, "mode"))));
+            for e in arr(py, "errors") {
+                b.push(Block::Warning(format!("PySCF: {}", e.as_str().unwrap_or(""))));
+            }
             let rows: Vec<Vec<String>> = arr(py, "settings")
                 .iter()
                 .map(|r| {

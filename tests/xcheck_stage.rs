@@ -1,0 +1,71 @@
+//! The xcheck stage end to end on a tiny scene: symmetry and SQS always; the LAMMPS
+//! 0 K routes, a short temperature series with its Wachtman fit, figures and the report
+//! when LAMMPS is installed (otherwise the one-line "run scripts/setup.sh" note).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use matpipe::pipeline::{ReportContext, RunContext, Scene, Stage};
+use matpipe::report::Block;
+use matpipe::xcheck::XcheckStage;
+
+const SCENE: &str = r#"
+[scene]
+stages = ["xcheck"]
+seed = 5
+[xcheck]
+potentials = ["ni99"]
+ni_cell = 2
+alloy_cells = [3]
+sqs_sweeps = 30
+alloy_zero_k = false
+md_cells = [2]
+md_temperatures_K = [300.0, 500.0, 700.0, 900.0]
+md_replicas = 1
+md_equil_steps = 400
+md_deform_steps = 800
+pyscf = "off"
+"#;
+
+#[test]
+fn tiny_scene_runs_and_reports_every_part() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let scene = Scene::parse(SCENE, Path::new("pipeline/test.toml"), &root, &["xcheck"]).unwrap();
+    let cfg = XcheckStage.configure(&scene).unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let mut ctx = RunContext { stage: "xcheck", out_dir: d.path().to_path_buf(), upstream: BTreeMap::new(), scene: &scene, threads: 1, seed: 5, quiet: true };
+    XcheckStage.run(&cfg, &mut ctx).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(d.path().join("results.json")).unwrap()).unwrap();
+    // Symmetry: ideal FCC cubic; SQS lower.
+    let sym = v["symmetry"].as_array().unwrap();
+    assert_eq!(sym[0]["number"], 225);
+    assert!(sym.iter().any(|r| r["cell"].as_str().unwrap().starts_with("SQS") && r["number"].as_i64().unwrap() < 195));
+    // SQS closer to random than random draws.
+    let s = &v["sqs"][0];
+    assert_eq!(s["atoms"], 108);
+    assert_eq!(s["n_cr"], 24);
+    assert!(s["q_sqs"].as_f64().unwrap() < s["q_random_min"].as_f64().unwrap());
+    let blocks = XcheckStage.report(&ReportContext { out_dir: d.path(), scene: &scene }).unwrap();
+    if v["lammps"]["available"].as_bool() != Some(true) {
+        eprintln!("SKIPPED (LAMMPS part): {}", v["lammps"]["message"]);
+        assert!(blocks.iter().any(|b| matches!(b, Block::Warning(w) if w.contains("scripts/setup.sh"))));
+        return;
+    }
+    let zk = &v["zero_k"][0];
+    assert!((zk["energy"]["C11_GPa"].as_f64().unwrap() / 247.0 - 1.0).abs() < 0.01);
+    let series = v["md"]["series"].as_array().unwrap();
+    assert_eq!(series.len(), 4);
+    for r in series {
+        let c11 = r["C11_GPa"].as_f64().unwrap();
+        assert!(c11 > 100.0 && c11 < 400.0, "{r}");
+    }
+    assert!(v["md"]["wachtman"].as_object().unwrap().values().next().unwrap().get("C11").is_some());
+    for f in ["fig36_cij_T.png", "fig37_anisotropy_T.png", "fig37_poisson_T.png", "fig38_young_T.png", "zero_k.csv", "md_series.csv"] {
+        assert!(d.path().join(f).is_file(), "{f}");
+    }
+    assert!(d.path().join("lammps/zero_k_ni99/log.ni.energy").is_file());
+    let n_img = blocks.iter().filter(|b| matches!(b, Block::Image { .. })).count();
+    assert_eq!(n_img, 4);
+    assert!(blocks.iter().any(|b| matches!(b, Block::Comparisons { rows, .. } if rows.iter().any(|r| r.source.contains("Mishin")))));
+    assert!(blocks.iter().any(|b| matches!(b, Block::Table { caption, .. } if caption.contains("Error against run time"))));
+}
