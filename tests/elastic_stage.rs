@@ -70,7 +70,7 @@ fn default_scene_gives_nimonic75_at_873_k_with_the_target_contract() {
     let md = fs::read_to_string(d.path().join("reports/t/report.md")).unwrap();
     assert!(md.contains("xtrapolation") && md.contains("Table 7") && md.contains("Table 14"), "{md}");
     assert!(md.contains("replace") && md.contains("difference"));
-    for img in ["wachtman_C11.png", "wachtman_residuals.png", "polycrystal_E.png"] {
+    for img in ["wachtman_C11.png", "wachtman_residuals.png", "polycrystal_E.png", "zener_T.png", "poisson100_T.png"] {
         assert!(d.path().join("runs/t/elastic").join(img).exists(), "{img}");
     }
 }

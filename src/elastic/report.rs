@@ -218,6 +218,8 @@ pub fn blocks(out: &Path) -> Result<Vec<Block>> {
         b.push(Block::Image { path: PathBuf::from(format!("wachtman_{n}.png")), caption: format!("{n}(T): data, fit, 95 % band, alloy in both readings, target") });
     }
     b.push(Block::Image { path: PathBuf::from("wachtman_residuals.png"), caption: "Residuals of the Wachtman fits".into() });
+    b.push(Block::Image { path: PathBuf::from("zener_T.png"), caption: "Zener anisotropy ratio against temperature (seed Figure 37; 0 K DFT: 2.31 Ni, 2.20 Ni-20Cr)".into() });
+    b.push(Block::Image { path: PathBuf::from("poisson100_T.png"), caption: "⟨100⟩ Poisson ratio against temperature (seed Figure 37)".into() });
 
     // Polycrystal.
     b.push(Block::Heading(format!("Polycrystal moduli of {alloy} (Figure 38)")));

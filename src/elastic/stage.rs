@@ -549,6 +549,24 @@ fn run_stage(p: &Params, paths: &Paths, t_target: f64, out: &Path, ctx: &RunCont
             .f64(&format!("E_reuss_{other}_GPa"), e_cols[4].clone())
             .f64(&format!("E_hill_{other}_GPa"), e_cols[5].clone()),
     )?;
+    // Anisotropy and ⟨100⟩ Poisson ratio against T (Figure 37).
+    {
+        let ni: Vec<Cubic> = tg.iter().map(|&t| Cubic { c11: fits[0].eval(t), c12: fits[1].eval(t), c44: fits[2].eval(t) }).collect();
+        let al: Vec<Cubic> = (0..tg.len()).map(|i| Cubic { c11: alloy_curves[0][i] * 1e9, c12: alloy_curves[1][i] * 1e9, c44: alloy_curves[2][i] * 1e9 }).collect();
+        let al2: Vec<Cubic> = (0..tg.len()).map(|i| Cubic { c11: alloy_curves[3][i] * 1e9, c12: alloy_curves[4][i] * 1e9, c44: alloy_curves[5][i] * 1e9 }).collect();
+        let z = |v: &[Cubic]| v.iter().map(|c| c.zener()).collect::<Vec<_>>();
+        let nu = |v: &[Cubic]| v.iter().map(|c| c.poisson_100()).collect::<Vec<_>>();
+        Plot::new("Zener anisotropy ratio 2C44/(C11 − C12) (Figure 37)", "T (K)", "A")
+            .with(PSeries::line(&format!("{} (Wachtman fit)", p.base), tg.clone(), z(&ni)))
+            .with(PSeries::line(&format!("{} ({me})", p.alloy), tg.clone(), z(&al)))
+            .with(PSeries::thin(&format!("{} ({other})", p.alloy), tg.clone(), z(&al2)))
+            .save(&out.join("zener_T"))?;
+        Plot::new("⟨100⟩ Poisson ratio C12/(C11 + C12) (Figure 37)", "T (K)", "ν⟨100⟩")
+            .with(PSeries::line(&format!("{} (Wachtman fit)", p.base), tg.clone(), nu(&ni)))
+            .with(PSeries::line(&format!("{} ({me})", p.alloy), tg.clone(), nu(&al)))
+            .with(PSeries::thin(&format!("{} ({other})", p.alloy), tg.clone(), nu(&al2)))
+            .save(&out.join("poisson100_T"))?;
+    }
     // Data, fit and residuals.
     let mut data = Table::new().f64("T_K", series.t_k.clone());
     for (k, n) in NAMES.iter().enumerate() {
