@@ -18,13 +18,30 @@ fn data(rel: &str) -> String {
 fn analyze_json_on_load_and_strain_file() {
     let out = bin()
         .args(["tensile", "analyze", "--input", &data("steel1045/Steel_1045_Normalized_1_Formatted.csv")])
-        .args(["--strain-col", "Strain (mm/mm)", "--strain-unit", "fraction", "--load-col", "Load (kN)", "--load-unit", "kN"])
+        .args([
+            "--strain-col",
+            "Strain (mm/mm)",
+            "--strain-unit",
+            "fraction",
+            "--load-col",
+            "Load (kN)",
+            "--load-unit",
+            "kN",
+        ])
         .args(["--diameter-col", "Original Diameter (mm)", "--geometry-unit", "mm", "--json"])
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    for k in ["E_GPa", "proportional_limit_MPa", "r2_max", "yield_0p2_MPa", "uts_MPa", "uniform_elongation", "fracture_strain"] {
+    for k in [
+        "E_GPa",
+        "proportional_limit_MPa",
+        "r2_max",
+        "yield_0p2_MPa",
+        "uts_MPa",
+        "uniform_elongation",
+        "fracture_strain",
+    ] {
         assert!(v[k].as_f64().is_some(), "key {k} missing: {v}");
     }
     for k in ["count", "onset_strain", "median_drop_MPa", "type"] {
@@ -56,7 +73,10 @@ fn missing_unit_and_empty_file_fail_with_clear_messages() {
         .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("cleaned_CA-RD-01.csv") && err.contains("engineering_stress") && err.contains("stress_unit"), "{err}");
+    assert!(
+        err.contains("cleaned_CA-RD-01.csv") && err.contains("engineering_stress") && err.contains("stress_unit"),
+        "{err}"
+    );
     let d = tempfile::tempdir().unwrap();
     let empty = d.path().join("empty.csv");
     std::fs::write(&empty, "").unwrap();
@@ -66,7 +86,16 @@ fn missing_unit_and_empty_file_fail_with_clear_messages() {
     let one = d.path().join("one.csv");
     std::fs::write(&one, "strain,stress\n0.001,200\n").unwrap();
     let out = bin()
-        .args(["tensile", "analyze", "--input", one.to_str().unwrap(), "--strain-unit", "fraction", "--stress-unit", "MPa"])
+        .args([
+            "tensile",
+            "analyze",
+            "--input",
+            one.to_str().unwrap(),
+            "--strain-unit",
+            "fraction",
+            "--stress-unit",
+            "MPa",
+        ])
         .output()
         .unwrap();
     assert!(!out.status.success());
@@ -77,7 +106,18 @@ fn missing_unit_and_empty_file_fail_with_clear_messages() {
 fn help_documents_the_options() {
     let out = bin().args(["tensile", "analyze", "--help"]).output().unwrap();
     let h = String::from_utf8_lossy(&out.stdout);
-    for o in ["--strain-col", "--stress-col", "--stress-unit", "--strain-unit", "--load-col", "--extension-col", "--gauge-length-mm", "--area-mm2", "--json", "ksi"] {
+    for o in [
+        "--strain-col",
+        "--stress-col",
+        "--stress-unit",
+        "--strain-unit",
+        "--load-col",
+        "--extension-col",
+        "--gauge-length-mm",
+        "--area-mm2",
+        "--json",
+        "ksi",
+    ] {
         assert!(h.contains(o), "--help lacks {o}");
     }
 }

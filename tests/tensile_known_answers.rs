@@ -215,9 +215,15 @@ fn bad_curves_give_clear_errors_not_nan() {
     let e: Vec<f64> = (0..300).map(|i| i as f64 * 1e-4).collect();
     let s: Vec<f64> = e.iter().map(|&x| 4e8 * (x / 0.03).sqrt()).collect();
     let c = Curve::loading_envelope(&e, &s, None).unwrap();
-    let err = analyse_curve(&c, &AnalysisOptions { modulus: ModulusOptions { r2_min: 0.9999, toe: "none".into(), ..Default::default() }, ..Default::default() })
-        .unwrap_err()
-        .to_string();
+    let err = analyse_curve(
+        &c,
+        &AnalysisOptions {
+            modulus: ModulusOptions { r2_min: 0.9999, toe: "none".into(), ..Default::default() },
+            ..Default::default()
+        },
+    )
+    .unwrap_err()
+    .to_string();
     assert!(err.contains("no linear region"), "{err}");
     // all-zero stress
     let z = vec![0.0; 300];

@@ -67,7 +67,13 @@ fn write_serrated(path: &Path) {
         let base = if e <= 200e6 / E { E * e } else { 200e6 + 2e9 * (e - 200e6 / E) };
         let ser = if e > 0.005 {
             let phi = ((e - 0.005) / 0.002).fract();
-            if phi < 0.03 { -8e6 * phi / 0.03 } else if phi < 0.33 { -8e6 * (1.0 - (phi - 0.03) / 0.3) } else { 0.0 }
+            if phi < 0.03 {
+                -8e6 * phi / 0.03
+            } else if phi < 0.33 {
+                -8e6 * (1.0 - (phi - 0.03) / 0.3)
+            } else {
+                0.0
+            }
         } else {
             0.0
         };
@@ -82,7 +88,13 @@ fn fixture(with_micro: bool, extra: &str) -> tempfile::TempDir {
     fs::create_dir_all(root.join("data/tensile")).unwrap();
     fs::create_dir_all(root.join("pipeline")).unwrap();
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/tensile");
-    for f in ["table2_modulus_crss.csv", "table3_plateau.csv", "table4_fracture.csv", "table5_creep_certified.csv", "table6_creep_samples.csv"] {
+    for f in [
+        "table2_modulus_crss.csv",
+        "table3_plateau.csv",
+        "table4_fracture.csv",
+        "table5_creep_certified.csv",
+        "table6_creep_samples.csv",
+    ] {
         fs::copy(src.join(f), root.join("data/tensile").join(f)).unwrap();
     }
     write_curve(&root.join("data/tensile/k1.tsv"));
@@ -142,7 +154,8 @@ fn targets_from_seed_tables_at_the_target_rate() {
     let d = fixture(false, "");
     let v = run(d.path()).unwrap();
     let t = &v["targets"];
-    let close = |k: &str, x: f64| assert!((t[k].as_f64().unwrap() - x).abs() < 1e-9 * x.abs().max(1.0), "{k}: {}", t[k]);
+    let close =
+        |k: &str, x: f64| assert!((t[k].as_f64().unwrap() - x).abs() < 1e-9 * x.abs().max(1.0), "{k}: {}", t[k]);
     close("E_GPa", 175.62);
     close("proportional_limit_MPa", 212.18);
     close("crss_MPa", 212.18 / (208.84 / 23.1));
@@ -217,7 +230,15 @@ fn known_answer_curve_through_the_scene_and_report() {
     assert!(cr["time_to_strain"][1]["extrapolated"].as_bool().unwrap());
     // outputs and report
     let out = d.path().join("runs/t/tensile");
-    for f in ["curve_k1.png", "r2_k1.png", "r2_k1.csv", "properties.parquet", "groups.csv", "creep_netl.png", "rate_sensitivity.png"] {
+    for f in [
+        "curve_k1.png",
+        "r2_k1.png",
+        "r2_k1.csv",
+        "properties.parquet",
+        "groups.csv",
+        "creep_netl.png",
+        "rate_sensitivity.png",
+    ] {
         assert!(out.join(f).exists(), "{f} missing");
     }
     let md = fs::read_to_string(d.path().join("reports/t/report.md")).unwrap();

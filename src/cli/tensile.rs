@@ -188,12 +188,19 @@ fn analyze(a: &AnalyzeArgs) -> anyhow::Result<ExitCode> {
     } else {
         let o = |x: Option<f64>| x.map_or("—".to_string(), |v| format!("{v:.4}"));
         println!("{}  ({})", a.input.display(), loaded.provenance);
-        println!("  E                      {:.2} GPa   (R² max {:.5}, toe shift {:.2e})", s.E_GPa, s.r2_max, s.strain_shift);
+        println!(
+            "  E                      {:.2} GPa   (R² max {:.5}, toe shift {:.2e})",
+            s.E_GPa, s.r2_max, s.strain_shift
+        );
         println!("  proportional limit     {:.2} MPa", s.proportional_limit_MPa);
         println!("  0.2 % offset yield     {} MPa", o(s.yield_0p2_MPa));
         println!("  UTS                    {:.2} MPa at e = {:.4}", s.uts_MPa, s.uniform_elongation);
         println!("  fracture               {} MPa at e = {}", o(s.fracture_stress_MPa), o(s.fracture_strain));
-        println!("  plateau                {} MPa over {} %", o(s.plateau_stress_MPa), o(s.plateau_strain_range_percent));
+        println!(
+            "  plateau                {} MPa over {} %",
+            o(s.plateau_stress_MPa),
+            o(s.plateau_strain_range_percent)
+        );
         println!("  Kocks–Mecking          θ0 = {} MPa, σs = {} MPa", o(s.km_theta0_MPa), o(s.km_saturation_MPa));
         println!("  Ramberg–Osgood         n = {}, σ0 = {} MPa", o(s.ro_n), o(s.ro_sigma0_MPa));
         println!(
@@ -209,7 +216,8 @@ fn analyze(a: &AnalyzeArgs) -> anyhow::Result<ExitCode> {
 
 fn creep(c: &CreepArgs) -> anyhow::Result<ExitCode> {
     let t = RawTable::read(&c.input, None)?;
-    let tf = time_factor(&c.time_unit).ok_or_else(|| anyhow::anyhow!("unknown --time-unit `{}` (s, min, h)", c.time_unit))?;
+    let tf = time_factor(&c.time_unit)
+        .ok_or_else(|| anyhow::anyhow!("unknown --time-unit `{}` (s, min, h)", c.time_unit))?;
     let ef = strain_factor(&c.strain_unit)
         .ok_or_else(|| anyhow::anyhow!("unknown --strain-unit `{}` (fraction, percent)", c.strain_unit))?;
     let (tv, ev) = (t.values(t.column_index(&c.time_col)?)?, t.values(t.column_index(&c.strain_col)?)?);
@@ -238,10 +246,20 @@ fn creep(c: &CreepArgs) -> anyhow::Result<ExitCode> {
     } else {
         println!("minimum creep rate {:.4e} /h, steady-state {:.4e} /h", s.min_rate_per_s * h, s.steady_rate_per_s * h);
         for r in &rates {
-            println!("  rate at {:.1} h: {:.4e} /h{}", r.time_s / h, r.rate_per_s * h, if r.extrapolated { " (extrapolated)" } else { "" });
+            println!(
+                "  rate at {:.1} h: {:.4e} /h{}",
+                r.time_s / h,
+                r.rate_per_s * h,
+                if r.extrapolated { " (extrapolated)" } else { "" }
+            );
         }
         for r in &times {
-            println!("  time to {:.4}: {:.1} h{}", r.strain, r.time_s / h, if r.extrapolated { " (extrapolated)" } else { "" });
+            println!(
+                "  time to {:.4}: {:.1} h{}",
+                r.strain,
+                r.time_s / h,
+                if r.extrapolated { " (extrapolated)" } else { "" }
+            );
         }
     }
     Ok(ExitCode::SUCCESS)

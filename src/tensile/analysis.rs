@@ -10,7 +10,9 @@
 use serde::{Deserialize, Serialize};
 
 use super::curve::{to_true, Curve};
-use super::hardening::{fit_kocks_mecking, fit_ramberg_osgood, hardening_rate, KocksMecking, RambergOsgood, ThetaSample};
+use super::hardening::{
+    fit_kocks_mecking, fit_ramberg_osgood, hardening_rate, KocksMecking, RambergOsgood, ThetaSample,
+};
 use super::modulus::{fit_modulus, ModulusFit, ModulusOptions};
 use super::properties::{fracture, offset_yield, plateau, uts_index, Fracture, Plateau};
 use super::serrations::{analyse, SerrationOptions, Serrations};

@@ -83,7 +83,10 @@ impl CreepCurve {
             return Err(Error::invalid("creep curve", "time and strain lengths differ"));
         }
         if time_s.len() < 2 {
-            return Err(Error::invalid("creep curve", format!("{} point(s); a creep curve needs at least 2", time_s.len())));
+            return Err(Error::invalid(
+                "creep curve",
+                format!("{} point(s); a creep curve needs at least 2", time_s.len()),
+            ));
         }
         if time_s.iter().chain(&strain).any(|v| !v.is_finite()) {
             return Err(Error::numerical("creep curve", "non-finite time or strain"));
@@ -156,7 +159,13 @@ impl CreepCurve {
         } else {
             (rmin, (tmin, tmin))
         };
-        Ok(CreepSummary { min_rate_per_s: rmin, min_rate_time_s: tmin, steady_rate_per_s: steady, steady_range_s: range, rates })
+        Ok(CreepSummary {
+            min_rate_per_s: rmin,
+            min_rate_time_s: tmin,
+            steady_rate_per_s: steady,
+            steady_range_s: range,
+            rates,
+        })
     }
 
     /// Creep rate at time `t` (s).
@@ -226,7 +235,10 @@ pub fn norton(pairs: &[(f64, f64)]) -> Result<Norton> {
         v.len()
     };
     if distinct < 2 {
-        return Err(Error::invalid("norton", format!("{distinct} distinct stress(es); the Norton exponent needs at least 2")));
+        return Err(Error::invalid(
+            "norton",
+            format!("{distinct} distinct stress(es); the Norton exponent needs at least 2"),
+        ));
     }
     let n = x.len() as f64;
     let mx = x.iter().sum::<f64>() / n;
@@ -272,7 +284,8 @@ mod tests {
 
     #[test]
     fn norton_exponent_and_bad_input() {
-        let pairs: Vec<(f64, f64)> = [120.0, 140.0, 160.0, 180.0].iter().map(|&s: &f64| (s * 1e6, 1e-20 * s.powf(6.0))).collect();
+        let pairs: Vec<(f64, f64)> =
+            [120.0, 140.0, 160.0, 180.0].iter().map(|&s: &f64| (s * 1e6, 1e-20 * s.powf(6.0))).collect();
         let n = norton(&pairs).unwrap();
         assert!((n.n - 6.0).abs() < 1e-9 && n.r2 > 0.999999);
         assert!(norton(&[(160e6, 1e-8), (160e6, 2e-8)]).is_err());

@@ -42,7 +42,13 @@ pub struct CrssCalibration {
 
 impl CrssCalibration {
     /// Calibrate F from a reference (τ_ref, σ_P,ref) with Taylor factor `m`.
-    pub fn calibrate(m: f64, taylor_source: &str, tau_ref_pa: f64, sigma_p_ref_pa: f64, rate_ref_per_s: f64) -> Result<Self> {
+    pub fn calibrate(
+        m: f64,
+        taylor_source: &str,
+        tau_ref_pa: f64,
+        sigma_p_ref_pa: f64,
+        rate_ref_per_s: f64,
+    ) -> Result<Self> {
         for (name, v) in [("taylor_factor", m), ("tau_ref", tau_ref_pa), ("sigma_p_ref", sigma_p_ref_pa)] {
             if !(v > 0.0 && v.is_finite()) {
                 return Err(Error::invalid(name, format!("{v}: expected a positive number")));

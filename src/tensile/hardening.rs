@@ -51,7 +51,14 @@ pub struct ThetaSample {
 /// Hardening-rate samples over the points `from..to` of a true curve (strictly increasing
 /// true strain `eps`, true stress `sig` in Pa), with a local line over ±`half_window`
 /// true strain (at least 2 neighbours each side).
-pub fn hardening_rate(eps: &[f64], sig: &[f64], e_pa: f64, from: usize, to: usize, half_window: f64) -> Vec<ThetaSample> {
+pub fn hardening_rate(
+    eps: &[f64],
+    sig: &[f64],
+    e_pa: f64,
+    from: usize,
+    to: usize,
+    half_window: f64,
+) -> Vec<ThetaSample> {
     let n = eps.len();
     let to = to.min(n);
     let mut out = Vec::new();
@@ -143,12 +150,17 @@ pub fn fit_kocks_mecking(samples: &[ThetaSample]) -> Result<KocksMecking> {
     let xs: Vec<f64> = samples.iter().map(|s| s.stress_pa).collect();
     let ys: Vec<f64> = samples.iter().map(|s| s.theta_pa).collect();
     let (slope, theta0, r2) = line(&xs, &ys).ok_or_else(|| {
-        Error::numerical("Kocks–Mecking fit", format!("{} Stage-II points with distinct stresses; need ≥ 3", samples.len()))
+        Error::numerical(
+            "Kocks–Mecking fit",
+            format!("{} Stage-II points with distinct stresses; need ≥ 3", samples.len()),
+        )
     })?;
     if slope >= 0.0 || theta0 <= 0.0 {
         return Err(Error::numerical(
             "Kocks–Mecking fit",
-            format!("θ(σ) does not fall with stress (slope {slope:.3e}, θ0 {theta0:.3e} Pa): no dynamic recovery to fit"),
+            format!(
+                "θ(σ) does not fall with stress (slope {slope:.3e}, θ0 {theta0:.3e} Pa): no dynamic recovery to fit"
+            ),
         ));
     }
     let sat = -theta0 / slope;
@@ -169,14 +181,13 @@ pub fn fit_kocks_mecking(samples: &[ThetaSample]) -> Result<KocksMecking> {
 
 /// Fit Ramberg–Osgood to (ε_p, σ) pairs with ε_p > `min_plastic`.
 pub fn fit_ramberg_osgood(plastic: &[f64], sig: &[f64], min_plastic: f64) -> Result<RambergOsgood> {
-    let (xs, ys): (Vec<f64>, Vec<f64>) = plastic
-        .iter()
-        .zip(sig)
-        .filter(|(p, s)| **p > min_plastic && **s > 0.0)
-        .map(|(p, s)| (s.ln(), p.ln()))
-        .unzip();
+    let (xs, ys): (Vec<f64>, Vec<f64>) =
+        plastic.iter().zip(sig).filter(|(p, s)| **p > min_plastic && **s > 0.0).map(|(p, s)| (s.ln(), p.ln())).unzip();
     let (n, a, r2) = line(&xs, &ys).ok_or_else(|| {
-        Error::numerical("Ramberg–Osgood fit", format!("{} points with plastic strain > {min_plastic}; need ≥ 3", xs.len()))
+        Error::numerical(
+            "Ramberg–Osgood fit",
+            format!("{} points with plastic strain > {min_plastic}; need ≥ 3", xs.len()),
+        )
     })?;
     if !(n > 0.0 && n.is_finite()) {
         return Err(Error::numerical("Ramberg–Osgood fit", format!("exponent n = {n} is not positive")));
@@ -228,8 +239,9 @@ mod tests {
 
     #[test]
     fn linear_hardening_has_no_recovery_and_is_reported() {
-        let s: Vec<ThetaSample> =
-            (0..10).map(|i| ThetaSample { plastic_strain: i as f64 * 1e-3, stress_pa: 2e8 + i as f64 * 1e6, theta_pa: 1e9 }).collect();
+        let s: Vec<ThetaSample> = (0..10)
+            .map(|i| ThetaSample { plastic_strain: i as f64 * 1e-3, stress_pa: 2e8 + i as f64 * 1e6, theta_pa: 1e9 })
+            .collect();
         assert!(fit_kocks_mecking(&s).unwrap_err().to_string().contains("no dynamic recovery"));
     }
 }

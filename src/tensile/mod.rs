@@ -22,8 +22,8 @@ pub mod hardening;
 pub mod modulus;
 pub mod properties;
 pub mod reader;
-pub mod serrations;
 pub mod seed_tables;
+pub mod serrations;
 pub mod stage;
 
 pub use stage::TensileStage;

@@ -273,7 +273,8 @@ mod tests {
     #[test]
     fn curve_without_linear_region_is_an_error() {
         let e: Vec<f64> = (1..100).map(|i| i as f64 * 1e-3).collect();
-        let s: Vec<f64> = e.iter().map(|&x| 1e8 * x.sqrt() + if (x * 1e3) as i32 % 2 == 0 { 3e7 } else { -3e7 }).collect();
+        let s: Vec<f64> =
+            e.iter().map(|&x| 1e8 * x.sqrt() + if (x * 1e3) as i32 % 2 == 0 { 3e7 } else { -3e7 }).collect();
         let r = fit_modulus(&e, &s, &ModulusOptions { r2_min: 0.999, ..Default::default() });
         assert!(r.unwrap_err().to_string().contains("no linear region"));
     }

@@ -39,11 +39,7 @@ pub fn offset_yield(strain: &[f64], stress: &[f64], e_pa: f64, offset: f64) -> O
 
 /// Index of the maximum stress (first one if repeated).
 pub fn uts_index(stress: &[f64]) -> usize {
-    stress
-        .iter()
-        .enumerate()
-        .fold((0, f64::NEG_INFINITY), |(bi, bs), (i, &s)| if s > bs { (i, s) } else { (bi, bs) })
-        .0
+    stress.iter().enumerate().fold((0, f64::NEG_INFINITY), |(bi, bs), (i, &s)| if s > bs { (i, s) } else { (bi, bs) }).0
 }
 
 /// The fracture point.

@@ -168,22 +168,20 @@ fn is_missing(s: &str) -> bool {
     t.is_empty() || t.eq_ignore_ascii_case("nan") || t.eq_ignore_ascii_case("na") || t.eq_ignore_ascii_case("null")
 }
 
-/// A data row: at least two numeric cells, and numbers (or blanks/NaN) in at least half
-/// of the cells (a text column such as a specimen label is allowed; a header is not).
+/// A data row: at least one number, and numbers or blank/NaN cells in at least half of
+/// the cells (a text column such as a specimen label is allowed; a header is not).
 fn numeric_row(fields: &[String]) -> bool {
-    let mut num = 0usize;
-    let mut text = 0usize;
+    let (mut num, mut missing, mut text) = (0usize, 0usize, 0usize);
     for f in fields {
         if is_missing(f) {
-            continue;
-        }
-        if f.parse::<f64>().is_ok() {
+            missing += 1;
+        } else if f.parse::<f64>().is_ok() {
             num += 1;
         } else {
             text += 1;
         }
     }
-    num >= 2 && num >= text
+    num >= 1 && num + missing >= text
 }
 
 impl RawTable {
@@ -210,20 +208,21 @@ impl RawTable {
                 "," => b',',
                 ";" => b';',
                 "tab" | "\t" | "\\t" => b'\t',
-                other => {
-                    return Err(Error::invalid("separator", format!("`{other}`: expected `,`, `;` or `tab`")))
-                }
+                other => return Err(Error::invalid("separator", format!("`{other}`: expected `,`, `;` or `tab`"))),
             },
             None => detect_separator(&all),
         };
         // First line from which this and the next (up to 3) lines are numeric with ≥ 2 fields.
         let fields: Vec<Vec<String>> = all.iter().map(|(_, l)| split(l, sep)).collect();
         let numeric: Vec<bool> = fields.iter().map(|f| f.len() >= 2 && numeric_row(f)).collect();
-        let start = (0..all.len())
-            .find(|&i| (i..all.len().min(i + 4)).all(|j| numeric[j]))
-            .ok_or_else(|| {
-                Error::input(path, None, None, "no numeric data rows found (expected rows of numbers after an optional header)")
-            })?;
+        let start = (0..all.len()).find(|&i| (i..all.len().min(i + 4)).all(|j| numeric[j])).ok_or_else(|| {
+            Error::input(
+                path,
+                None,
+                None,
+                "no numeric data rows found (expected rows of numbers after an optional header)",
+            )
+        })?;
         let ncols = fields[start].len();
         let (header_idx, names) = if start > 0 && fields[start - 1].len() >= 2 && !numeric[start - 1] {
             let mut n = fields[start - 1].clone();
@@ -236,8 +235,7 @@ impl RawTable {
         } else {
             (None, (1..=ncols).map(|k| format!("column_{k}")).collect())
         };
-        let metadata: Vec<String> =
-            all[..header_idx.unwrap_or(start)].iter().map(|(_, l)| (*l).to_owned()).collect();
+        let metadata: Vec<String> = all[..header_idx.unwrap_or(start)].iter().map(|(_, l)| (*l).to_owned()).collect();
         // Hand header + data rows to polars (all columns as text; we parse and report
         // bad cells ourselves, with their physical line numbers).
         let sepc = sep as char;
@@ -313,18 +311,22 @@ impl RawTable {
             .map(|(c, &ln)| match c {
                 None => Ok(None),
                 Some(s) if is_missing(s) => Ok(None),
-                Some(s) => s.trim().parse::<f64>().map(Some).map_err(|_| {
-                    Error::input(&self.file, Some(ln), Some(name), format!("`{s}` is not a number"))
-                }),
+                Some(s) => s
+                    .trim()
+                    .parse::<f64>()
+                    .map(Some)
+                    .map_err(|_| Error::input(&self.file, Some(ln), Some(name), format!("`{s}` is not a number"))),
             })
             .collect()
     }
 
     /// First finite value of column `i` (geometry stored on one row).
     pub fn first_value(&self, i: usize) -> Result<f64> {
-        self.values(i)?.into_iter().flatten().find(|v| v.is_finite()).ok_or_else(|| {
-            Error::input(&self.file, None, Some(&self.names[i]), "column holds no numeric value")
-        })
+        self.values(i)?
+            .into_iter()
+            .flatten()
+            .find(|v| v.is_finite())
+            .ok_or_else(|| Error::input(&self.file, None, Some(&self.names[i]), "column holds no numeric value"))
     }
 }
 
@@ -398,7 +400,12 @@ fn need_unit<'a>(
         )
     })?;
     let f = factor(u).ok_or_else(|| {
-        Error::input(&t.file, t.header_line, Some(name), format!("unknown unit `{u}` for `{key}`; expected one of {choices}"))
+        Error::input(
+            &t.file,
+            t.header_line,
+            Some(name),
+            format!("unknown unit `{u}` for `{key}`; expected one of {choices}"),
+        )
     })?;
     if let Some(h) = header_unit(name) {
         if let Some(fh) = factor(&h) {
@@ -419,10 +426,7 @@ fn default_col(t: &RawTable, given: &Option<String>, candidates: &[&str]) -> Opt
     if given.is_some() {
         return given.clone();
     }
-    candidates
-        .iter()
-        .find(|c| t.names.iter().any(|n| n.trim().eq_ignore_ascii_case(c)))
-        .map(|c| (*c).to_owned())
+    candidates.iter().find(|c| t.names.iter().any(|n| n.trim().eq_ignore_ascii_case(c))).map(|c| (*c).to_owned())
 }
 
 /// Load a curve from `path` as described by `spec`.
@@ -608,7 +612,8 @@ mod tests {
     fn missing_or_contradicting_unit_names_the_column() {
         let text = "e,Stress (MPa)\n0,0\n1,2\n2,3\n3,4\n";
         let t = RawTable::parse(text, Path::new("x.csv"), None).unwrap();
-        let mut spec = ColumnSpec { strain_col: Some("e".into()), stress_col: Some("Stress (MPa)".into()), ..Default::default() };
+        let mut spec =
+            ColumnSpec { strain_col: Some("e".into()), stress_col: Some("Stress (MPa)".into()), ..Default::default() };
         let e = curve_from_table(&t, &spec).unwrap_err().to_string();
         assert!(e.contains("field `e`") && e.contains("strain_unit"), "{e}");
         spec.strain_unit = Some("fraction".into());
@@ -632,6 +637,15 @@ mod tests {
     }
 
     #[test]
+    fn text_label_column_is_allowed_in_data_rows() {
+        let text = "specimen,time_h,creep_strain\nA,200,0.0123\nB,600,0.0372\n";
+        let t = RawTable::parse(text, Path::new("x.csv"), None).unwrap();
+        assert_eq!(t.header_line, Some(1));
+        assert_eq!(t.values(t.column_index("time_h").unwrap()).unwrap(), vec![Some(200.0), Some(600.0)]);
+        assert!(t.values(0).is_err());
+    }
+
+    #[test]
     fn empty_file_and_single_point_are_errors() {
         let e = RawTable::parse("", Path::new("x.csv"), None).unwrap_err().to_string();
         assert!(e.contains("empty"), "{e}");
@@ -642,7 +656,8 @@ mod tests {
 
     #[test]
     fn load_and_extension_with_geometry_from_columns() {
-        let text = "Ext (mm),Load (kN),L0,D0\n0,0,25,10\n0.025,7.853981633974483,,\n0.05,15.707963267948966,,\n0.075,16,,\n";
+        let text =
+            "Ext (mm),Load (kN),L0,D0\n0,0,25,10\n0.025,7.853981633974483,,\n0.05,15.707963267948966,,\n0.075,16,,\n";
         let t = RawTable::parse(text, Path::new("x.csv"), None).unwrap();
         let spec = ColumnSpec {
             extension_col: Some("Ext (mm)".into()),

@@ -101,7 +101,9 @@ pub fn read_table3(p: &Path) -> Result<Vec<Table3Row>> {
     let t = RawTable::read(p, None)?;
     let (r, s, d) =
         (col(&t, "strain_rate_per_s")?, col(&t, "plateau_stress_MPa")?, col(&t, "plateau_strain_range_percent")?);
-    Ok((0..r.len()).map(|i| Table3Row { rate_per_s: r[i], plateau_stress_mpa: s[i], plateau_range_percent: d[i] }).collect())
+    Ok((0..r.len())
+        .map(|i| Table3Row { rate_per_s: r[i], plateau_stress_mpa: s[i], plateau_range_percent: d[i] })
+        .collect())
 }
 
 /// Read Table 4.
@@ -114,7 +116,12 @@ pub fn read_table4(p: &Path) -> Result<Vec<Table4Row>> {
         col(&t, "reduction_of_area")?,
     );
     Ok((0..r.len())
-        .map(|i| Table4Row { rate_per_s: r[i], fracture_stress_mpa: s[i], fracture_strain: e[i], reduction_of_area: a[i] })
+        .map(|i| Table4Row {
+            rate_per_s: r[i],
+            fracture_stress_mpa: s[i],
+            fracture_strain: e[i],
+            reduction_of_area: a[i],
+        })
         .collect())
 }
 
@@ -131,7 +138,8 @@ pub fn read_table5(p: &Path) -> Result<Vec<Table5Row>> {
             return Err(Error::input(p, Some(k + 1), None, format!("expected 6 fields, found {}", f.len())));
         }
         let num = |i: usize, name: &str| {
-            f[i].parse::<f64>().map_err(|_| Error::input(p, Some(k + 1), Some(name), format!("`{}` is not a number", f[i])))
+            f[i].parse::<f64>()
+                .map_err(|_| Error::input(p, Some(k + 1), Some(name), format!("`{}` is not a number", f[i])))
         };
         rows.push(Table5Row {
             property: f[0].into(),
@@ -179,7 +187,9 @@ pub fn nearest<T: Copy>(rows: &[T], rate: f64, r: impl Fn(&T) -> f64) -> Option<
 
 /// Derive the targets at `rate` with M·F = `mf`.
 pub fn derive_targets(t2: &[Table2Row], t3: &[Table3Row], t4: &[Table4Row], rate: f64, mf: f64) -> Result<Targets> {
-    let msg = |t: &str| Error::invalid("target_rate_per_s", format!("{rate:e} 1/s: no row of the seed's {t} within a factor 1.25"));
+    let msg = |t: &str| {
+        Error::invalid("target_rate_per_s", format!("{rate:e} 1/s: no row of the seed's {t} within a factor 1.25"))
+    };
     let r2 = nearest(t2, rate, |x| x.rate_per_s).ok_or_else(|| msg("Table 2"))?;
     let r3 = nearest(t3, rate, |x| x.rate_per_s).ok_or_else(|| msg("Table 3"))?;
     let rows4: Vec<&Table4Row> = t4.iter().filter(|x| near(x.rate_per_s, rate)).collect();

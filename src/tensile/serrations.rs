@@ -218,7 +218,14 @@ fn moving_average(points: &[(f64, f64)], w: usize) -> Vec<(f64, f64)> {
 
 /// Analyse serrations on the plastic part `from..to` of a curve. `noise_pa` is the
 /// noise RMS (e.g. the elastic fit's residual).
-pub fn analyse(strain: &[f64], stress: &[f64], from: usize, to: usize, noise_pa: f64, opts: &SerrationOptions) -> Serrations {
+pub fn analyse(
+    strain: &[f64],
+    stress: &[f64],
+    from: usize,
+    to: usize,
+    noise_pa: f64,
+    opts: &SerrationOptions,
+) -> Serrations {
     let h = (opts.threshold_sigma * noise_pa).max(opts.min_drop_MPa * 1e6);
     let mut drops = find_drops(strain, stress, from, to, h);
     let mut out = Serrations {
@@ -294,7 +301,9 @@ pub fn analyse(strain: &[f64], stress: &[f64], from: usize, to: usize, noise_pa:
                 s.to_strain = p.strain;
                 s.drops += 1;
             }
-            _ => out.segments.push(Segment { from_strain: p.strain, to_strain: p.strain, kind: kind.clone(), drops: 1 }),
+            _ => {
+                out.segments.push(Segment { from_strain: p.strain, to_strain: p.strain, kind: kind.clone(), drops: 1 })
+            }
         }
     }
     // Merge single-drop segments into a neighbour (isolated outliers).
@@ -355,7 +364,14 @@ mod tests {
         let mut d: Vec<StressDrop> = [8.0, 8.5, 1.0, 1.2, 9.0, 0.9, 1.1, 7.5]
             .iter()
             .enumerate()
-            .map(|(i, &m)| StressDrop { peak_index: i, min_index: i, strain: 0.0, drop_pa: m, primary: true, position: 0.5 })
+            .map(|(i, &m)| StressDrop {
+                peak_index: i,
+                min_index: i,
+                strain: 0.0,
+                drop_pa: m,
+                primary: true,
+                position: 0.5,
+            })
             .collect();
         assert_eq!(split_populations(&mut d, 2.5, 10), 4);
         assert_eq!(d.iter().filter(|x| x.primary).count(), 4);

@@ -253,7 +253,8 @@ fn check_units(scene: &Scene, key: &str, c: &ColumnSpec) -> Result<()> {
     }
     if let Some(u) = &c.load_unit {
         if super::reader::force_factor(u).is_none() {
-            return Err(scene.error(&format!("{key}.columns.load_unit"), format!("unknown unit `{u}`; expected N, kN, lbf, kip")));
+            return Err(scene
+                .error(&format!("{key}.columns.load_unit"), format!("unknown unit `{u}`; expected N, kN, lbf, kip")));
         }
     }
     Ok(())
@@ -296,7 +297,9 @@ impl Stage for TensileStage {
             return Err(scene.error("tensile.analysis.modulus.min_points", "expected at least 3"));
         }
         if a.modulus.toe != "auto" && a.modulus.toe != "none" {
-            return Err(scene.error("tensile.analysis.modulus.toe", format!("`{}`: expected `auto` or `none`", a.modulus.toe)));
+            return Err(
+                scene.error("tensile.analysis.modulus.toe", format!("`{}`: expected `auto` or `none`", a.modulus.toe))
+            );
         }
         let mut names = std::collections::BTreeSet::new();
         for (i, c) in p.curves.iter().enumerate() {
@@ -343,9 +346,10 @@ impl Stage for TensileStage {
             Some(dir) => {
                 let f = dir.join("results.json");
                 let v: serde_json::Value = read_json(&f)?;
-                let m = v.get("taylor_factor").and_then(|x| x.as_f64()).ok_or_else(|| {
-                    Error::input(&f, None, Some("taylor_factor"), "missing or not a number")
-                })?;
+                let m = v
+                    .get("taylor_factor")
+                    .and_then(|x| x.as_f64())
+                    .ok_or_else(|| Error::input(&f, None, Some("taylor_factor"), "missing or not a number"))?;
                 if !(1.0..=5.0).contains(&m) {
                     return Err(Error::input(&f, None, Some("taylor_factor"), format!("{m}: expected 1 ≤ M ≤ 5")));
                 }
@@ -355,16 +359,24 @@ impl Stage for TensileStage {
         };
         let sigma_ref = match p.reference_proportional_limit_MPa {
             Some(s) => s,
-            None => seed_tables::nearest(&t2, p.crss_reference_rate_per_s, |r| r.rate_per_s)
-                .ok_or_else(|| {
-                    scene.error(
-                        "tensile.crss_reference_rate_per_s",
-                        "no Table 2 row at this rate; give reference_proportional_limit_MPa",
-                    )
-                })?
-                .proportional_limit_mpa,
+            None => {
+                seed_tables::nearest(&t2, p.crss_reference_rate_per_s, |r| r.rate_per_s)
+                    .ok_or_else(|| {
+                        scene.error(
+                            "tensile.crss_reference_rate_per_s",
+                            "no Table 2 row at this rate; give reference_proportional_limit_MPa",
+                        )
+                    })?
+                    .proportional_limit_mpa
+            }
         };
-        let cal = CrssCalibration::calibrate(m, m_src, p.crss_reference_MPa * 1e6, sigma_ref * 1e6, p.crss_reference_rate_per_s)?;
+        let cal = CrssCalibration::calibrate(
+            m,
+            m_src,
+            p.crss_reference_MPa * 1e6,
+            sigma_ref * 1e6,
+            p.crss_reference_rate_per_s,
+        )?;
         let targets = derive_targets(&t2, &t3, &t4, p.target_rate_per_s, cal.mf)?;
 
         // Eq. 4 against Table 2's CRSS column.
@@ -544,8 +556,10 @@ pub fn group_stats(results: &[CurveResult]) -> Vec<GroupStat> {
             let members: Vec<&CurveResult> = results.iter().filter(|r| r.group == g).collect();
             let mut stats = BTreeMap::new();
             for (k, _) in props_of(members[0]) {
-                let v: Vec<f64> =
-                    members.iter().filter_map(|r| props_of(r).into_iter().find(|x| x.0 == k).and_then(|x| x.1)).collect();
+                let v: Vec<f64> = members
+                    .iter()
+                    .filter_map(|r| props_of(r).into_iter().find(|x| x.0 == k).and_then(|x| x.1))
+                    .collect();
                 if !v.is_empty() {
                     stats.insert(k.to_owned(), mean_sd(&v));
                 }
@@ -618,7 +632,11 @@ fn write_curve_outputs(out: &Path, name: &str, c: &Curve, a: &CurveAnalysis) -> 
             .f64("slope_GPa", m.r2_curve.iter().map(|p| p.slope_pa / 1e9).collect()),
     )?;
     Plot::new(&format!("{name}: R² against the high-bound stress (Eq. 3)"), "high-bound stress (MPa)", "R²")
-        .with(Series::line("R²", m.r2_curve.iter().map(|p| p.bound_pa / 1e6).collect(), m.r2_curve.iter().map(|p| p.r2).collect()))
+        .with(Series::line(
+            "R²",
+            m.r2_curve.iter().map(|p| p.bound_pa / 1e6).collect(),
+            m.r2_curve.iter().map(|p| p.r2).collect(),
+        ))
         .with(Series::points(
             &format!("max R² = {:.5} at {:.1} MPa", m.r2_max, m.proportional_limit_pa / 1e6),
             vec![m.proportional_limit_pa / 1e6],
@@ -629,36 +647,59 @@ fn write_curve_outputs(out: &Path, name: &str, c: &Curve, a: &CurveAnalysis) -> 
     let iu = super::properties::uts_index(&sc.stress);
     let e_pl = m.proportional_limit_pa / e;
     let line_x = vec![0.0, 1.4 * e_pl];
-    let mut plot = Plot::new(&format!("{name}: engineering stress–strain"), "engineering strain (toe-compensated)", "engineering stress (MPa)")
-        .with(Series::line("measured", sc.strain.clone(), mpa(&sc.stress)))
-        .with(Series::thin(&format!("E = {:.1} GPa", e / 1e9), line_x.clone(), line_x.iter().map(|x| e * x / 1e6).collect()))
-        .with(Series::points(
-            &format!("proportional limit {:.1} MPa", m.proportional_limit_pa / 1e6),
-            vec![m.proportional_limit_strain - m.strain_shift],
-            vec![m.proportional_limit_pa / 1e6],
-        ));
+    let mut plot = Plot::new(
+        &format!("{name}: engineering stress–strain"),
+        "engineering strain (toe-compensated)",
+        "engineering stress (MPa)",
+    )
+    .with(Series::line("measured", sc.strain.clone(), mpa(&sc.stress)))
+    .with(Series::thin(
+        &format!("E = {:.1} GPa", e / 1e9),
+        line_x.clone(),
+        line_x.iter().map(|x| e * x / 1e6).collect(),
+    ))
+    .with(Series::points(
+        &format!("proportional limit {:.1} MPa", m.proportional_limit_pa / 1e6),
+        vec![m.proportional_limit_strain - m.strain_shift],
+        vec![m.proportional_limit_pa / 1e6],
+    ));
     if let (Some(sy), Some(ey)) = (a.yield_pa, a.yield_strain) {
         let ox = vec![0.002, ey * 1.1];
         plot = plot
             .with(Series::thin("0.2 % offset line", ox.clone(), ox.iter().map(|x| e * (x - 0.002) / 1e6).collect()))
             .with(Series::points(&format!("0.2 % yield {:.1} MPa", sy / 1e6), vec![ey], vec![sy / 1e6]));
     }
-    plot = plot.with(Series::points(&format!("UTS {:.1} MPa", a.uts_pa / 1e6), vec![sc.strain[iu]], vec![a.uts_pa / 1e6]));
+    plot =
+        plot.with(Series::points(&format!("UTS {:.1} MPa", a.uts_pa / 1e6), vec![sc.strain[iu]], vec![a.uts_pa / 1e6]));
     if let Some(f) = &a.fracture {
-        plot = plot.with(Series::points(&format!("fracture ({:.3})", f.strain), vec![f.strain], vec![f.stress_pa / 1e6]));
+        plot =
+            plot.with(Series::points(&format!("fracture ({:.3})", f.strain), vec![f.strain], vec![f.stress_pa / 1e6]));
     }
     plot.save(&out.join(format!("curve_{name}")))?;
     // Inset-like zoom of the elastic region.
     let nz = sc.strain.iter().position(|&x| x > 3.0 * e_pl).unwrap_or(sc.len());
-    Plot::new(&format!("{name}: elastic region and R² fit"), "engineering strain (toe-compensated)", "engineering stress (MPa)")
-        .with(Series::points("measured", sc.strain[..nz].to_vec(), mpa(&sc.stress[..nz])))
-        .with(Series::thin(&format!("E = {:.1} GPa", e / 1e9), line_x.clone(), line_x.iter().map(|x| e * x / 1e6).collect()))
-        .with(Series::points("proportional limit", vec![e_pl], vec![m.proportional_limit_pa / 1e6]))
-        .save(&out.join(format!("elastic_{name}")))?;
+    Plot::new(
+        &format!("{name}: elastic region and R² fit"),
+        "engineering strain (toe-compensated)",
+        "engineering stress (MPa)",
+    )
+    .with(Series::points("measured", sc.strain[..nz].to_vec(), mpa(&sc.stress[..nz])))
+    .with(Series::thin(
+        &format!("E = {:.1} GPa", e / 1e9),
+        line_x.clone(),
+        line_x.iter().map(|x| e * x / 1e6).collect(),
+    ))
+    .with(Series::points("proportional limit", vec![e_pl], vec![m.proportional_limit_pa / 1e6]))
+    .save(&out.join(format!("elastic_{name}")))?;
     // Hardening: θ vs σ with the Kocks–Mecking line, σ vs ε_p with Voce and Ramberg–Osgood.
     if !a.theta.is_empty() {
-        let mut p = Plot::new(&format!("{name}: hardening rate (Kocks–Mecking)"), "true stress (MPa)", "θ = dσ/dε_p (MPa)")
-            .with(Series::points("θ", a.theta.iter().map(|t| t.stress_pa / 1e6).collect(), a.theta.iter().map(|t| t.theta_pa / 1e6).collect()));
+        let mut p =
+            Plot::new(&format!("{name}: hardening rate (Kocks–Mecking)"), "true stress (MPa)", "θ = dσ/dε_p (MPa)")
+                .with(Series::points(
+                    "θ",
+                    a.theta.iter().map(|t| t.stress_pa / 1e6).collect(),
+                    a.theta.iter().map(|t| t.theta_pa / 1e6).collect(),
+                ));
         if let Some(k) = &a.kocks_mecking {
             let xs = vec![a.theta[0].stress_pa / 1e6, k.saturation_pa / 1e6];
             p = p.with(Series::thin(
@@ -671,8 +712,12 @@ fn write_curve_outputs(out: &Path, name: &str, c: &Curve, a: &CurveAnalysis) -> 
         if let Some((ep0, _)) = a.stage2_plastic_strain {
             let st: Vec<&super::hardening::ThetaSample> = a.theta.iter().filter(|t| t.plastic_strain >= ep0).collect();
             let xs: Vec<f64> = st.iter().map(|t| t.plastic_strain).collect();
-            let mut p = Plot::new(&format!("{name}: Stage II, true stress against true plastic strain"), "true plastic strain", "true stress (MPa)")
-                .with(Series::points("measured", xs.clone(), st.iter().map(|t| t.stress_pa / 1e6).collect()));
+            let mut p = Plot::new(
+                &format!("{name}: Stage II, true stress against true plastic strain"),
+                "true plastic strain",
+                "true stress (MPa)",
+            )
+            .with(Series::points("measured", xs.clone(), st.iter().map(|t| t.stress_pa / 1e6).collect()));
             if let (Some(k), Some(first)) = (&a.kocks_mecking, st.first()) {
                 p = p.with(Series::line(
                     "Kocks–Mecking (Voce)",
@@ -711,7 +756,11 @@ fn write_curve_outputs(out: &Path, name: &str, c: &Curve, a: &CurveAnalysis) -> 
         let pr: Vec<_> = s.drops.iter().filter(|d| d.primary).collect();
         let se: Vec<_> = s.drops.iter().filter(|d| !d.primary).collect();
         let mut p = Plot::new(&format!("{name}: stress drops ({})", s.kind), "engineering strain", "Δσ_drop (MPa)")
-            .with(Series::points("primary", pr.iter().map(|d| d.strain).collect(), pr.iter().map(|d| d.drop_pa / 1e6).collect()))
+            .with(Series::points(
+                "primary",
+                pr.iter().map(|d| d.strain).collect(),
+                pr.iter().map(|d| d.drop_pa / 1e6).collect(),
+            ))
             .with(Series::line(
                 "primary, moving average",
                 s.trend_primary.iter().map(|x| x.0).collect(),
@@ -719,7 +768,11 @@ fn write_curve_outputs(out: &Path, name: &str, c: &Curve, a: &CurveAnalysis) -> 
             ));
         if !se.is_empty() {
             p = p
-                .with(Series::points("secondary", se.iter().map(|d| d.strain).collect(), se.iter().map(|d| d.drop_pa / 1e6).collect()))
+                .with(Series::points(
+                    "secondary",
+                    se.iter().map(|d| d.strain).collect(),
+                    se.iter().map(|d| d.drop_pa / 1e6).collect(),
+                ))
                 .with(Series::line(
                     "secondary, moving average",
                     s.trend_secondary.iter().map(|x| x.0).collect(),
@@ -733,7 +786,11 @@ fn write_curve_outputs(out: &Path, name: &str, c: &Curve, a: &CurveAnalysis) -> 
 
 fn plot_serration_map(out: &Path, results: &[CurveResult]) -> Result<()> {
     let kinds = ["A", "B", "C", "A+B", "C+B"];
-    let mut p = Plot::new("Serration map: type against strain and strain rate", "engineering strain", "log10 strain rate (1/s)");
+    let mut p = Plot::new(
+        "Serration map: type against strain and strain rate",
+        "engineering strain",
+        "log10 strain rate (1/s)",
+    );
     let mut any = false;
     for k in kinds {
         let (mut xs, mut ys) = (Vec::new(), Vec::new());
@@ -775,15 +832,32 @@ fn log_slope(x: &[f64], y: &[f64]) -> Option<f64> {
 
 /// Strain-rate sensitivity m = d ln σ / d ln ε̇ of the seed's tables, and the plot of
 /// the seed's and the measured curves' strengths against rate (Figures 14, 16).
-fn rate_sensitivity(out: &Path, t2: &[Table2Row], t3: &[Table3Row], results: &[CurveResult]) -> Result<serde_json::Value> {
+fn rate_sensitivity(
+    out: &Path,
+    t2: &[Table2Row],
+    t3: &[Table3Row],
+    results: &[CurveResult],
+) -> Result<serde_json::Value> {
     let r2: Vec<f64> = t2.iter().map(|r| r.rate_per_s).collect();
     let r3: Vec<f64> = t3.iter().map(|r| r.rate_per_s).collect();
     let m_pl = log_slope(&r2, &t2.iter().map(|r| r.proportional_limit_mpa).collect::<Vec<_>>());
     let m_e = log_slope(&r2, &t2.iter().map(|r| r.e_gpa).collect::<Vec<_>>());
     let m_plat = log_slope(&r3, &t3.iter().map(|r| r.plateau_stress_mpa).collect::<Vec<_>>());
-    let mut p = Plot::new("Strain-rate sensitivity (seed Tables 2–3; measured curves)", "log10 strain rate (1/s)", "stress (MPa)")
-        .with(Series::line("proportional limit (Table 2)", r2.iter().map(|r| r.log10()).collect(), t2.iter().map(|r| r.proportional_limit_mpa).collect()))
-        .with(Series::line("plateau stress (Table 3)", r3.iter().map(|r| r.log10()).collect(), t3.iter().map(|r| r.plateau_stress_mpa).collect()));
+    let mut p = Plot::new(
+        "Strain-rate sensitivity (seed Tables 2–3; measured curves)",
+        "log10 strain rate (1/s)",
+        "stress (MPa)",
+    )
+    .with(Series::line(
+        "proportional limit (Table 2)",
+        r2.iter().map(|r| r.log10()).collect(),
+        t2.iter().map(|r| r.proportional_limit_mpa).collect(),
+    ))
+    .with(Series::line(
+        "plateau stress (Table 3)",
+        r3.iter().map(|r| r.log10()).collect(),
+        t3.iter().map(|r| r.plateau_stress_mpa).collect(),
+    ));
     let with_rate: Vec<&CurveResult> = results.iter().filter(|r| r.strain_rate_per_s.is_some()).collect();
     if !with_rate.is_empty() {
         p = p
@@ -804,15 +878,33 @@ fn rate_sensitivity(out: &Path, t2: &[Table2Row], t3: &[Table3Row], results: &[C
 
 fn analyse_creep(path: &Path, c: &CreepEntry) -> Result<(CreepCurve, super::creep::CreepSummary, serde_json::Value)> {
     let t = RawTable::read(path, c.columns.separator.as_deref())?;
-    let tc = c.columns.time_col.as_deref().ok_or_else(|| Error::input(path, None, None, "creep curve: set columns.time_col"))?;
-    let ec = c.columns.strain_col.as_deref().ok_or_else(|| Error::input(path, None, None, "creep curve: set columns.strain_col"))?;
+    let tc = c
+        .columns
+        .time_col
+        .as_deref()
+        .ok_or_else(|| Error::input(path, None, None, "creep curve: set columns.time_col"))?;
+    let ec = c
+        .columns
+        .strain_col
+        .as_deref()
+        .ok_or_else(|| Error::input(path, None, None, "creep curve: set columns.strain_col"))?;
     let ti = t.column_index(tc)?;
     let ei = t.column_index(ec)?;
     let tu = c.columns.time_unit.as_deref().and_then(time_factor).ok_or_else(|| {
-        Error::input(path, t.header_line, Some(tc), "time unit not declared or unknown: set columns.time_unit = s|min|h")
+        Error::input(
+            path,
+            t.header_line,
+            Some(tc),
+            "time unit not declared or unknown: set columns.time_unit = s|min|h",
+        )
     })?;
     let eu = c.columns.strain_unit.as_deref().and_then(strain_factor).ok_or_else(|| {
-        Error::input(path, t.header_line, Some(ec), "strain unit not declared or unknown: set columns.strain_unit = fraction|percent")
+        Error::input(
+            path,
+            t.header_line,
+            Some(ec),
+            "strain unit not declared or unknown: set columns.strain_unit = fraction|percent",
+        )
     })?;
     let (tv, ev) = (t.values(ti)?, t.values(ei)?);
     let (mut ts, mut es) = (Vec::new(), Vec::new());
@@ -822,7 +914,8 @@ fn analyse_creep(path: &Path, c: &CreepEntry) -> Result<(CreepCurve, super::cree
             es.push(b * eu);
         }
     }
-    let cc = CreepCurve::new(ts, es).map_err(|e| Error::input(path, None, None, format!("creep curve `{}`: {e}", c.name)))?;
+    let cc = CreepCurve::new(ts, es)
+        .map_err(|e| Error::input(path, None, None, format!("creep curve `{}`: {e}", c.name)))?;
     let s = cc.summary().map_err(|e| Error::input(path, None, None, format!("creep curve `{}`: {e}", c.name)))?;
     let h = 3600.0;
     let rates: Vec<serde_json::Value> = c
@@ -850,7 +943,11 @@ fn analyse_creep(path: &Path, c: &CreepEntry) -> Result<(CreepCurve, super::cree
 fn plot_creep(out: &Path, c: &CreepEntry, cc: &CreepCurve, j: &serde_json::Value) -> Result<()> {
     let h = 3600.0;
     let mut p = Plot::new(&format!("{}: creep curve at {} MPa", c.name, c.stress_MPa), "time (h)", "creep strain (%)")
-        .with(Series::line("measured", cc.time_s.iter().map(|t| t / h).collect(), cc.strain.iter().map(|e| 100.0 * e).collect()));
+        .with(Series::line(
+            "measured",
+            cc.time_s.iter().map(|t| t / h).collect(),
+            cc.strain.iter().map(|e| 100.0 * e).collect(),
+        ));
     if let Some(tt) = j["time_to_strain"].as_array() {
         let (mut xs, mut ys, mut xe, mut ye) = (vec![], vec![], vec![], vec![]);
         for t in tt {
@@ -898,15 +995,24 @@ pub fn report_blocks(dir: &Path) -> Result<Vec<Block>> {
         header: vec!["target".into(), "value".into(), "derived from".into()],
         rows: vec![
             vec!["E_GPa".into(), f(targets.E_GPa), src["E_GPa"].as_str().unwrap_or("").into()],
-            vec!["proportional_limit_MPa".into(), f(targets.proportional_limit_MPa), src["proportional_limit_MPa"].as_str().unwrap_or("").into()],
+            vec![
+                "proportional_limit_MPa".into(),
+                f(targets.proportional_limit_MPa),
+                src["proportional_limit_MPa"].as_str().unwrap_or("").into(),
+            ],
             vec!["crss_MPa".into(), f(targets.crss_MPa), src["crss_MPa"].as_str().unwrap_or("").into()],
             vec!["yield_0p2_MPa".into(), f(targets.yield_0p2_MPa), src["yield_0p2_MPa"].as_str().unwrap_or("").into()],
             vec!["uts_MPa".into(), f(targets.uts_MPa), src["uts_MPa"].as_str().unwrap_or("").into()],
-            vec!["failure_strain".into(), f(targets.failure_strain), src["failure_strain"].as_str().unwrap_or("").into()],
+            vec![
+                "failure_strain".into(),
+                f(targets.failure_strain),
+                src["failure_strain"].as_str().unwrap_or("").into(),
+            ],
         ],
     });
     b.push(Block::Warning(
-        "The seed tabulates no UTS at 600 °C: the UTS target is Table 4's fracture stress, a lower bound of the UTS.".into(),
+        "The seed tabulates no UTS at 600 °C: the UTS target is Table 4's fracture stress, a lower bound of the UTS."
+            .into(),
     ));
     b.push(Block::Heading("CRSS by Eq. 4".into()));
     b.push(Block::Text(format!(
@@ -929,7 +1035,10 @@ pub fn report_blocks(dir: &Path) -> Result<Vec<Block>> {
             "seed Table 2",
         ));
     }
-    b.push(Block::Comparisons { caption: "Eq. 4 on Table 2's proportional limits against Table 2's CRSS column".into(), rows });
+    b.push(Block::Comparisons {
+        caption: "Eq. 4 on Table 2's proportional limits against Table 2's CRSS column".into(),
+        rows,
+    });
     for w in v["warnings"].as_array().into_iter().flatten() {
         b.push(Block::Warning(w.as_str().unwrap_or("").into()));
     }
@@ -942,7 +1051,10 @@ pub fn report_blocks(dir: &Path) -> Result<Vec<Block>> {
         )));
     }
     if dir.join("rate_sensitivity.png").exists() {
-        b.push(Block::Image { path: "rate_sensitivity.png".into(), caption: "Strength against strain rate (Figures 14a, 16)".into() });
+        b.push(Block::Image {
+            path: "rate_sensitivity.png".into(),
+            caption: "Strength against strain rate (Figures 14a, 16)".into(),
+        });
     }
     // Seed tables.
     let seed = &v["seed"];
@@ -951,14 +1063,29 @@ pub fn report_blocks(dir: &Path) -> Result<Vec<Block>> {
     b.push(Block::Table {
         caption: "Seed Table 3: Stage-I plateau (reference values)".into(),
         header: vec!["rate (1/s)".into(), "σ_plateau (MPa)".into(), "Δε_plateau (%)".into()],
-        rows: t3.iter().map(|r| vec![format!("{:.2e}", r.rate_per_s), f(r.plateau_stress_mpa), f(r.plateau_range_percent)]).collect(),
+        rows: t3
+            .iter()
+            .map(|r| vec![format!("{:.2e}", r.rate_per_s), f(r.plateau_stress_mpa), f(r.plateau_range_percent)])
+            .collect(),
     });
     b.push(Block::Table {
         caption: "Seed Table 4: fracture (reference values)".into(),
-        header: vec!["rate (1/s)".into(), "fracture stress (MPa)".into(), "fracture strain".into(), "reduction of area".into()],
+        header: vec![
+            "rate (1/s)".into(),
+            "fracture stress (MPa)".into(),
+            "fracture strain".into(),
+            "reduction of area".into(),
+        ],
         rows: t4
             .iter()
-            .map(|r| vec![format!("{:.2e}", r.rate_per_s), f(r.fracture_stress_mpa), f(r.fracture_strain), f(r.reduction_of_area)])
+            .map(|r| {
+                vec![
+                    format!("{:.2e}", r.rate_per_s),
+                    f(r.fracture_stress_mpa),
+                    f(r.fracture_strain),
+                    f(r.reduction_of_area),
+                ]
+            })
             .collect(),
     });
     let mut rates4: Vec<f64> = t4.iter().map(|r| r.rate_per_s).collect();
@@ -966,7 +1093,13 @@ pub fn report_blocks(dir: &Path) -> Result<Vec<Block>> {
     rates4.dedup();
     b.push(Block::Table {
         caption: "Seed Table 4 per rate: mean ± sample standard deviation of the three specimens".into(),
-        header: vec!["rate (1/s)".into(), "n".into(), "fracture stress (MPa)".into(), "fracture strain".into(), "reduction of area".into()],
+        header: vec![
+            "rate (1/s)".into(),
+            "n".into(),
+            "fracture stress (MPa)".into(),
+            "fracture strain".into(),
+            "reduction of area".into(),
+        ],
         rows: rates4
             .iter()
             .map(|&r| {
@@ -1026,19 +1159,31 @@ pub fn report_blocks(dir: &Path) -> Result<Vec<Block>> {
             for (k, refv) in &r.reference {
                 let val = props_of(r).into_iter().find(|x| x.0 == k).and_then(|x| x.1);
                 if let Some(val) = val {
-                    let unit = if k.ends_with("_GPa") { "GPa" } else if k.ends_with("_MPa") { "MPa" } else { "" };
+                    let unit = if k.ends_with("_GPa") {
+                        "GPa"
+                    } else if k.ends_with("_MPa") {
+                        "MPa"
+                    } else {
+                        ""
+                    };
                     cmp.push(Comparison::new(&format!("{}: {k}", r.name), unit, val, Some(*refv), &r.reference_source));
                 }
             }
         }
         if !cmp.is_empty() {
-            b.push(Block::Comparisons { caption: "Measured curves against their source notes and handbook values".into(), rows: cmp });
+            b.push(Block::Comparisons {
+                caption: "Measured curves against their source notes and handbook values".into(),
+                rows: cmp,
+            });
         }
         let groups: Vec<GroupStat> = serde_json::from_value(v["groups"].clone()).unwrap_or_default();
         let keys = ["E_GPa", "proportional_limit_MPa", "yield_0p2_MPa", "uts_MPa", "fracture_strain"];
         b.push(Block::Table {
             caption: "Mean ± sample standard deviation per group (rate, material, temperature)".into(),
-            header: std::iter::once("group".to_string()).chain(std::iter::once("n".into())).chain(keys.iter().map(|s| s.to_string())).collect(),
+            header: std::iter::once("group".to_string())
+                .chain(std::iter::once("n".into()))
+                .chain(keys.iter().map(|s| s.to_string()))
+                .collect(),
             rows: groups
                 .iter()
                 .map(|g| {
@@ -1051,11 +1196,23 @@ pub fn report_blocks(dir: &Path) -> Result<Vec<Block>> {
                 .collect(),
         });
         b.push(Block::Table {
-            caption: "Stage-II hardening: Kocks–Mecking (θ = θ0(1 − σ/σs)) beside Ramberg–Osgood (ε = σ/E + 0.002(σ/σ0)^n)".into(),
-            header: ["curve", "θ0 (MPa)", "σs (MPa)", "R² θ(σ)", "RMS Voce (MPa)", "n", "σ0 (MPa)", "RMS R–O (MPa)", "notes"]
-                .iter()
-                .map(|s| s.to_string())
-                .collect(),
+            caption:
+                "Stage-II hardening: Kocks–Mecking (θ = θ0(1 − σ/σs)) beside Ramberg–Osgood (ε = σ/E + 0.002(σ/σ0)^n)"
+                    .into(),
+            header: [
+                "curve",
+                "θ0 (MPa)",
+                "σs (MPa)",
+                "R² θ(σ)",
+                "RMS Voce (MPa)",
+                "n",
+                "σ0 (MPa)",
+                "RMS R–O (MPa)",
+                "notes",
+            ]
+            .iter()
+            .map(|s| s.to_string())
+            .collect(),
             rows: curves
                 .iter()
                 .map(|r| {
@@ -1122,9 +1279,16 @@ pub fn report_blocks(dir: &Path) -> Result<Vec<Block>> {
             for r in c["rate_at"].as_array().into_iter().flatten() {
                 let th = r["time_h"].as_f64().unwrap_or(f64::NAN);
                 let val = r["rate_per_h"].as_f64().unwrap_or(f64::NAN);
-                let refv = if (th - 400.0).abs() < 1e-9 { find("creep_rate_400h").map(|x| x.netl / 100.0) } else { None };
+                let refv =
+                    if (th - 400.0).abs() < 1e-9 { find("creep_rate_400h").map(|x| x.netl / 100.0) } else { None };
                 let ex = if r["extrapolated"].as_bool().unwrap_or(false) { " (extrapolated)" } else { "" };
-                rows.push(Comparison::new(&format!("creep rate at {th} h{ex}"), "1/h", val, refv, "seed Table 5, NETL (printed %/h)"));
+                rows.push(Comparison::new(
+                    &format!("creep rate at {th} h{ex}"),
+                    "1/h",
+                    val,
+                    refv,
+                    "seed Table 5, NETL (printed %/h)",
+                ));
             }
             for r in c["time_to_strain"].as_array().into_iter().flatten() {
                 let e = r["strain"].as_f64().unwrap_or(f64::NAN);
