@@ -31,6 +31,9 @@ pub enum Command {
         /// Phase to analyse, by name (default: all phases).
         #[arg(long)]
         phase: Option<String>,
+        /// Passes of filling unindexed gaps before segmentation (0 = none).
+        #[arg(long, default_value_t = 3)]
+        fill_passes: usize,
         /// Report statistics of parent grains, Σ3/Σ9 twins merged into them.
         #[arg(long)]
         exclude_twins: bool,
@@ -105,18 +108,25 @@ fn parse_vec3(s: &str) -> anyhow::Result<[f64; 3]> {
     Ok([v[0], v[1], v[2]])
 }
 
+/// The analysis defaults of the stage (gap filling on) for maps given to `taylor` and `tessellate`.
+fn map_defaults() -> AnalysisParams {
+    let mut p = AnalysisParams::default();
+    p.segment.fill_passes = 3;
+    p
+}
+
 fn is_map(p: &std::path::Path) -> bool {
     matches!(p.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).as_deref(), Some("ang" | "ctf" | "cpr" | "crc"))
 }
 
 pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
     match cmd {
-        Command::Ebsd { input, threshold_deg, min_grain_px, phase, exclude_twins, min_ci, max_mad_deg, axis, json } => {
+        Command::Ebsd { input, threshold_deg, min_grain_px, phase, fill_passes, exclude_twins, min_ci, max_mad_deg, axis, json } => {
             let axis = parse_vec3(axis)?;
             let map = ebsd::read(input)?;
             let phase = phase.as_deref().map(|n| phase_id(&map, n)).transpose()?;
             let prm = AnalysisParams {
-                segment: SegmentParams { threshold_deg: *threshold_deg, min_grain_px: *min_grain_px, phase, min_ci: *min_ci, max_mad: *max_mad_deg },
+                segment: SegmentParams { threshold_deg: *threshold_deg, min_grain_px: *min_grain_px, phase, min_ci: *min_ci, max_mad: *max_mad_deg, fill_passes: *fill_passes },
                 exclude_border: false,
                 loading_axis: axis,
             };
@@ -139,7 +149,7 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
             let (qs, w) = match (orientations, random) {
                 (Some(f), _) if is_map(f) => {
                     let map = ebsd::read(f)?;
-                    let a = analyse(&map, &AnalysisParams::default())?;
+                    let a = analyse(&map, &map_defaults())?;
                     (a.seg.grains.iter().map(|g| g.orientation).collect::<Vec<Quat>>(), Some(a.seg.grains.iter().map(|g| g.area_um2).collect::<Vec<f64>>()))
                 }
                 (Some(f), _) => inputs::read_orientations(f)?,
@@ -163,7 +173,7 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
             let tgt = match (target, ecd_lognormal) {
                 (Some(f), _) if is_map(f) => {
                     let map = ebsd::read(f)?;
-                    Target::Sample(analyse(&map, &AnalysisParams::default())?.twins_merged.ecd_um)
+                    Target::Sample(analyse(&map, &map_defaults())?.twins_merged.ecd_um)
                 }
                 (Some(f), _) => Target::Sample(inputs::read_diameters(f)?),
                 (None, Some(s)) => {

@@ -4,6 +4,7 @@
 //!    the selected phase (all phases when none is selected), and passes the quality
 //!    limits that apply to the file's columns (`CI ≥ min_ci` for .ang, `MAD ≤ max_mad`
 //!    for Oxford files).
+//!    Optionally, unindexed gaps are filled first (`fill_passes`, see [`SegmentParams`]).
 //! 2. **Segmentation.** Neighbouring points of the same phase belong to the same grain
 //!    when their disorientation is below the threshold (default 15°); grains are the
 //!    connected components (union–find over neighbour pairs, as MTEX's
@@ -47,11 +48,16 @@ pub struct SegmentParams {
     pub min_ci: Option<f64>,
     /// Maximum mean angular deviation, ° (applies when the map has a `MAD` column).
     pub max_mad: Option<f64>,
+    /// Passes of gap filling: each pass gives every unindexed (or low-quality) point
+    /// next to an accepted one the orientation and phase of that neighbour (the first
+    /// in scan order), so that grains meet across the unindexed bands EBSD leaves at
+    /// boundaries (MTEX `fill`, DREAM.3D "fill bad data"). 0 = no filling.
+    pub fill_passes: usize,
 }
 
 impl Default for SegmentParams {
     fn default() -> Self {
-        Self { threshold_deg: 15.0, min_grain_px: 5, phase: None, min_ci: None, max_mad: None }
+        Self { threshold_deg: 15.0, min_grain_px: 5, phase: None, min_ci: None, max_mad: None, fill_passes: 0 }
     }
 }
 
@@ -164,7 +170,7 @@ pub fn segment(map: &EbsdMap, prm: &SegmentParams) -> Result<Segmentation> {
     let n = map.len();
     let ci = prm.min_ci.and_then(|_| map.fields.get("CI"));
     let mad = prm.max_mad.and_then(|_| map.fields.get("MAD"));
-    let valid: Vec<bool> = (0..n)
+    let mut valid: Vec<bool> = (0..n)
         .map(|i| {
             let p = map.phase[i];
             p != 0
@@ -173,15 +179,41 @@ pub fn segment(map: &EbsdMap, prm: &SegmentParams) -> Result<Segmentation> {
                 && mad.map_or(true, |m| m[i] as f64 <= prm.max_mad.unwrap_or(f64::INFINITY))
         })
         .collect();
-    let valid_points = valid.iter().filter(|&&v| v).count();
-    if valid_points == 0 {
+    if !valid.iter().any(|&v| v) {
         return Err(Error::input(file, None, None, "no indexed points pass the phase and quality filters (nothing to segment)"));
     }
+    // gap filling (points of a phase that is not selected stay out)
+    let mut qw = map.q.clone();
+    let mut phw = map.phase.clone();
+    let fillable: Vec<bool> = (0..n).map(|i| !valid[i] && (map.phase[i] == 0 || prm.phase.map_or(true, |s| s == map.phase[i]))).collect();
+    for _ in 0..prm.fill_passes {
+        let mut src = vec![usize::MAX; n];
+        map.for_each_neighbour_pair(|i, j, _| {
+            if valid[i] && !valid[j] && fillable[j] && src[j] == usize::MAX {
+                src[j] = i;
+            } else if valid[j] && !valid[i] && fillable[i] && src[i] == usize::MAX {
+                src[i] = j;
+            }
+        });
+        let mut any = false;
+        for i in 0..n {
+            if src[i] != usize::MAX {
+                qw[i] = qw[src[i]];
+                phw[i] = phw[src[i]];
+                valid[i] = true;
+                any = true;
+            }
+        }
+        if !any {
+            break;
+        }
+    }
+    let valid_points = valid.iter().filter(|&&v| v).count();
     let cos_thr = (0.5 * prm.threshold_deg.to_radians()).cos();
     let mut parent: Vec<u32> = (0..n as u32).collect();
     map.for_each_neighbour_pair(|i, j, _| {
-        if valid[i] && valid[j] && map.phase[i] == map.phase[j] {
-            let dq = map.q[j].mul(&map.q[i].conj());
+        if valid[i] && valid[j] && phw[i] == phw[j] {
+            let dq = qw[j].mul(&qw[i].conj());
             if super::orientation::cubic_max_w(&dq) > cos_thr {
                 union(&mut parent, i as u32, j as u32);
             }
@@ -244,7 +276,7 @@ pub fn segment(map: &EbsdMap, prm: &SegmentParams) -> Result<Segmentation> {
         .into_par_iter()
         .map(|g| {
             let pts = &members[start[g]..start[g + 1]];
-            let qs: Vec<Quat> = pts.iter().map(|&i| map.q[i]).collect();
+            let qs: Vec<Quat> = pts.iter().map(|&i| qw[i]).collect();
             let mut s = [0.0; 5];
             let mut border = false;
             for &i in pts {
@@ -258,7 +290,7 @@ pub fn segment(map: &EbsdMap, prm: &SegmentParams) -> Result<Segmentation> {
             }
             Grain {
                 id: g as u32,
-                phase: map.phase[pts[0]],
+                phase: phw[pts[0]],
                 pixels: pts.len(),
                 area_um2: pts.len() as f64 * area,
                 sums: s,

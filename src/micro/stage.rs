@@ -10,6 +10,7 @@
 //! | `min_grain_px` | 5 | smallest grain, points |
 //! | `min_ci` | none | minimum CI (.ang) |
 //! | `max_mad_deg` | none | maximum MAD, ° (Oxford) |
+//! | `fill_passes` | 3 | passes of filling unindexed gaps before segmentation (0 = none) |
 //! | `exclude_border_grains` | false | leave border grains out of size/shape statistics |
 //! | `loading_axis` | `[1, 0, 0]` | tensile axis in the map frame (x right, y down) |
 //! | `tess_grains` | 200 | grains of the 3-D polycrystal (0: no tessellation) |
@@ -54,6 +55,9 @@ fn d_thr() -> f64 {
 fn d_min_px() -> usize {
     5
 }
+fn d_fill() -> usize {
+    3
+}
 fn d_axis() -> [f64; 3] {
     [1.0, 0.0, 0.0]
 }
@@ -89,6 +93,8 @@ pub struct Params {
     pub min_ci: Option<f64>,
     #[serde(default)]
     pub max_mad_deg: Option<f64>,
+    #[serde(default = "d_fill")]
+    pub fill_passes: usize,
     #[serde(default)]
     pub exclude_border_grains: bool,
     #[serde(default = "d_axis")]
@@ -140,6 +146,7 @@ impl Stage for MicroStage {
         }
         scene.check_range("micro.threshold_deg", p.threshold_deg, 0.5, 62.0, "°")?;
         scene.check_range("micro.min_grain_px", p.min_grain_px as f64, 1.0, 1e6, "points")?;
+        scene.check_range("micro.fill_passes", p.fill_passes as f64, 0.0, 100.0, "passes")?;
         if p.tess_grains != 0 {
             scene.check_range("micro.tess_grains", p.tess_grains as f64, 2.0, 200_000.0, "grains")?;
             scene.check_range("micro.tess_iterations", p.tess_iterations as f64, 1.0, 1000.0, "")?;
@@ -160,7 +167,7 @@ impl Stage for MicroStage {
         let t_read = t0.elapsed().as_secs_f64();
         let phase = p.phase.as_deref().map(|n| phase_id(&map, n)).transpose()?;
         let aprm = AnalysisParams {
-            segment: SegmentParams { threshold_deg: p.threshold_deg, min_grain_px: p.min_grain_px, phase, min_ci: p.min_ci, max_mad: p.max_mad_deg },
+            segment: SegmentParams { threshold_deg: p.threshold_deg, min_grain_px: p.min_grain_px, phase, min_ci: p.min_ci, max_mad: p.max_mad_deg, fill_passes: p.fill_passes },
             exclude_border: p.exclude_border_grains,
             loading_axis: p.loading_axis,
         };

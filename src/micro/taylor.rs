@@ -178,7 +178,14 @@ pub fn taylor_factor_crystal(a_c: [f64; 3]) -> Result<f64> {
     let b = [d(0, 0), d(1, 1), d(0, 1), d(0, 2), d(1, 2)];
     let cols = schmid_columns();
     let amat: Vec<Vec<f64>> = (0..5).map(|r| cols.iter().map(|c| c[r]).collect()).collect();
-    let (_, m) = linprog_eq(&[1.0; 24], &amat, &b)?;
+    let (x, m) = linprog_eq(&[1.0; 24], &amat, &b)?;
+    // the shears must reproduce the imposed strain
+    for r in 0..5 {
+        let res: f64 = (0..24).map(|k| cols[k][r] * x[k]).sum::<f64>() - b[r];
+        if res.abs() > 1e-8 || x.iter().any(|v| *v < -1e-9) {
+            return Err(Error::numerical("Taylor LP", format!("solution violates the strain constraints (residual {res:.2e}) for axis {a_c:?}")));
+        }
+    }
     Ok(m)
 }
 
@@ -219,6 +226,23 @@ mod tests {
         assert!((m111 - 1.5 * 6f64.sqrt()).abs() < 1e-9, "{m111}");
         let m110 = taylor_factor_crystal([1.0, 1.0, 0.0]).unwrap();
         assert!((m110 - 1.5 * 6f64.sqrt()).abs() < 1e-9, "{m110}");
+    }
+
+    #[test]
+    fn taylor_factor_range_over_the_standard_triangle() {
+        // ⟨100⟩ is not the global minimum for axisymmetric tension: the minimum lies
+        // inside the triangle near ⟨116⟩ (≈ 2.24–2.29, cf. Chin & Mammel 1967); the
+        // maximum 3√6/2 is reached at ⟨111⟩ and ⟨110⟩.
+        let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+        for i in 0..=20 {
+            for j in 0..=i {
+                let m = taylor_factor_crystal([j as f64 / 20.0, i as f64 / 20.0, 1.0]).unwrap();
+                lo = lo.min(m);
+                hi = hi.max(m);
+            }
+        }
+        assert!(lo > 2.2 && lo < 6f64.sqrt() - 0.1, "{lo}");
+        assert!((hi - 1.5 * 6f64.sqrt()).abs() < 1e-9, "{hi}");
     }
 
     #[test]

@@ -5,7 +5,8 @@
 //! diameters `d` (a sample, or a log-normal LN(μ₂, σ₂)). The 3-D cells are given target
 //! equivalent-sphere diameters `D_i = exp(μ₃ + σ₃ z_i)` (`z_i` fixed standard-normal
 //! quantiles in random order), i.e. target volumes `V_i ∝ D_i³` filling the box.
-//! Each iteration (Neper's idea of optimising seeds and weights, here by a fixed-point
+//! The start is a random sequential packing of spheres of the target volumes with
+//! weights `r²` ([`sphere_start`]). Each iteration (Neper's idea of optimising seeds and weights, here by a fixed-point
 //! scheme rather than a general optimiser):
 //!
 //! 1. voxelise, measure cell volumes `V_i` and centroids `c_i`;
@@ -143,6 +144,50 @@ struct State {
     weights: Vec<f64>,
 }
 
+/// Initial seeds and weights: random sequential addition of non-overlapping spheres
+/// of the target volumes (largest first, packing fraction 0.3) in the unit box, with
+/// the weights `w_i = r_i²`. The power diagram of such a packing has cells whose
+/// volumes follow the sphere volumes (the Laguerre tessellation of a sphere packing),
+/// so even broad size distributions start close to their targets.
+fn sphere_start(vt: &[f64], periodic: bool, rng: &mut rand_chacha::ChaCha8Rng) -> State {
+    let n = vt.len();
+    let phi = 0.3;
+    let r: Vec<f64> = vt.iter().map(|v| (3.0 * phi * v / (4.0 * std::f64::consts::PI)).cbrt()).collect();
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| r[b].total_cmp(&r[a]).then(a.cmp(&b)));
+    let mut seeds = vec![[0.0; 3]; n];
+    let mut placed: Vec<usize> = Vec::with_capacity(n);
+    let d2 = |a: &[f64; 3], b: &[f64; 3]| -> f64 {
+        (0..3)
+            .map(|k| {
+                let mut d = a[k] - b[k];
+                if periodic {
+                    d -= d.round();
+                }
+                d * d
+            })
+            .sum()
+    };
+    for &i in &order {
+        let mut best = ([0.5; 3], f64::INFINITY);
+        for _ in 0..400 {
+            let c = [rng.gen::<f64>(), rng.gen::<f64>(), rng.gen::<f64>()];
+            // largest overlap with the spheres already placed
+            let ov = placed.iter().map(|&j| r[i] + r[j] - d2(&c, &seeds[j]).sqrt()).fold(0.0f64, f64::max);
+            if ov < best.1 {
+                best = (c, ov);
+                if ov <= 0.0 {
+                    break;
+                }
+            }
+        }
+        seeds[i] = best.0;
+        placed.push(i);
+    }
+    let wmax = r.iter().fold(0.0f64, |m, v| m.max(v * v));
+    State { seeds, weights: r.iter().map(|v| v * v - wmax).collect() }
+}
+
 /// Fit a tessellation of `p.grains` cells to `target`.
 pub fn fit(p: &FitParams, target: &Target, mut progress: impl FnMut(usize)) -> Result<Fitted> {
     let t0 = Instant::now();
@@ -176,10 +221,7 @@ pub fn fit(p: &FitParams, target: &Target, mut progress: impl FnMut(usize)) -> R
     };
     let mut vt = target_vols(sigma3);
     let bx = [1.0; 3];
-    let mut st = State {
-        seeds: (0..n).map(|_| [rng.gen::<f64>(), rng.gen::<f64>(), rng.gen::<f64>()]).collect(),
-        weights: vec![0.0; n],
-    };
+    let mut st = sphere_start(&vt, p.periodic, &mut rng);
     let every = ((n_long as f64 / (n as f64).cbrt()) * 0.5).round().max(1.0) as usize;
     let mut history = Vec::new();
     // largest weight change per iteration: a fifth of the squared mean seed spacing
