@@ -6,7 +6,7 @@
 //! equivalent-sphere diameters `D_i = exp(μ₃ + σ₃ z_i)` (`z_i` fixed standard-normal
 //! quantiles in random order), i.e. target volumes `V_i ∝ D_i³` filling the box.
 //! The start is a random sequential packing of spheres of the target volumes with
-//! weights `r²` ([`sphere_start`]). Each iteration (Neper's idea of optimising seeds and weights, here by a fixed-point
+//! weights `r²` (see `sphere_start`). Each iteration (Neper's idea of optimising seeds and weights, here by a fixed-point
 //! scheme rather than a general optimiser):
 //!
 //! 1. voxelise, measure cell volumes `V_i` and centroids `c_i`;
@@ -21,10 +21,13 @@
 //! 4. every 4th iteration the spread is corrected, `σ₃ ← σ₃ (σ₂/σ_sections)^0.8`
 //!    (a stereological correction found by iteration instead of by formula).
 //!
-//! The fit quality is the Kolmogorov–Smirnov distance and the L2 distance of the
-//! section-diameter histograms (20 bins to 2.5 × the target median... see
-//! [`Fitted::history`]) between the scaled sections and the target; the best
-//! iterate is kept. The final tessellation is the best iterate scaled by `s`
+//! The fit quality is the two-sample Kolmogorov–Smirnov distance and the L2 distance
+//! of the section-diameter histograms (20 equal bins from 0 to the larger of the
+//! largest target diameter and 2.5 × the target median) between the scaled sections
+//! and the target; every iteration is recorded in [`Fitted::history`] with its wall
+//! time, and the best iterate without empty cells is kept. Broad, small targets
+//! (a few dozen parent grains with σ ≳ 1) converge slowly: the report warns when
+//! KS > 0.1. The final tessellation is the best iterate scaled by `s`
 //! (seeds × s, weights × s², box × s).
 
 use std::time::Instant;
