@@ -219,8 +219,10 @@ impl Simulation {
                     if !self.params.reduce_dt {
                         return Err(Error::numerical("time step", msg));
                     }
-                    tracing::warn!("{msg}: reduced to {:.4e} s", self.params.dt_safety * self.dt_crit);
-                    self.params.dt_safety * self.dt_crit
+                    let reduced = self.params.dt_safety * self.dt_crit;
+                    tracing::warn!("{msg}: reduced to {reduced:.4e} s");
+                    self.params.dt = Some(reduced);
+                    reduced
                 } else {
                     req
                 }
