@@ -74,6 +74,9 @@ pub struct Params {
     pub crystals: String,
     /// Also run the ⟨110⟩ extension and the imposed approach with the DEM.
     pub extensions: bool,
+    /// Measure with measurement spheres (seed) or, `false`, on the whole assembly
+    /// (Love–Weber over all bonds and the grip strain; less noisy on small assemblies).
+    pub use_spheres: bool,
 }
 
 impl Default for Params {
@@ -92,6 +95,7 @@ impl Default for Params {
             domain_samples: 1500,
             crystals: "data/calibrate/cubic_crystals.csv".into(),
             extensions: true,
+            use_spheres: true,
         }
     }
 }
@@ -115,7 +119,7 @@ pub fn read_target(path: &Path) -> Result<(Cubic, Option<f64>)> {
 }
 
 fn run_cfg(p: &Params, seed: u64) -> RunConfig {
-    RunConfig { steps: p.steps, spheres: p.spheres, seed, ..RunConfig::default() }
+    RunConfig { steps: p.steps, spheres: p.spheres, seed, use_spheres: p.use_spheres, ..RunConfig::default() }
 }
 
 /// Mean-field ratios of the imposed approach for constants `c`.

@@ -76,6 +76,10 @@ pub enum Command {
         /// Number of measurement spheres.
         #[arg(long, default_value_t = 200)]
         spheres: usize,
+        /// Measure stress and strain on the whole assembly (Love–Weber over all bonds,
+        /// grip strain) instead of the measurement spheres.
+        #[arg(long)]
+        whole: bool,
         /// Machine-readable output.
         #[arg(long)]
         json: bool,
@@ -107,7 +111,7 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
-        Command::Stiffness { model, elements, seed, paths, k0, steps, spheres, json } => {
+        Command::Stiffness { model, elements, seed, paths, k0, steps, spheres, whole, json } => {
             let m = model.model(*k0)?;
             let p = match paths.as_str() {
                 "six" => six_paths(),
@@ -117,7 +121,7 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
             let t0 = std::time::Instant::now();
             let mut asm = generate(*elements, *seed)?;
             let gen_s = t0.elapsed().as_secs_f64();
-            let cfg = RunConfig { steps: *steps, spheres: *spheres, seed: *seed, ..RunConfig::default() };
+            let cfg = RunConfig { steps: *steps, spheres: *spheres, seed: *seed, use_spheres: !*whole, ..RunConfig::default() };
             let r = measure(&mut asm, &BondModel::Spheroid(m.clone()), &p, &cfg)?;
             let wall = t0.elapsed().as_secs_f64();
             let c11 = r.cubic.c11;

@@ -44,11 +44,15 @@ pub struct RunConfig {
     pub sphere_radius_rel: f64,
     /// Seed for sphere placement.
     pub seed: u64,
+    /// Stress and strain from the measurement spheres (seed §2.2.5.3.3) or, when
+    /// `false`, from the whole assembly (Love–Weber over every bond, strain of the
+    /// prescribed grips): less noisy on small assemblies.
+    pub use_spheres: bool,
 }
 
 impl Default for RunConfig {
     fn default() -> Self {
-        RunConfig { max_strain: 1e-3, steps: 1500, max_steps: 40_000, samples: 16, skip: 0.3, spheres: 200, sphere_radius_rel: 6.0, seed: 1 }
+        RunConfig { max_strain: 1e-3, steps: 1500, max_steps: 40_000, samples: 16, skip: 0.3, spheres: 200, sphere_radius_rel: 6.0, seed: 1, use_spheres: true }
     }
 }
 
@@ -170,6 +174,7 @@ pub fn measure(asm: &mut Assembly, bm: &BondModel, paths: &[Path], cfg: &RunConf
     let raw = (steps / cfg.samples.max(2) as u64).max(1);
     let integrate_every = raw.min(10);
     let every = (raw / integrate_every).max(1) * integrate_every;
+    let use_spheres = cfg.use_spheres;
     let mut records = Vec::new();
     let mut noise = [0.0; 2];
     let mut dt = 0.0;
@@ -188,8 +193,11 @@ pub fn measure(asm: &mut Assembly, bm: &BondModel, paths: &[Path], cfg: &RunConf
             k += integrate_every;
             sp.integrate(sim, integrate_every as f64 * sim.dt());
             if k % every == 0 {
-                let (s, _) = tensor_stats(&sp.stress(sim));
-                let (e, _) = tensor_stats(&sp.strain);
+                let (s, e) = if use_spheres {
+                    (tensor_stats(&sp.stress(sim)).0, tensor_stats(&sp.strain).0)
+                } else {
+                    (sim.stress(), sim.grip_strain())
+                };
                 if !s.iter().chain(e.iter()).all(|v| v.is_finite()) {
                     err = Some(Error::numerical("DEM stiffness run", "non-finite stress or strain"));
                 }

@@ -18,18 +18,6 @@
 //! - [`surrogate`]: Gaussian-process surrogate with its own uncertainty;
 //! - [`calibration`]: target constants → model parameters;
 //! - [`domain`]: the accessible domain, literature crystals, maps.
-
-pub mod analytic;
-pub mod calibration;
-pub mod dem_run;
-pub mod domain;
-pub mod imposed;
-pub mod invariance;
-pub mod stiffness;
-pub mod surrogate;
-pub mod tensor;
-pub mod voigt;
-
 //!
 //! # Findings against the seed
 //!
@@ -42,6 +30,17 @@ pub mod voigt;
 //! - The ⟨110⟩ extension as written (w = 0.5) makes the shear stiffness negative in
 //!   some directions unless a_s ∈ ~(0.29, 2.65); within that range it does not widen
 //!   the Zener range in the mean field, and it stays bounded by C12 = C44.
+
+pub mod analytic;
+pub mod calibration;
+pub mod dem_run;
+pub mod domain;
+pub mod imposed;
+pub mod invariance;
+pub mod stiffness;
+pub mod surrogate;
+pub mod tensor;
+pub mod voigt;
 
 pub use stiffness::{AlphaBox, Axes, Family, StiffnessModel};
 pub use voigt::{Cubic, Uncertainty};
