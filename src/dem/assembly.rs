@@ -224,8 +224,18 @@ impl Assembly {
             r
         };
         let block = 50u64;
-        let nblocks = p.growth_steps.div_ceil(block).max(1);
         let mut steps = 0u64;
+        // Gentle start: random placement can leave deep overlaps whose release would
+        // move an element by a large fraction of its radius per step (and trip the
+        // runaway guard). Relax them first at a tenth of the usual step, heavily damped.
+        let safety = sim.params.dt_safety;
+        sim.params.dt_safety = 0.1 * safety;
+        for _ in 0..4 {
+            sim.run(block)?;
+            steps += block;
+        }
+        sim.params.dt_safety = safety;
+        let nblocks = p.growth_steps.div_ceil(block).max(1);
         for bk in 0..nblocks {
             let f = s0 + (1.0 - s0) * ((bk + 1) as f64 / nblocks as f64);
             for k in 0..final_r.len() {
