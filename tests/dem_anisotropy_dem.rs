@@ -129,3 +129,17 @@ fn extreme_parameters_run_with_a_safe_step_or_are_refused() {
     let e = measure(&mut asm, &BondModel::Spheroid(m), &[Path::Combined], &RunConfig { max_steps: 700, ..cfg(6) }).unwrap_err();
     assert!(e.to_string().contains("contrast"), "{e}");
 }
+
+#[test]
+fn packings_that_trip_the_runaway_guard_are_repacked_gently() {
+    // These seeds left deep overlaps after random placement; their first packing
+    // steps moved an element by more than half a radius and the guard stopped them.
+    for (n, seed) in [(700, 22), (600, 51)] {
+        let a = generate(n, seed).unwrap();
+        let again = generate(n, seed).unwrap();
+        assert_eq!(a.sim.elements.x, again.sim.elements.x, "deterministic");
+        let r = &a.report;
+        assert!((r.void_fraction - 0.40).abs() < 0.02, "void fraction {}", r.void_fraction);
+        assert!(r.coordination > 5.5 && r.coordination < 8.5, "coordination {}", r.coordination);
+    }
+}

@@ -184,7 +184,23 @@ pub fn coordination_curve(e: &Elements, gaps: &[f64]) -> Vec<(f64, f64)> {
 
 impl Assembly {
     /// Generate an assembly from `p` and `seed`; `progress(fraction)` is called now and then.
+    ///
+    /// Random placement can leave deep overlaps whose release moves an element by a
+    /// large fraction of its radius in one step, which the runaway guard stops. When
+    /// that happens the packing is redone from the same placement with a gentle start
+    /// (the first 200 steps at a tenth of the usual time step), so every seed gives an
+    /// assembly and a given seed always gives the same one.
     pub fn generate(p: &AssemblyParams, seed: u64, mut progress: impl FnMut(f64)) -> Result<Assembly> {
+        match Self::generate_with(p, seed, false, &mut progress) {
+            Err(Error::Numerical { msg, .. }) if msg.contains("runaway") => {
+                tracing::info!("packing diverged ({msg}); repacking with a gentle start");
+                Self::generate_with(p, seed, true, &mut progress)
+            }
+            r => r,
+        }
+    }
+
+    fn generate_with(p: &AssemblyParams, seed: u64, gentle: bool, progress: &mut impl FnMut(f64)) -> Result<Assembly> {
         p.validate()?;
         let t0 = Instant::now();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
@@ -225,16 +241,17 @@ impl Assembly {
         };
         let block = 50u64;
         let mut steps = 0u64;
-        // Gentle start: random placement can leave deep overlaps whose release would
-        // move an element by a large fraction of its radius per step (and trip the
-        // runaway guard). Relax them first at a tenth of the usual step, heavily damped.
-        let safety = sim.params.dt_safety;
-        sim.params.dt_safety = 0.1 * safety;
-        for _ in 0..4 {
-            sim.run(block)?;
-            steps += block;
+        // Gentle start (see `generate`): relax deep initial overlaps first at a tenth of
+        // the usual step, heavily damped.
+        if gentle {
+            let safety = sim.params.dt_safety;
+            sim.params.dt_safety = 0.1 * safety;
+            for _ in 0..4 {
+                sim.run(block)?;
+                steps += block;
+            }
+            sim.params.dt_safety = safety;
         }
-        sim.params.dt_safety = safety;
         let nblocks = p.growth_steps.div_ceil(block).max(1);
         for bk in 0..nblocks {
             let f = s0 + (1.0 - s0) * ((bk + 1) as f64 / nblocks as f64);
