@@ -266,6 +266,16 @@ impl Stage for XcheckStage {
             inputs.push(ni99);
         }
         inputs.push(scene.input_path("xcheck (Alers data)", "data/xcheck/ni_alers1960.csv")?);
+        // The external tools count as inputs: installing (or upgrading) LAMMPS or PySCF
+        // with scripts/setup.sh makes the stage stale, so the cross-checks then run.
+        if let Some(l) = Lammps::find(&scene.root) {
+            inputs.push(l.exe);
+        }
+        if p.pyscf != "off" {
+            if let Some(init) = pyscf_package_marker(&scene.root) {
+                inputs.push(init);
+            }
+        }
         Ok(Configured { params: normalise(&p), inputs })
     }
 
@@ -986,4 +996,14 @@ mod tests {
         }
         assert!(alers_interp(900.0).is_none());
     }
+}
+
+/// `pyscf/__init__.py` inside the project's virtual environment, if installed there.
+fn pyscf_package_marker(root: &Path) -> Option<PathBuf> {
+    let lib = root.join(".venv/lib");
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(&lib).ok()?.flatten().map(|e| e.path()).collect();
+    dirs.sort();
+    dirs.into_iter()
+        .map(|d| d.join("site-packages/pyscf/__init__.py"))
+        .find(|p| p.is_file())
 }
