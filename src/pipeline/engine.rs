@@ -119,6 +119,10 @@ impl<'r> Engine<'r> {
         Ok(e)
     }
 
+    fn is_report_stage(&self, name: &str) -> bool {
+        self.stage(name).map(|s| s.is_report()).unwrap_or(false)
+    }
+
     fn stage(&self, name: &str) -> Result<&dyn Stage> {
         self.registry
             .iter()
@@ -149,12 +153,12 @@ impl<'r> Engine<'r> {
             .filter(|n| self.scene.has_stage(n))
             .collect();
         let mut done: Vec<&'static str> = Vec::new();
-        let mut left: Vec<&'static str> = names.iter().copied().filter(|n| !self.stage(n).unwrap().is_report()).collect();
+        let mut left: Vec<&'static str> = names.iter().copied().filter(|n| !self.is_report_stage(n)).collect();
         while !left.is_empty() {
             let pos = left.iter().position(|n| {
                 self.stage(n)
-                    .unwrap()
-                    .deps()
+                    .map(|s| s.deps())
+                    .unwrap_or(&[])
                     .iter()
                     .filter(|d| self.scene.has_stage(d.stage))
                     .all(|d| done.contains(&d.stage))
@@ -169,7 +173,7 @@ impl<'r> Engine<'r> {
                 }
             }
         }
-        done.extend(names.iter().copied().filter(|n| self.stage(n).unwrap().is_report()));
+        done.extend(names.iter().copied().filter(|n| self.is_report_stage(n)));
         Ok(done)
     }
 

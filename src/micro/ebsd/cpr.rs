@@ -148,7 +148,12 @@ pub fn parse(cpr_text: &str, cpr: &Path, data: &[u8], crc: &Path) -> Result<Ebsd
     }
     let pos = |name: &str| layout.iter().find(|l| l.2 == name).map(|l| (l.0, l.1));
     let f32_at = |b: &[u8], o: usize| f32::from_le_bytes([b[o], b[o + 1], b[o + 2], b[o + 3]]);
-    let (e1, e2, e3) = (pos("Euler1").unwrap().0, pos("Euler2").unwrap().0, pos("Euler3").unwrap().0);
+    let euler = |name: &str| {
+        pos(name).map(|p| p.0).ok_or_else(|| {
+            Error::input(cpr, None, Some(name), "the [Fields] list has no such field; a .crc needs Euler1, Euler2 and Euler3")
+        })
+    };
+    let (e1, e2, e3) = (euler("Euler1")?, euler("Euler2")?, euler("Euler3")?);
     let (perr, pbands) = (pos("Error"), pos("Bands"));
     let mut fields: BTreeMap<String, Vec<f32>> = BTreeMap::new();
     for l in &layout {

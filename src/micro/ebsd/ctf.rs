@@ -90,11 +90,11 @@ pub fn parse(text: &str, path: &Path) -> Result<EbsdMap> {
     let idx = |name: &str| cols.iter().position(|c| c.eq_ignore_ascii_case(name));
     let ie = [idx("Euler1"), idx("Euler2"), idx("Euler3")];
     let (ip, ix, iy) = (idx("Phase"), idx("X"), idx("Y"));
-    for (k, i) in [("Euler1", ie[0]), ("Euler2", ie[1]), ("Euler3", ie[2]), ("X", ix), ("Y", iy)] {
-        if i.is_none() {
-            return Err(Error::input(path, Some(header_line + 1), Some(k), "column missing from the data header"));
-        }
-    }
+    let col = |i: Option<usize>, name: &str| {
+        i.ok_or_else(|| Error::input(path, Some(header_line + 1), Some(name), "column missing from the data header"))
+    };
+    let (ie0, ie1, ie2) = (col(ie[0], "Euler1")?, col(ie[1], "Euler2")?, col(ie[2], "Euler3")?);
+    let (ixc, iyc) = (col(ix, "X")?, col(iy, "Y")?);
     let extra: Vec<(String, usize)> = ["Bands", "Error", "MAD", "BC", "BS"]
         .iter()
         .filter_map(|n| idx(n).map(|i| (n.to_string(), i)))
@@ -124,14 +124,14 @@ pub fn parse(text: &str, path: &Path) -> Result<EbsdMap> {
         }
         let err_code = extra.iter().find(|(k, _)| k == "Error").map(|(_, i)| buf[*i]).unwrap_or(0.0);
         let indexed = p > 0 && err_code == 0.0;
-        let e = [buf[ie[0].unwrap()], buf[ie[1].unwrap()], buf[ie[2].unwrap()]].map(f64::to_radians);
+        let e = [buf[ie0], buf[ie1], buf[ie2]].map(f64::to_radians);
         if indexed && !e.iter().all(|v| v.is_finite()) {
             return Err(Error::input(path, Some(ln + 1), Some("Euler1"), "non-finite Euler angle"));
         }
         q.push(if indexed { from_bunge(e[0], e[1], e[2]) } else { Quat::IDENTITY });
         ph.push(if indexed { p as u32 } else { 0 });
-        x.push(buf[ix.unwrap()]);
-        y.push(buf[iy.unwrap()]);
+        x.push(buf[ixc]);
+        y.push(buf[iyc]);
         for (k, i) in &extra {
             if let Some(v) = fields.get_mut(k) {
                 v.push(buf[*i] as f32);
