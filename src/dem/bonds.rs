@@ -116,9 +116,17 @@ pub struct Bonds {
     pub state: Vec<BondState>,
     /// Optional 3×3 law (present ⇔ [`Bonds::law`] is [`BondLaw::Matrix`]).
     pub matrices: Option<BondMatrices>,
-    /// Torques on `i` and on `j` from each bond, written by the force kernel (scratch).
-    pub(crate) torque: Vec<[Vector3<f64>; 2]>,
+    /// What each bond does to its ends, written by the force kernel (scratch):
+    /// `[force, torque]` on `i`, then on `j`. Seen flat ([`Bonds::end_loads`]), bond
+    /// `b`'s end `e` is record `2b + e` — the code the element → bond incidence
+    /// stores — so the element pass reads one contiguous 48-byte record per incidence.
+    /// (Twelve values per bond rather than nine without the redundant `−F`: the
+    /// power-of-two interleave vectorises, nine does not.)
+    pub(crate) ends: Vec<[EndLoad; 2]>,
 }
+
+/// Force and torque a bond applies to one of its ends (N, N·m).
+pub(crate) type EndLoad = [Vector3<f64>; 2];
 
 /// Geometry of a bond disc of radius `r`: (A, I, J).
 #[inline(always)]
@@ -188,7 +196,6 @@ impl Bonds {
         self.kn.push(kn);
         self.ks.push(ks);
         self.state.push(BondState::default());
-        self.torque.push([Vector3::zeros(); 2]);
         if let Some(m) = &mut self.matrices {
             let k = Matrix3::from_diagonal(&Vector3::new(kn, ks, ks));
             m.k.push(k);
@@ -211,7 +218,6 @@ impl Bonds {
         self.kn = pick(&self.kn, &idx);
         self.ks = pick(&self.ks, &idx);
         self.state = pick(&self.state, &idx);
-        self.torque = pick(&self.torque, &idx);
         if let Some(m) = &mut self.matrices {
             m.k = pick(&m.k, &idx);
             m.frame = pick(&m.frame, &idx);
@@ -392,7 +398,6 @@ impl Bonds {
         self.kn = pick(&self.kn, order);
         self.ks = pick(&self.ks, order);
         self.state = pick(&self.state, order);
-        self.torque = pick(&self.torque, order);
         if let Some(m) = &mut self.matrices {
             m.k = pick(&m.k, order);
             m.frame = pick(&m.frame, order);
@@ -400,27 +405,37 @@ impl Bonds {
     }
 
     /// Update every bond's force and moment for the motion of the last step and write
-    /// the torques on its two elements (the force kernel of a step; parallel, deterministic).
+    /// the loads on its two ends (the force kernel of a step; parallel, deterministic).
     pub fn compute(&mut self, e: &Elements, dt: f64) {
+        let n = self.len();
+        if self.ends.len() != n {
+            self.ends.resize(n, [[Vector3::zeros(); 2]; 2]);
+        }
         let (ii, jj, rad, kn, ks, l0) = (&self.i, &self.j, &self.radius, &self.kn, &self.ks, &self.len0);
         match &mut self.matrices {
-            None => par::for_chunks2(&mut self.state, &mut self.torque, |c, st, tq| {
+            None => par::for_chunks2(&mut self.state, &mut self.ends, |c, st, out| {
                 let off = c * par::CHUNK;
                 let cols = Cols { i: &ii[off..], j: &jj[off..], rad: &rad[off..], l0: &l0[off..], kn: &kn[off..], ks: &ks[off..] };
-                scalar_chunk(e, &cols, dt, st, tq);
+                scalar_chunk(e, &cols, dt, st, out);
             }),
             Some(m) => {
                 let kk = &m.k;
-                par::for_chunks3(&mut self.state, &mut self.torque, &mut m.frame, |c, st, tq, fr| {
+                par::for_chunks3(&mut self.state, &mut self.ends, &mut m.frame, |c, st, out, fr| {
                     let off = c * par::CHUNK;
                     for k in 0..st.len() {
                         let b = off + k;
                         let ctx = Pair { i: ii[b] as usize, j: jj[b] as usize };
-                        tq[k] = kernel::<true>(e, ctx, rad[b], l0[b], kn[b], ks[b], dt, &mut st[k], Some((&mut fr[k], &kk[b])));
+                        let [ti, tj] = kernel::<true>(e, ctx, rad[b], l0[b], kn[b], ks[b], dt, &mut st[k], Some((&mut fr[k], &kk[b])));
+                        out[k] = [[-st[k].force, ti], [st[k].force, tj]];
                     }
                 });
             }
         }
+    }
+
+    /// The end loads of the last [`Bonds::compute`], bond `b`'s end `e` at `2b + e`.
+    pub(crate) fn end_loads(&self) -> &[EndLoad] {
+        self.ends.as_flattened()
     }
 }
 
@@ -434,34 +449,150 @@ struct Cols<'a> {
     ks: &'a [f64],
 }
 
-/// Scalar-law kernel over one chunk; compiled for AVX2 as well and picked at run time
-/// (no fused multiply-add is used, so both give bitwise the same result).
-fn scalar_chunk(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState], tq: &mut [[Vector3<f64>; 2]]) {
+/// Scalar-law kernel over one chunk; compiled for AVX-512 and AVX2 as well and
+/// picked at run time. No fused multiply-add is used, and vector lanes do exactly the
+/// IEEE operations of the scalar code, so every variant gives bitwise the same result.
+fn scalar_chunk(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState], out: &mut [[EndLoad; 2]]) {
     #[cfg(target_arch = "x86_64")]
     {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked just above).
+            unsafe { scalar_chunk_avx512(e, c, dt, st, out) };
+            return;
+        }
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2 (checked just above).
-            unsafe { scalar_chunk_avx2(e, c, dt, st, tq) };
+            unsafe { scalar_chunk_avx2(e, c, dt, st, out) };
             return;
         }
     }
-    scalar_chunk_generic(e, c, dt, st, tq);
+    scalar_chunk_generic(e, c, dt, st, out);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn scalar_chunk_avx512(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState], out: &mut [[EndLoad; 2]]) {
+    scalar_chunk_generic(e, c, dt, st, out)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn scalar_chunk_avx2(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState], tq: &mut [[Vector3<f64>; 2]]) {
-    scalar_chunk_generic(e, c, dt, st, tq)
+unsafe fn scalar_chunk_avx2(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState], out: &mut [[EndLoad; 2]]) {
+    scalar_chunk_generic(e, c, dt, st, out)
+}
+
+/// Flat view of a slice of vectors (nalgebra's `Vector3<f64>` is `repr(C)` `[f64; 3]`).
+#[inline(always)]
+fn flat(v: &[Vector3<f64>]) -> &[f64] {
+    const _: () = assert!(std::mem::size_of::<Vector3<f64>>() == 24);
+    // SAFETY: Vector3<f64> is three contiguous f64 with the alignment of f64.
+    unsafe { std::slice::from_raw_parts(v.as_ptr() as *const f64, 3 * v.len()) }
 }
 
 #[inline(always)]
-fn scalar_chunk_generic(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState], tq: &mut [[Vector3<f64>; 2]]) {
+fn flat_state(v: &mut [BondState]) -> &mut [f64] {
+    const _: () = assert!(std::mem::size_of::<BondState>() == 48);
+    // SAFETY: BondState is two Vector3<f64> (repr(C) via derive? checked by size) laid out contiguously.
+    unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr() as *mut f64, 6 * v.len()) }
+}
+
+#[inline(always)]
+fn flat_ends(v: &mut [[EndLoad; 2]]) -> &mut [f64] {
+    const _: () = assert!(std::mem::size_of::<[EndLoad; 2]>() == 96);
+    // SAFETY: [[Vector3<f64>; 2]; 2] is twelve contiguous f64.
+    unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr() as *mut f64, 12 * v.len()) }
+}
+
+#[inline(always)]
+fn scalar_chunk_generic(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState], out: &mut [[EndLoad; 2]]) {
     let n = st.len();
-    let (ci, cj, cr, cl, ckn, cks) = (&c.i[..n], &c.j[..n], &c.rad[..n], &c.l0[..n], &c.kn[..n], &c.ks[..n]);
+    let ne = e.len();
+    assert_eq!(out.len(), n, "one load record per bond");
+    let (ci, cj) = (&c.i[..n], &c.j[..n]);
+    assert!(ci.iter().chain(cj).all(|&k| (k as usize) < ne), "bond joins an element that does not exist");
+    let (x, v, w, r) = (flat(&e.x), flat(&e.v), flat(&e.w), &e.radius[..ne]);
+    let (crb, cl0, ckn, cks) = (&c.rad[..n], &c.l0[..n], &c.kn[..n], &c.ks[..n]);
+    let sf = flat_state(st);
+    let tf = flat_ends(out);
+    let h = 0.5 * dt;
     for k in 0..n {
-        let p = Pair { i: ci[k] as usize, j: cj[k] as usize };
-        tq[k] = kernel::<false>(e, p, cr[k], cl[k], ckn[k], cks[k], dt, &mut st[k], None);
+        // SAFETY: i, j < ne (checked above); k < n, and the flat arrays hold 3·ne, 6·n
+        // and 12·n values.
+        unsafe {
+            let ie = *ci.get_unchecked(k) as usize;
+            let je = *cj.get_unchecked(k) as usize;
+            let (i, j) = (3 * ie, 3 * je);
+            let g = |a: &[f64], o: usize| *a.get_unchecked(o);
+            let (dx, dy, dz) = (g(x, j) - g(x, i), g(x, j + 1) - g(x, i + 1), g(x, j + 2) - g(x, i + 2));
+            let (ux, uy, uz) = (g(v, j) - g(v, i), g(v, j + 1) - g(v, i + 1), g(v, j + 2) - g(v, i + 2));
+            let (pix, piy, piz) = (g(w, i), g(w, i + 1), g(w, i + 2));
+            let (pjx, pjy, pjz) = (g(w, j), g(w, j + 1), g(w, j + 2));
+            let (ri, rj) = (*r.get_unchecked(ie), *r.get_unchecked(je));
+            let s6 = 6 * k;
+            let f0 = (*sf.get_unchecked(s6), *sf.get_unchecked(s6 + 1), *sf.get_unchecked(s6 + 2));
+            let m0 = (*sf.get_unchecked(s6 + 3), *sf.get_unchecked(s6 + 4), *sf.get_unchecked(s6 + 5));
+            let len = (dx * dx + dy * dy + dz * dz).sqrt();
+            let inv = 1.0 / len;
+            let (nx, ny, nz) = (dx * inv, dy * inv, dz * inv);
+            let (mx, my, mz) = ((dx - ux * h) * inv, (dy - uy * h) * inv, (dz - uz * h) * inv);
+            let spin = 0.5 * ((pix + pjx) * mx + (piy + pjy) * my + (piz + pjz) * mz);
+            let i2 = inv * inv;
+            let tx = ((dy * uz - dz * uy) * i2 + mx * spin) * h;
+            let ty = ((dz * ux - dx * uz) * i2 + my * spin) * h;
+            let tz = ((dx * uy - dy * ux) * i2 + mz * spin) * h;
+            let sc = 2.0 / (1.0 + (tx * tx + ty * ty + tz * tz));
+            let (fx, fy, fz) = cayley3(f0, (tx, ty, tz), sc);
+            let (qx, qy, qz) = cayley3(m0, (tx, ty, tz), sc);
+            let gap = len - ri - rj;
+            let ai = ri + 0.5 * gap;
+            let aj = rj + 0.5 * gap;
+            let (ax, ay, az) = (mx * ai, my * ai, mz * ai);
+            let (bx, by, bz) = (mx * aj, my * aj, mz * aj);
+            let dux = (ux - (pjy * bz - pjz * by) - (piy * az - piz * ay)) * dt;
+            let duy = (uy - (pjz * bx - pjx * bz) - (piz * ax - pix * az)) * dt;
+            let duz = (uz - (pjx * by - pjy * bx) - (pix * ay - piy * ax)) * dt;
+            let rb = *crb.get_unchecked(k);
+            let area = std::f64::consts::PI * rb * rb;
+            let ib = 0.25 * area * rb * rb;
+            let jb = 2.0 * ib;
+            let (kn, ks) = (*ckn.get_unchecked(k), *cks.get_unchecked(k));
+            let dl = len - *cl0.get_unchecked(k);
+            let dun = dux * nx + duy * ny + duz * nz;
+            let fnn = nx * fx + ny * fy + nz * fz;
+            let ksa = ks * area;
+            let kna = kn * area * dl;
+            let fx = fx - nx * fnn - (dux - nx * dun) * ksa - nx * kna;
+            let fy = fy - ny * fnn - (duy - ny * dun) * ksa - ny * kna;
+            let fz = fz - nz * fnn - (duz - nz * dun) * ksa - nz * kna;
+            let (hx, hy, hz) = ((pjx - pix) * dt, (pjy - piy) * dt, (pjz - piz) * dt);
+            let htn = hx * nx + hy * ny + hz * nz;
+            let ksj = ks * jb * htn;
+            let kni = kn * ib;
+            let qx = qx - (nx * ksj + (hx - nx * htn) * kni);
+            let qy = qy - (ny * ksj + (hy - ny * htn) * kni);
+            let qz = qz - (nz * ksj + (hz - nz * htn) * kni);
+            *sf.get_unchecked_mut(s6) = fx;
+            *sf.get_unchecked_mut(s6 + 1) = fy;
+            *sf.get_unchecked_mut(s6 + 2) = fz;
+            *sf.get_unchecked_mut(s6 + 3) = qx;
+            *sf.get_unchecked_mut(s6 + 4) = qy;
+            *sf.get_unchecked_mut(s6 + 5) = qz;
+            let (cx, cy, cz) = (ny * fz - nz * fy, nz * fx - nx * fz, nx * fy - ny * fx);
+            let t12 = 12 * k;
+            let loads = [-fx, -fy, -fz, -qx - cx * ai, -qy - cy * ai, -qz - cz * ai, fx, fy, fz, qx - cx * aj, qy - cy * aj, qz - cz * aj];
+            for (o, val) in loads.into_iter().enumerate() {
+                *tf.get_unchecked_mut(t12 + o) = val;
+            }
+        }
     }
+}
+
+/// [`cayley`] on component triples.
+#[inline(always)]
+fn cayley3(x: (f64, f64, f64), t: (f64, f64, f64), sc: f64) -> (f64, f64, f64) {
+    let a = (t.1 * x.2 - t.2 * x.1, t.2 * x.0 - t.0 * x.2, t.0 * x.1 - t.1 * x.0);
+    let b = (t.1 * a.2 - t.2 * a.1, t.2 * a.0 - t.0 * a.2, t.0 * a.1 - t.1 * a.0);
+    (x.0 + (a.0 + b.0) * sc, x.1 + (a.1 + b.1) * sc, x.2 + (a.2 + b.2) * sc)
 }
 
 #[derive(Clone, Copy)]
@@ -569,6 +700,46 @@ mod tests {
         let (xp, yp) = (x - axis * x.dot(&axis), y - axis * y.dot(&axis));
         let ang = (xp.dot(&yp) / (xp.norm() * yp.norm())).acos();
         assert!((ang - 2.0 * 0.2f64.atan()).abs() < 1e-12);
+    }
+
+    /// The vectorised scalar-law kernel does the arithmetic of the reference kernel.
+    #[test]
+    fn block_kernel_matches_the_reference_kernel() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let n = 150;
+        let x: Vec<Vector3<f64>> = (0..n).map(|k| Vector3::new(k as f64 * 1.9, rng.gen::<f64>() * 0.1, rng.gen::<f64>() * 0.1)).collect();
+        let mut e = Elements::new(x, vec![1.0; n], 1.0, 1.0);
+        for k in 0..n {
+            e.v[k] = Vector3::from_fn(|_, _| rng.gen::<f64>() - 0.5);
+            e.w[k] = Vector3::from_fn(|_, _| rng.gen::<f64>() - 0.5);
+        }
+        let pairs: Vec<(u32, u32)> = (0..n as u32 - 1).map(|k| (k, k + 1)).collect();
+        let mut b = Bonds::from_pairs(&e, &pairs, 1.0, 2.0, 0.7).unwrap();
+        for k in 0..b.len() {
+            b.state[k].force = Vector3::from_fn(|_, _| rng.gen::<f64>() - 0.5);
+            b.state[k].moment = Vector3::from_fn(|_, _| rng.gen::<f64>() - 0.5);
+            b.len0[k] *= 1.0 + 0.01 * (rng.gen::<f64>() - 0.5);
+        }
+        for k in 0..n {
+            e.x[k] += Vector3::from_fn(|_, _| 0.05 * (rng.gen::<f64>() - 0.5));
+        }
+        let dt = 0.01;
+        let mut reference = b.state.clone();
+        let mut torques = vec![];
+        for k in 0..b.len() {
+            let p = Pair { i: b.i[k] as usize, j: b.j[k] as usize };
+            torques.push(kernel::<false>(&e, p, b.radius[k], b.len0[k], b.kn[k], b.ks[k], dt, &mut reference[k], None));
+        }
+        b.compute(&e, dt);
+        let close = |a: &Vector3<f64>, c: &Vector3<f64>| (a - c).norm() <= 1e-12 * (1.0 + c.norm());
+        for k in 0..b.len() {
+            assert!(close(&b.state[k].force, &reference[k].force), "force of bond {k}");
+            assert!(close(&b.state[k].moment, &reference[k].moment), "moment of bond {k}");
+            let l = b.end_loads();
+            assert!(close(&l[2 * k][1], &torques[k][0]) && close(&l[2 * k + 1][1], &torques[k][1]), "torques of bond {k}");
+            assert!(l[2 * k][0] == -b.state[k].force && l[2 * k + 1][0] == b.state[k].force);
+        }
     }
 
     #[test]

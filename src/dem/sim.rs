@@ -445,8 +445,7 @@ impl Simulation {
         let e = &mut self.elements;
         let (radius, mass, inertia) = (&e.radius, &e.mass, &e.inertia);
         let bi = &self.bond_inc;
-        let bstate = &self.bonds.state;
-        let btq = &self.bonds.torque;
+        let bends = self.bonds.end_loads();
         let (ci, cforce, ctq) = match &self.contacts {
             Some(c) => (Some(&self.contact_inc), &c.force[..], &c.torque[..]),
             None => (None, &[][..], &[][..]),
@@ -461,7 +460,7 @@ impl Simulation {
         let visc = p.viscous_per_s;
         let g = p.gravity;
         let cx = StepCtx {
-            radius, mass, inertia, bi, bstate, btq, ci, cforce, ctq, walls, mask, gvel, l, centre, spin, alpha, visc, g, dt,
+            radius, mass, inertia, bi, bends, ci, cforce, ctq, walls, mask, gvel, l, centre, spin, alpha, visc, g, dt,
         };
         par::for_chunks3(&mut e.x, &mut e.v, &mut e.w, |c, xs, vs, ws| element_chunk(&cx, c * par::CHUNK, xs, vs, ws));
     }
@@ -528,14 +527,16 @@ pub fn displacement_gradient(pts: &[(Vector3<f64>, Vector3<f64>)]) -> Option<Mat
     h.iter().all(|v| v.is_finite()).then_some(h)
 }
 
+/// Sign of an interaction's force on its end 0 (`i`) and end 1 (`j`).
+const SIGN: [f64; 2] = [-1.0, 1.0];
+
 /// Everything the element pass reads.
 struct StepCtx<'a> {
     radius: &'a [f64],
     mass: &'a [f64],
     inertia: &'a [f64],
     bi: &'a Incidence,
-    bstate: &'a [super::bonds::BondState],
-    btq: &'a [[Vector3<f64>; 2]],
+    bends: &'a [super::bonds::EndLoad],
     ci: Option<&'a Incidence>,
     cforce: &'a [Vector3<f64>],
     ctq: &'a [[Vector3<f64>; 2]],
@@ -571,61 +572,85 @@ unsafe fn element_chunk_avx2(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64
     element_chunk_generic(cx, off, xs, vs, ws)
 }
 
+/// Elements per block of the element pass.
+const EB: usize = 64;
+
+/// The element pass over one chunk, [`EB`] elements at a time: (A) gather each
+/// element's force and torque in a fixed order (bonds, contacts, walls); (B) damping
+/// and the velocity update in a branch-free loop that vectorises; (C) grip
+/// constraints and the position update.
 #[inline(always)]
 fn element_chunk_generic(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], vs: &mut [Vector3<f64>], ws: &mut [Vector3<f64>]) {
-    let StepCtx { radius, mass, inertia, bi, bstate, btq, ci, cforce, ctq, walls, mask, gvel, l, centre, spin, alpha, visc, g, dt } = *cx;
-        for k in 0..xs.len() {
-            let el = off + k;
+    let StepCtx { radius, mass, inertia, bi, bends, ci, cforce, ctq, walls, mask, gvel, l, centre, spin, alpha, visc, g, dt } = *cx;
+    let n = xs.len();
+    let mut fb = [[0.0f64; EB]; 3];
+    let mut tb = [[0.0f64; EB]; 3];
+    let mut vb = [[0.0f64; EB]; 3];
+    let mut wb = [[0.0f64; EB]; 3];
+    let mut lo = 0;
+    while lo < n {
+        let cnt = EB.min(n - lo);
+        // (A) gather.
+        for k in 0..cnt {
+            let el = off + lo + k;
             let m = mass[el];
             let mut f = g * m;
             let mut t = Vector3::zeros();
+            // Fixed-order sum over the element's bonds; the incidence code 2b + end is
+            // the index of the bond's load record for this end (branch-free).
             for &code in &bi.list[bi.start[el] as usize..bi.start[el + 1] as usize] {
-                let b = (code >> 1) as usize;
-                if code & 1 == 1 {
-                    f += bstate[b].force;
-                    t += btq[b][1];
-                } else {
-                    f -= bstate[b].force;
-                    t += btq[b][0];
-                }
+                let r = &bends[code as usize];
+                f += r[0];
+                t += r[1];
             }
             if let Some(ci) = ci {
                 for &code in &ci.list[ci.start[el] as usize..ci.start[el + 1] as usize] {
                     let b = (code >> 1) as usize;
                     let end = (code & 1) as usize;
-                    if end == 1 {
-                        f += cforce[b];
-                    } else {
-                        f -= cforce[b];
-                    }
+                    f += cforce[b] * SIGN[end];
                     t += ctq[b][end];
                 }
             }
-            let x = xs[k];
             for w in walls {
-                let ov = w.overlap(&x, radius[el]);
+                let ov = w.overlap(&xs[lo + k], radius[el]);
                 if ov > 0.0 {
                     f += w.normal * (w.kn * ov);
                 }
             }
-            let mut v = vs[k];
-            let mut om = ws[k];
-            if alpha > 0.0 {
-                for a in 0..3 {
-                    if v[a] != 0.0 {
-                        f[a] -= alpha * f[a].abs() * v[a].signum();
-                    }
-                    if om[a] != 0.0 {
-                        t[a] -= alpha * t[a].abs() * om[a].signum();
-                    }
+            for a in 0..3 {
+                fb[a][k] = f[a];
+                tb[a][k] = t[a];
+                vb[a][k] = vs[lo + k][a];
+                wb[a][k] = ws[lo + k][a];
+            }
+        }
+        // (B) damping and velocity update, lane by lane. Local damping
+        // F_a −= α·|F_a|·sign(v_a) with sign(0) = 0 (no damping of a component at rest).
+        let (ms, is) = (&mass[off + lo..off + lo + cnt], &inertia[off + lo..off + lo + cnt]);
+        for a in 0..3 {
+            let (f, t, v, w) = (&fb[a][..cnt], &tb[a][..cnt], &mut vb[a][..cnt], &mut wb[a][..cnt]);
+            let (v, w) = (&mut v[..cnt], &mut w[..cnt]);
+            for k in 0..cnt {
+                let (mut fk, mut tk) = (f[k], t[k]);
+                let (vk, wk) = (v[k], w[k]);
+                if alpha > 0.0 {
+                    fk -= alpha * fk.abs() * sign(vk);
+                    tk -= alpha * tk.abs() * sign(wk);
                 }
+                if visc > 0.0 {
+                    fk -= vk * (visc * ms[k]);
+                    tk -= wk * (visc * is[k]);
+                }
+                v[k] = vk + fk * (dt / ms[k]);
+                w[k] = wk + tk * (dt / is[k]);
             }
-            if visc > 0.0 {
-                f -= v * (visc * m);
-                t -= om * (visc * inertia[el]);
-            }
-            v += f * (dt / m);
-            om += t * (dt / inertia[el]);
+        }
+        // (C) grips and positions.
+        for k in 0..cnt {
+            let el = off + lo + k;
+            let x = xs[lo + k];
+            let mut v = Vector3::new(vb[0][k], vb[1][k], vb[2][k]);
+            let mut om = Vector3::new(wb[0][k], wb[1][k], wb[2][k]);
             let gm = mask[el];
             if gm != 0 {
                 let (vp, sp) = if gm & OWN_VELOCITY != 0 { (gvel[el], Vector3::zeros()) } else { (l * (x - centre), spin) };
@@ -638,8 +663,22 @@ fn element_chunk_generic(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], 
                     om = sp;
                 }
             }
-            xs[k] = x + v * dt;
-            vs[k] = v;
-            ws[k] = om;
+            xs[lo + k] = x + v * dt;
+            vs[lo + k] = v;
+            ws[lo + k] = om;
         }
+        lo += cnt;
+    }
+}
+
+/// −1, 0 or +1 (branch-free; 0 for ±0 and NaN).
+#[inline(always)]
+fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
 }
