@@ -102,3 +102,56 @@ fn measurement_spheres_see_the_applied_strain_and_stress() {
     let whole = sim.stress();
     assert!(sig[(2, 2)] > 0.0 && (sig[(2, 2)] - whole[(2, 2)]).abs() < 0.25 * whole[(2, 2)], "sphere σzz {} vs assembly {}", sig[(2, 2)], whole[(2, 2)]);
 }
+
+/// §2.2.4.3 and Figure 42: floater removal leaves fewer under-connected elements, and
+/// the locked-in force reduction lowers the element contact forces below the set
+/// threshold and makes them more uniform.
+#[test]
+fn figure42_floater_removal_and_locked_in_force_reduction() {
+    let base = AssemblyParams { elements: 800, growth_steps: 2000, max_relax_steps: 2000, ..AssemblyParams::default() };
+    let p = AssemblyParams { floater_min_contacts: 3, locked_in_force_rel: 0.5, ..base.clone() };
+    let a = Assembly::generate(&p, 11, |_| {}).unwrap();
+    let pre = &a.report.preprocessing;
+    assert!(pre.packed.below_three_contacts > 0, "the raw packing has floaters: {pre:?}");
+    assert!(pre.floaters_grown > 0);
+    assert!(
+        pre.after_floaters.below_three_contacts < pre.packed.below_three_contacts,
+        "floaters {} → {}",
+        pre.packed.below_three_contacts,
+        pre.after_floaters.below_three_contacts
+    );
+    assert!(pre.shrunk > 0);
+    let threshold = 0.5 * pre.after_floaters.mean_n;
+    assert!(pre.after_locked_in.max_n < pre.after_floaters.max_n, "largest force reduced: {pre:?}");
+    assert!(
+        pre.above_threshold_left * 20 < a.report.elements,
+        "{} elements above the threshold {threshold:.3e} N remain",
+        pre.above_threshold_left
+    );
+    assert!(pre.after_locked_in.mean_n < pre.after_floaters.mean_n);
+    // Off by default: the plain generation reports no pre-processing.
+    let plain = small();
+    assert_eq!(plain.report.preprocessing.floaters_grown, 0);
+    assert_eq!(plain.report.preprocessing.shrunk, 0);
+}
+
+/// §2.2.4.2: the engine computes the inertial number of a deformation run; fast
+/// loading is above the quasi-static limit 10⁻³ (and warned about), slow loading below.
+#[test]
+fn inertial_number_separates_fast_from_quasi_static_loading() {
+    let a = small();
+    let run = |steps: u64| {
+        let mut sim = a.sim.clone();
+        sim.update_dt().unwrap();
+        let rate = 1e-4 / (steps as f64 * sim.dt());
+        sim.set_loading(loading::uniaxial(2, rate), a.centre(), a.axial_grips(2, true)).unwrap();
+        sim.run(steps).unwrap();
+        sim.last_inertial_number().expect("a deformation ran")
+    };
+    let fast = run(20);
+    let slow = run(1500);
+    assert!(fast > matpipe::dem::sim::Simulation::QUASI_STATIC, "fast loading: I = {fast:e}");
+    assert!(slow < matpipe::dem::sim::Simulation::QUASI_STATIC, "slow loading: I = {slow:e}");
+    // I ∝ rate/√P: at the same strain reached, 75× the rate gives a much larger I.
+    assert!(fast > 10.0 * slow);
+}

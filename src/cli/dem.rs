@@ -37,6 +37,14 @@ pub struct GenerateArgs {
     /// Random seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Floater removal (§2.2.4.3): grow elements touching fewer neighbours than this
+    /// (0 = off; Potyondy & Cundall use 3).
+    #[arg(long, default_value_t = 0)]
+    pub floater_min_contacts: u32,
+    /// Locked-in force reduction (§2.2.4.3): shrink elements whose mean contact force
+    /// exceeds this fraction of the assembly mean (0 = off).
+    #[arg(long, default_value_t = 0.0)]
+    pub locked_in_force_rel: f64,
     /// Worker threads (0 = all cores).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
@@ -90,6 +98,8 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
                 void_fraction: a.void_fraction,
                 gap_max_rel: a.gap_max_rel,
                 mean_radius_m: a.mean_radius_m,
+                floater_min_contacts: a.floater_min_contacts,
+                locked_in_force_rel: a.locked_in_force_rel,
                 ..AssemblyParams::default()
             };
             let asm = pool(a.threads)?.install(|| Assembly::generate(&p, a.seed, |_| {}))?;
@@ -108,6 +118,7 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
                     "wall_s": r.wall_s,
                     "floaters_removed": r.floaters_removed,
                     "packing_steps": r.packing_steps,
+                    "preprocessing": r.preprocessing,
                     "coordination_curve": r.coordination_curve.iter().map(|(g, z)| serde_json::json!({"gap_max_rel": g, "coordination": z})).collect::<Vec<_>>(),
                     "box_m": [asm.hi.x - asm.lo.x, asm.hi.y - asm.lo.y, asm.hi.z - asm.lo.z],
                 }))?;

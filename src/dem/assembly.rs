@@ -8,6 +8,15 @@
 //!    walls and local damping, the radii grow linearly to their final values and the
 //!    assembly is then relaxed until its kinetic energy is a small fraction of the
 //!    elastic contact energy (damped dynamics, no gravity).
+//! 2a. **Floater removal** (optional, §2.2.4.3 step 1, after Potyondy & Cundall 2004):
+//!    elements touching fewer than `floater_min_contacts` neighbours grow by 1 % per
+//!    round (then 50 relaxation steps), as long as their mean contact force stays below
+//!    `(1 + floater_force_band)·F̄` (F̄ the assembly's mean contact force), until none is
+//!    left or `floater_rounds` rounds have passed.
+//! 2b. **Locked-in force reduction** (optional, §2.2.4.3 step 2): every element whose
+//!    mean contact force exceeds `locked_in_force_rel·F̄₀` (F̄₀ measured before the
+//!    reduction) shrinks by 0.5 % per round (then 50 relaxation steps), until all are
+//!    below the threshold or `locked_in_rounds` rounds have passed. Figure 42.
 //! 3. **Bonding.** Every pair with gap `|xⱼ − xᵢ| − Rᵢ − Rⱼ ≤ g_max` (Eq. 8; default
 //!    g_max = 0.17·R̄, the seed's MRV value) gets a stress-free parallel bond. Elements
 //!    left without any bond ("floaters") are removed.
@@ -67,6 +76,19 @@ pub struct AssemblyParams {
     pub growth_steps: u64,
     /// Largest number of relaxation steps after growth.
     pub max_relax_steps: u64,
+    /// Floater removal (§2.2.4.3): least number of touching neighbours (0 = off;
+    /// Potyondy & Cundall use 3).
+    pub floater_min_contacts: u32,
+    /// Floater growth stops for an element whose mean contact force would exceed
+    /// `(1 + band)·F̄`.
+    pub floater_force_band: f64,
+    /// Largest number of floater-growth rounds.
+    pub floater_rounds: u32,
+    /// Locked-in force reduction (§2.2.4.3): threshold on an element's mean contact
+    /// force relative to the assembly mean before the reduction (0 = off).
+    pub locked_in_force_rel: f64,
+    /// Largest number of locked-in reduction rounds.
+    pub locked_in_rounds: u32,
 }
 
 impl Default for AssemblyParams {
@@ -86,6 +108,11 @@ impl Default for AssemblyParams {
             packing_friction: 0.3,
             growth_steps: 3000,
             max_relax_steps: 4000,
+            floater_min_contacts: 0,
+            floater_force_band: 0.5,
+            floater_rounds: 40,
+            locked_in_force_rel: 0.0,
+            locked_in_rounds: 60,
         }
     }
 }
@@ -118,7 +145,79 @@ impl AssemblyParams {
         if !(self.bond_radius_factor > 0.0 && self.bond_modulus_Pa > 0.0 && self.ks_over_kn >= 0.0) {
             return bad("bond_modulus_Pa", "bond radius factor, modulus must be positive and ks/kn ≥ 0".into());
         }
+        if !(self.floater_force_band >= 0.0 && self.floater_force_band.is_finite()) {
+            return bad("floater_force_band", format!("must be ≥ 0, got {}", self.floater_force_band));
+        }
+        if !(self.locked_in_force_rel >= 0.0 && self.locked_in_force_rel.is_finite()) {
+            return bad("locked_in_force_rel", format!("must be ≥ 0 (0 = off), got {}", self.locked_in_force_rel));
+        }
         Ok(())
+    }
+}
+
+/// Contact-force statistics of a packing (before bonding), N.
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize, PartialEq)]
+pub struct ContactForceStats {
+    /// Mean over elements of each element's mean contact-force magnitude (elements
+    /// without contacts count as zero), N.
+    pub mean_n: f64,
+    /// Largest element mean contact force, N.
+    pub max_n: f64,
+    /// Coefficient of variation of the element mean contact forces.
+    pub cv: f64,
+    /// Elements touching fewer than three neighbours.
+    pub below_three_contacts: usize,
+}
+
+/// What the optional pre-processing of §2.2.4.3 did.
+#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
+pub struct Preprocessing {
+    /// Forces after packing.
+    pub packed: ContactForceStats,
+    /// Elements grown by floater removal.
+    pub floaters_grown: usize,
+    /// Elements still below `floater_min_contacts` at the end.
+    pub floaters_left: usize,
+    /// Forces after floater removal (equal to `packed` when off).
+    pub after_floaters: ContactForceStats,
+    /// Elements shrunk by locked-in force reduction.
+    pub shrunk: usize,
+    /// Elements still above the locked-in threshold at the end.
+    pub above_threshold_left: usize,
+    /// Forces after locked-in reduction (equal to `after_floaters` when off).
+    pub after_locked_in: ContactForceStats,
+}
+
+/// Per element: number of touching neighbours and mean contact-force magnitude (N).
+fn contact_loads(sim: &Simulation) -> (Vec<u32>, Vec<f64>) {
+    let e = &sim.elements;
+    let mut cnt = vec![0u32; e.len()];
+    let mut sum = vec![0.0; e.len()];
+    if let Some(c) = &sim.contacts {
+        for k in 0..c.len() {
+            let (i, j) = (c.i[k] as usize, c.j[k] as usize);
+            if (e.x[j] - e.x[i]).norm() < e.radius[i] + e.radius[j] {
+                let f = c.force[k].norm();
+                cnt[i] += 1;
+                cnt[j] += 1;
+                sum[i] += f;
+                sum[j] += f;
+            }
+        }
+    }
+    let mean = cnt.iter().zip(&sum).map(|(&n, &s)| if n > 0 { s / n as f64 } else { 0.0 }).collect();
+    (cnt, mean)
+}
+
+fn force_stats(cnt: &[u32], mean: &[f64]) -> ContactForceStats {
+    let n = mean.len().max(1) as f64;
+    let m = mean.iter().sum::<f64>() / n;
+    let var = mean.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / n;
+    ContactForceStats {
+        mean_n: m,
+        max_n: mean.iter().cloned().fold(0.0, f64::max),
+        cv: if m > 0.0 { var.sqrt() / m } else { 0.0 },
+        below_three_contacts: cnt.iter().filter(|&&c| c < 3).count(),
     }
 }
 
@@ -141,6 +240,8 @@ pub struct GenerationReport {
     pub final_energy_ratio: f64,
     /// Coordination against g_max/R̄ (Figure 48b).
     pub coordination_curve: Vec<(f64, f64)>,
+    /// Floater removal and locked-in force reduction (§2.2.4.3).
+    pub preprocessing: Preprocessing,
     /// Generation wall time, s.
     pub wall_s: f64,
 }
@@ -286,6 +387,7 @@ impl Assembly {
                 break;
             }
         }
+        let pre = preprocess(&mut sim, p, &mut steps)?;
         sim.sort_morton();
         let curve = coordination_curve(&sim.elements, &GAP_CURVE);
         // Bonding (Eq. 8).
@@ -338,6 +440,7 @@ impl Assembly {
             packing_steps: steps,
             final_energy_ratio: ratio,
             coordination_curve: curve,
+            preprocessing: pre,
             wall_s: t0.elapsed().as_secs_f64(),
         };
         Ok(Assembly { sim: out, lo, hi, faces, report })
@@ -373,6 +476,69 @@ impl Assembly {
 }
 
 /// Elastic energy in the contacts Σ ½kₙδ², J.
+/// The optional steps of §2.2.4.3 on a relaxed packing (radii change in place).
+fn preprocess(sim: &mut Simulation, p: &AssemblyParams, steps: &mut u64) -> Result<Preprocessing> {
+    const RELAX: u64 = 50;
+    let (cnt, mean) = contact_loads(sim);
+    let packed = force_stats(&cnt, &mean);
+    let mut out = Preprocessing { packed, after_floaters: packed, after_locked_in: packed, ..Preprocessing::default() };
+    if p.floater_min_contacts > 0 {
+        let fbar = packed.mean_n;
+        let limit = (1.0 + p.floater_force_band) * fbar;
+        let mut grown = vec![false; sim.elements.len()];
+        for _ in 0..p.floater_rounds {
+            let (cnt, mean) = contact_loads(sim);
+            let mut any = false;
+            for k in 0..cnt.len() {
+                if cnt[k] < p.floater_min_contacts {
+                    if mean[k] <= limit {
+                        sim.elements.radius[k] *= 1.01;
+                        grown[k] = true;
+                        any = true;
+                    }
+                }
+            }
+            if !any {
+                break;
+            }
+            sim.elements.update_masses();
+            sim.run(RELAX)?;
+            *steps += RELAX;
+        }
+        let (cnt, mean) = contact_loads(sim);
+        out.floaters_grown = grown.iter().filter(|&&g| g).count();
+        out.floaters_left = cnt.iter().filter(|&&c| c < p.floater_min_contacts).count();
+        out.after_floaters = force_stats(&cnt, &mean);
+        out.after_locked_in = out.after_floaters;
+    }
+    if p.locked_in_force_rel > 0.0 {
+        let threshold = p.locked_in_force_rel * out.after_floaters.mean_n;
+        let mut shrunk = vec![false; sim.elements.len()];
+        for _ in 0..p.locked_in_rounds {
+            let (_, mean) = contact_loads(sim);
+            let mut above = 0;
+            for k in 0..mean.len() {
+                if mean[k] > threshold {
+                    above += 1;
+                    sim.elements.radius[k] *= 0.995;
+                    shrunk[k] = true;
+                }
+            }
+            if above == 0 {
+                break;
+            }
+            sim.elements.update_masses();
+            sim.run(RELAX)?;
+            *steps += RELAX;
+        }
+        let (cnt, mean) = contact_loads(sim);
+        out.shrunk = shrunk.iter().filter(|&&g| g).count();
+        out.above_threshold_left = mean.iter().filter(|&&f| f > threshold).count();
+        out.after_locked_in = force_stats(&cnt, &mean);
+    }
+    Ok(out)
+}
+
 fn contact_energy(sim: &Simulation) -> f64 {
     let Some(c) = &sim.contacts else { return 0.0 };
     let e = &sim.elements;

@@ -124,11 +124,17 @@ pub struct Simulation {
     time: f64,
     steps: u64,
     applied: Matrix3<f64>,
+    inertial: Option<f64>,
+    warned_inertial: bool,
 }
 
 impl Simulation {
     /// Steps between two health checks.
     pub const CHECK_EVERY: u64 = 50;
+
+    /// Largest inertial number of a quasi-static deformation (seed §2.2.4.2); a run
+    /// above it is warned about once per simulation.
+    pub const QUASI_STATIC: f64 = 1e-3;
 
     /// A simulation of `elements` joined by `bonds`; the reference volume is that of the
     /// elements' bounding box until set.
@@ -156,6 +162,8 @@ impl Simulation {
             time: 0.0,
             steps: 0,
             applied: Matrix3::zeros(),
+            inertial: None,
+            warned_inertial: false,
         };
         s.bonds_changed();
         s
@@ -420,7 +428,26 @@ impl Simulation {
                 every_fn(self)?;
             }
         }
+        if steps > 0 && self.velocity_gradient != Matrix3::zeros() {
+            self.inertial = self.inertial_number();
+            if let Some(i) = self.inertial.filter(|&i| i > Self::QUASI_STATIC) {
+                if !self.warned_inertial {
+                    self.warned_inertial = true;
+                    tracing::warn!(
+                        "inertial number I = {i:.2e} is above {:.0e}: the deformation is not quasi-static (seed §2.2.4.2); \
+                         load more slowly (more steps) or use less mass scaling",
+                        Self::QUASI_STATIC
+                    );
+                }
+            }
+        }
         Ok(())
+    }
+
+    /// The inertial number at the end of the last [`Simulation::run`] with a
+    /// deformation applied (`None` before any).
+    pub fn last_inertial_number(&self) -> Option<f64> {
+        self.inertial
     }
 
     /// One step (no health check; [`Simulation::run`] is the safe entry point).

@@ -57,6 +57,11 @@ pub struct Params {
     pub growth_steps: u64,
     /// Largest number of relaxation steps of the packing.
     pub max_relax_steps: u64,
+    /// Floater removal before bonding (§2.2.4.3): least touching neighbours (0 = off).
+    pub floater_min_contacts: u32,
+    /// Locked-in force reduction before bonding (§2.2.4.3): threshold on an element's
+    /// mean contact force relative to the assembly mean (0 = off).
+    pub locked_in_force_rel: f64,
     /// Element counts of the benchmark (empty: none).
     pub bench_elements: Vec<usize>,
     /// Timed steps per benchmark point.
@@ -78,6 +83,8 @@ impl Default for Params {
             hold_steps: 1000,
             growth_steps: 3000,
             max_relax_steps: 4000,
+            floater_min_contacts: 0,
+            locked_in_force_rel: 0.0,
             bench_elements: vec![5000, 20000],
             bench_steps: 100,
         }
@@ -126,6 +133,8 @@ impl Stage for DemStage {
         scene.check_range("dem.ks_over_kn", p.ks_over_kn, 0.0, 10.0, "")?;
         scene.check_range("dem.strain", p.strain, 1e-7, 1e-2, "")?;
         scene.check_range("dem.load_steps", p.load_steps as f64, 10.0, 1e8, "steps")?;
+        scene.check_range("dem.floater_min_contacts", p.floater_min_contacts as f64, 0.0, 12.0, "contacts")?;
+        scene.check_range("dem.locked_in_force_rel", p.locked_in_force_rel, 0.0, 100.0, "× mean contact force")?;
         for &n in &p.bench_elements {
             scene.check_range("dem.bench_elements", n as f64, 32.0, 1e7, "elements")?;
         }
@@ -147,6 +156,8 @@ impl Stage for DemStage {
             ks_over_kn: p.ks_over_kn,
             growth_steps: p.growth_steps,
             max_relax_steps: p.max_relax_steps,
+            floater_min_contacts: p.floater_min_contacts,
+            locked_in_force_rel: p.locked_in_force_rel,
             ..AssemblyParams::default()
         };
         let pb = ctx.progress(100, "generating assembly");
@@ -263,6 +274,7 @@ impl Stage for DemStage {
                 "elements": r.elements, "bonds": r.bonds, "coordination": r.coordination,
                 "void_fraction": r.void_fraction, "floaters_removed": r.floaters_removed,
                 "packing_steps": r.packing_steps, "generation_wall_s": r.wall_s,
+                "preprocessing": r.preprocessing,
                 "box_m": [asm.hi.x - asm.lo.x, asm.hi.y - asm.lo.y, asm.hi.z - asm.lo.z],
             },
             "bond_modulus_GPa": p.bond_modulus_GPa * scale,
@@ -321,6 +333,27 @@ impl Stage for DemStage {
             if et.is_some() { "tensile stage target" } else { "no tensile target in the scene" },
         ));
         blocks.push(Block::Comparisons { caption: "Isotropic elasticity of the bonded assembly".into(), rows });
+        let pre = &v["assembly"]["preprocessing"];
+        if pre["floaters_grown"].as_u64().unwrap_or(0) > 0 || pre["shrunk"].as_u64().unwrap_or(0) > 0 {
+            let row = |name: &str, k: &str| {
+                let s = &pre[k];
+                vec![
+                    name.to_string(),
+                    fmt_sig(s["mean_n"].as_f64().unwrap_or(f64::NAN), 3),
+                    fmt_sig(s["max_n"].as_f64().unwrap_or(f64::NAN), 3),
+                    fmt_sig(s["cv"].as_f64().unwrap_or(f64::NAN), 3),
+                    s["below_three_contacts"].to_string(),
+                ]
+            };
+            blocks.push(Block::Table {
+                caption: format!(
+                    "Pre-processing before bonding (§2.2.4.3, Fig. 42): {} floaters grown ({} left), {} elements shrunk ({} above the threshold left)",
+                    pre["floaters_grown"], pre["floaters_left"], pre["shrunk"], pre["above_threshold_left"]
+                ),
+                header: vec!["step".into(), "mean |F| per element (N)".into(), "largest (N)".into(), "CV".into(), "elements with < 3 contacts".into()],
+                rows: vec![row("packed", "packed"), row("after floater removal", "after_floaters"), row("after locked-in reduction", "after_locked_in")],
+            });
+        }
         blocks.push(Block::Image { path: "stress_strain.png".into(), caption: "Stress–strain in tension and compression (cf. Fig. 43)".into() });
         blocks.push(Block::Image { path: "coordination.png".into(), caption: "Coordination against the gap cutoff (cf. Fig. 48b)".into() });
         if let Some(b) = v["bench"].as_array().filter(|b| !b.is_empty()) {
