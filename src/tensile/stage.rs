@@ -753,32 +753,22 @@ fn write_curve_outputs(out: &Path, name: &str, c: &Curve, a: &CurveAnalysis) -> 
             .f64("position", s.drops.iter().map(|d| d.position).collect()),
     )?;
     if !s.drops.is_empty() {
-        let pr: Vec<_> = s.drops.iter().filter(|d| d.primary).collect();
-        let se: Vec<_> = s.drops.iter().filter(|d| !d.primary).collect();
-        let mut p = Plot::new(&format!("{name}: stress drops ({})", s.kind), "engineering strain", "Δσ_drop (MPa)")
-            .with(Series::points(
-                "primary",
-                pr.iter().map(|d| d.strain).collect(),
-                pr.iter().map(|d| d.drop_pa / 1e6).collect(),
-            ))
-            .with(Series::line(
-                "primary, moving average",
-                s.trend_primary.iter().map(|x| x.0).collect(),
-                s.trend_primary.iter().map(|x| x.1 / 1e6).collect(),
-            ));
-        if !se.is_empty() {
-            p = p
-                .with(Series::points(
-                    "secondary",
-                    se.iter().map(|d| d.strain).collect(),
-                    se.iter().map(|d| d.drop_pa / 1e6).collect(),
-                ))
+        // Drops of one class (primary or secondary) and their moving average.
+        let class = |p: Plot, primary: bool, label: &str, trend: &[(f64, f64)]| -> Plot {
+            let d: Vec<_> = s.drops.iter().filter(|d| d.primary == primary).collect();
+            if d.is_empty() {
+                return p;
+            }
+            p.with(Series::points(label, d.iter().map(|d| d.strain).collect(), d.iter().map(|d| d.drop_pa / 1e6).collect()))
                 .with(Series::line(
-                    "secondary, moving average",
-                    s.trend_secondary.iter().map(|x| x.0).collect(),
-                    s.trend_secondary.iter().map(|x| x.1 / 1e6).collect(),
-                ));
-        }
+                    &format!("{label}, moving average"),
+                    trend.iter().map(|x| x.0).collect(),
+                    trend.iter().map(|x| x.1 / 1e6).collect(),
+                ))
+        };
+        let p = Plot::new(&format!("{name}: stress drops ({})", s.kind), "engineering strain", "Δσ_drop (MPa)");
+        let p = class(p, true, "primary", &s.trend_primary);
+        let p = class(p, false, "secondary", &s.trend_secondary);
         p.save(&out.join(format!("serrations_{name}")))?;
     }
     Ok(())
