@@ -37,6 +37,10 @@ pub struct GenerateArgs {
     /// Random seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Friction coefficient of the packing contacts (switched on halfway through growth;
+    /// 0 reproduces the seed's coordination 7.7 at g_max = 0.17 R̄).
+    #[arg(long, default_value_t = 0.0)]
+    pub packing_friction: f64,
     /// Floater removal (§2.2.4.3): grow elements touching fewer neighbours than this
     /// (0 = off; Potyondy & Cundall use 3).
     #[arg(long, default_value_t = 0)]
@@ -98,6 +102,7 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
                 void_fraction: a.void_fraction,
                 gap_max_rel: a.gap_max_rel,
                 mean_radius_m: a.mean_radius_m,
+                packing_friction: a.packing_friction,
                 floater_min_contacts: a.floater_min_contacts,
                 locked_in_force_rel: a.locked_in_force_rel,
                 ..AssemblyParams::default()

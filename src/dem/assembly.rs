@@ -70,7 +70,10 @@ pub struct AssemblyParams {
     /// kₛ / kₙ of the bonds (0.2 puts the assembly's Poisson ratio in the seed's
     /// 0.18–0.25 band, §2.2.4.4; 0.3 gives ≈ 0.17).
     pub ks_over_kn: f64,
-    /// Friction coefficient of the packing contacts.
+    /// Friction coefficient of the packing contacts, switched on halfway through the
+    /// radius growth. 0 (default) packs densest: at g_max = 0.17 R̄ it gives the seed's
+    /// coordination (7.63 for 8,000 elements against 7.7, Fig. 48b), where μ = 0.3 gives
+    /// 7.22.
     pub packing_friction: f64,
     /// Steps of radius growth.
     pub growth_steps: u64,
@@ -105,7 +108,7 @@ impl Default for AssemblyParams {
             bond_radius_factor: 1.0,
             bond_modulus_Pa: 1e9,
             ks_over_kn: 0.2,
-            packing_friction: 0.3,
+            packing_friction: 0.0,
             growth_steps: 3000,
             max_relax_steps: 4000,
             floater_min_contacts: 0,
