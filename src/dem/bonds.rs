@@ -704,7 +704,7 @@ mod tests {
 
     /// The vectorised scalar-law kernel does the arithmetic of the reference kernel.
     #[test]
-    fn block_kernel_matches_the_reference_kernel() {
+    fn vector_kernel_matches_the_reference_kernel() {
         use rand::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         let n = 150;
@@ -740,6 +740,39 @@ mod tests {
             assert!(close(&l[2 * k][1], &torques[k][0]) && close(&l[2 * k + 1][1], &torques[k][1]), "torques of bond {k}");
             assert!(l[2 * k][0] == -b.state[k].force && l[2 * k + 1][0] == b.state[k].force);
         }
+    }
+
+    /// The SIMD variants picked at run time and the portable code give the same bits.
+    #[test]
+    fn simd_and_portable_kernels_agree_bitwise() {
+        let (sim, _) = crate::dem::bench::lattice(3000, 5).unwrap();
+        let mut e = sim.elements.clone();
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for k in 0..e.len() {
+            e.v[k] = Vector3::from_fn(|_, _| rng.gen::<f64>() - 0.5);
+            e.w[k] = Vector3::from_fn(|_, _| 100.0 * (rng.gen::<f64>() - 0.5));
+            e.x[k] += Vector3::from_fn(|_, _| 1e-5 * (rng.gen::<f64>() - 0.5));
+        }
+        let b = &sim.bonds;
+        let n = b.len().min(par::CHUNK);
+        let cols = Cols { i: &b.i, j: &b.j, rad: &b.radius, l0: &b.len0, kn: &b.kn, ks: &b.ks };
+        let run = |simd: bool| {
+            let mut st = b.state[..n].to_vec();
+            let mut out = vec![[[Vector3::zeros(); 2]; 2]; n];
+            for _ in 0..3 {
+                if simd {
+                    scalar_chunk(&e, &cols, 1e-6, &mut st, &mut out);
+                } else {
+                    scalar_chunk_generic(&e, &cols, 1e-6, &mut st, &mut out);
+                }
+            }
+            (st, out)
+        };
+        let (s1, o1) = run(true);
+        let (s2, o2) = run(false);
+        assert!(s1.iter().any(|s| s.force.norm() > 0.0));
+        assert!(s1 == s2 && o1 == o2, "SIMD and portable kernels differ");
     }
 
     #[test]
