@@ -17,7 +17,8 @@ use crate::io::atomic_write;
 static FONT: &[u8] = include_bytes!("../data/fonts/DejaVuSans.ttf");
 static FONT_OK: OnceLock<bool> = OnceLock::new();
 
-fn ensure_font() -> Result<()> {
+/// Register the embedded font with plotters (idempotent; for renderers outside [`Plot`]).
+pub fn ensure_font() -> Result<()> {
     let ok = *FONT_OK.get_or_init(|| {
         plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_ok()
     });

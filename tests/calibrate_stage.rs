@@ -33,7 +33,7 @@ fn fixture(target: &str) -> tempfile::TempDir {
 }
 
 const SMALL: &str = "elements = 500\nmax_runs = 3\ntol = 0.02\nsteps = 500\nspheres = 40\ntensor_elements = 500\n\
-mrv_elements = [300, 500]\nreproducibility_seeds = 2\ndomain_samples = 60\n";
+mrv_elements = [300, 500]\nreproducibility_seeds = 2\ndomain_samples = 60\ndomain_dem_samples = 3\ndomain_dem_elements = 200\n";
 
 fn run(root: &Path, sc: &Scene) -> matpipe::Result<std::path::PathBuf> {
     let st = CalibrateStage;
@@ -53,7 +53,10 @@ fn table9_target_is_calibrated_and_reported() {
     let d = fixture(r#"{"target": {"T_K": 300.0, "C11_GPa": 76.0, "C12_GPa": 22.8, "C44_GPa": 32.68}}"#);
     let sc = scene(d.path(), SMALL);
     let out = run(d.path(), &sc).unwrap();
-    for f in ["results.json", "calibration_steps.csv", "calibration_error.png", "tensor.csv", "mrv.csv", "domain.png", "slices_equal_anisotropy.png"] {
+    for f in [
+        "results.json", "calibration_steps.csv", "calibration_error.png", "tensor.csv", "mrv.csv", "mrv.png", "domain.png", "domain_dem.csv",
+        "slices.csv", "slices_z-gt-1.png", "slices_z-lt-1.png", "slices_equal_anisotropy.png",
+    ] {
         assert!(out.join(f).exists(), "{f} missing");
     }
     let r: serde_json::Value = serde_json::from_str(&fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
@@ -65,9 +68,24 @@ fn table9_target_is_calibrated_and_reported() {
     assert!((c11 - 76.0).abs() < 1e-6 * 76.0, "{c11}");
     // the six-path tensor is cubic within its uncertainty metrics (a few % on 500 elements)
     let t = &r["tensor"];
+    // (bound: three times the largest block standard error, see tests/dem_anisotropy_dem.rs)
     let u = t["uncertainty_GPa"]["zero_terms_mean"].as_f64().unwrap();
+    let se = &t["standard_error_GPa"];
+    let se_max = ["C11", "C12", "C44"].iter().map(|k| se[k].as_f64().unwrap()).fold(0.0, f64::max);
     let c11t = t["cubic_GPa"]["C11"].as_f64().unwrap();
-    assert!(u < 0.05 * c11t, "vanishing terms {u} GPa of C11 {c11t}");
+    assert!(u <= 3.0 * se_max && se_max < 0.1 * c11t, "vanishing terms {u} GPa, se {se} of C11 {c11t}");
+    // MRV table: the sweep's largest size normalises to one; Table 9 at the calibration size
+    let m = &r["mrv"];
+    assert_eq!(m["largest_elements"].as_u64(), Some(500));
+    let rp = &m["reproducibility"];
+    assert_eq!(rp["elements"].as_u64(), Some(500));
+    assert_eq!(rp["seeds"].as_array().unwrap().len(), 2);
+    assert!(rp["ratio_spread"][0].as_f64().unwrap() >= 0.0);
+    // the domain's DEM samples ran (or were refused with a reason), and the slices carry them
+    let dm = &r["domain"];
+    let ran: u64 = dm["dem_samples"].as_array().unwrap().iter().map(|f| f["ran"].as_u64().unwrap()).sum();
+    assert_eq!(ran as usize + dm["refused"].as_array().unwrap().len(), 6);
+    assert!(dm["slices"].as_array().unwrap().iter().all(|s| s["dem_samples"].as_u64().unwrap() >= 1));
     let rep = CalibrateStage.report(&ReportContext { out_dir: &out, scene: &sc }).unwrap();
     assert!(rep.iter().any(|b| matches!(b, Block::Comparisons { .. })));
     assert!(rep.iter().any(|b| matches!(b, Block::Image { path, .. } if path.to_str() == Some("domain.png"))));

@@ -1,5 +1,6 @@
 //! DEM runs of the cubic bond-stiffness model on small assemblies (a few hundred to a
-//! thousand elements): cubic symmetry of the six-path tensor within its uncertainty,
+//! thousand elements), with bounds derived from the runs' block standard errors:
+//! cubic symmetry of the six-path tensor within its statistical error,
 //! rotational invariance (seed Eq. 51–54), reproducibility over assembly seeds
 //! (Table 9), the Table 10 contour, isotropy, the imposed 3×3 bonds, and the extremes.
 
@@ -23,47 +24,76 @@ fn mrv_model() -> StiffnessModel {
     StiffnessModel::new(Family::ZGt1, 4.31, 10.0, 0.355, 1e14).unwrap()
 }
 
+// Statistical bounds. Every DEM figure of a small assembly scatters from one packing to
+// the next; the runs report block standard errors (octant blocks, `DemResult::standard_error`,
+// `ratio_se`), and the bounds below are multiples of them, with the multiple stated:
+//
+// - K_SE = 5 for a difference of two independent runs, |x_a − x_b| ≤ K_SE·√(se_a² + se_b²),
+//   and for a deviation from an exact value, |x − x₀| ≤ K_SE·se (the block estimate has 7
+//   degrees of freedom and was found to underestimate the seed-to-seed sd of C44/C11 by up
+//   to 1.5× at 700–2,000 elements, so 5 leaves more than 3 true standard deviations);
+// - K_GROUP = 6 for the largest deviation within a cubic-equivalent group of three terms
+//   from their mean, measured against the se of the mean (each deviation has sd ≈ √2·se,
+//   the largest of three stays below 3 sd = 4.2 se with 99.7 % probability, ×1.4 for the
+//   estimate's own error).
+const K_SE: f64 = 5.0;
+const K_GROUP: f64 = 6.0;
+
 #[test]
 fn six_path_tensor_is_cubic_and_rotation_invariant() {
     let mut asm = generate(700, 11).unwrap();
     let m = mrv_model();
-    let r0 = measure(&mut asm, &BondModel::Spheroid(m.clone()), &six_paths(), &cfg(1)).unwrap();
+    let r0 = measure(&mut asm, &BondModel::Spheroid(m.clone()), &six_paths(), &whole(1)).unwrap();
     let c11 = r0.cubic.c11;
-    let u = r0.uncertainty;
-    // cubic symmetry: equivalent constants agree and vanishing terms are small
-    assert!(u.c11 < 0.06 * c11 && u.c12 < 0.06 * c11 && u.c44 < 0.06 * c11, "{u:?} of C11 = {c11:.3e}");
-    assert!(u.zero_terms < 0.03 * c11, "mean vanishing term {:.3e} of C11 {c11:.3e}", u.zero_terms);
+    let (u, se) = (r0.uncertainty, r0.standard_error);
+    let se_max = se.c11.max(se.c12).max(se.c44);
+    // cubic symmetry within the statistical error: equivalent constants agree and the
+    // vanishing terms are of the size of the standard errors
+    assert!(u.c11 <= K_GROUP * se.c11 && u.c12 <= K_GROUP * se.c12 && u.c44 <= K_GROUP * se.c44, "{u:?} vs se {se:?}");
+    assert!(u.zero_terms <= 3.0 * se_max, "mean vanishing term {:.3e} vs se {se:?}", u.zero_terms);
+    assert!(se_max < 0.05 * c11, "se {se:?} of C11 = {c11:.3e}");
     assert!(r0.residual_rel < 0.1, "residual {}", r0.residual_rel);
     // the Z > 1 family gives Z > 1 (seed Eq. 50: Z = 1.26)
-    assert!(r0.cubic.zener() > 1.1, "Z = {}", r0.cubic.zener());
+    assert!(r0.cubic.zener() - 1.0 > K_SE * r0.ratio_se[2], "Z = {} ± {}", r0.cubic.zener(), r0.ratio_se[2]);
     // Eq. 51: stiffness functions rotated by R⁻¹ on the same assembly
     let q = seed_rotation_eq51().transpose();
-    let r1 = measure(&mut asm, &BondModel::Spheroid(m.with_orientation(q).unwrap()), &six_paths(), &cfg(1)).unwrap();
+    let r1 = measure(&mut asm, &BondModel::Spheroid(m.with_orientation(q).unwrap()), &six_paths(), &whole(1)).unwrap();
     let inv = compare(&r0.c, &r1.c, &q);
     let s = inv.summary;
     // Eq. 52 vs 53: the rotated tensor is far from cubic in the assembly axes, yet the
-    // measured and predicted tensors agree to the size of the uncertainty
+    // measured and predicted tensors agree within the statistical error of two runs
     assert!(matpipe::dem::anisotropy::Uncertainty::of(&inv.measured).zero_terms_max > 2.0 * u.zero_terms);
-    assert!(s.max_abs_diff < 3.0 * (u.max() + r1.uncertainty.max()), "max diff {:.3e}", s.max_abs_diff);
-    assert!(s.within(2.0, 0.0), "Eq. 54 deltas {:?} vs uncertainties {:?} / {:?}", s.delta(), s.unrotated_uncertainty, s.back_uncertainty);
+    let se1 = r1.standard_error;
+    let pair = |a: f64, b: f64| K_SE * (a * a + b * b).sqrt();
+    let d = s.delta();
+    assert!(d[0] <= pair(se.c11, se1.c11) && d[1] <= pair(se.c12, se1.c12) && d[2] <= pair(se.c44, se1.c44), "Eq. 54 deltas {d:?} vs se {se:?} / {se1:?}");
+    assert!(s.max_abs_diff <= K_GROUP * pair(se_max, se1.c11.max(se1.c12).max(se1.c44)) / K_SE, "max diff {:.3e} vs se {se:?}", s.max_abs_diff);
 }
 
 #[test]
 fn table9_constants_reproducible_over_assembly_seeds() {
     // Table 9: three assemblies give C12/C11 and C44/C11 within ±0.01 at 30,700 elements.
-    // At 700 elements the assembly-to-assembly scatter is several times larger
-    // (C12/C11 0.21–0.28, C44/C11 0.46–0.49 measured); we bound it at 0.08 and 0.05.
+    // At 700 elements the packing scatter is several times larger (seed-to-seed sd ≈ 0.025
+    // and 0.02 measured over eight seeds); each pair must agree within K_SE combined
+    // standard errors, and the standard errors must be of the measured size.
     let m = mrv_model();
     let mut r = Vec::new();
     for seed in [23, 31, 51] {
         let mut asm = generate(700, seed).unwrap();
         let x = measure(&mut asm, &BondModel::Spheroid(m.clone()), &[Path::Combined], &whole(seed)).unwrap();
-        r.push([x.cubic.c12 / x.cubic.c11, x.cubic.c44 / x.cubic.c11]);
+        r.push(([x.cubic.c12 / x.cubic.c11, x.cubic.c44 / x.cubic.c11], x.ratio_se));
     }
-    for (k, bound) in [(0, 0.08), (1, 0.05)] {
-        let lo = r.iter().map(|v| v[k]).fold(f64::INFINITY, f64::min);
-        let hi = r.iter().map(|v| v[k]).fold(0.0, f64::max);
-        assert!(hi - lo < bound, "ratio {k} spread {lo}–{hi}: {r:?}");
+    for a in 0..3 {
+        for b in (a + 1)..3 {
+            for k in 0..2 {
+                let (xa, xb) = (r[a].0[k], r[b].0[k]);
+                let bound = K_SE * (r[a].1[k].powi(2) + r[b].1[k].powi(2)).sqrt();
+                assert!((xa - xb).abs() <= bound, "ratio {k}: {xa} vs {xb}, bound {bound}: {r:?}");
+            }
+        }
+    }
+    for (_, se) in &r {
+        assert!(se[0] > 0.002 && se[0] < 0.06 && se[1] > 0.002 && se[1] < 0.05, "{se:?}");
     }
 }
 
@@ -71,14 +101,18 @@ fn table9_constants_reproducible_over_assembly_seeds() {
 fn table10_set_i_lands_on_the_seed_contour() {
     // Table 10 set i (Z<1: a_n = 1.30, a_s = 0.03, a_k = 0.33): the seed's DEM gives
     // C12/C11 = 0.20, C44/C11 = 0.35; its mean-field model 0.172, 0.367. Our DEM must
-    // be nearer the seed's DEM than the mean field is, and the mean field (affine bond
-    // list) must differ from the DEM in the seed's direction (C12 lower, C44 higher).
+    // land there within K_SE standard errors plus an allowance for the packing (our
+    // coordination ≈ 6.9 against the seed's 7.7, which lowers C12/C11 by about 0.01–0.02,
+    // Figure 48b): 0.03 on C12/C11, 0.02 on C44/C11. The mean field of the actual bond
+    // list (same packing, so no statistical error between the two) must differ from the
+    // DEM in the seed's direction: C12 lower, C44 higher.
     let m = StiffnessModel::new(Family::ZLt1, 1.30, 0.03, 0.33, 1e14).unwrap();
-    // (1,000 elements: 0.194, 0.359 measured; small assemblies scatter by ±0.05)
+    // (1,000 elements: 0.194, 0.359 measured)
     let mut asm = generate(1000, 1).unwrap();
-    let r = measure(&mut asm, &BondModel::Spheroid(m), &[Path::Combined], &RunConfig { spheres: 80, ..cfg(1) }).unwrap();
+    let r = measure(&mut asm, &BondModel::Spheroid(m), &[Path::Combined], &RunConfig { spheres: 80, ..whole(1) }).unwrap();
     let (c12, c44) = (r.cubic.c12 / r.cubic.c11, r.cubic.c44 / r.cubic.c11);
-    assert!((c12 - 0.20).abs() < 0.05 && (c44 - 0.35).abs() < 0.04, "DEM {c12:.3} {c44:.3}");
+    let se = r.ratio_se;
+    assert!((c12 - 0.20).abs() <= 0.03 + K_SE * se[0] && (c44 - 0.35).abs() <= 0.02 + K_SE * se[1], "DEM {c12:.3} ± {:.3}, {c44:.3} ± {:.3}", se[0], se[1]);
     let aff = Cubic::symmetrise(&r.affine);
     assert!(aff.c12 / aff.c11 < c12 && aff.c44 / aff.c11 > c44 - 0.01, "affine {:?}", aff);
     // the measurement-sphere strain noise is a few per cent (Table 10: 5–6 %; larger here for small spheres)
@@ -87,10 +121,13 @@ fn table10_set_i_lands_on_the_seed_contour() {
 
 #[test]
 fn isotropic_bond_stiffness_gives_an_isotropic_assembly() {
+    // a_n = a_s = 1: every bond has the same stiffness, so Z = 1 up to the packing's
+    // statistical error
     let m = StiffnessModel::new(Family::ZGt1, 1.0, 1.0, 0.3, 1e14).unwrap();
     let mut asm = generate(700, 41).unwrap();
     let r = measure(&mut asm, &BondModel::Spheroid(m), &[Path::Combined], &whole(4)).unwrap();
-    assert!((r.cubic.zener() - 1.0).abs() < 0.15, "Z = {}", r.cubic.zener());
+    assert!((r.cubic.zener() - 1.0).abs() <= K_SE * r.ratio_se[2], "Z = {} ± {}", r.cubic.zener(), r.ratio_se[2]);
+    assert!(r.ratio_se[2] < 0.1, "se(Z) = {}", r.ratio_se[2]);
 }
 
 #[test]
@@ -98,10 +135,10 @@ fn imposed_three_by_three_bonds_run_and_give_z_above_one_for_nickel() {
     let mut asm = generate(700, 51).unwrap();
     let c = Cubic { c11: 246.5e9, c12: 147.3e9, c44: 124.7e9 }.scaled(2e-1);
     let r = measure(&mut asm, &BondModel::Imposed(c, nalgebra::Matrix3::identity()), &[Path::Combined], &whole(5)).unwrap();
-    assert!(r.cubic.zener() > 1.2, "Z = {}", r.cubic.zener());
+    assert!(r.cubic.zener() - 1.0 > K_SE * r.ratio_se[2], "Z = {} ± {}", r.cubic.zener(), r.ratio_se[2]);
     let iso = Cubic { c11: 3.0e10, c12: 1.0e10, c44: 1.0e10 };
     let r = measure(&mut asm, &BondModel::Imposed(iso, nalgebra::Matrix3::identity()), &[Path::Combined], &whole(5)).unwrap();
-    assert!((r.cubic.zener() - 1.0).abs() < 0.15, "Z = {}", r.cubic.zener());
+    assert!((r.cubic.zener() - 1.0).abs() <= K_SE * r.ratio_se[2], "Z = {} ± {}", r.cubic.zener(), r.ratio_se[2]);
 }
 
 #[test]

@@ -13,11 +13,16 @@
 //! 4. the full tensor from six strain paths at the seed's MRV parameter set (a_n = 4.31,
 //!    a_s = 10, a_k = 0.355; Eq. 49–50), its uncertainty, and the rotational-invariance
 //!    test with the seed's rotation (Eq. 51–54) (`tensor.csv`, `invariance.csv`);
-//! 5. the minimum-representative-volume table: constants against element count with
-//!    wall time, and reproducibility over assembly seeds (Table 9) (`mrv.csv`);
-//! 6. the accessible domain (mean-field samples of both families, the DEM runs, the
-//!    literature crystals, the target; `domain.png`) and slices of the fitted surrogate
-//!    on the equal-anisotropy plane a_n = a_s (Figure 56; `slices_*.png`).
+//! 5. the minimum-representative-volume study ([`crate::dem::anisotropy::mrv`]):
+//!    constants against element count with wall time, normalised by the largest
+//!    assembly (`mrv.csv`, `mrv.png`, Figure 48a), and reproducibility over assembly
+//!    seeds at the calibration size (Table 9);
+//! 6. the accessible domain: random α samples of both families with the mean-field
+//!    model and with DEM runs on a small assembly (`domain_dem.csv`), the calibration
+//!    runs, the literature crystals, the target (`domain.png`, Figures 51 and C.1);
+//!    slices at fixed α_k of each family's DEM surrogate (mean field + GP discrepancy,
+//!    `slices_<family>.png`, `slices.csv`, Figures 52–53) and of the calibrated family
+//!    on the equal-anisotropy plane a_n = a_s (Figure 56; `slices_equal_anisotropy.png`).
 
 use std::path::Path;
 use std::time::Instant;
@@ -28,10 +33,12 @@ use serde_json::{json, Value};
 
 use crate::dem::anisotropy::analytic::{mean_field, OctantQuadrature, SphereQuadrature, ACCURATE_N, OCTANT_N};
 use crate::dem::anisotropy::calibration::{analytic_solution, calibrate, Calibration, Criterion, Options, Space};
-use crate::dem::anisotropy::dem_run::{generate, measure, six_paths, BondModel, DemOracle, DemResult, RunConfig};
-use crate::dem::anisotropy::domain::{contour_points, domain_plot, read_crystals, sample_analytic};
+use crate::dem::anisotropy::dem_run::{generate, measure, six_paths, BondModel, DemOracle, RunConfig};
+use crate::dem::anisotropy::domain::{contour_points, domain_plot, read_crystals, sample_analytic, sample_dem, DemSample};
+use crate::dem::anisotropy::slices::{save_png as save_slices, slices, Surrogate};
 use crate::dem::anisotropy::imposed;
 use crate::dem::anisotropy::invariance::compare;
+use crate::dem::anisotropy::mrv;
 use crate::dem::anisotropy::stiffness::seed_rotation_eq51;
 use crate::dem::anisotropy::surrogate::Gp;
 use crate::dem::anisotropy::tensor::Path as StrainPath;
@@ -70,6 +77,10 @@ pub struct Params {
     pub reproducibility_seeds: usize,
     /// Mean-field samples per family for the domain plot.
     pub domain_samples: usize,
+    /// DEM samples per family for the domain plot and the slices' surrogate (0 = none).
+    pub domain_dem_samples: usize,
+    /// Elements of the small assembly of the DEM domain samples.
+    pub domain_dem_elements: usize,
     /// Literature cubic crystals.
     pub crystals: String,
     /// Also run the ⟨110⟩ extension and the imposed approach with the DEM.
@@ -77,6 +88,33 @@ pub struct Params {
     /// Measure with measurement spheres (seed) or, `false`, on the whole assembly
     /// (Love–Weber over all bonds and the grip strain; less noisy on small assemblies).
     pub use_spheres: bool,
+    /// Model of the MRV study: the calibrated parameters or the seed's MRV set
+    /// (Z > 1, a_n = 4.31, a_s = 10, a_k = 0.355; Figure 48a).
+    pub mrv_params: MrvParams,
+    /// Strain paths of each MRV run: `combined` (Eq. 48, one path) or `six`.
+    pub mrv_paths: MrvPaths,
+    /// Relative tolerance τ of the MRV rule (all larger sizes within τ of the largest).
+    pub mrv_tol: f64,
+}
+
+/// Which model the MRV study measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MrvParams {
+    /// The calibrated parameters.
+    Calibrated,
+    /// The seed's MRV parameter set (section 2.2.5.3.4).
+    Seed,
+}
+
+/// Strain paths of the MRV runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MrvPaths {
+    /// The combined deformation of Eq. 48 (one path; C11, C12, C44).
+    Combined,
+    /// The six paths of Eq. 37–42 (full tensor; six times the cost).
+    Six,
 }
 
 impl Default for Params {
@@ -93,9 +131,14 @@ impl Default for Params {
             mrv_elements: vec![750, 1500, 3000],
             reproducibility_seeds: 3,
             domain_samples: 1500,
+            domain_dem_samples: 12,
+            domain_dem_elements: 400,
             crystals: "data/calibrate/cubic_crystals.csv".into(),
             extensions: true,
             use_spheres: true,
+            mrv_params: MrvParams::Calibrated,
+            mrv_paths: MrvPaths::Combined,
+            mrv_tol: 0.02,
         }
     }
 }
@@ -151,6 +194,11 @@ impl Stage for CalibrateStage {
         scene.check_range("calibrate.k0_Pa_per_m", p.k0_Pa_per_m, 1e6, 1e20, "Pa/m")?;
         scene.check_range("calibrate.reproducibility_seeds", p.reproducibility_seeds as f64, 0.0, 20.0, "seeds")?;
         scene.check_range("calibrate.domain_samples", p.domain_samples as f64, 0.0, 1e6, "samples")?;
+        scene.check_range("calibrate.mrv_tol", p.mrv_tol, 1e-4, 0.5, "")?;
+        scene.check_range("calibrate.domain_dem_samples", p.domain_dem_samples as f64, 0.0, 1e5, "samples")?;
+        if p.domain_dem_samples > 0 {
+            scene.check_range("calibrate.domain_dem_elements", p.domain_dem_elements as f64, 100.0, 1e6, "elements")?;
+        }
         if p.tensor_elements != 0 {
             scene.check_range("calibrate.tensor_elements", p.tensor_elements as f64, 100.0, 1e6, "elements")?;
         }
@@ -222,7 +270,7 @@ impl Stage for CalibrateStage {
         // extensions with the DEM
         let mut ext_rows: Vec<(String, [f64; 2], f64, f64)> = Vec::new();
         if p.extensions {
-            let pb = ctx.progress(2, "⟨110⟩ and imposed DEM runs");
+            let pb = ctx.progress(3, "⟨110⟩ and imposed DEM runs");
             let ext_space = if best_space.family == Family::ZGt1 { spaces[2] } else { spaces[3] };
             let (al, _, _) = analytic_solution(&ext_space, p.criterion, tr, &oq);
             let m = ext_space.model(al, p.k0_Pa_per_m)?;
@@ -238,6 +286,15 @@ impl Stage for CalibrateStage {
                     ext_rows.push(("imposed (C* = target)".into(), rr, ((rr[0] - tr[0]).powi(2) + (rr[1] - tr[1]).powi(2)).sqrt(), r.wall_s));
                 }
                 Err(e) => ctx.note(&format!("imposed-approach DEM run failed: {e}")),
+            }
+            // imposed: C* fitted in the mean field so that the assembly's ratios match the target
+            let cfit = imp_c.scaled(p.k0_Pa_per_m * 2e-3 / imp_c.c11);
+            match measure(&mut oracle.asm, &BondModel::Imposed(cfit, nalgebra::Matrix3::identity()), &[StrainPath::Combined], &oracle.cfg) {
+                Ok(r) => {
+                    let rr = [r.cubic.c12 / r.cubic.c11, r.cubic.c44 / r.cubic.c11];
+                    ext_rows.push(("imposed (C* fitted in the mean field)".into(), rr, ((rr[0] - tr[0]).powi(2) + (rr[1] - tr[1]).powi(2)).sqrt(), r.wall_s));
+                }
+                Err(e) => ctx.note(&format!("imposed-approach DEM run (fitted C*) failed: {e}")),
             }
             pb.finish_and_clear();
         }
@@ -272,6 +329,8 @@ impl Stage for CalibrateStage {
                 "cubic_GPa": {"C11": r0.cubic.c11 * 1e-9, "C12": r0.cubic.c12 * 1e-9, "C44": r0.cubic.c44 * 1e-9},
                 "ratios": [r0.cubic.c12 / r0.cubic.c11, r0.cubic.c44 / r0.cubic.c11], "zener": r0.cubic.zener(),
                 "uncertainty_GPa": {"C11": r0.uncertainty.c11 * 1e-9, "C12": r0.uncertainty.c12 * 1e-9, "C44": r0.uncertainty.c44 * 1e-9, "zero_terms_mean": r0.uncertainty.zero_terms * 1e-9, "zero_terms_max": r0.uncertainty.zero_terms_max * 1e-9},
+                "standard_error_GPa": {"C11": r0.standard_error.c11 * 1e-9, "C12": r0.standard_error.c12 * 1e-9, "C44": r0.standard_error.c44 * 1e-9},
+                "standard_error_ratios": r0.ratio_se,
                 "residual_rel": r0.residual_rel,
                 "mean_field_ratios": [mf.c12_c11, mf.c44_c11],
                 "strain_noise": r0.strain_noise,
@@ -289,46 +348,92 @@ impl Stage for CalibrateStage {
             });
         }
 
-        // 5. MRV and reproducibility at the calibrated parameters
+        // 5. MRV and reproducibility (Figure 48a, Table 9)
         let final_model = best_space.model(bx.to_alpha(cal.params), cal.k0_pa_per_m)?;
-        let mut mrv: Vec<(usize, u64, usize, usize, f64, Cubic, f64, f64)> = Vec::new();
-        let mut jobs: Vec<(usize, u64)> = p.mrv_elements.iter().map(|&n| (n, seed)).collect();
-        for k in 1..p.reproducibility_seeds {
-            jobs.push((p.elements, seed.wrapping_add(k as u64 * 7919)));
-        }
-        let pb = ctx.progress(jobs.len() as u64, "MRV and reproducibility");
-        for (n, s) in jobs {
-            let t0 = Instant::now();
-            let r: DemResult;
-            let (ne, nb, coord);
-            if n == p.elements && s == seed {
-                r = measure(&mut oracle.asm, &BondModel::Spheroid(final_model.clone()), &[StrainPath::Combined], &oracle.cfg)?;
-                (ne, nb, coord) = (oracle.asm.report.elements, oracle.asm.report.bonds, oracle.asm.report.coordination);
-            } else {
-                let mut a = generate(n, s)?;
-                r = measure(&mut a, &BondModel::Spheroid(final_model.clone()), &[StrainPath::Combined], &run_cfg(&p, s))?;
-                (ne, nb, coord) = (a.report.elements, a.report.bonds, a.report.coordination);
+        let mrv_model = match p.mrv_params {
+            MrvParams::Calibrated => final_model.clone(),
+            MrvParams::Seed => StiffnessModel::new(Family::ZGt1, 4.31, 10.0, 0.355, p.k0_Pa_per_m)?,
+        };
+        let mrv_path = match p.mrv_paths {
+            MrvPaths::Combined => vec![StrainPath::Combined],
+            MrvPaths::Six => six_paths(),
+        };
+        let mut mrv_rows: Vec<mrv::Row> = Vec::new();
+        if !p.mrv_elements.is_empty() || p.reproducibility_seeds > 1 {
+            let jobs = mrv::jobs(&p.mrv_elements, seed, p.elements, p.reproducibility_seeds);
+            let pb = ctx.progress(jobs.len() as u64, "MRV and reproducibility");
+            for job in jobs {
+                // the calibration assembly is the base-seed assembly of its size
+                let reuse = job.elements == p.elements && job.seed == seed;
+                let r = if reuse {
+                    mrv::run_job(job, Some(&mut oracle.asm), &mrv_model, &mrv_path, &oracle.cfg)?
+                } else {
+                    mrv::run_job(job, None, &mrv_model, &mrv_path, &run_cfg(&p, job.seed))?
+                };
+                mrv_rows.push(r);
+                pb.inc(1);
             }
-            mrv.push((n, s, ne, nb, coord, r.cubic, r.wall_s, t0.elapsed().as_secs_f64()));
-            pb.inc(1);
+            pb.finish_and_clear();
         }
-        pb.finish_and_clear();
-        if !mrv.is_empty() {
+        let mrv_norm = mrv::normalised(&mrv_rows);
+        let mrv_n = mrv::mrv_size(&mrv_rows, p.mrv_tol);
+        let repro = mrv::reproducibility(&mrv_rows, p.elements);
+        if !mrv_rows.is_empty() {
+            let norm_of = |r: &mrv::Row, k: usize| {
+                if r.job.sweep {
+                    mrv_norm.iter().find(|(n, _)| *n == r.job.elements).map_or(f64::NAN, |x| x.1[k])
+                } else {
+                    f64::NAN
+                }
+            };
+            let rr = &mrv_rows;
             let t = Table::new()
-                .i64("elements_requested", mrv.iter().map(|r| r.0 as i64).collect())
-                .i64("assembly_seed", mrv.iter().map(|r| r.1 as i64).collect())
-                .i64("elements", mrv.iter().map(|r| r.2 as i64).collect())
-                .i64("bonds", mrv.iter().map(|r| r.3 as i64).collect())
-                .f64("coordination", mrv.iter().map(|r| r.4).collect())
-                .f64("C11_GPa", mrv.iter().map(|r| r.5.c11 * 1e-9).collect())
-                .f64("C12_GPa", mrv.iter().map(|r| r.5.c12 * 1e-9).collect())
-                .f64("C44_GPa", mrv.iter().map(|r| r.5.c44 * 1e-9).collect())
-                .f64("C12_C11", mrv.iter().map(|r| r.5.c12 / r.5.c11).collect())
-                .f64("C44_C11", mrv.iter().map(|r| r.5.c44 / r.5.c11).collect())
-                .f64("loading_wall_s", mrv.iter().map(|r| r.6).collect())
-                .f64("total_wall_s", mrv.iter().map(|r| r.7).collect());
+                .i64("elements_requested", rr.iter().map(|r| r.job.elements as i64).collect())
+                .i64("assembly_seed", rr.iter().map(|r| r.job.seed as i64).collect())
+                .i64("size_sweep", rr.iter().map(|r| r.job.sweep as i64).collect())
+                .i64("elements", rr.iter().map(|r| r.elements as i64).collect())
+                .i64("bonds", rr.iter().map(|r| r.bonds as i64).collect())
+                .f64("coordination", rr.iter().map(|r| r.coordination).collect())
+                .f64("C11_GPa", rr.iter().map(|r| r.cubic.c11 * 1e-9).collect())
+                .f64("C12_GPa", rr.iter().map(|r| r.cubic.c12 * 1e-9).collect())
+                .f64("C44_GPa", rr.iter().map(|r| r.cubic.c44 * 1e-9).collect())
+                .f64("se_C11_GPa", rr.iter().map(|r| r.se.c11 * 1e-9).collect())
+                .f64("se_C12_GPa", rr.iter().map(|r| r.se.c12 * 1e-9).collect())
+                .f64("se_C44_GPa", rr.iter().map(|r| r.se.c44 * 1e-9).collect())
+                .f64("C12_C11", rr.iter().map(|r| r.ratios()[0]).collect())
+                .f64("C44_C11", rr.iter().map(|r| r.ratios()[1]).collect())
+                .f64("C11_over_largest", rr.iter().map(|r| norm_of(r, 0)).collect())
+                .f64("C12_over_largest", rr.iter().map(|r| norm_of(r, 1)).collect())
+                .f64("C44_over_largest", rr.iter().map(|r| norm_of(r, 2)).collect())
+                .f64("generation_s", rr.iter().map(|r| r.generation_s).collect())
+                .f64("loading_s", rr.iter().map(|r| r.loading_s).collect());
             write_table(&out.join("mrv"), &t)?;
         }
+        if mrv_norm.len() >= 2 {
+            let xs: Vec<f64> = mrv_norm.iter().map(|x| x.0 as f64).collect();
+            let mut pl = Plot::new("Constants against assembly size (Figure 48a)", "elements", "C / C(largest assembly)");
+            for (k, name) in ["C11", "C12", "C44"].iter().enumerate() {
+                pl = pl.with(Series::line(name, xs.clone(), mrv_norm.iter().map(|x| x.1[k]).collect()));
+            }
+            let (x0, x1) = (xs[0], xs[xs.len() - 1]);
+            pl = pl
+                .with(Series::thin(&format!("±{} % (MRV tolerance)", p.mrv_tol * 100.0), vec![x0, x1], vec![1.0 + p.mrv_tol, 1.0 + p.mrv_tol]))
+                .with(Series::thin("", vec![x0, x1], vec![1.0 - p.mrv_tol, 1.0 - p.mrv_tol]));
+            pl.save(&out.join("mrv"))?;
+        }
+        let cub_json = |c: &Cubic| json!({"C11": c.c11 * 1e-9, "C12": c.c12 * 1e-9, "C44": c.c44 * 1e-9});
+        let mrv_json = json!({
+            "params": {"family": mrv_model.family.name(), "a_n": mrv_model.a_n, "a_s": mrv_model.a_s, "a_k": mrv_model.a_k, "source": p.mrv_params},
+            "paths": p.mrv_paths, "tol": p.mrv_tol, "mrv_elements": mrv_n,
+            "rows": mrv_rows.len(),
+            "largest_elements": mrv_norm.last().map(|x| x.0),
+            "total_wall_s": mrv_rows.iter().map(|r| r.wall_s()).sum::<f64>(),
+            "reproducibility": repro.as_ref().map(|r| json!({
+                "elements": r.elements, "seeds": r.seeds, "ratios": r.ratios,
+                "mean_GPa": cub_json(&r.mean), "sd_GPa": cub_json(&r.sd), "spread_GPa": cub_json(&r.spread), "mean_se_GPa": cub_json(&r.mean_se),
+                "ratio_mean": r.ratio_mean, "ratio_sd": r.ratio_sd, "ratio_spread": r.ratio_spread, "mean_ratio_se": r.mean_ratio_se,
+            })),
+        });
 
         // calibration steps table and plot
         let st = &cal.steps;
@@ -353,8 +458,9 @@ impl Stage for CalibrateStage {
             .with(Series::thin("tolerance", vec![1.0, st.len().max(2) as f64], vec![p.tol, p.tol]))
             .save(&out.join("calibration_error"))?;
 
-        // 6. domain and slices
-        let pb = ctx.progress(2, "domain maps");
+        // 6. domain (Figure 51 / C.1): mean-field and DEM random sampling, the calibration runs
+        let t_dom = Instant::now();
+        let pb = ctx.progress(3, "domain maps");
         let mut clouds = Vec::new();
         if p.domain_samples > 0 {
             for s in &spaces[..2] {
@@ -362,9 +468,88 @@ impl Stage for CalibrateStage {
                 clouds.push((format!("mean field {}", s.name()), pts.iter().map(|x| x.1).collect::<Vec<_>>()));
             }
         }
-        clouds.push(("DEM runs".into(), oracle.log.iter().map(|(_, r)| [r.cubic.c12 / r.cubic.c11, r.cubic.c44 / r.cubic.c11]).collect()));
-        domain_plot(&out.join("domain"), "Accessible domain (Figure 51 / C.1)", &clouds, &crystals, Some(("target".into(), tr)))?;
+        let mut dem_samples: Vec<(Space, Vec<DemSample>)> = Vec::new();
+        let mut dem_refused: Vec<String> = Vec::new();
+        if p.domain_dem_samples > 0 {
+            let asm_d = generate(p.domain_dem_elements, seed ^ 0xd3)?;
+            // whole-assembly measurement: measurement spheres are too noisy on a few hundred elements
+            let cfg_d = RunConfig { steps: p.steps, use_spheres: false, spheres: 1, seed, ..RunConfig::default() };
+            for (k, s) in spaces[..2].iter().enumerate() {
+                let (ok, refused) = sample_dem(s, p.domain_dem_samples, seed ^ (0xd4 + k as u64), &asm_d, &cfg_d, p.k0_Pa_per_m);
+                clouds.push((format!("DEM {} ({} elements)", s.name(), asm_d.report.elements), ok.iter().map(|x| x.ratios).collect()));
+                dem_refused.extend(refused.into_iter().map(|e| format!("{}: {e}", s.name())));
+                dem_samples.push((*s, ok));
+            }
+        }
         pb.inc(1);
+        clouds.push(("DEM calibration runs".into(), oracle.log.iter().map(|(_, r)| [r.cubic.c12 / r.cubic.c11, r.cubic.c44 / r.cubic.c11]).collect()));
+        domain_plot(&out.join("domain"), "Accessible domain (Figure 51 / C.1)", &clouds, &crystals, Some(("target".into(), tr)))?;
+        if !dem_samples.is_empty() {
+            let ds: Vec<(&Space, &DemSample)> = dem_samples.iter().flat_map(|(s, v)| v.iter().map(move |x| (s, x))).collect();
+            write_table(
+                &out.join("domain_dem"),
+                &Table::new()
+                    .str("family", ds.iter().map(|(s, _)| s.name()).collect())
+                    .f64("alpha_n", ds.iter().map(|(_, x)| x.alpha[0]).collect())
+                    .f64("alpha_s", ds.iter().map(|(_, x)| x.alpha[1]).collect())
+                    .f64("alpha_k", ds.iter().map(|(_, x)| x.alpha[2]).collect())
+                    .f64("C12_C11", ds.iter().map(|(_, x)| x.ratios[0]).collect())
+                    .f64("C44_C11", ds.iter().map(|(_, x)| x.ratios[1]).collect())
+                    .f64("se_C12_C11", ds.iter().map(|(_, x)| x.ratio_se[0]).collect())
+                    .f64("se_C44_C11", ds.iter().map(|(_, x)| x.ratio_se[1]).collect())
+                    .i64("flagged", ds.iter().map(|(_, x)| x.flagged as i64).collect())
+                    .f64("loading_wall_s", ds.iter().map(|(_, x)| x.wall_s).collect()),
+            )?;
+        }
+        pb.inc(1);
+        // slices of the DEM surrogate of each family (Figures 52–53)
+        let ak_slices = [0.25, 0.5, 0.75];
+        let mut slice_json = Vec::new();
+        let mut slice_rows: Vec<(String, f64, f64, f64, [f64; 5])> = Vec::new();
+        for s in &spaces[..2] {
+            let mut data: Vec<([f64; 3], [f64; 2])> = Vec::new();
+            let mut se = Vec::new();
+            if let Some((_, v)) = dem_samples.iter().find(|(sp, _)| sp == s) {
+                data.extend(v.iter().map(|x| (x.alpha, x.ratios)));
+                se.extend(v.iter().map(|x| 0.5 * (x.ratio_se[0] + x.ratio_se[1])));
+            }
+            if *s == best_space {
+                data.extend(cal.steps.iter().map(|st| (st.alpha, st.measured)));
+            }
+            let noise = if se.is_empty() { 5e-3 } else { (se.iter().sum::<f64>() / se.len() as f64).max(2e-3) };
+            let sur = Surrogate::fit(*s, &data, noise, OctantQuadrature::new(24))?;
+            let sl = slices(&sur, &ak_slices, 30);
+            let name = s.name();
+            save_slices(
+                &out.join(format!("slices_{name}")),
+                &format!("{name}: DEM surrogate (mean field + GP discrepancy from {} DEM runs) at fixed α_k", sur.samples),
+                &sl,
+            )?;
+            let sd_max = sl.iter().flat_map(|x| x.values.iter().map(|v| v[3].max(v[4]))).filter(|v| v.is_finite()).fold(0.0, f64::max);
+            slice_json.push(json!({"family": name, "dem_samples": sur.samples, "alpha_k": ak_slices, "noise_sd": noise, "max_sd": sd_max}));
+            for x in &sl {
+                for i in 0..=x.n {
+                    for j in 0..=x.n {
+                        slice_rows.push((name.to_string(), i as f64 / x.n as f64, j as f64 / x.n as f64, x.alpha_k, x.values[i * (x.n + 1) + j]));
+                    }
+                }
+            }
+        }
+        write_table(
+            &out.join("slices"),
+            &Table::new()
+                .str("family", slice_rows.iter().map(|r| r.0.clone()).collect())
+                .f64("alpha_n", slice_rows.iter().map(|r| r.1).collect())
+                .f64("alpha_s", slice_rows.iter().map(|r| r.2).collect())
+                .f64("alpha_k", slice_rows.iter().map(|r| r.3).collect())
+                .f64("C12_C11", slice_rows.iter().map(|r| r.4[0]).collect())
+                .f64("C44_C11", slice_rows.iter().map(|r| r.4[1]).collect())
+                .f64("zener", slice_rows.iter().map(|r| r.4[2]).collect())
+                .f64("sd_C12_C11", slice_rows.iter().map(|r| r.4[3]).collect())
+                .f64("sd_C44_C11", slice_rows.iter().map(|r| r.4[4]).collect()),
+        )?;
+        pb.inc(1);
+        let domain_s = t_dom.elapsed().as_secs_f64();
         // surrogate on the a_n = a_s plane: mean field + GP discrepancy from the DEM runs
         let xs: Vec<[f64; 3]> = cal.steps.iter().map(|s| s.alpha).collect();
         let d12: Vec<f64> = cal.steps.iter().map(|s| s.measured[0] - crate::dem::anisotropy::analytic::ratios_fast(&best_space.model(s.alpha, 1.0).unwrap_or_else(|_| final_model.clone()), &oq)[0]).collect();
@@ -413,6 +598,7 @@ impl Stage for CalibrateStage {
                 "a_n": cal.params[0], "a_s": cal.params[1], "a_k": cal.params[2], "k0_Pa_per_m": cal.k0_pa_per_m,
                 "analytic_first_guess": bx.from_alpha(cal.analytic_alpha), "analytic_distance": cal.analytic_error,
                 "dem_ratios": st[cal.best].measured, "distance": st[cal.best].error, "surrogate_sd": cal.final_sd,
+                "dem_ratio_se": [best_dem.ratio_se[0], best_dem.ratio_se[1]],
                 "C11_GPa": final_cubic.c11 * 1e-9, "C12_GPa": final_cubic.c12 * 1e-9, "C44_GPa": final_cubic.c44 * 1e-9,
                 "zener": final_cubic.zener(),
                 "uncertainty_GPa": best_dem.uncertainty.c11 * scale * 1e-9,
@@ -423,7 +609,13 @@ impl Stage for CalibrateStage {
             },
             "extensions": ext_rows.iter().map(|(n, r, d, w)| json!({"space": n, "dem_ratios": r, "distance": d, "wall_s": w})).collect::<Vec<_>>(),
             "tensor": tensor_json,
-            "mrv_rows": mrv.len(),
+            "mrv": mrv_json,
+            "domain": {
+                "dem_samples": dem_samples.iter().map(|(s, v)| json!({"family": s.name(), "ran": v.len(), "flagged": v.iter().filter(|x| x.flagged).count(),
+                    "loading_wall_s": v.iter().map(|x| x.wall_s).sum::<f64>()})).collect::<Vec<_>>(),
+                "dem_elements": p.domain_dem_elements, "refused": dem_refused, "wall_s": domain_s,
+                "slices": slice_json,
+            },
             "wall_s": t_stage.elapsed().as_secs_f64(),
         });
         write_json(&out.join("results.json"), &results)?;
@@ -568,17 +760,107 @@ impl Stage for CalibrateStage {
                 if iv["within_uncertainty"] == Value::Bool(true) { "Within the uncertainty." } else { "Not within the uncertainty metrics." }
             )));
         }
+        let mj = &r["mrv"];
         if let Ok(csv) = std::fs::read_to_string(dir.join("mrv.csv")) {
+            b.push(Block::Heading("Minimum representative volume and reproducibility".into()));
             let mut lines = csv.lines();
             let header: Vec<String> = lines.next().unwrap_or("").split(',').map(String::from).collect();
             let rows: Vec<Vec<String>> = lines.map(|l| l.split(',').map(|x| x.parse::<f64>().map(|v| fmt_sig(v, 4)).unwrap_or(x.to_string())).collect()).collect();
+            let pr = &mj["params"];
             b.push(Block::Table {
-                caption: "Minimum representative volume (Figure 48a) and reproducibility over assembly seeds (Table 9): constants at the calibrated parameters against element count, with wall time".into(),
+                caption: format!(
+                    "Constants against element count (Figure 48a) with the generation and loading wall time of each assembly (the error-against-run-time table; \
+                     {} parameters a_n = {}, a_s = {}, a_k = {}, {} path; se = block standard error; size_sweep 0 = extra seeds of Table 9)",
+                    pr["source"].as_str().unwrap_or("?"),
+                    fmt_sig(f(&pr["a_n"]), 3),
+                    fmt_sig(f(&pr["a_s"]), 3),
+                    fmt_sig(f(&pr["a_k"]), 3),
+                    mj["paths"].as_str().unwrap_or("?"),
+                ),
                 header,
                 rows,
             });
+            b.push(Block::Text(match mj["mrv_elements"].as_u64() {
+                Some(n) => format!(
+                    "MRV: from {n} elements on, C11, C12 and C44 stay within {} % of the largest assembly ({} elements); the whole study took {} s.",
+                    fmt_sig(100.0 * f(&mj["tol"]), 2),
+                    mj["largest_elements"],
+                    fmt_sig(f(&mj["total_wall_s"]), 3)
+                ),
+                None => format!(
+                    "No MRV among these sizes: the constants of the smaller assemblies are not within {} % of the largest ({} elements); the study took {} s.",
+                    fmt_sig(100.0 * f(&mj["tol"]), 2),
+                    mj["largest_elements"],
+                    fmt_sig(f(&mj["total_wall_s"]), 3)
+                ),
+            }));
+            if dir.join("mrv.png").exists() {
+                b.push(Block::Image { path: "mrv.png".into(), caption: "Constants normalised by those of the largest assembly against element count (Figure 48a)".into() });
+            }
         }
-        b.push(Block::Image { path: "domain.png".into(), caption: "Accessible domain: mean-field samples, DEM runs, literature crystals (Simmons & Wang 1971) and the target".into() });
+        let rp = &mj["reproducibility"];
+        if !rp.is_null() {
+            let seeds = rp["seeds"].as_array().cloned().unwrap_or_default();
+            let ratios = rp["ratios"].as_array().cloned().unwrap_or_default();
+            let mut header = vec!["value".to_string()];
+            header.extend(seeds.iter().map(|s| format!("seed {s}")));
+            header.extend(["mean".into(), "sd".into(), "spread".into(), "block se of one run".into()]);
+            let mut rows = Vec::new();
+            for (k, name) in ["C12/C11", "C44/C11"].iter().enumerate() {
+                let mut row = vec![name.to_string()];
+                row.extend(ratios.iter().map(|v| fmt_sig(f(&v[k]), 3)));
+                row.extend([f(&rp["ratio_mean"][k]), f(&rp["ratio_sd"][k]), f(&rp["ratio_spread"][k]), f(&rp["mean_ratio_se"][k])].iter().map(|x| fmt_sig(*x, 2)));
+                rows.push(row);
+            }
+            for name in ["C11", "C12", "C44"] {
+                let mut row = vec![format!("{name} (GPa)")];
+                row.extend(seeds.iter().map(|_| "".to_string()));
+                row.extend([f(&rp["mean_GPa"][name]), f(&rp["sd_GPa"][name]), f(&rp["spread_GPa"][name]), f(&rp["mean_se_GPa"][name])].iter().map(|x| fmt_sig(*x, 3)));
+                rows.push(row);
+            }
+            b.push(Block::Table { caption: format!("Reproducibility over assembly seeds at {} elements (Table 9)", rp["elements"]), header, rows });
+            b.push(Block::Comparisons {
+                caption: "Seed-to-seed spread (max − min) of the ratios against the seed's Table 9 (30,700 elements, spread ≤ 0.01)".into(),
+                rows: vec![
+                    Comparison::new("C12/C11 spread", "", f(&rp["ratio_spread"][0]), Some(0.01), "seed Table 9"),
+                    Comparison::new("C44/C11 spread", "", f(&rp["ratio_spread"][1]), Some(0.01), "seed Table 9"),
+                ],
+            });
+        }
+        b.push(Block::Heading("Accessible domain and maps".into()));
+        b.push(Block::Image {
+            path: "domain.png".into(),
+            caption: format!(
+                "Accessible domain (Figure 51 / C.1): random uniform samples of the α-space with the mean-field model and with DEM runs ({} elements, combined path, whole-assembly measurement), the calibration's DEM runs, literature crystals (Simmons & Wang 1971) and the target",
+                r["domain"]["dem_elements"]
+            ),
+        });
+        let dm = &r["domain"];
+        for fam in dm["dem_samples"].as_array().into_iter().flatten() {
+            if fam["flagged"].as_u64().unwrap_or(0) > 0 {
+                b.push(Block::Warning(format!(
+                    "{} of {} DEM domain samples of {} have too few stiff bonds for their assembly (needle-like stiffness, seed §2.2.5.3.14).",
+                    fam["flagged"], fam["ran"], fam["family"].as_str().unwrap_or("?")
+                )));
+            }
+        }
+        let refused = dm["refused"].as_array().map_or(0, |v| v.len());
+        if refused > 0 {
+            b.push(Block::Warning(format!("{refused} DEM domain samples were refused (stiffness contrast beyond the step budget or unstable constants); see results.json.")));
+        }
+        for sl in dm["slices"].as_array().into_iter().flatten() {
+            let name = sl["family"].as_str().unwrap_or("?");
+            if dir.join(format!("slices_{name}.png")).exists() {
+                b.push(Block::Image {
+                    path: format!("slices_{name}.png").into(),
+                    caption: format!(
+                        "Slices of C12/C11, C44/C11 and the Zener ratio over (α_n, α_s) at α_k = 0.25, 0.5, 0.75 (Figures 52–53), {name}: mean field corrected by the Gaussian-process discrepancy of {} DEM runs (largest surrogate sd on the slices {})",
+                        sl["dem_samples"],
+                        fmt_sig(f(&sl["max_sd"]), 2)
+                    ),
+                });
+            }
+        }
         b.push(Block::Image { path: "slices_equal_anisotropy.png".into(), caption: "Contours of the DEM surrogate (mean field + Gaussian-process discrepancy) on the a_n = a_s plane (Figure 56)".into() });
         Ok(b)
     }

@@ -1,4 +1,4 @@
-//! `matpipe dem analytic|stiffness`: cubic bond-stiffness model commands.
+//! `matpipe dem analytic|stiffness|mrv`: cubic bond-stiffness model commands.
 
 use std::process::ExitCode;
 
@@ -7,6 +7,7 @@ use serde_json::json;
 
 use matpipe::dem::anisotropy::analytic::{analytic, appendix_d, SphereQuadrature, ACCURATE_N};
 use matpipe::dem::anisotropy::dem_run::{generate, measure, six_paths, BondModel, RunConfig};
+use matpipe::dem::anisotropy::mrv;
 use matpipe::dem::anisotropy::tensor::Path;
 use matpipe::dem::anisotropy::voigt::to_nested;
 use matpipe::dem::anisotropy::{Family, StiffnessModel};
@@ -84,6 +85,51 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Minimum representative volume (seed Figure 48a) and reproducibility over assembly
+    /// seeds (Table 9): the constants of one model against element count, with the
+    /// generation and loading wall time of each size and block standard errors. Each
+    /// finished assembly is also printed to stderr as one JSON line (`mrv-row {...}`), so an
+    /// interrupted study keeps what it measured. JSON keys: `rows` (elements, seed, bonds,
+    /// coordination, C11_GPa, C12_GPa, C44_GPa, se_GPa, c12_c11, c44_c11, generation_s,
+    /// loading_s), `normalised` (C/C of the largest), `mrv_elements`, `reproducibility`.
+    Mrv {
+        #[command(flatten)]
+        model: ModelArgs,
+        /// Element counts of the size sweep, comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "1000,2000,4000")]
+        sizes: Vec<usize>,
+        /// Size of the reproducibility set (Table 9); default: the largest sweep size
+        /// below or equal to the median.
+        #[arg(long)]
+        repro_size: Option<usize>,
+        /// Assemblies in the reproducibility set (1 = none).
+        #[arg(long, default_value_t = 3)]
+        repro_seeds: usize,
+        /// Base assembly seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// `combined` (Eq. 48, C11, C12, C44 from one path) or `six` (full tensor).
+        #[arg(long, default_value = "combined")]
+        paths: String,
+        /// Normal stiffness magnitude k0 per unit bond area, Pa/m.
+        #[arg(long, default_value_t = 1e14)]
+        k0: f64,
+        /// Steps per path for a uniform stiffness (scaled up with the stiffness contrast).
+        #[arg(long, default_value_t = 1500)]
+        steps: u64,
+        /// Number of measurement spheres.
+        #[arg(long, default_value_t = 200)]
+        spheres: usize,
+        /// Whole-assembly stress and grip strain instead of measurement spheres.
+        #[arg(long)]
+        whole: bool,
+        /// Relative tolerance τ of the MRV rule |X(N)/X(N_max) − 1| ≤ τ.
+        #[arg(long, default_value_t = 0.02)]
+        tol: f64,
+        /// Machine-readable output.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
@@ -136,6 +182,8 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
                         "C11": r.uncertainty.c11 * 1e-9, "C12": r.uncertainty.c12 * 1e-9, "C44": r.uncertainty.c44 * 1e-9,
                         "zero_terms_mean": if r.uncertainty.zero_terms.is_finite() { json!(r.uncertainty.zero_terms * 1e-9) } else { json!(null) },
                     },
+                    "standard_error_GPa": {"C11": r.standard_error.c11 * 1e-9, "C12": r.standard_error.c12 * 1e-9, "C44": r.standard_error.c44 * 1e-9},
+                    "standard_error_ratios": {"c12_c11": r.ratio_se[0], "c44_c11": r.ratio_se[1], "zener": r.ratio_se[2]},
                     "residual_rel": r.residual_rel,
                     "affine_c12_c11": aff.c12 / aff.c11, "affine_c44_c11": aff.c44 / aff.c11,
                     "strain_noise": r.strain_noise,
@@ -153,10 +201,13 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
                     println!("    {}", (0..6).map(|j| format!("{:8.2}", r.c[(i, j)] * 1e-9)).collect::<Vec<_>>().join(" "));
                 }
                 println!(
-                    "  C12/C11 = {:.4}   C44/C11 = {:.4}   Z = {:.4}   (affine bond list: {:.4}, {:.4})",
+                    "  C12/C11 = {:.4} ± {:.4}   C44/C11 = {:.4} ± {:.4}   Z = {:.4} ± {:.4}   (± standard error; affine bond list: {:.4}, {:.4})",
                     r.cubic.c12 / c11,
+                    r.ratio_se[0],
                     r.cubic.c44 / c11,
+                    r.ratio_se[1],
                     r.cubic.zener(),
+                    r.ratio_se[2],
                     aff.c12 / aff.c11,
                     aff.c44 / aff.c11
                 );
@@ -175,5 +226,85 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
+        Command::Mrv { model, sizes, repro_size, repro_seeds, seed, paths, k0, steps, spheres, whole, tol, json } => {
+            let m = model.model(*k0)?;
+            let p = match paths.as_str() {
+                "six" => six_paths(),
+                "combined" => vec![Path::Combined],
+                other => anyhow::bail!("--paths `{other}`: expected `six` or `combined`"),
+            };
+            if sizes.is_empty() {
+                anyhow::bail!("--sizes: give at least one element count");
+            }
+            mrv::check_sizes(sizes)?;
+            if !(*tol > 0.0 && *tol < 1.0) {
+                anyhow::bail!("--tol {tol}: expected a relative tolerance in (0, 1)");
+            }
+            let mut sorted = sizes.clone();
+            sorted.sort_unstable();
+            let rs = repro_size.unwrap_or(sorted[(sorted.len() - 1) / 2]);
+            mrv::check_sizes(&[rs])?;
+            let cfg = RunConfig { steps: *steps, spheres: *spheres, seed: *seed, use_spheres: !*whole, ..RunConfig::default() };
+            let mut rows = Vec::new();
+            for job in mrv::jobs(sizes, *seed, rs, *repro_seeds) {
+                let r = mrv::run_job(job, None, &m, &p, &cfg)?;
+                eprintln!("mrv-row {}", serde_json::to_string(&row_json(&r))?);
+                rows.push(r);
+            }
+            let norm = mrv::normalised(&rows);
+            let n_star = mrv::mrv_size(&rows, *tol);
+            let rep = mrv::reproducibility(&rows, rs);
+            if *json {
+                super::print_json(&json!({
+                    "family": m.family.name(), "a_n": m.a_n, "a_s": m.a_s, "a_k": m.a_k, "w110": m.w110, "k0_Pa_per_m": k0,
+                    "paths": paths, "steps": steps, "spheres": if *whole { json!(null) } else { json!(spheres) },
+                    "rows": rows.iter().map(row_json).collect::<Vec<_>>(),
+                    "normalised": norm.iter().map(|(n, x)| json!({"elements": n, "C11": x[0], "C12": x[1], "C44": x[2]})).collect::<Vec<_>>(),
+                    "tol": tol, "mrv_elements": n_star,
+                    "reproducibility": rep.as_ref().map(repro_json),
+                }))?;
+            } else {
+                println!("MRV study ({}, a_n = {}, a_s = {}, a_k = {}; {} path(s)):", m.family.name(), m.a_n, m.a_s, m.a_k, paths);
+                println!("  {:>8} {:>6} {:>8} {:>6} {:>9} {:>9} {:>9} {:>8} {:>8} {:>8} {:>8}", "elements", "seed", "bonds", "coord", "C11/GPa", "C12/GPa", "C44/GPa", "C12/C11", "C44/C11", "gen/s", "load/s");
+                for r in &rows {
+                    println!(
+                        "  {:>8} {:>6} {:>8} {:>6.3} {:>9.3} {:>9.3} {:>9.3} {:>8.4} {:>8.4} {:>8.2} {:>8.2}",
+                        r.elements, r.job.seed, r.bonds, r.coordination, r.cubic.c11 * 1e-9, r.cubic.c12 * 1e-9, r.cubic.c44 * 1e-9,
+                        r.ratios()[0], r.ratios()[1], r.generation_s, r.loading_s
+                    );
+                }
+                match n_star {
+                    Some(n) => println!("  MRV (all larger sizes within {:.1} % of the largest): {n} elements", tol * 100.0),
+                    None => println!("  no MRV within {:.1} % among these sizes", tol * 100.0),
+                }
+                if let Some(r) = &rep {
+                    println!(
+                        "  reproducibility at {} elements over {} seeds: C12/C11 {:.4} ± {:.4} (spread {:.4}), C44/C11 {:.4} ± {:.4} (spread {:.4}); block standard error of one run {:.4}, {:.4}",
+                        r.elements, r.seeds.len(), r.ratio_mean[0], r.ratio_sd[0], r.ratio_spread[0], r.ratio_mean[1], r.ratio_sd[1], r.ratio_spread[1], r.mean_ratio_se[0], r.mean_ratio_se[1]
+                    );
+                }
+            }
+            Ok(ExitCode::SUCCESS)
+        }
     }
+}
+
+fn row_json(r: &mrv::Row) -> serde_json::Value {
+    json!({
+        "elements_requested": r.job.elements, "seed": r.job.seed, "sweep": r.job.sweep,
+        "elements": r.elements, "bonds": r.bonds, "coordination": r.coordination,
+        "C11_GPa": r.cubic.c11 * 1e-9, "C12_GPa": r.cubic.c12 * 1e-9, "C44_GPa": r.cubic.c44 * 1e-9,
+        "se_GPa": {"C11": r.se.c11 * 1e-9, "C12": r.se.c12 * 1e-9, "C44": r.se.c44 * 1e-9},
+        "c12_c11": r.ratios()[0], "c44_c11": r.ratios()[1], "se_ratios": r.ratio_se,
+        "steps_per_path": r.steps_per_path, "generation_s": r.generation_s, "loading_s": r.loading_s, "flags": r.flags,
+    })
+}
+
+fn repro_json(r: &mrv::Reproducibility) -> serde_json::Value {
+    let g = |c: &matpipe::dem::anisotropy::Cubic| json!({"C11": c.c11 * 1e-9, "C12": c.c12 * 1e-9, "C44": c.c44 * 1e-9});
+    json!({
+        "elements": r.elements, "seeds": r.seeds, "ratios": r.ratios,
+        "mean_GPa": g(&r.mean), "sd_GPa": g(&r.sd), "spread_GPa": g(&r.spread), "mean_se_GPa": g(&r.mean_se),
+        "ratio_mean": r.ratio_mean, "ratio_sd": r.ratio_sd, "ratio_spread": r.ratio_spread, "mean_ratio_se": r.mean_ratio_se,
+    })
 }

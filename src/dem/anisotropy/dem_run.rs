@@ -10,6 +10,25 @@
 //! refused with the reason. Stress and strain are the averages over measurement
 //! spheres (Love–Weber stress, integrated least-squares velocity gradient; section
 //! 2.2.5.3.3), sampled along the path and fitted linearly in time (Eq. 43–44).
+//!
+//! # Statistical error
+//!
+//! The uncertainty metrics of section 2.2.5.3.9 measure how far a tensor is from
+//! cubic; they are not a standard error. For that the assembly is cut into
+//! B = 8 octant blocks about its centre and every bond is given to the block holding
+//! the midpoint of its two element centres. The Love–Weber stress of block b,
+//! σ_b = −(B/V) Σ_{c∈b} sym(F_c ⊗ d_c), is recorded with the global stress, and the
+//! same fit (Eq. 46–48) with the common strain slopes gives block constants C_b. As
+//! the stress and the fit are linear, the mean of the C_b is the whole-assembly C
+//! exactly, and the packing's assembly-to-assembly scatter shows as block-to-block
+//! scatter: the standard error of a constant X is
+//!
+//! ```text
+//! se(X) = sd_b(X_b) / √B,
+//! ```
+//!
+//! and likewise for C12/C11, C44/C11 and Z from the block ratios. With B = 8 the
+//! estimate has 7 degrees of freedom (its own relative error is about 27 %).
 
 use std::time::Instant;
 
@@ -136,6 +155,53 @@ pub struct DemResult {
     pub flags: Vec<String>,
     /// Wall time of the loading (not the generation), s.
     pub wall_s: f64,
+    /// Standard errors of the constants from the block scatter (see the module
+    /// documentation), Pa.
+    pub standard_error: Cubic,
+    /// Standard errors of C12/C11, C44/C11 and the Zener ratio.
+    pub ratio_se: [f64; 3],
+}
+
+/// Number of blocks of the standard-error estimate (octants).
+pub const BLOCKS: usize = 8;
+
+/// Octant block of every bond: the octant about `centre` that holds the midpoint of
+/// its two element centres.
+fn bond_blocks(sim: &crate::dem::sim::Simulation, centre: &Vector3<f64>) -> Vec<u8> {
+    let e = &sim.elements;
+    let b = &sim.bonds;
+    (0..b.len())
+        .map(|k| {
+            let m = (e.x[b.i[k] as usize] + e.x[b.j[k] as usize]) * 0.5 - centre;
+            (m.x > 0.0) as u8 + 2 * (m.y > 0.0) as u8 + 4 * (m.z > 0.0) as u8
+        })
+        .collect()
+}
+
+/// Love–Weber stress of each block, Pa, with the block volume V/B.
+fn block_stress(sim: &crate::dem::sim::Simulation, block: &[u8]) -> [Matrix3<f64>; BLOCKS] {
+    let e = &sim.elements;
+    let b = &sim.bonds;
+    let mut s = [Matrix3::zeros(); BLOCKS];
+    for k in 0..b.len() {
+        let d = e.x[b.j[k] as usize] - e.x[b.i[k] as usize];
+        s[block[k] as usize] -= b.state[k].force * d.transpose();
+    }
+    let f = 0.5 * BLOCKS as f64 / sim.volume();
+    s.map(|m| (m + m.transpose()) * f)
+}
+
+/// Standard errors of (C11, C12, C44) and of (C12/C11, C44/C11, Z) from block constants.
+fn block_se(blocks: &[Cubic]) -> (Cubic, [f64; 3]) {
+    let n = blocks.len() as f64;
+    let se = |v: &dyn Fn(&Cubic) -> f64| {
+        let m = blocks.iter().map(v).sum::<f64>() / n;
+        (blocks.iter().map(|c| (v(c) - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt() / n.sqrt()
+    };
+    (
+        Cubic { c11: se(&|c| c.c11), c12: se(&|c| c.c12), c44: se(&|c| c.c44) },
+        [se(&|c| c.c12 / c.c11), se(&|c| c.c44 / c.c11), se(&|c| c.zener())],
+    )
 }
 
 /// Global bond stiffness per unit area (Pa/m) of the imposed approach for a bond
@@ -175,6 +241,8 @@ pub fn measure(asm: &mut Assembly, bm: &BondModel, paths: &[Path], cfg: &RunConf
     let integrate_every = raw.min(10);
     let every = (raw / integrate_every).max(1) * integrate_every;
     let use_spheres = cfg.use_spheres;
+    let blocks = bond_blocks(&asm.sim, &centre);
+    let mut block_records: Vec<[Record; BLOCKS]> = Vec::new();
     let mut records = Vec::new();
     let mut noise = [0.0; 2];
     let mut dt = 0.0;
@@ -186,6 +254,7 @@ pub fn measure(asm: &mut Assembly, bm: &BondModel, paths: &[Path], cfg: &RunConf
         asm.sim.set_loading(path.gradient() * rate, centre, grips.clone())?;
         let mut sp = spheres0.clone();
         let mut rec = Record::default();
+        let mut brec: [Record; BLOCKS] = Default::default();
         let mut k = 0u64;
         let mut err: Option<Error> = None;
         let t_start = asm.sim.time();
@@ -201,9 +270,16 @@ pub fn measure(asm: &mut Assembly, bm: &BondModel, paths: &[Path], cfg: &RunConf
                 if !s.iter().chain(e.iter()).all(|v| v.is_finite()) {
                     err = Some(Error::numerical("DEM stiffness run", "non-finite stress or strain"));
                 }
-                rec.t.push(sim.time() - t_start);
+                let t = sim.time() - t_start;
+                let ev = strain_to_voigt(&e);
+                for (r, sb) in brec.iter_mut().zip(block_stress(sim, &blocks)) {
+                    r.t.push(t);
+                    r.stress.push(stress_to_voigt(&sb));
+                    r.strain.push(ev);
+                }
+                rec.t.push(t);
                 rec.stress.push(stress_to_voigt(&s));
-                rec.strain.push(strain_to_voigt(&e));
+                rec.strain.push(ev);
             }
             Ok(())
         })?;
@@ -220,6 +296,7 @@ pub fn measure(asm: &mut Assembly, bm: &BondModel, paths: &[Path], cfg: &RunConf
             _ => {}
         }
         records.push(rec);
+        block_records.push(brec);
     }
     // affine tensor of the bond list
     let b = &asm.sim.bonds;
@@ -254,6 +331,15 @@ pub fn measure(asm: &mut Assembly, bm: &BondModel, paths: &[Path], cfg: &RunConf
         }
         let fit = solve21(&a, &bb)?;
         fit.cubic.check_stable("DEM stiffness tensor")?;
+        let mut bc = Vec::with_capacity(BLOCKS);
+        for blk in 0..BLOCKS {
+            let mut ab = [nalgebra::Vector6::zeros(); 6];
+            for k in 0..6 {
+                ab[k] = block_records[k][blk].slopes(cfg.skip)?.0;
+            }
+            bc.push(solve21(&ab, &bb)?.cubic);
+        }
+        let (standard_error, ratio_se) = block_se(&bc);
         Ok(DemResult {
             c: fit.c,
             cubic: fit.cubic,
@@ -266,10 +352,17 @@ pub fn measure(asm: &mut Assembly, bm: &BondModel, paths: &[Path], cfg: &RunConf
             dt_s: dt,
             flags,
             wall_s,
+            standard_error,
+            ratio_se,
         })
     } else if paths == [Path::Combined] {
         let (a, bb) = records[0].slopes(cfg.skip)?;
         let (cub, res) = solve_combined(&a, &bb)?;
+        let mut bc = Vec::with_capacity(BLOCKS);
+        for r in &block_records[0] {
+            bc.push(solve_combined(&r.slopes(cfg.skip)?.0, &bb)?.0);
+        }
+        let (standard_error, ratio_se) = block_se(&bc);
         cub.check_stable("DEM cubic constants (combined path)")?;
         // uncertainty of the combined path: the residual scaled to C11
         let u = res * cub.c11;
@@ -285,6 +378,8 @@ pub fn measure(asm: &mut Assembly, bm: &BondModel, paths: &[Path], cfg: &RunConf
             dt_s: dt,
             flags,
             wall_s,
+            standard_error,
+            ratio_se,
         })
     } else {
         Err(Error::invalid("paths", "give the six paths or the combined path"))

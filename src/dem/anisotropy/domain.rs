@@ -1,7 +1,7 @@
 //! The accessible domain of cubic elasticity (seed Figures 51–53, 56, C.1).
 //!
-//! Random uniform sampling of the log-normalised α-space, with the analytic model or
-//! with DEM runs, gives clouds in the (C12/C11, C44/C11) plane. The plane carries
+//! Random uniform sampling of the log-normalised α-space, with the analytic model
+//! ([`sample_analytic`]) or with DEM runs on a small assembly ([`sample_dem`]), gives clouds in the (C12/C11, C44/C11) plane. The plane carries
 //! reference lines: constant Zener ratio Z, C44/C11 = Z (1 − C12/C11)/2 (radial from
 //! (1, 0)); constant ⟨100⟩ Poisson ratio ν = C12/(C11 + C12), i.e. vertical lines
 //! C12/C11 = ν/(1 − ν); and the Cauchy line C12 = C44. Literature crystals come from
@@ -13,6 +13,9 @@ use rand::{Rng, SeedableRng};
 
 use super::analytic::{ratios_fast, OctantQuadrature};
 use super::calibration::Space;
+use super::dem_run::{measure, BondModel, RunConfig};
+use super::tensor::Path as StrainPath;
+use crate::dem::assembly::Assembly;
 use crate::error::{Error, Result};
 use crate::plot::{Plot, Series};
 
@@ -90,6 +93,56 @@ pub fn sample_analytic(space: &Space, n: usize, seed: u64, q: &OctantQuadrature,
             Some((al, ratios_fast(&m, q)))
         })
         .collect()
+}
+
+/// One DEM sample of the domain (Figure 51).
+#[derive(Debug, Clone)]
+pub struct DemSample {
+    /// α.
+    pub alpha: [f64; 3],
+    /// (C12/C11, C44/C11) of the DEM run.
+    pub ratios: [f64; 2],
+    /// Block standard errors of the two ratios.
+    pub ratio_se: [f64; 2],
+    /// Whether the run raised a warning (e.g. too few stiff bonds, section 2.2.5.3.14).
+    pub flagged: bool,
+    /// Loading wall time, s.
+    pub wall_s: f64,
+}
+
+/// Uniform random α samples of `space` measured with the DEM (Figure 51): the
+/// combined path (Eq. 48) on a copy of `asm` per sample, samples run in parallel.
+/// Returns the samples that ran and the reasons of those refused (stiffness contrast
+/// beyond the step budget, unstable constants); each sample depends only on its α and
+/// the assembly, so the result does not depend on the thread count.
+pub fn sample_dem(space: &Space, n: usize, seed: u64, asm: &Assembly, cfg: &RunConfig, k0: f64) -> (Vec<DemSample>, Vec<String>) {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let alphas: Vec<[f64; 3]> = (0..n).map(|_| [rng.gen(), rng.gen(), rng.gen()]).collect();
+    use rayon::prelude::*;
+    let res: Vec<std::result::Result<DemSample, String>> = alphas
+        .par_iter()
+        .map(|&al| {
+            let m = space.model(al, k0).map_err(|e| e.to_string())?;
+            let mut a = asm.clone();
+            let r = measure(&mut a, &BondModel::Spheroid(m), &[StrainPath::Combined], cfg).map_err(|e| format!("α = {al:.3?}: {e}"))?;
+            Ok(DemSample {
+                alpha: al,
+                ratios: [r.cubic.c12 / r.cubic.c11, r.cubic.c44 / r.cubic.c11],
+                ratio_se: [r.ratio_se[0], r.ratio_se[1]],
+                flagged: !r.flags.is_empty(),
+                wall_s: r.wall_s,
+            })
+        })
+        .collect();
+    let mut ok = Vec::new();
+    let mut refused = Vec::new();
+    for r in res {
+        match r {
+            Ok(s) => ok.push(s),
+            Err(e) => refused.push(e),
+        }
+    }
+    (ok, refused)
 }
 
 /// Reference lines of the (C12/C11, C44/C11) plane.

@@ -15,6 +15,9 @@
 //! - [`invariance`]: rotational invariance of the stiffness tensor (Eq. 51–54);
 //! - [`dem_run`]: DEM runs of the model: stiffness assignment (spheroid or imposed
 //!   3×3 bonds), strain paths, measurement spheres, stability guard;
+//! - [`mrv`]: minimum representative volume and reproducibility over seeds
+//!   (Figure 48a, Table 9);
+//! - [`slices`]: slices of the DEM surrogate over the parameter space (Figures 52–53);
 //! - [`surrogate`]: Gaussian-process surrogate with its own uncertainty;
 //! - [`calibration`]: target constants → model parameters;
 //! - [`domain`]: the accessible domain, literature crystals, maps.
@@ -37,6 +40,8 @@ pub mod dem_run;
 pub mod domain;
 pub mod imposed;
 pub mod invariance;
+pub mod mrv;
+pub mod slices;
 pub mod stiffness;
 pub mod surrogate;
 pub mod tensor;
