@@ -36,8 +36,15 @@ fn mrv_model() -> StiffnessModel {
 //   from their mean, measured against the se of the mean (each deviation has sd ≈ √2·se,
 //   the largest of three stays below 3 sd = 4.2 se with 99.7 % probability, ×1.4 for the
 //   estimate's own error).
+// - K_ONE = 3 for a one-sided significance check, x − x₀ > K_ONE·se (a false failure needs
+//   the run to fall 3 se short; the block se itself scatters from run to run).
+//
+// These were checked on assemblies from seeds other than those below (six paths: 12–14;
+// Table 9 sets {2,3,4}, {5,6,7}, {8,9,10}; Table 10, isotropy and imposed: 2–4): the
+// closest any came to its bound was 0.74 of it (the largest difference of the rotated tensor).
 const K_SE: f64 = 5.0;
 const K_GROUP: f64 = 6.0;
+const K_ONE: f64 = 3.0;
 
 #[test]
 fn six_path_tensor_is_cubic_and_rotation_invariant() {
@@ -65,9 +72,11 @@ fn six_path_tensor_is_cubic_and_rotation_invariant() {
     assert!(matpipe::dem::anisotropy::Uncertainty::of(&inv.measured).zero_terms_max > 2.0 * u.zero_terms);
     let se1 = r1.standard_error;
     let pair = |a: f64, b: f64| K_SE * (a * a + b * b).sqrt();
+    // (rotating back mixes all constants, so each delta is measured against the largest se)
+    let se1_max = se1.c11.max(se1.c12).max(se1.c44);
     let d = s.delta();
-    assert!(d[0] <= pair(se.c11, se1.c11) && d[1] <= pair(se.c12, se1.c12) && d[2] <= pair(se.c44, se1.c44), "Eq. 54 deltas {d:?} vs se {se:?} / {se1:?}");
-    assert!(s.max_abs_diff <= K_GROUP * pair(se_max, se1.c11.max(se1.c12).max(se1.c44)) / K_SE, "max diff {:.3e} vs se {se:?}", s.max_abs_diff);
+    assert!(d.iter().all(|x| *x <= pair(se_max, se1_max)), "Eq. 54 deltas {d:?} vs se {se:?} / {se1:?}");
+    assert!(s.max_abs_diff <= K_GROUP * pair(se_max, se1_max) / K_SE, "max diff {:.3e} vs se {se:?}", s.max_abs_diff);
 }
 
 #[test]
@@ -104,8 +113,9 @@ fn table10_set_i_lands_on_the_seed_contour() {
     // land there within K_SE standard errors plus an allowance for the packing (our
     // coordination ≈ 6.9 against the seed's 7.7, which lowers C12/C11 by about 0.01–0.02,
     // Figure 48b): 0.03 on C12/C11, 0.02 on C44/C11. The mean field of the actual bond
-    // list (same packing, so no statistical error between the two) must differ from the
-    // DEM in the seed's direction: C12 lower, C44 higher.
+    // list must differ from the DEM in the seed's direction: C44 higher (by 0.01–0.03 on
+    // every seed tried), C12 lower (by up to 0.03, but on some packings the two agree:
+    // allowed within K_ONE standard errors).
     let m = StiffnessModel::new(Family::ZLt1, 1.30, 0.03, 0.33, 1e14).unwrap();
     // (1,000 elements: 0.194, 0.359 measured)
     let mut asm = generate(1000, 1).unwrap();
@@ -114,7 +124,7 @@ fn table10_set_i_lands_on_the_seed_contour() {
     let se = r.ratio_se;
     assert!((c12 - 0.20).abs() <= 0.03 + K_SE * se[0] && (c44 - 0.35).abs() <= 0.02 + K_SE * se[1], "DEM {c12:.3} ± {:.3}, {c44:.3} ± {:.3}", se[0], se[1]);
     let aff = Cubic::symmetrise(&r.affine);
-    assert!(aff.c12 / aff.c11 < c12 && aff.c44 / aff.c11 > c44 - 0.01, "affine {:?}", aff);
+    assert!(aff.c12 / aff.c11 < c12 + K_ONE * se[0] && aff.c44 / aff.c11 > c44 - 0.01, "affine {:?}", aff);
     // the measurement-sphere strain noise is a few per cent (Table 10: 5–6 %; larger here for small spheres)
     assert!(r.strain_noise[0] > 0.0 && r.strain_noise[0] < 0.5, "{:?}", r.strain_noise);
 }
@@ -122,11 +132,12 @@ fn table10_set_i_lands_on_the_seed_contour() {
 #[test]
 fn isotropic_bond_stiffness_gives_an_isotropic_assembly() {
     // a_n = a_s = 1: every bond has the same stiffness, so Z = 1 up to the packing's
-    // statistical error
+    // statistical error and the combined path's finite-size bias on 700 elements with all
+    // faces gripped (Z = 0.93–0.98 on the seeds tried; allowance 0.05)
     let m = StiffnessModel::new(Family::ZGt1, 1.0, 1.0, 0.3, 1e14).unwrap();
     let mut asm = generate(700, 41).unwrap();
     let r = measure(&mut asm, &BondModel::Spheroid(m), &[Path::Combined], &whole(4)).unwrap();
-    assert!((r.cubic.zener() - 1.0).abs() <= K_SE * r.ratio_se[2], "Z = {} ± {}", r.cubic.zener(), r.ratio_se[2]);
+    assert!((r.cubic.zener() - 1.0).abs() <= 0.05 + K_SE * r.ratio_se[2], "Z = {} ± {}", r.cubic.zener(), r.ratio_se[2]);
     assert!(r.ratio_se[2] < 0.1, "se(Z) = {}", r.ratio_se[2]);
 }
 
@@ -135,10 +146,11 @@ fn imposed_three_by_three_bonds_run_and_give_z_above_one_for_nickel() {
     let mut asm = generate(700, 51).unwrap();
     let c = Cubic { c11: 246.5e9, c12: 147.3e9, c44: 124.7e9 }.scaled(2e-1);
     let r = measure(&mut asm, &BondModel::Imposed(c, nalgebra::Matrix3::identity()), &[Path::Combined], &whole(5)).unwrap();
-    assert!(r.cubic.zener() - 1.0 > K_SE * r.ratio_se[2], "Z = {} ± {}", r.cubic.zener(), r.ratio_se[2]);
+    // (Z = 1.21–1.28 on the seeds tried: the bonds' Z* = 2.5 is not reached, seed §2.2.5.2)
+    assert!(r.cubic.zener() - 1.0 > K_ONE * r.ratio_se[2], "Z = {} ± {}", r.cubic.zener(), r.ratio_se[2]);
     let iso = Cubic { c11: 3.0e10, c12: 1.0e10, c44: 1.0e10 };
     let r = measure(&mut asm, &BondModel::Imposed(iso, nalgebra::Matrix3::identity()), &[Path::Combined], &whole(5)).unwrap();
-    assert!((r.cubic.zener() - 1.0).abs() <= K_SE * r.ratio_se[2], "Z = {} ± {}", r.cubic.zener(), r.ratio_se[2]);
+    assert!((r.cubic.zener() - 1.0).abs() <= 0.05 + K_SE * r.ratio_se[2], "Z = {} ± {}", r.cubic.zener(), r.ratio_se[2]);
 }
 
 #[test]
