@@ -1,4 +1,4 @@
-//! `matpipe dem analytic` and `matpipe calibrate analytic`: JSON keys, known answers,
+//! `matpipe dem analytic|stiffness|mrv` and `matpipe calibrate analytic`: JSON keys, known answers,
 //! refusal of bad parameters with a non-zero exit.
 
 use std::process::Command;
@@ -53,4 +53,35 @@ fn dem_stiffness_reports_the_documented_keys() {
         assert!(!v[k].is_null(), "missing {k}");
     }
     assert!(v["zener"].as_f64().unwrap() > 1.0);
+}
+
+#[test]
+fn dem_mrv_normalises_by_the_largest_assembly_and_reports_table9() {
+    let args = [
+        "dem", "mrv", "--an", "4.31", "--as", "10", "--ak", "0.355", "--sizes", "300,200", "--repro-size", "200", "--repro-seeds", "2",
+        "--steps", "300", "--whole", "--json",
+    ];
+    let (ok, out, err) = matpipe(&args);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let rows = v["rows"].as_array().unwrap();
+    // 200 (base seed), 200 (second seed), 300: the reproducibility seed follows its size
+    let sizes: Vec<u64> = rows.iter().map(|r| r["elements_requested"].as_u64().unwrap()).collect();
+    assert_eq!(sizes, vec![200, 200, 300]);
+    for r in rows {
+        for k in ["C11_GPa", "c12_c11", "generation_s", "loading_s"] {
+            assert!(r[k].as_f64().unwrap() > 0.0, "{k} in {r}");
+        }
+    }
+    let n = v["normalised"].as_array().unwrap();
+    assert_eq!(n.len(), 2);
+    assert_eq!(n[1]["C11"].as_f64(), Some(1.0));
+    let rep = &v["reproducibility"];
+    assert_eq!(rep["seeds"].as_array().unwrap().len(), 2);
+    assert!(rep["ratio_sd"][0].as_f64().unwrap() >= 0.0);
+    // each finished assembly is streamed to stderr
+    assert_eq!(err.lines().filter(|l| l.starts_with("mrv-row ")).count(), 3);
+    // bad sizes are refused
+    let (ok, _, err) = matpipe(&["dem", "mrv", "--an", "1", "--as", "1", "--ak", "0.3", "--sizes", "50"]);
+    assert!(!ok && err.contains("100"), "{err}");
 }
