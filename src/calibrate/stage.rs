@@ -146,6 +146,15 @@ impl Default for Params {
 /// The `calibrate` stage.
 pub struct CalibrateStage;
 
+/// A CSV cell for a report table: integers as they are, other numbers to 4 significant digits.
+fn cell(x: &str) -> String {
+    if x.parse::<i64>().is_ok() {
+        x.to_string()
+    } else {
+        x.parse::<f64>().map(|v| fmt_sig(v, 4)).unwrap_or_else(|_| x.to_string())
+    }
+}
+
 /// Read the target constants (Pa) and temperature from `elastic/results.json`.
 pub fn read_target(path: &Path) -> Result<(Cubic, Option<f64>)> {
     let v: Value = read_json(path)?;
@@ -322,6 +331,9 @@ impl Stage for CalibrateStage {
             }
             write_table(&out.join("tensor"), &t)?;
             let s = inv.summary;
+            let m0 = r0.standard_error.c11.max(r0.standard_error.c12).max(r0.standard_error.c44);
+            let m1 = r1.standard_error.c11.max(r1.standard_error.c12).max(r1.standard_error.c44);
+            let within_se = s.delta().iter().all(|d| *d <= 5.0 * (m0 * m0 + m1 * m1).sqrt());
             tensor_json = json!({
                 "params": {"family": "z-gt-1", "a_n": 4.31, "a_s": 10.0, "a_k": 0.355, "k0_Pa_per_m": p.k0_Pa_per_m},
                 "elements": asm_t.report.elements, "bonds": asm_t.report.bonds, "coordination": asm_t.report.coordination,
@@ -344,6 +356,8 @@ impl Stage for CalibrateStage {
                     "back_uncertainty_GPa": {"C11": s.back_uncertainty.c11 * 1e-9, "C12": s.back_uncertainty.c12 * 1e-9, "C44": s.back_uncertainty.c44 * 1e-9, "zero_terms_mean": s.back_uncertainty.zero_terms * 1e-9},
                     "delta_GPa": s.delta().iter().map(|d| d * 1e-9).collect::<Vec<_>>(),
                     "within_uncertainty": s.within(1.0, 0.0),
+                    "k_se": 5.0,
+                    "within_standard_error": within_se,
                 },
             });
         }
@@ -712,7 +726,7 @@ impl Stage for CalibrateStage {
         if let Ok(csv) = std::fs::read_to_string(dir.join("calibration_steps.csv")) {
             let mut lines = csv.lines();
             let header: Vec<String> = lines.next().unwrap_or("").split(',').map(String::from).collect();
-            let rows: Vec<Vec<String>> = lines.map(|l| l.split(',').map(|x| x.parse::<f64>().map(|v| fmt_sig(v, 4)).unwrap_or(x.to_string())).collect()).collect();
+            let rows: Vec<Vec<String>> = lines.map(|l| l.split(',').map(cell).collect()).collect();
             b.push(Block::Table { caption: "Calibration: error against DEM runs and wall time".into(), header, rows });
         }
         let tj = &r["tensor"];
@@ -757,15 +771,22 @@ impl Stage for CalibrateStage {
                 fmt_sig(f(&iv["back_uncertainty_GPa"]["C11"]), 2),
                 fmt_sig(f(&iv["back_uncertainty_GPa"]["C12"]), 2),
                 fmt_sig(f(&iv["back_uncertainty_GPa"]["C44"]), 2),
-                if iv["within_uncertainty"] == Value::Bool(true) { "Within the uncertainty." } else { "Not within the uncertainty metrics." }
+                if iv["within_uncertainty"] == Value::Bool(true) { "Within the uncertainty metrics." } else { "Not within the uncertainty metrics." }
             )));
+            if !iv["within_standard_error"].is_null() {
+                b.push(Block::Text(if iv["within_standard_error"] == Value::Bool(true) {
+                    "Against the statistical error of the two runs (block standard errors, 5 × the combined se of the largest constant) the rotated tensor agrees: rotational invariance holds within the packing's statistical error.".to_string()
+                } else {
+                    "The differences exceed 5 combined block standard errors of the two runs: rotational invariance is not shown at this assembly size.".to_string()
+                }));
+            }
         }
         let mj = &r["mrv"];
         if let Ok(csv) = std::fs::read_to_string(dir.join("mrv.csv")) {
             b.push(Block::Heading("Minimum representative volume and reproducibility".into()));
             let mut lines = csv.lines();
             let header: Vec<String> = lines.next().unwrap_or("").split(',').map(String::from).collect();
-            let rows: Vec<Vec<String>> = lines.map(|l| l.split(',').map(|x| x.parse::<f64>().map(|v| fmt_sig(v, 4)).unwrap_or(x.to_string())).collect()).collect();
+            let rows: Vec<Vec<String>> = lines.map(|l| l.split(',').map(cell).collect()).collect();
             let pr = &mj["params"];
             b.push(Block::Table {
                 caption: format!(
