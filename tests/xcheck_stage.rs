@@ -19,6 +19,7 @@ ni_cell = 2
 alloy_cells = [3]
 sqs_sweeps = 30
 alloy_zero_k = false
+md_potentials = ["ni_u3", "ni99"]
 md_cells = [2]
 md_temperatures_K = [300.0, 500.0, 700.0, 900.0]
 md_replicas = 1
@@ -54,11 +55,17 @@ fn tiny_scene_runs_and_reports_every_part() {
     let zk = &v["zero_k"][0];
     assert!((zk["energy"]["C11_GPa"].as_f64().unwrap() / 247.0 - 1.0).abs() < 0.01);
     let series = v["md"]["series"].as_array().unwrap();
-    assert_eq!(series.len(), 4);
+    assert_eq!(series.len(), 8);
     for r in series {
         let c11 = r["C11_GPa"].as_f64().unwrap();
         assert!(c11 > 100.0 && c11 < 400.0, "{r}");
+        // The NPT box the constants are measured in: expanded, by less than 3 %.
+        let (a0, a) = (r["a0_angstrom"].as_f64().unwrap(), r["a_npt_angstrom"].as_f64().unwrap());
+        assert!(a > a0 && a < 1.03 * a0, "{r}");
     }
+    // Foiles' Ni_u3 softens from 300 to 900 K (Alers, experiment, 300 → 760 K: −28 GPa in C11).
+    let u3: Vec<f64> = series.iter().filter(|r| r["group"].as_str().unwrap().contains("ni_u3")).map(|r| r["C11_GPa"].as_f64().unwrap()).collect();
+    assert!(u3[3] < u3[0] - 15.0, "ni_u3 C11(T): {u3:?}");
     assert!(v["md"]["wachtman"].as_object().unwrap().values().next().unwrap().get("C11").is_some());
     for f in ["fig36_cij_T.png", "fig37_anisotropy_T.png", "fig37_poisson_T.png", "fig38_young_T.png", "zero_k.csv", "md_series.csv"] {
         assert!(d.path().join(f).is_file(), "{f}");
@@ -68,4 +75,7 @@ fn tiny_scene_runs_and_reports_every_part() {
     assert_eq!(n_img, 4);
     assert!(blocks.iter().any(|b| matches!(b, Block::Comparisons { rows, .. } if rows.iter().any(|r| r.source.contains("Mishin")))));
     assert!(blocks.iter().any(|b| matches!(b, Block::Table { caption, .. } if caption.contains("Error against run time"))));
+    assert!(blocks.iter().any(|b| matches!(b, Block::Table { caption, rows, .. } if caption.starts_with("Softening") && rows.len() == 6)));
+    assert!(blocks.iter().any(|b| matches!(b, Block::Table { caption, .. } if caption.starts_with("Lattice parameter of the NPT"))));
+    assert!(blocks.iter().any(|b| matches!(b, Block::Text(t) if t.contains("Ni99 stiffens"))));
 }

@@ -376,6 +376,8 @@ pub struct Replica {
     pub c: Cij,
     /// Mean temperature during the deformation, K.
     pub t_mean_k: f64,
+    /// Lattice parameter of the NPT-averaged box, Å: (V / n_cells)^(1/3), n_cells = atoms / 4.
+    pub a_npt_angstrom: f64,
     /// Wall time, s.
     pub wall_s: f64,
 }
@@ -454,7 +456,22 @@ pub fn replica(job: &Job<'_>, cell: &Cell, t_k: f64, index: usize, seed: u64, o:
     let c = parse_replica(&log, k, &lf)?;
     let tm = log.thermo.iter().rev().take(2).filter_map(|b| b.column("Temp")).flatten().collect::<Vec<_>>();
     let t_mean_k = mean_se(&tm).0;
-    Ok(Replica { t_k, index, c, t_mean_k, wall_s: t0.elapsed().as_secs_f64() })
+    let a_npt_angstrom = npt_lattice_parameter(&log, cell.len(), &lf)?;
+    Ok(Replica { t_k, index, c, t_mean_k, a_npt_angstrom, wall_s: t0.elapsed().as_secs_f64() })
+}
+
+/// Lattice parameter of the NPT-averaged box (the `MATPIPE kind=box` record), Å:
+/// a_T = (L_x L_y L_z / (N/4))^(1/3) for N atoms on FCC sites.
+pub fn npt_lattice_parameter(log: &Log, atoms: usize, file: &Path) -> Result<f64> {
+    let r = log
+        .records_of("box")
+        .next()
+        .ok_or_else(|| Error::input(file, None, Some(super::lammps::MARKER), "no `kind=box` record of the NPT-averaged box".to_string()))?;
+    let v = field(r, "lx", file)? * field(r, "ly", file)? * field(r, "lz", file)?;
+    if atoms == 0 || !(v > 0.0) {
+        return Err(Error::numerical("NPT box", format!("{}: volume {v} Å³ for {atoms} atoms", file.display())));
+    }
+    Ok((v / (atoms as f64 / 4.0)).cbrt())
 }
 
 /// Constants of one replica from its log: the last thermo block with the axis length

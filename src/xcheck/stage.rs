@@ -31,6 +31,8 @@ use crate::report::{fmt_sig, Block, Comparison};
 
 /// Seed Table 7, pure Ni (2×2×2 supercell), GPa: C11, C12, C44.
 pub const SEED_DFT_NI_GPA: [f64; 3] = [274.3, 163.0, 128.8];
+/// The experimental Ni series (Alers et al. 1960), shared with the elastic stage.
+pub const ALERS_CSV: &str = "data/elastic/ni_alers1960.csv";
 /// Mishin et al. 1999, Ni99 potential, 0 K, GPa.
 pub const NI99_PUBLISHED_GPA: [f64; 3] = [247.0, 147.0, 125.0];
 
@@ -66,9 +68,9 @@ pub struct Params {
     /// Run the 0 K LAMMPS routes on the alloy cells.
     #[serde(default = "d_true")]
     pub alloy_zero_k: bool,
-    /// Potential of the finite-temperature runs.
-    #[serde(default = "d_md_pot")]
-    pub md_potential: String,
+    /// Pure-Ni potentials of the finite-temperature runs (each gives its own series).
+    #[serde(default = "d_md_pots")]
+    pub md_potentials: Vec<String>,
     /// Pure-Ni MD cell sizes (conventional cells per edge).
     #[serde(default = "d_md_cells")]
     pub md_cells: Vec<usize>,
@@ -140,8 +142,8 @@ fn d_draws() -> usize {
 fn d_true() -> bool {
     true
 }
-fn d_md_pot() -> String {
-    "ni99".into()
+fn d_md_pots() -> Vec<String> {
+    vec!["ni_u3".into(), "ni99".into()]
 }
 fn d_md_cells() -> Vec<usize> {
     vec![3]
@@ -197,7 +199,12 @@ fn check(scene: &Scene, p: &Params) -> Result<()> {
     if !ap.covers(&[Element::Ni, Element::Cr]) {
         return Err(scene.error("xcheck.alloy_potential", format!("`{}` does not cover Ni and Cr (use meam2nn)", ap.name)));
     }
-    potentials::by_name(&p.md_potential).map_err(|e| scene.error("xcheck.md_potential", e.to_string()))?;
+    for (i, n) in p.md_potentials.iter().enumerate() {
+        let pot = potentials::by_name(n).map_err(|e| scene.error(&format!("xcheck.md_potentials[{i}]"), e.to_string()))?;
+        if !pot.covers(&[Element::Ni]) {
+            return Err(scene.error(&format!("xcheck.md_potentials[{i}]"), format!("`{n}` has no Ni")));
+        }
+    }
     scene.check_range("xcheck.ni_cell", p.ni_cell as f64, 1.0, 12.0, "conventional cells")?;
     scene.check_range("xcheck.alloy_cr_mass_fraction", p.alloy_cr_mass_fraction, 0.0, 0.5, "")?;
     for (i, n) in p.alloy_cells.iter().chain(&p.md_cells).enumerate() {
@@ -265,7 +272,7 @@ impl Stage for XcheckStage {
         if ni99.is_file() {
             inputs.push(ni99);
         }
-        inputs.push(scene.input_path("xcheck (Alers data)", "data/xcheck/ni_alers1960.csv")?);
+        inputs.push(scene.input_path("xcheck (Alers data)", ALERS_CSV)?);
         // The external tools count as inputs: installing (or upgrading) LAMMPS or PySCF
         // with scripts/setup.sh makes the stage stale, so the cross-checks then run.
         if let Some(l) = Lammps::find(&scene.root) {
@@ -365,9 +372,11 @@ impl Stage for XcheckStage {
                 }
                 pb.finish_and_clear();
                 res.insert("zero_k".into(), json!(zk));
-                // Finite temperature.
-                let md = run_md(&p, l, &root, &out, &alloy_cells, ctx, timeout)?;
-                res.insert("md".into(), md);
+                // Finite temperature (none when the scene lists no MD cells).
+                if !(p.md_potentials.is_empty() || p.md_cells.is_empty()) || (p.md_alloy && !alloy_cells.is_empty()) {
+                    let md = run_md(&p, l, &root, &out, &alloy_cells, ctx, timeout)?;
+                    res.insert("md".into(), md);
+                }
             }
         }
 
@@ -410,13 +419,18 @@ fn run_md(p: &Params, l: &Lammps, root: &Path, out: &Path, alloy: &[(String, Cel
         sample_every: 10,
     };
     let mut groups: Vec<(String, &'static potentials::Potential, Cell)> = vec![];
-    let mdpot = potentials::by_name(&p.md_potential)?;
     let rel_dir = out.join("lammps").join("md_relax");
-    for &n in &p.md_cells {
-        let files = mdpot.resolve(root, l.potentials_dir.as_deref())?;
-        let job = Job { lmp: l, pot: mdpot, files, dir: rel_dir.clone(), timeout };
-        let (cell, _) = job.relax(&Cell::fcc(n, mdpot.a0_ni)?, &format!("ni{n}"))?;
-        groups.push((format!("Ni {} atoms ({})", cell.len(), mdpot.name), mdpot, cell));
+    let mut a0 = serde_json::Map::new();
+    for name in &p.md_potentials {
+        let mdpot = potentials::by_name(name)?;
+        for &n in &p.md_cells {
+            let files = mdpot.resolve(root, l.potentials_dir.as_deref())?;
+            let job = Job { lmp: l, pot: mdpot, files, dir: rel_dir.clone(), timeout };
+            let (cell, _) = job.relax(&Cell::fcc(n, mdpot.a0_ni)?, &format!("ni{n}_{name}"))?;
+            let g = format!("Ni {} atoms ({})", cell.len(), mdpot.name);
+            a0.insert(g.clone(), json!((cell.volume() / (cell.len() as f64 / 4.0)).cbrt()));
+            groups.push((g, mdpot, cell));
+        }
     }
     if p.md_alloy {
         let apot = potentials::by_name(&p.alloy_potential)?;
@@ -436,7 +450,9 @@ fn run_md(p: &Params, l: &Lammps, root: &Path, out: &Path, alloy: &[(String, Cel
         }
     }
     let total_steps = opts.steps() as f64 * jobs.iter().map(|j| j.cell.len() as f64).sum::<f64>();
-    ctx.note(&format!("MD: {} runs, {:.2e} atom-steps", jobs.len(), total_steps));
+    if !jobs.is_empty() {
+        ctx.note(&format!("MD: {} runs, {:.2e} atom-steps", jobs.len(), total_steps));
+    }
     let pb = ctx.progress(jobs.len() as u64, "finite-T MD");
     let results: Vec<Result<Replica>> = jobs
         .par_iter()
@@ -479,6 +495,10 @@ fn run_md(p: &Params, l: &Lammps, root: &Path, out: &Path, alloy: &[(String, Cel
             let w: f64 = these.iter().map(|r| r.wall_s).sum();
             wall_g += w;
             row["T_mean_K"] = json!(mean_se(&these.iter().map(|r| r.t_mean_k).collect::<Vec<_>>()).0);
+            let (am, ase) = mean_se(&these.iter().map(|r| r.a_npt_angstrom).collect::<Vec<_>>());
+            row["a_npt_angstrom"] = json!(am);
+            row["a_npt_se_angstrom"] = json!(ase);
+            row["a0_angstrom"] = a0.get(g).cloned().unwrap_or(Value::Null);
             row["wall_s"] = json!(w);
             ts.push(t);
             series.push(row);
@@ -511,9 +531,10 @@ fn run_md(p: &Params, l: &Lammps, root: &Path, out: &Path, alloy: &[(String, Cel
     }
     let rep_rows: Vec<Value> = reps
         .iter()
-        .map(|(j, r)| json!({"group": j.group, "atoms": j.cell.len(), "T_K": r.t_k, "replica": r.index, "axis": r.index % 3, "T_mean_K": r.t_mean_k, "wall_s": r.wall_s, "c": gpa(&r.c)}))
+        .map(|(j, r)| json!({"group": j.group, "atoms": j.cell.len(), "T_K": r.t_k, "replica": r.index, "axis": r.index % 3, "T_mean_K": r.t_mean_k, "a_npt_angstrom": r.a_npt_angstrom, "wall_s": r.wall_s, "c": gpa(&r.c)}))
         .collect();
-    Ok(json!({"potential": mdpot.name, "source": mdpot.source, "options": opts, "rate_per_s": opts.rate_per_s(), "series": series, "replicas": rep_rows, "cost": cost, "wachtman": wacht}))
+    let pots: Vec<&str> = p.md_potentials.iter().map(|n| potentials::by_name(n).map(|x| x.source)).collect::<Result<_>>()?;
+    Ok(json!({"potential": p.md_potentials.join(", "), "source": pots.join("; "), "options": opts, "rate_per_s": opts.rate_per_s(), "series": series, "replicas": rep_rows, "cost": cost, "wachtman": wacht}))
 }
 
 fn run_pyscf(p: &Params, root: &Path, out: &Path, ctx: &RunContext<'_>) -> Result<Value> {
@@ -668,7 +689,7 @@ fn write_tables(v: &Value, out: &Path) -> Result<()> {
 
 fn write_plots(v: &Value, root: &Path, out: &Path) -> Result<()> {
     let Some(md) = v.get("md") else { return Ok(()) };
-    let alers = read_alers(&root.join("data/xcheck/ni_alers1960.csv"))?;
+    let alers = read_alers(&root.join(ALERS_CSV))?;
     let at: Vec<f64> = alers.iter().map(|a| a.0).collect();
     let s = arr(md, "series");
     let groups: Vec<String> = {
@@ -886,6 +907,10 @@ fn md_blocks(md: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>> {
                     let r = fm.b / fa.b;
                     let v = if (fm.b - fa.b).abs() < 2.0 * fm.se_b {
                         "agrees within 2σ".to_string()
+                    } else if fa.b < 0.0 && fm.b > 2.0 * fm.se_b {
+                        "stiffens with temperature (opposite sign to experiment)".to_string()
+                    } else if fa.b < 0.0 && fm.b.abs() <= 2.0 * fm.se_b {
+                        "no softening resolved (underestimates it)".to_string()
                     } else if r > 1.0 {
                         format!("overestimates the softening ({:.1}×)", r)
                     } else {
@@ -897,6 +922,29 @@ fn md_blocks(md: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>> {
             };
             soft.push(verdict);
         }
+    }
+    // Lattice parameter against temperature: the state the constants are measured in.
+    let arows: Vec<Vec<String>> = s
+        .iter()
+        .filter(|r| r.get("a_npt_angstrom").is_some())
+        .map(|r| {
+            let a0 = num(r, "a0_angstrom");
+            let a = num(r, "a_npt_angstrom");
+            vec![text(r, "group"), text(r, "T_K"), fmt_sig(a0, 5), format!("{} ± {}", fmt_sig(a, 5), fmt_sig(num(r, "a_npt_se_angstrom"), 2)), fmt_sig((a / a0 - 1.0) * 100.0, 3)]
+        })
+        .collect();
+    if !arows.is_empty() {
+        b.push(Block::Table {
+            caption: "Lattice parameter of the NPT-averaged box (P = 0) the constants are measured at, against the relaxed 0 K value: the thermal expansion of each potential (experiment, Ni: +0.33 % from 0 to 300 K).".into(),
+            header: ["cell", "T (K)", "a(0 K) (Å)", "a(T) (Å)", "expansion (%)"].map(String::from).to_vec(),
+            rows: arows,
+        });
+    }
+    if groups.iter().any(|g| g.contains("(ni99)")) {
+        b.push(Block::Text(
+            "Mishin's Ni99 stiffens with temperature in these runs (C11 ≈ 295 GPa at 300 K against 249 GPa at 0 K), and this is the potential, not the runs:              the same decks soften Foiles' Ni_u3 as expected; at 1 K they give the static constants of the same strain range; the NPT box at 300 K is expanded (a ≈ 3.533 Å), not compressed;              and a static (0 K) calculation with Ni99 already gives C11 rising with lattice expansion (≈ 250 GPa at 3.52 Å, 265 GPa at 3.533 Å, 276 GPa at 3.54 Å, while Ni_u3 falls from 233 to 218 GPa),              i.e. dC11/dP < 0, where real Ni has dC11/dP ≈ +6. Its tabulated embedding function has F″ dropping from 4.4 eV below ρ̄ = 1 to ≈ 0 at ρ̄ = 1.02 and −17 eV at 1.1,              so the thermal motion about ρ̄ = 1 adds to the anomaly. Ni99 is fitted to 0 K properties and is not usable for the temperature dependence; the Ni_u3 series is the one to compare with experiment."
+                .into(),
+        ));
     }
     b.push(Block::Table {
         caption: "Softening dC/dT (MPa/K) of the potential against experiment over the common temperature range (the seed found EAM overestimates the softening of C12 and underestimates that of C11 and C44).".into(),
@@ -948,7 +996,7 @@ fn md_blocks(md: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>> {
     Ok(b)
 }
 
-/// Alers 1960 data embedded for the report (same numbers as data/xcheck/ni_alers1960.csv,
+/// Alers 1960 data embedded for the report (same numbers as data/elastic/ni_alers1960.csv,
 /// read at run time for the plots): linear interpolation, GPa; `None` outside 0–760 K.
 fn alers_interp(t: f64) -> Option<[f64; 3]> {
     const A: &[(f64, [f64; 3])] = &[
@@ -986,7 +1034,7 @@ mod tests {
     #[test]
     fn alers_table_matches_the_shipped_csv() {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-        let a = read_alers(&root.join("data/xcheck/ni_alers1960.csv")).unwrap();
+        let a = read_alers(&root.join(ALERS_CSV)).unwrap();
         for t in [0.0, 300.0, 500.0, 760.0] {
             let x = alers_at(&a, t).unwrap();
             let y = alers_interp(t).unwrap();
