@@ -350,6 +350,9 @@ impl Stage for XcheckStage {
             Some(l) => {
                 res.insert("lammps".into(), json!({"available": true, "exe": l.exe.display().to_string()}));
                 let mut zk = vec![];
+                // 0 K energy-route constants per potential (Ni FCC): the T = 0 anchor of the
+                // Wachtman fits of the MD series.
+                let mut c0: std::collections::BTreeMap<String, [f64; 3]> = Default::default();
                 let pb = ctx.progress((p.potentials.len() + if p.alloy_zero_k { alloy_cells.len() } else { 0 }) as u64, "0 K routes");
                 for name in &p.potentials {
                     let pot = potentials::by_name(name)?;
@@ -358,6 +361,7 @@ impl Stage for XcheckStage {
                     let cell = Cell::fcc(p.ni_cell, pot.a0_ni)?;
                     let z = zero_k(&job, &cell, "ni", &ZeroKOptions::default())?;
                     zk.push(zero_k_json(name, pot.source, "Ni FCC", cell.len(), &z));
+                    c0.insert(name.clone(), z.energy.values());
                     pb.inc(1);
                 }
                 if p.alloy_zero_k {
@@ -374,7 +378,7 @@ impl Stage for XcheckStage {
                 res.insert("zero_k".into(), json!(zk));
                 // Finite temperature (none when the scene lists no MD cells).
                 if !(p.md_potentials.is_empty() || p.md_cells.is_empty()) || (p.md_alloy && !alloy_cells.is_empty()) {
-                    let md = run_md(&p, l, &root, &out, &alloy_cells, ctx, timeout)?;
+                    let md = run_md(&p, l, &root, &out, &alloy_cells, &c0, ctx, timeout)?;
                     res.insert("md".into(), md);
                 }
             }
@@ -410,7 +414,16 @@ struct MdJob {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn run_md(p: &Params, l: &Lammps, root: &Path, out: &Path, alloy: &[(String, Cell)], ctx: &RunContext<'_>, timeout: Duration) -> Result<Value> {
+fn run_md(
+    p: &Params,
+    l: &Lammps,
+    root: &Path,
+    out: &Path,
+    alloy: &[(String, Cell)],
+    c0_known: &std::collections::BTreeMap<String, [f64; 3]>,
+    ctx: &RunContext<'_>,
+    timeout: Duration,
+) -> Result<Value> {
     let opts = MdOptions {
         dt_ps: p.md_timestep_ps,
         equil_steps: p.md_equil_steps,
@@ -421,6 +434,8 @@ fn run_md(p: &Params, l: &Lammps, root: &Path, out: &Path, alloy: &[(String, Cel
     let mut groups: Vec<(String, &'static potentials::Potential, Cell)> = vec![];
     let rel_dir = out.join("lammps").join("md_relax");
     let mut a0 = serde_json::Map::new();
+    // T = 0 anchors of the Wachtman fits, per group: the 0 K energy route of the same potential.
+    let mut anchor: std::collections::BTreeMap<String, [f64; 3]> = Default::default();
     for name in &p.md_potentials {
         let mdpot = potentials::by_name(name)?;
         for &n in &p.md_cells {
@@ -429,6 +444,14 @@ fn run_md(p: &Params, l: &Lammps, root: &Path, out: &Path, alloy: &[(String, Cel
             let (cell, _) = job.relax(&Cell::fcc(n, mdpot.a0_ni)?, &format!("ni{n}_{name}"))?;
             let g = format!("Ni {} atoms ({})", cell.len(), mdpot.name);
             a0.insert(g.clone(), json!((cell.volume() / (cell.len() as f64 / 4.0)).cbrt()));
+            let c = match c0_known.get(name) {
+                Some(c) => *c,
+                None => {
+                    let job = Job { lmp: l, pot: mdpot, files: mdpot.resolve(root, l.potentials_dir.as_deref())?, dir: out.join("lammps").join(format!("md_zero_k_{name}")), timeout };
+                    zero_k(&job, &Cell::fcc(p.ni_cell, mdpot.a0_ni)?, "ni", &ZeroKOptions::default())?.energy.values()
+                }
+            };
+            anchor.insert(g.clone(), c);
             groups.push((g, mdpot, cell));
         }
     }
@@ -518,9 +541,15 @@ fn run_md(p: &Params, l: &Lammps, root: &Path, out: &Path, alloy: &[(String, Cel
         // Wachtman fits (elastic stage) when the series is long enough.
         let mut wg = serde_json::Map::new();
         for (c, name) in ["C11", "C12", "C44"].iter().enumerate() {
-            match fit_wachtman(&ts, &cs[c]) {
+            // The 0 K point of the same potential anchors C⁰ (the MD series alone, above the
+            // Debye temperature, hardly separates C⁰, B and T_M).
+            let (tf, cf): (Vec<f64>, Vec<f64>) = match anchor.get(g) {
+                Some(a) => (std::iter::once(0.0).chain(ts.iter().cloned()).collect(), std::iter::once(a[c]).chain(cs[c].iter().cloned()).collect()),
+                None => (ts.clone(), cs[c].clone()),
+            };
+            match fit_wachtman(&tf, &cf) {
                 Ok(w) => {
-                    wg.insert(name.to_string(), json!({"C0_GPa": w.c0 / 1e9, "B_GPa_per_K": w.b / 1e9, "TM_K": w.tm, "rms_GPa": w.rms / 1e9, "tm_determined": w.tm_determined}));
+                    wg.insert(name.to_string(), json!({"C0_GPa": w.c0 / 1e9, "B_GPa_per_K": w.b / 1e9, "TM_K": w.tm, "rms_GPa": w.rms / 1e9, "tm_determined": w.tm_determined, "anchored_at_0K": anchor.contains_key(g)}));
                 }
                 Err(e) => {
                     wg.insert(name.to_string(), json!({"error": e.to_string()}));
@@ -534,7 +563,8 @@ fn run_md(p: &Params, l: &Lammps, root: &Path, out: &Path, alloy: &[(String, Cel
         .map(|(j, r)| json!({"group": j.group, "atoms": j.cell.len(), "T_K": r.t_k, "replica": r.index, "axis": r.index % 3, "T_mean_K": r.t_mean_k, "a_npt_angstrom": r.a_npt_angstrom, "wall_s": r.wall_s, "c": gpa(&r.c)}))
         .collect();
     let pots: Vec<&str> = p.md_potentials.iter().map(|n| potentials::by_name(n).map(|x| x.source)).collect::<Result<_>>()?;
-    Ok(json!({"potential": p.md_potentials.join(", "), "source": pots.join("; "), "options": opts, "rate_per_s": opts.rate_per_s(), "series": series, "replicas": rep_rows, "cost": cost, "wachtman": wacht}))
+    let anchors: serde_json::Map<String, Value> = anchor.iter().map(|(g, c)| (g.clone(), json!([c[0] / 1e9, c[1] / 1e9, c[2] / 1e9]))).collect();
+    Ok(json!({"potential": p.md_potentials.join(", "), "source": pots.join("; "), "zero_k_GPa": anchors, "options": opts, "rate_per_s": opts.rate_per_s(), "series": series, "replicas": rep_rows, "cost": cost, "wachtman": wacht}))
 }
 
 fn run_pyscf(p: &Params, root: &Path, out: &Path, ctx: &RunContext<'_>) -> Result<Value> {
@@ -920,6 +950,16 @@ fn md_blocks(md: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>> {
                 }
                 _ => vec![g.clone(), c.to_string(), format!("{} ± {}", fmt_sig(fm.b * 1e3, 3), fmt_sig(fm.se_b * 1e3, 2)), "".into(), "no experimental overlap".into()],
             };
+            // From 0 K (the potential's static constant) to the lowest MD temperature,
+            // against experiment over the same interval.
+            let mut verdict = verdict;
+            let z = md["zero_k_GPa"][g.as_str()][k].as_f64();
+            let (d_md, d_ex) = match (z, alers_interp(lo), alers_interp(0.0)) {
+                (Some(z), Some(e1), Some(e0)) => (fmt_sig(y[t.iter().position(|&x| x == lo).unwrap_or(0)] - z, 3), fmt_sig(e1[k] - e0[k], 3)),
+                _ => (String::new(), String::new()),
+            };
+            verdict.insert(4, d_md);
+            verdict.insert(5, d_ex);
             soft.push(verdict);
         }
     }
@@ -947,8 +987,8 @@ fn md_blocks(md: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>> {
         ));
     }
     b.push(Block::Table {
-        caption: "Softening dC/dT (MPa/K) of the potential against experiment over the common temperature range (the seed found EAM overestimates the softening of C12 and underestimates that of C11 and C44).".into(),
-        header: ["cell", "constant", "MD dC/dT (MPa/K)", "Alers dC/dT (MPa/K)", "verdict"].map(String::from).to_vec(),
+        caption: "Softening dC/dT (MPa/K) of the potential against experiment over the common temperature range, and the change from the potential's 0 K constant to the lowest MD temperature T₁ (the seed found EAM overestimates the softening of C12 and underestimates that of C11 and C44).".into(),
+        header: ["cell", "constant", "MD dC/dT (MPa/K)", "Alers dC/dT (MPa/K)", "MD C(T₁) − C(0 K) (GPa)", "Alers C(T₁) − C(0 K) (GPa)", "verdict"].map(String::from).to_vec(),
         rows: soft,
     });
     // Wachtman.
@@ -970,7 +1010,7 @@ fn md_blocks(md: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>> {
         }
     }
     b.push(Block::Table {
-        caption: format!("Wachtman fits C(T) = C⁰ − B·T·exp(−T_M/T) (elastic stage's fitter, seed Eq. 20) to the MD series, evaluated at {t_target} K."),
+        caption: format!("Wachtman fits C(T) = C⁰ − B·T·exp(−T_M/T) (elastic stage's fitter, seed Eq. 20) to the MD series with the potential's 0 K constant as the T = 0 point (pure Ni), evaluated at {t_target} K; a negative B means the potential stiffens with temperature."),
         header: ["cell", "constant", "C⁰ (GPa)", "B (MPa/K)", "T_M (K)", &format!("C({t_target} K) (GPa)"), "note"].map(String::from).to_vec(),
         rows: wr,
     });
