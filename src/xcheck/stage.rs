@@ -955,7 +955,13 @@ fn md_blocks(md: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>> {
             let mut verdict = verdict;
             let z = md["zero_k_GPa"][g.as_str()][k].as_f64();
             let (d_md, d_ex) = match (z, alers_interp(lo), alers_interp(0.0)) {
-                (Some(z), Some(e1), Some(e0)) => (fmt_sig(y[t.iter().position(|&x| x == lo).unwrap_or(0)] - z, 3), fmt_sig(e1[k] - e0[k], 3)),
+                (Some(z), Some(e1), Some(e0)) => {
+                    let (dm, de) = (y[t.iter().position(|&x| x == lo).unwrap_or(0)] - z, e1[k] - e0[k]);
+                    if de < 0.0 && dm > 5.0 {
+                        verdict[4] = format!("stiffens from 0 K to {lo} K (opposite sign to experiment); {}", verdict[4]);
+                    }
+                    (fmt_sig(dm, 3), fmt_sig(de, 3))
+                }
                 _ => (String::new(), String::new()),
             };
             verdict.insert(4, d_md);
