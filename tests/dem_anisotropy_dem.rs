@@ -114,7 +114,7 @@ fn table10_set_i_lands_on_the_seed_contour() {
     // Table 10 set i (Z<1: a_n = 1.30, a_s = 0.03, a_k = 0.33): the seed's DEM gives
     // C12/C11 = 0.20, C44/C11 = 0.35; its mean-field model 0.172, 0.367. Our DEM must
     // land there within K_SE standard errors plus an allowance for the packing (our
-    // coordination ≈ 6.9 against the seed's 7.7, which lowers C12/C11 by about 0.01–0.02,
+    // 1,000-element assemblies reach coordination ≈ 7.4 against the seed's 7.7 at 30,700,
     // Figure 48b): 0.03 on C12/C11, 0.02 on C44/C11. The mean field of the actual bond
     // list must differ from the DEM in the seed's direction: C44 higher (by 0.01–0.03 on
     // every seed tried), C12 lower (by up to 0.03, but on some packings the two agree:
@@ -130,6 +130,37 @@ fn table10_set_i_lands_on_the_seed_contour() {
     assert!(aff.c12 / aff.c11 < c12 + K_ONE * se[0] && aff.c44 / aff.c11 > c44 - 0.01, "affine {:?}", aff);
     // the measurement-sphere strain noise is a few per cent (Table 10: 5–6 %; larger here for small spheres)
     assert!(r.strain_noise[0] > 0.0 && r.strain_noise[0] < 0.5, "{:?}", r.strain_noise);
+}
+
+#[test]
+fn table10_all_eight_sets_land_on_the_seed_contour() {
+    // Table 10: eight Z < 1 parameter sets, far apart in parameter space, all give the
+    // DEM constants C12/C11 = 0.20, C44/C11 = 0.35 in the seed (the non-uniqueness that
+    // the selection criteria resolve). Here, on one 1,000-element assembly (combined
+    // path, whole assembly): the eight agree with each other to a few hundredths, and
+    // their mean lies on the seed's contour within the packing allowances of set i plus,
+    // for C44/C11, the small-assembly bias of the combined path (Z = 0.93–0.98 for
+    // isotropic bonds, below: up to 0.025 on C44/C11). Measured: C12/C11 0.194–0.224,
+    // C44/C11 0.302–0.323.
+    let mut asm = generate(1000, 1).unwrap();
+    let mut got = vec![];
+    for (an, as_, ak, _, _) in matpipe::dem::anisotropy::analytic::TABLE10 {
+        let m = StiffnessModel::new(Family::ZLt1, an, as_, ak, 1e14).unwrap();
+        let r = measure(&mut asm, &BondModel::Spheroid(m), &[Path::Combined], &whole(1)).unwrap();
+        got.push((r.cubic.c12 / r.cubic.c11, r.cubic.c44 / r.cubic.c11, r.ratio_se));
+    }
+    let n = got.len() as f64;
+    let mean = |k: usize| got.iter().map(|g| if k == 0 { g.0 } else { g.1 }).sum::<f64>() / n;
+    let spread = |k: usize| {
+        let v: Vec<f64> = got.iter().map(|g| if k == 0 { g.0 } else { g.1 }).collect();
+        v.iter().cloned().fold(f64::MIN, f64::max) - v.iter().cloned().fold(f64::MAX, f64::min)
+    };
+    let se = got.iter().fold([0.0f64; 2], |a, g| [a[0].max(g.2[0]), a[1].max(g.2[1])]);
+    // (one assembly for all eight: its packing scatter is common to them, so the sets
+    // differ by far less than the standard errors; stated bounds, 1.7× the spread seen)
+    assert!(spread(0) <= 0.05 && spread(1) <= 0.035, "sets disagree: {got:?}");
+    assert!((mean(0) - 0.20).abs() <= 0.03 + K_SE * se[0], "mean C12/C11 {:.3}: {got:?}", mean(0));
+    assert!((mean(1) - 0.35).abs() <= 0.02 + 0.025 + K_SE * se[1], "mean C44/C11 {:.3}: {got:?}", mean(1));
 }
 
 #[test]
