@@ -14,6 +14,7 @@ DIR=${1:-../shared/data/dem/bench30k}
 STEPS=${2:-1000}
 THREADS=${3:-1}
 VENV=${VENV:-.venv}
+VENV=$(cd "$VENV" 2>/dev/null && pwd || echo "$VENV")   # absolute: LAMMPS runs in a temp dir
 if [ ! -x "$VENV/bin/lmp" ] && ! "$VENV/bin/python" -c "import lammps" >/dev/null 2>&1; then
     echo "bench_vs_lammps: LAMMPS not found in $VENV; running scripts/setup.sh"
     scripts/setup.sh
