@@ -155,3 +155,16 @@ fn inertial_number_separates_fast_from_quasi_static_loading() {
     // I ∝ rate/√P: at the same strain reached, 75× the rate gives a much larger I.
     assert!(fast > 10.0 * slow);
 }
+
+/// Out-of-range generation parameters are refused before any work, naming the key.
+#[test]
+fn bad_generation_parameters_are_refused_by_name() {
+    for (p, key) in [
+        (AssemblyParams { packing_friction: -1.0, ..AssemblyParams::default() }, "packing_friction"),
+        (AssemblyParams { locked_in_force_rel: f64::NAN, ..AssemblyParams::default() }, "locked_in_force_rel"),
+        (AssemblyParams { floater_force_band: -0.1, ..AssemblyParams::default() }, "floater_force_band"),
+    ] {
+        let e = Assembly::generate(&p, 1, |_| {}).unwrap_err().to_string();
+        assert!(e.contains(key), "{key}: {e}");
+    }
+}

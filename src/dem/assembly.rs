@@ -148,6 +148,9 @@ impl AssemblyParams {
         if !(self.bond_radius_factor > 0.0 && self.bond_modulus_Pa > 0.0 && self.ks_over_kn >= 0.0) {
             return bad("bond_modulus_Pa", "bond radius factor, modulus must be positive and ks/kn ≥ 0".into());
         }
+        if !(self.packing_friction >= 0.0 && self.packing_friction.is_finite()) {
+            return bad("packing_friction", format!("must be finite and ≥ 0, got {}", self.packing_friction));
+        }
         if !(self.floater_force_band >= 0.0 && self.floater_force_band.is_finite()) {
             return bad("floater_force_band", format!("must be ≥ 0, got {}", self.floater_force_band));
         }
