@@ -40,6 +40,30 @@ impl ModelArgs {
     }
 }
 
+/// How a DEM stiffness run is driven and measured (shared by `stiffness` and `mrv`).
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    /// Normal stiffness magnitude k0 per unit bond area, Pa/m.
+    #[arg(long, default_value_t = 1e14)]
+    k0: f64,
+    /// Steps per path for a uniform stiffness (scaled up with the stiffness contrast).
+    #[arg(long, default_value_t = 1500)]
+    steps: u64,
+    /// Number of measurement spheres.
+    #[arg(long, default_value_t = 200)]
+    spheres: usize,
+    /// Measure stress and strain on the whole assembly (Love–Weber over all bonds, grip
+    /// strain) instead of the measurement spheres.
+    #[arg(long)]
+    whole: bool,
+}
+
+impl RunArgs {
+    fn config(&self, seed: u64) -> RunConfig {
+        RunConfig { steps: self.steps, spheres: self.spheres, seed, use_spheres: !self.whole, ..RunConfig::default() }
+    }
+}
+
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Analytic mean-field constants (seed Appendix A): C12/C11, C44/C11, Zener ratio and
@@ -68,19 +92,8 @@ pub enum Command {
         /// `six` (full tensor) or `combined` (C11, C12, C44 from one path).
         #[arg(long, default_value = "six")]
         paths: String,
-        /// Normal stiffness magnitude k0 per unit bond area, Pa/m.
-        #[arg(long, default_value_t = 1e14)]
-        k0: f64,
-        /// Steps per path for a uniform stiffness (scaled up with the stiffness contrast).
-        #[arg(long, default_value_t = 1500)]
-        steps: u64,
-        /// Number of measurement spheres.
-        #[arg(long, default_value_t = 200)]
-        spheres: usize,
-        /// Measure stress and strain on the whole assembly (Love–Weber over all bonds,
-        /// grip strain) instead of the measurement spheres.
-        #[arg(long)]
-        whole: bool,
+        #[command(flatten)]
+        run: RunArgs,
         /// Machine-readable output.
         #[arg(long)]
         json: bool,
@@ -111,18 +124,8 @@ pub enum Command {
         /// `combined` (Eq. 48, C11, C12, C44 from one path) or `six` (full tensor).
         #[arg(long, default_value = "combined")]
         paths: String,
-        /// Normal stiffness magnitude k0 per unit bond area, Pa/m.
-        #[arg(long, default_value_t = 1e14)]
-        k0: f64,
-        /// Steps per path for a uniform stiffness (scaled up with the stiffness contrast).
-        #[arg(long, default_value_t = 1500)]
-        steps: u64,
-        /// Number of measurement spheres.
-        #[arg(long, default_value_t = 200)]
-        spheres: usize,
-        /// Whole-assembly stress and grip strain instead of measurement spheres.
-        #[arg(long)]
-        whole: bool,
+        #[command(flatten)]
+        run: RunArgs,
         /// Relative tolerance τ of the MRV rule |X(N)/X(N_max) − 1| ≤ τ.
         #[arg(long, default_value_t = 0.02)]
         tol: f64,
@@ -157,7 +160,8 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
-        Command::Stiffness { model, elements, seed, paths, k0, steps, spheres, whole, json } => {
+        Command::Stiffness { model, elements, seed, paths, run, json } => {
+            let k0 = &run.k0;
             let m = model.model(*k0)?;
             let p = match paths.as_str() {
                 "six" => six_paths(),
@@ -167,7 +171,7 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
             let t0 = std::time::Instant::now();
             let mut asm = generate(*elements, *seed)?;
             let gen_s = t0.elapsed().as_secs_f64();
-            let cfg = RunConfig { steps: *steps, spheres: *spheres, seed: *seed, use_spheres: !*whole, ..RunConfig::default() };
+            let cfg = run.config(*seed);
             let r = measure(&mut asm, &BondModel::Spheroid(m.clone()), &p, &cfg)?;
             let wall = t0.elapsed().as_secs_f64();
             let c11 = r.cubic.c11;
@@ -226,7 +230,8 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
-        Command::Mrv { model, sizes, repro_size, repro_seeds, seed, paths, k0, steps, spheres, whole, tol, json } => {
+        Command::Mrv { model, sizes, repro_size, repro_seeds, seed, paths, run, tol, json } => {
+            let RunArgs { k0, steps, spheres, whole } = run;
             let m = model.model(*k0)?;
             let p = match paths.as_str() {
                 "six" => six_paths(),
@@ -244,7 +249,7 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
             sorted.sort_unstable();
             let rs = repro_size.unwrap_or(sorted[(sorted.len() - 1) / 2]);
             mrv::check_sizes(&[rs])?;
-            let cfg = RunConfig { steps: *steps, spheres: *spheres, seed: *seed, use_spheres: !*whole, ..RunConfig::default() };
+            let cfg = run.config(*seed);
             let mut rows = Vec::new();
             for job in mrv::jobs(sizes, *seed, rs, *repro_seeds) {
                 let r = mrv::run_job(job, None, &m, &p, &cfg)?;
