@@ -85,7 +85,9 @@ pub struct Plot {
     pub y_range: Option<(f64, f64)>,
 }
 
-const PALETTE: [RGBColor; 8] = [
+/// Sixteen distinguishable colours (the first eight are matplotlib's tab10 order), so
+/// plots with up to sixteen series never reuse one.
+const PALETTE: [RGBColor; 16] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
@@ -94,6 +96,14 @@ const PALETTE: [RGBColor; 8] = [
     RGBColor(140, 86, 75),
     RGBColor(227, 119, 194),
     RGBColor(23, 190, 207),
+    RGBColor(188, 189, 34),
+    RGBColor(127, 127, 127),
+    RGBColor(0, 0, 128),
+    RGBColor(0, 100, 0),
+    RGBColor(128, 0, 0),
+    RGBColor(200, 150, 0),
+    RGBColor(0, 128, 128),
+    RGBColor(0, 0, 0),
 ];
 
 impl Plot {
@@ -252,5 +262,16 @@ mod tests {
         assert_eq!(&png[1..4], b"PNG");
         let svg = std::fs::read_to_string(d.path().join("p.svg")).unwrap();
         assert!(svg.contains("<svg") && svg.contains("sine"));
+    }
+
+    #[test]
+    fn sixteen_series_get_sixteen_distinct_colours() {
+        // Colours that differ by less than this (sum of channel differences) read as one.
+        for (a, ca) in PALETTE.iter().enumerate() {
+            for cb in &PALETTE[a + 1..] {
+                let d = (ca.0 as i32 - cb.0 as i32).abs() + (ca.1 as i32 - cb.1 as i32).abs() + (ca.2 as i32 - cb.2 as i32).abs();
+                assert!(d >= 60, "{ca:?} and {cb:?} are too close");
+            }
+        }
     }
 }

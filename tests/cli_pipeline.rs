@@ -73,8 +73,20 @@ fn unknown_target_stage_is_an_error() {
 #[test]
 fn bundled_scenes_parse_and_their_dag_is_ordered() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    for scene in ["pipeline/nimonic75.toml", "pipeline/nimonic75-paper.toml"] {
+    let mut scenes: Vec<String> = std::fs::read_dir(root.join("pipeline"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .map(|p| format!("pipeline/{}", p.file_name().unwrap().to_string_lossy()))
+        .collect();
+    scenes.sort();
+    assert!(scenes.len() >= 3, "{scenes:?}");
+    for scene in &scenes {
+        let scene = scene.as_str();
         let (code, out, err) = matpipe(root, &["--scene", scene, "dag"]);
+        assert_eq!(code, 0, "{scene}: {err}");
+        // Every stage's parameters pass their checks (the plan configures each stage).
+        let (code, _, err) = matpipe(root, &["--scene", scene, "run", "all", "--dry-run"]);
         assert_eq!(code, 0, "{scene}: {err}");
         let lines: Vec<&str> = out.lines().collect();
         assert!(lines.last().unwrap().starts_with("report"), "{out}");

@@ -424,3 +424,18 @@ stages = ["side", "report"]
     assert!(md.contains("Run time per stage"));
     assert!(!f.root().join("runs/t/src").exists());
 }
+
+#[test]
+fn republished_report_drops_figures_the_new_report_no_longer_links() {
+    let f = Fixture::new();
+    f.run();
+    // A figure left by an earlier report (names carry the block index, which moves).
+    let stale = f.root().join("reports/t/img/src_7_old.png");
+    fs::create_dir_all(stale.parent().unwrap()).unwrap();
+    fs::write(&stale, b"old").unwrap();
+    fs::write(f.root().join("data/in.txt"), "xyz").unwrap();
+    let s = f.run();
+    assert!(s.ran().contains(&"report"), "{:?}", s.stages);
+    assert!(!stale.exists(), "stale figure kept");
+    assert!(f.read("reports/t/report.md").contains("xyzxyz"));
+}

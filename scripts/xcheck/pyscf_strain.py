@@ -8,8 +8,11 @@ Reads a JSON job from the file named by the first argument:
    "states": [{"id": 0, "F": [[1,0,0],[0,1,0],[0,0,1]]}, ...]}
 Each state's lattice is F applied to the primitive FCC vectors (a/2)(0,1,1), (1,0,1), (1,1,0).
 Writes one JSON line per state to stdout as it finishes:
-  {"id": 0, "energy_hartree": ..., "volume_bohr3": ..., "converged": true, "wall_s": ...,
-   "moment_bohr_magneton": ...}
+  {"id": 0, "energy_hartree": ..., "e_tot_hartree": ..., "e_zero_hartree": ...,
+   "volume_bohr3": ..., "converged": true, "wall_s": ..., "moment_bohr_magneton": ...}
+energy_hartree is the Mermin free energy F = E - sigma*S that the smeared SCF minimises
+(variational, so smooth in the strain); e_tot is E(T) and e_zero the sigma -> 0 estimate
+E - sigma*S/2.
 and progress to stderr. Units: Hartree, Bohr (PySCF atomic units) on output.
 """
 import json
@@ -96,9 +99,13 @@ def main():
                     moment = float((sum(np.sum(o) for o in occ[0]) - sum(np.sum(o) for o in occ[1])) / nk)
             except Exception:
                 moment = float("nan")
+        e_free = getattr(mf, "e_free", None)
+        e_zero = getattr(mf, "e_zero", None)
         out = {
             "id": st["id"],
-            "energy_hartree": float(e),
+            "energy_hartree": float(e_free if e_free is not None else e),
+            "e_tot_hartree": float(e),
+            "e_zero_hartree": float(e_zero if e_zero is not None else e),
             "volume_bohr3": float(abs(np.linalg.det(cell.a)) * ANGSTROM_TO_BOHR ** 3),
             "converged": bool(mf.converged),
             "wall_s": time.time() - t0,
@@ -107,7 +114,7 @@ def main():
             "mesh": [int(m) for m in cell.mesh],
         }
         print(json.dumps(out), flush=True)
-        print(f"state {st['id']} E = {e:.10f} Ha ({out['wall_s']:.1f} s)", file=sys.stderr, flush=True)
+        print(f"state {st['id']} F = {out['energy_hartree']:.10f} Ha ({out['wall_s']:.1f} s)", file=sys.stderr, flush=True)
 
 
 if __name__ == "__main__":

@@ -556,6 +556,19 @@ impl<'r> Engine<'r> {
                 io::atomic_write(&to, &bytes)?;
             }
         }
+        // Figures of an earlier report that this one no longer has (their names carry the
+        // block index, which moves when sections change) are removed, so `img/` holds
+        // exactly what `report.md` links.
+        let img = self.reports_dir.join("img");
+        if img.is_dir() {
+            let keep: std::collections::BTreeSet<_> = io::list_files(&src.join("img")).unwrap_or_default().into_iter().collect();
+            for rel in io::list_files(&img)? {
+                if !keep.contains(&rel) {
+                    let f = img.join(&rel);
+                    fs::remove_file(&f).map_err(|e| Error::io(&f, e))?;
+                }
+            }
+        }
         Ok(())
     }
 

@@ -8,6 +8,12 @@
 //! (seed Figure 33) repeats this over k-meshes and basis sets and reports, per setting,
 //! the constants, their difference from the most converged setting and the wall time.
 //!
+//! With `bulk_strain` = δ the cell is also scaled by (1 ± δ); the quadratic
+//! E(V) = E0 − P (V − V0) + (B / 2V0)(V − V0)² through the three points gives the bulk
+//! modulus B and the residual pressure P of the chosen lattice parameter, and with C′
+//! the full cubic set C11 = B + 4C′/3, C12 = B − 2C′/3 (seed Eq. 10–12), comparable with
+//! the seed's Table 7.
+//!
 //! Cubic consistency: the tetragonal strain along x and the same strain along y
 //! (a cyclic permutation) are related by a cube symmetry, so their energies must agree;
 //! the check reports the difference.
@@ -75,6 +81,12 @@ pub struct Setting {
     /// Strain magnitudes ε (each used as +ε; axis-1 copy of the first for the symmetry check).
     #[serde(default = "default_strains")]
     pub strains: Vec<f64>,
+    /// Linear hydrostatic strain δ of the two E(V) states (1 ± δ)·cell; None: no bulk modulus.
+    #[serde(default)]
+    pub bulk_strain: Option<f64>,
+    /// OpenMP threads of the PySCF process (0: all cores).
+    #[serde(default)]
+    pub threads: usize,
 }
 
 fn default_pseudo() -> String {
@@ -96,6 +108,10 @@ pub struct DftResult {
     pub cprime: (f64, f64),
     /// C44, Pa, and its standard error.
     pub c44: (f64, f64),
+    /// Bulk modulus B, Pa, from the E(V) quadratic (when `bulk_strain` is set).
+    pub bulk: Option<f64>,
+    /// Residual pressure of the unstrained cell, Pa (when `bulk_strain` is set).
+    pub pressure: Option<f64>,
     /// |E(tetragonal along x) − E(same along y)|, J (cubic consistency).
     pub symmetry_gap_j: f64,
     /// Magnetic moment per atom at zero strain, μ_B.
@@ -117,8 +133,9 @@ struct Line_ {
     moment_bohr_magneton: f64,
 }
 
-/// States of a setting: 0; (tetragonal, +ε) and (orthorhombic, +ε) for each ε; and the
-/// first tetragonal strain along axis 1.
+/// States of a setting: 0; (tetragonal, +ε) and (orthorhombic, +ε) for each ε; the
+/// first tetragonal strain along axis 1; and, with `bulk_strain` = δ, the hydrostatic
+/// states +δ and −δ (mode `Volume`, axis 0 for +δ and 1 for −δ).
 pub fn states(s: &Setting) -> Vec<(Option<StrainMode>, usize, f64)> {
     let mut v = vec![(None, 0, 0.0)];
     for &e in &s.strains {
@@ -128,7 +145,28 @@ pub fn states(s: &Setting) -> Vec<(Option<StrainMode>, usize, f64)> {
     if let Some(&e) = s.strains.first() {
         v.push((Some(StrainMode::Tetragonal), 1, e));
     }
+    if let Some(d) = s.bulk_strain {
+        v.push((Some(StrainMode::Volume), 0, d));
+        v.push((Some(StrainMode::Volume), 1, -d));
+    }
     v
+}
+
+/// Deformation gradient of a state (`Volume` is (1 + δ)·I).
+fn state_gradient(m: Option<StrainMode>, e: f64, axis: usize) -> nalgebra::Matrix3<f64> {
+    match m {
+        None => nalgebra::Matrix3::identity(),
+        Some(m) => deformation(m, e, axis),
+    }
+}
+
+/// The OpenMP thread count of a setting (0 → all cores of this machine).
+pub fn omp_threads(s: &Setting) -> usize {
+    if s.threads > 0 {
+        s.threads
+    } else {
+        std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
+    }
 }
 
 /// Run one setting with `python` in folder `dir`; `progress(i, n)` after each SCF.
@@ -144,6 +182,11 @@ pub fn run_setting(
     if s.strains.is_empty() || s.strains.iter().any(|e| !(e.is_finite() && *e > 0.0 && *e < 0.1)) {
         return Err(Error::invalid("strains", format!("{:?}: expected strains 0 < ε < 0.1", s.strains)));
     }
+    if let Some(d) = s.bulk_strain {
+        if !(d.is_finite() && d > 0.0 && d < 0.05) {
+            return Err(Error::invalid("bulk_strain", format!("{d}: expected 0 < δ < 0.05")));
+        }
+    }
     if s.kmesh == 0 || s.kmesh > 12 {
         return Err(Error::invalid("kmesh", format!("{}: expected 1 ≤ k ≤ 12", s.kmesh)));
     }
@@ -154,7 +197,7 @@ pub fn run_setting(
         "basis": s.basis, "pseudo": s.pseudo, "xc": "pbe", "ke_cutoff_hartree": s.ke_cutoff_hartree,
         "smearing_hartree": s.smearing_hartree, "spin_polarised": s.spin_polarised, "initial_moment": 0.6,
         "states": st.iter().enumerate().map(|(i, (m, ax, e))| {
-            let f = match m { Some(m) => deformation(*m, *e, *ax), None => nalgebra::Matrix3::identity() };
+            let f = state_gradient(*m, *e, *ax);
             serde_json::json!({"id": i, "F": [[f[(0,0)], f[(0,1)], f[(0,2)]], [f[(1,0)], f[(1,1)], f[(1,2)]], [f[(2,0)], f[(2,1)], f[(2,2)]]]})
         }).collect::<Vec<_>>(),
     });
@@ -167,7 +210,7 @@ pub fn run_setting(
     let mut child = Command::new(python)
         .arg(script)
         .arg(&jf)
-        .env("OMP_NUM_THREADS", "1")
+        .env("OMP_NUM_THREADS", omp_threads(s).to_string())
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
         .stderr(Stdio::from(errfile))
@@ -244,12 +287,33 @@ fn analyse(s: &Setting, st: &[(Option<StrainMode>, usize, f64)], lines: &[Line_]
     let c44 = fit(StrainMode::Orthorhombic)?;
     let e_first = s.strains[0];
     let i_x = st.iter().position(|(m, ax, e)| *m == Some(StrainMode::Tetragonal) && *ax == 0 && *e == e_first).unwrap_or(1);
-    let i_y = st.len() - 1;
+    let i_y = st.iter().position(|(m, ax, _)| *m == Some(StrainMode::Tetragonal) && *ax == 1).unwrap_or(st.len() - 1);
+    // E(V) through (V−, E−), (V0, E0), (V+, E+): E = E0 + b (V − V0) + c (V − V0)².
+    let (mut bulk, mut pressure) = (None, None);
+    let hyd: Vec<usize> = (0..st.len()).filter(|&k| st[k].0 == Some(StrainMode::Volume)).collect();
+    if hyd.len() == 2 {
+        let (kp, km) = (hyd[0], hyd[1]);
+        let dvp = lines[kp].volume_bohr3 * BOHR.powi(3) - v0;
+        let dvm = lines[km].volume_bohr3 * BOHR.powi(3) - v0;
+        let ep = lines[kp].energy_hartree * HARTREE - e0;
+        let em = lines[km].energy_hartree * HARTREE - e0;
+        // Solve [dvp dvp²; dvm dvm²] [b c]ᵀ = [ep em]ᵀ.
+        let det = dvp * dvm * dvm - dvm * dvp * dvp;
+        if det.abs() < f64::MIN_POSITIVE || !(dvp > 0.0 && dvm < 0.0) {
+            return Err(Error::numerical("PySCF E(V)", format!("{}: hydrostatic states do not bracket V0 (ΔV = {dvp:e}, {dvm:e} m³)", file.display())));
+        }
+        let b = (ep * dvm * dvm - em * dvp * dvp) / det;
+        let c = (dvp * em - dvm * ep) / det;
+        bulk = Some(2.0 * c * v0);
+        pressure = Some(-b);
+    }
     let symmetry_gap_j = (lines[i_x].energy_hartree - lines[i_y].energy_hartree).abs() * HARTREE;
     Ok(DftResult {
         setting: s.clone(),
         cprime,
         c44,
+        bulk,
+        pressure,
         symmetry_gap_j,
         moment_bohr_magneton: lines[0].moment_bohr_magneton,
         scf_runs: lines.len(),
@@ -273,33 +337,62 @@ mod tests {
             smearing_hartree: 0.005,
             spin_polarised: true,
             strains: vec![0.01, 0.02],
+            bulk_strain: Some(0.01),
+            threads: 1,
         }
     }
 
     #[test]
     fn quadratic_energies_give_back_the_moduli() {
-        // ΔE = 2 V C′ ε² (Eq. 14) and 2 V C44 ε² (Eq. 17) with C′ = 55.7, C44 = 128.8 GPa.
+        // ΔE = 2 V C′ ε² (Eq. 14) and 2 V C44 ε² (Eq. 17) with C′ = 55.7, C44 = 128.8 GPa;
+        // E(V) = E0 − P ΔV + B ΔV²/(2V0) with B = 200.1 GPa and P = 3 GPa.
         let s = setting();
         let st = states(&s);
         let v_b3 = 73.0;
         let v = v_b3 * BOHR.powi(3);
+        let (b_pa, p_pa) = (200.1e9, 3.0e9);
         let lines: Vec<Line_> = st
             .iter()
             .enumerate()
             .map(|(i, (m, _, e))| {
-                let c = match m {
-                    Some(StrainMode::Tetragonal) => 55.7e9,
-                    Some(StrainMode::Orthorhombic) => 128.8e9,
-                    _ => 0.0,
+                let (c, vol) = match m {
+                    Some(StrainMode::Tetragonal) => (55.7e9, v_b3),
+                    Some(StrainMode::Orthorhombic) => (128.8e9, v_b3),
+                    Some(StrainMode::Volume) => (0.0, v_b3 * (1.0 + e).powi(3)),
+                    None => (0.0, v_b3),
                 };
-                Line_ { id: i, energy_hartree: -170.0 + 2.0 * v * c * e * e / HARTREE, volume_bohr3: v_b3, converged: true, moment_bohr_magneton: 0.6 }
+                let dv = (vol - v_b3) * BOHR.powi(3);
+                let de = 2.0 * v * c * e * e - p_pa * dv + b_pa * dv * dv / (2.0 * v);
+                Line_ { id: i, energy_hartree: -170.0 + de / HARTREE, volume_bohr3: vol, converged: true, moment_bohr_magneton: 0.6 }
             })
             .collect();
         let r = analyse(&s, &st, &lines, 1.0, Path::new("x")).unwrap();
         assert!((r.cprime.0 / 55.7e9 - 1.0).abs() < 1e-9, "{:?}", r.cprime);
         assert!((r.c44.0 / 128.8e9 - 1.0).abs() < 1e-9);
+        assert!((r.bulk.unwrap() / b_pa - 1.0).abs() < 1e-6, "{:?}", r.bulk);
+        assert!((r.pressure.unwrap() / p_pa - 1.0).abs() < 1e-6, "{:?}", r.pressure);
         assert!(r.symmetry_gap_j < 1e-30);
-        assert_eq!(st.len(), 6);
+        assert_eq!(st.len(), 8);
+    }
+
+    #[test]
+    fn hydrostatic_states_scale_the_volume_by_one_plus_delta_cubed() {
+        let s = setting();
+        let st = states(&s);
+        let h: Vec<_> = st.iter().filter(|x| x.0 == Some(StrainMode::Volume)).collect();
+        assert_eq!(h.len(), 2);
+        for (m, ax, e) in h {
+            let f = state_gradient(*m, *e, *ax);
+            assert!((f.determinant() - (1.0 + e).powi(3)).abs() < 1e-12);
+        }
+        // The tetragonal strain (Eq. 13) keeps det F = 1 exactly; the orthorhombic one as
+        // the seed prints it (Eq. 16, ε²/(1 + ε²)) to O(ε⁴): det F = 1 − 2ε⁴/(1 + ε²),
+        // a volume change of 3·10⁻⁷ at ε = 0.02, far below the fit's resolution.
+        for (m, ax, e) in st.iter().filter(|x| matches!(x.0, Some(StrainMode::Tetragonal | StrainMode::Orthorhombic))) {
+            let d = state_gradient(*m, *e, *ax).determinant();
+            let expect = if *m == Some(StrainMode::Tetragonal) { 1.0 } else { 1.0 - 2.0 * e.powi(4) / (1.0 + e * e) };
+            assert!((d - expect).abs() < 1e-12, "{m:?} ε = {e}: det F = {d}");
+        }
     }
 
     #[test]

@@ -101,15 +101,34 @@ pub struct Params {
     /// PySCF: "off", "smoke" (seconds-long Al check) or "study" (Ni k-mesh/basis study).
     #[serde(default = "d_pyscf")]
     pub pyscf: String,
-    /// k-meshes of the PySCF study.
+    /// k-meshes of the PySCF study's k-point sweep (k×k×k, Γ-centred).
     #[serde(default = "d_kmeshes")]
     pub pyscf_kmeshes: Vec<usize>,
-    /// Basis sets of the PySCF study.
+    /// Basis sets of the PySCF study's basis sweep; the first is the base setting's.
     #[serde(default = "d_bases")]
     pub pyscf_bases: Vec<String>,
+    /// Density plane-wave cutoffs of the cutoff sweep, Hartree, ascending (the last is the
+    /// sweep's reference).
+    #[serde(default = "d_cutoffs")]
+    pub pyscf_ke_cutoffs_hartree: Vec<f64>,
+    /// Cutoff of the k-point and basis sweeps, Hartree; one of `pyscf_ke_cutoffs_hartree`.
+    #[serde(default = "d_base_cutoff")]
+    pub pyscf_base_ke_cutoff_hartree: f64,
+    /// k-mesh of the cutoff and basis sweeps.
+    #[serde(default = "d_base_kmesh")]
+    pub pyscf_base_kmesh: usize,
     /// Strains of the PySCF study.
     #[serde(default = "d_pstrains")]
     pub pyscf_strains: Vec<f64>,
+    /// Fermi smearing width of the PySCF study, Hartree.
+    #[serde(default = "d_smearing")]
+    pub pyscf_smearing_hartree: f64,
+    /// Linear hydrostatic strain δ of the E(V) states (bulk modulus, residual pressure).
+    #[serde(default = "d_bulk_strain")]
+    pub pyscf_bulk_strain: f64,
+    /// OpenMP threads of each PySCF run (0: all cores).
+    #[serde(default)]
+    pub pyscf_threads: usize,
     /// Timeout of one PySCF setting, s.
     #[serde(default = "d_ptimeout")]
     pub pyscf_timeout_s: f64,
@@ -173,7 +192,22 @@ fn d_pyscf() -> String {
     "smoke".into()
 }
 fn d_kmeshes() -> Vec<usize> {
-    vec![1, 2, 3]
+    vec![2, 4, 6, 8]
+}
+fn d_cutoffs() -> Vec<f64> {
+    vec![80.0, 120.0, 160.0]
+}
+fn d_base_cutoff() -> f64 {
+    160.0
+}
+fn d_base_kmesh() -> usize {
+    2
+}
+fn d_smearing() -> f64 {
+    0.005
+}
+fn d_bulk_strain() -> f64 {
+    0.01
 }
 fn d_bases() -> Vec<String> {
     vec!["gth-szv-molopt-sr".into(), "gth-dzvp-molopt-sr".into()]
@@ -231,6 +265,26 @@ fn check(scene: &Scene, p: &Params) -> Result<()> {
     for (i, e) in p.pyscf_strains.iter().enumerate() {
         scene.check_range(&format!("xcheck.pyscf_strains[{i}]"), *e, 1e-4, 0.05, "")?;
     }
+    for (i, e) in p.pyscf_ke_cutoffs_hartree.iter().enumerate() {
+        scene.check_range(&format!("xcheck.pyscf_ke_cutoffs_hartree[{i}]"), *e, 5.0, 2000.0, "Hartree")?;
+    }
+    scene.check_range("xcheck.pyscf_base_kmesh", p.pyscf_base_kmesh as f64, 1.0, 8.0, "k-points per direction")?;
+    scene.check_range("xcheck.pyscf_bulk_strain", p.pyscf_bulk_strain, 1e-4, 0.03, "")?;
+    scene.check_range("xcheck.pyscf_smearing_hartree", p.pyscf_smearing_hartree, 1e-4, 0.1, "Hartree")?;
+    scene.check_range("xcheck.pyscf_threads", p.pyscf_threads as f64, 0.0, 1024.0, "threads")?;
+    if !p.pyscf_ke_cutoffs_hartree.contains(&p.pyscf_base_ke_cutoff_hartree) {
+        return Err(scene.error("xcheck.pyscf_base_ke_cutoff_hartree", format!("{} Ha is not one of xcheck.pyscf_ke_cutoffs_hartree {:?}", p.pyscf_base_ke_cutoff_hartree, p.pyscf_ke_cutoffs_hartree)));
+    }
+    if p.pyscf_ke_cutoffs_hartree.windows(2).any(|w| w[1] <= w[0]) {
+        return Err(scene.error("xcheck.pyscf_ke_cutoffs_hartree", format!("{:?}: expected ascending values (the last is the reference)", p.pyscf_ke_cutoffs_hartree)));
+    }
+    if p.pyscf == "study" {
+        for (key, n) in [("pyscf_kmeshes", p.pyscf_kmeshes.len()), ("pyscf_bases", p.pyscf_bases.len()), ("pyscf_ke_cutoffs_hartree", p.pyscf_ke_cutoffs_hartree.len()), ("pyscf_strains", p.pyscf_strains.len())] {
+            if n == 0 {
+                return Err(scene.error(&format!("xcheck.{key}"), "empty: the PySCF study needs at least one value"));
+            }
+        }
+    }
     Ok(())
 }
 
@@ -251,7 +305,72 @@ pub fn smoke_setting() -> Setting {
         smearing_hartree: 0.02,
         spin_polarised: false,
         strains: vec![0.03],
+        bulk_strain: Some(0.02),
+        threads: 0,
     }
+}
+
+/// One sweep of the PySCF convergence study: the parameter varied and the settings
+/// (indices into the study's settings), least to most converged.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sweep {
+    /// "k-mesh", "cutoff" or "basis".
+    pub varied: &'static str,
+    /// Indices into the settings list.
+    pub settings: Vec<usize>,
+}
+
+/// Per-SCF wall time model of one-atom Ni on 2 cores, s:
+/// t = 6·(E_cut/40 Ha)^1.76 + 0.36·k³·(E_cut/40 Ha)^0.63 (a k-independent part that grows
+/// with the FFT mesh and a part per k-point), ×3.4 for a DZVP basis, ×2/threads.
+/// Measured with the minimal basis: 6, 10.5, 30 and 85 s at k = 1, 2, 4, 6 (40 Ha);
+/// 29, 53 and 76 s at k = 2 with 80, 120 and 160 Ha, 124 s at k = 4 with 160 Ha; DZVP
+/// 3.4× SZV at k = 2, 80 Ha.
+pub fn scf_seconds_estimate(s: &Setting) -> f64 {
+    let k3 = (s.kmesh.pow(3)) as f64;
+    let cut = s.ke_cutoff_hartree.unwrap_or(1000.0) / 40.0;
+    let basis = if s.basis.contains("dzvp") { 3.4 } else if s.basis.contains("tzv") { 8.0 } else { 1.0 };
+    (6.0 * cut.powf(1.76) + 0.36 * k3 * cut.powf(0.63)) * basis * 2.0 / pyscf::omp_threads(s).max(1) as f64
+}
+
+/// The Ni convergence study (seed Figure 33), one factor at a time around a base
+/// setting (first basis, `pyscf_base_ke_cutoff_hartree`, `pyscf_base_kmesh`): a k-point
+/// sweep over `pyscf_kmeshes`, a cutoff sweep over `pyscf_ke_cutoffs_hartree` and a
+/// basis sweep over `pyscf_bases`. Settings shared by sweeps run once.
+pub fn study_plan(p: &Params) -> (Vec<Setting>, Vec<Sweep>) {
+    let make = |k: usize, basis: &str, cut: f64| Setting {
+        element: "Ni".into(),
+        a_angstrom: 3.52,
+        kmesh: k,
+        basis: basis.into(),
+        pseudo: "gth-pbe".into(),
+        ke_cutoff_hartree: Some(cut),
+        smearing_hartree: p.pyscf_smearing_hartree,
+        spin_polarised: true,
+        strains: p.pyscf_strains.clone(),
+        bulk_strain: Some(p.pyscf_bulk_strain),
+        threads: p.pyscf_threads,
+    };
+    let (b0, c0, k0) = (p.pyscf_bases[0].as_str(), p.pyscf_base_ke_cutoff_hartree, p.pyscf_base_kmesh);
+    let mut settings: Vec<Setting> = vec![];
+    let mut index = |s: Setting| -> usize {
+        match settings.iter().position(|x| *x == s) {
+            Some(i) => i,
+            None => {
+                settings.push(s);
+                settings.len() - 1
+            }
+        }
+    };
+    let mut sweeps = vec![];
+    let ks: Vec<usize> = p.pyscf_kmeshes.iter().map(|&k| index(make(k, b0, c0))).collect();
+    sweeps.push(Sweep { varied: "k-mesh", settings: ks });
+    let cs: Vec<usize> = p.pyscf_ke_cutoffs_hartree.iter().map(|&c| index(make(k0, b0, c))).collect();
+    sweeps.push(Sweep { varied: "cutoff", settings: cs });
+    let bs: Vec<usize> = p.pyscf_bases.iter().map(|b| index(make(k0, b, c0))).collect();
+    sweeps.push(Sweep { varied: "basis", settings: bs });
+    sweeps.retain(|s| s.settings.len() > 1);
+    (settings, sweeps)
 }
 
 impl Stage for XcheckStage {
@@ -579,34 +698,14 @@ fn run_pyscf(p: &Params, root: &Path, out: &Path, ctx: &RunContext<'_>) -> Resul
         }
     };
     let script = root.join("scripts/xcheck/pyscf_strain.py");
-    let settings: Vec<Setting> = if p.pyscf == "smoke" {
-        vec![smoke_setting()]
+    let (settings, sweeps) = if p.pyscf == "smoke" {
+        (vec![smoke_setting()], vec![])
     } else {
-        let mut v = vec![];
-        for b in &p.pyscf_bases {
-            for &k in &p.pyscf_kmeshes {
-                v.push(Setting {
-                    element: "Ni".into(),
-                    a_angstrom: 3.52,
-                    kmesh: k,
-                    basis: b.clone(),
-                    pseudo: "gth-pbe".into(),
-                    ke_cutoff_hartree: None,
-                    smearing_hartree: 0.005,
-                    spin_polarised: true,
-                    strains: p.pyscf_strains.clone(),
-                });
-            }
-        }
-        v
+        study_plan(p)
     };
     let n_scf: usize = settings.iter().map(|s| pyscf::states(s).len()).sum();
     if p.pyscf == "study" {
-        // 72 s per SCF for one-atom Ni, minimal basis, 2×2×2 k-mesh, on 2 cores; cost ∝ k³.
-        let est: f64 = settings
-            .iter()
-            .map(|s| pyscf::states(s).len() as f64 * 72.0 * (s.kmesh.pow(3) as f64 / 8.0).max(0.125) * if s.basis.contains("dzvp") { 4.0 } else { 1.0 })
-            .sum();
+        let est: f64 = settings.iter().map(|s| pyscf::states(s).len() as f64 * scf_seconds_estimate(s)).sum();
         ctx.note(&format!("PySCF study: {} settings, {n_scf} SCF runs, estimated {:.0} min", settings.len(), est / 60.0));
     }
     let pb = ctx.progress(n_scf as u64, "PySCF SCF runs");
@@ -616,7 +715,7 @@ fn run_pyscf(p: &Params, root: &Path, out: &Path, ctx: &RunContext<'_>) -> Resul
         // A failed DFT setting (SCF trouble, timeout) is reported, not fatal: the
         // cross-check is optional and the other settings still mean something.
         match pyscf::run_setting(&py, &script, &out.join("pyscf"), &format!("setting_{i}"), s, Duration::from_secs_f64(p.pyscf_timeout_s), |_, _| pb.inc(1)) {
-            Ok(r) => rows.push(r),
+            Ok(r) => rows.push((i, r)),
             Err(e) => {
                 ctx.note(&format!("PySCF setting {i} failed: {e}"));
                 errors.push(format!("setting {i} (k = {}, {}): {e}", s.kmesh, s.basis));
@@ -624,19 +723,90 @@ fn run_pyscf(p: &Params, root: &Path, out: &Path, ctx: &RunContext<'_>) -> Resul
         }
     }
     pb.finish_and_clear();
-    let reference = rows.last().map(|r| (r.cprime.0, r.c44.0));
-    let out_rows: Vec<Value> = rows
+    let gpa = |x: Option<f64>| x.map(|v| v / 1e9);
+    let row_json = |i: usize, r: &pyscf::DftResult| {
+        let (c11, c12) = match r.bulk {
+            Some(b) => (Some((b + 4.0 * r.cprime.0 / 3.0) / 1e9), Some((b - 2.0 * r.cprime.0 / 3.0) / 1e9)),
+            None => (None, None),
+        };
+        json!({"setting": i, "element": r.setting.element, "kmesh": r.setting.kmesh, "basis": r.setting.basis,
+               "ke_cutoff_hartree": r.setting.ke_cutoff_hartree, "spin_polarised": r.setting.spin_polarised,
+               "Cprime_GPa": r.cprime.0 / 1e9, "Cprime_se_GPa": r.cprime.1 / 1e9, "C44_GPa": r.c44.0 / 1e9, "C44_se_GPa": r.c44.1 / 1e9,
+               "B_GPa": gpa(r.bulk), "pressure_GPa": gpa(r.pressure), "C11_GPa": c11, "C12_GPa": c12,
+               "symmetry_gap_meV": r.symmetry_gap_j / 1.602_176_634e-22, "moment_muB": r.moment_bohr_magneton,
+               "scf_runs": r.scf_runs, "converged": r.converged, "wall_s": r.wall_s, "threads": pyscf::omp_threads(&r.setting)})
+    };
+    let out_rows: Vec<Value> = rows.iter().map(|(i, r)| row_json(*i, r)).collect();
+    // Each sweep: its rows with differences from the sweep's last (most converged) setting.
+    let by_setting = |i: usize| rows.iter().find(|(j, _)| *j == i).map(|(_, r)| r);
+    let sweeps_json: Vec<Value> = sweeps
         .iter()
-        .map(|r| {
-            let (rc, r44) = reference.unwrap_or((r.cprime.0, r.c44.0));
-            json!({"element": r.setting.element, "kmesh": r.setting.kmesh, "basis": r.setting.basis, "spin_polarised": r.setting.spin_polarised,
-                   "Cprime_GPa": r.cprime.0 / 1e9, "Cprime_se_GPa": r.cprime.1 / 1e9, "C44_GPa": r.c44.0 / 1e9, "C44_se_GPa": r.c44.1 / 1e9,
-                   "dCprime_GPa": (r.cprime.0 - rc) / 1e9, "dC44_GPa": (r.c44.0 - r44) / 1e9,
-                   "symmetry_gap_meV": r.symmetry_gap_j / 1.602_176_634e-22, "moment_muB": r.moment_bohr_magneton,
-                   "scf_runs": r.scf_runs, "converged": r.converged, "wall_s": r.wall_s})
+        .map(|sw| {
+            let done: Vec<(usize, &pyscf::DftResult)> = sw.settings.iter().filter_map(|&i| by_setting(i).map(|r| (i, r))).collect();
+            let reference = done.last().map(|(_, r)| (r.cprime.0, r.c44.0, r.bulk));
+            let rs: Vec<Value> = done
+                .iter()
+                .map(|(i, r)| {
+                    let mut v = row_json(*i, r);
+                    if let Some((rc, r44, rb)) = reference {
+                        v["dCprime_GPa"] = json!((r.cprime.0 - rc) / 1e9);
+                        v["dC44_GPa"] = json!((r.c44.0 - r44) / 1e9);
+                        v["dB_GPa"] = json!(r.bulk.zip(rb).map(|(a, b)| (a - b) / 1e9));
+                    }
+                    v
+                })
+                .collect();
+            json!({"varied": sw.varied, "rows": rs, "complete": done.len() == sw.settings.len()})
         })
         .collect();
-    Ok(json!({"available": true, "mode": p.pyscf, "python": py.display().to_string(), "settings": out_rows, "errors": errors}))
+    let composite = composite_estimate(&sweeps, &|i| by_setting(i));
+    Ok(json!({"available": true, "mode": p.pyscf, "python": py.display().to_string(), "settings": out_rows, "sweeps": sweeps_json,
+              "composite": composite, "errors": errors}))
+}
+
+/// Additive (focal-point) estimate of the converged constants from one-factor sweeps:
+/// X ≈ X(k_max; base cutoff, base basis) + Σ_sweeps [X(last) − X(base)] over the cutoff
+/// and basis sweeps, for X = C′, C44, B (zero where the base is the sweep's last). It assumes the cutoff and basis errors do not
+/// depend on the k-mesh (they come from the core region, the k error from the Fermi
+/// surface). Standard errors of C′ and C44 add in quadrature. None unless the k-point
+/// sweep and every other sweep completed.
+fn composite_estimate<'a>(sweeps: &[Sweep], by_setting: &dyn Fn(usize) -> Option<&'a pyscf::DftResult>) -> Value {
+    let Some(ks) = sweeps.iter().find(|s| s.varied == "k-mesh") else { return Value::Null };
+    let get = |i: usize| by_setting(i);
+    let Some(top) = ks.settings.last().and_then(|&i| get(i)) else { return Value::Null };
+    let (mut cp, mut c44, mut b) = (top.cprime.0, top.c44.0, top.bulk);
+    let (mut vcp, mut v44) = (top.cprime.1.powi(2), top.c44.1.powi(2));
+    let mut parts = vec![format!("k = {}", top.setting.kmesh)];
+    for sw in sweeps.iter().filter(|s| s.varied != "k-mesh") {
+        if sw.settings.iter().any(|&i| get(i).is_none()) {
+            return Value::Null;
+        }
+        // The base setting of this sweep is the one the k-point sweep's settings share
+        // (same cutoff and basis as the top k-point setting).
+        let base = sw.settings.iter().filter_map(|&i| get(i)).find(|r| r.setting.ke_cutoff_hartree == top.setting.ke_cutoff_hartree && r.setting.basis == top.setting.basis);
+        let (Some(first), Some(last)) = (base, sw.settings.last().and_then(|&i| get(i))) else { return Value::Null };
+        if std::ptr::eq(first, last) {
+            continue;
+        }
+        cp += last.cprime.0 - first.cprime.0;
+        c44 += last.c44.0 - first.c44.0;
+        b = match (b, last.bulk, first.bulk) {
+            (Some(b), Some(l), Some(f)) => Some(b + l - f),
+            _ => None,
+        };
+        vcp += last.cprime.1.powi(2) + first.cprime.1.powi(2);
+        v44 += last.c44.1.powi(2) + first.c44.1.powi(2);
+        parts.push(match sw.varied {
+            "cutoff" => format!("cutoff {} → {} Ha", first.setting.ke_cutoff_hartree.unwrap_or(f64::NAN), last.setting.ke_cutoff_hartree.unwrap_or(f64::NAN)),
+            _ => format!("basis {} → {}", first.setting.basis, last.setting.basis),
+        });
+    }
+    let (c11, c12) = match b {
+        Some(b) => (Some((b + 4.0 * cp / 3.0) / 1e9), Some((b - 2.0 * cp / 3.0) / 1e9)),
+        None => (None, None),
+    };
+    json!({"Cprime_GPa": cp / 1e9, "Cprime_se_GPa": vcp.sqrt() / 1e9, "C44_GPa": c44 / 1e9, "C44_se_GPa": v44.sqrt() / 1e9,
+           "B_GPa": b.map(|x| x / 1e9), "C11_GPa": c11, "C12_GPa": c12, "terms": parts.join(" + "), "corrections": parts.len() - 1})
 }
 
 fn arr<'a>(v: &'a Value, k: &str) -> &'a [Value] {
@@ -718,6 +888,7 @@ fn write_tables(v: &Value, out: &Path) -> Result<()> {
 }
 
 fn write_plots(v: &Value, root: &Path, out: &Path) -> Result<()> {
+    write_dft_plots(v, out)?;
     let Some(md) = v.get("md") else { return Ok(()) };
     let alers = read_alers(&root.join(ALERS_CSV))?;
     let at: Vec<f64> = alers.iter().map(|a| a.0).collect();
@@ -766,6 +937,32 @@ fn write_plots(v: &Value, root: &Path, out: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Figure 33 analogues: C′, C44 and B against the k-mesh and the cutoff sweeps.
+fn write_dft_plots(v: &Value, out: &Path) -> Result<()> {
+    for sw in arr(&v["pyscf"], "sweeps") {
+        let varied = text(sw, "varied");
+        let (key, label) = match varied.as_str() {
+            "k-mesh" => ("kmesh", "k-points per direction"),
+            "cutoff" => ("ke_cutoff_hartree", "density cutoff (Hartree)"),
+            _ => continue,
+        };
+        let rows = arr(sw, "rows");
+        if rows.len() < 2 {
+            continue;
+        }
+        let x: Vec<f64> = rows.iter().map(|r| num(r, key)).collect();
+        let mut p = Plot::new(&format!("PySCF Ni: convergence against the {varied} (cf. seed Figure 33)"), label, "C (GPa)");
+        for (c, k) in [("C′", "Cprime_GPa"), ("C44", "C44_GPa"), ("B", "B_GPa")] {
+            let y: Vec<f64> = rows.iter().map(|r| num(r, k)).collect();
+            if y.iter().any(|y| y.is_finite()) {
+                p = p.with(Series::line(c, x.clone(), y));
+            }
+        }
+        p.save(&out.join(format!("fig33_{}", varied.replace('-', ""))))?;
+    }
+    Ok(())
+}
+
 /// Report blocks from `results.json` (`v`); `t_target` is the scene's temperature.
 pub fn report_blocks(v: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>> {
     let mut b = vec![Block::Text(
@@ -801,6 +998,8 @@ pub fn report_blocks(v: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>>
     // LAMMPS.
     if v["lammps"]["available"].as_bool() != Some(true) {
         b.push(Block::Warning(format!("LAMMPS runs skipped: {}", text(&v["lammps"], "message"))));
+    } else if arr(v, "zero_k").is_empty() && v.get("md").is_none() {
+        b.push(Block::Text("No LAMMPS runs in this scene (xcheck.potentials and xcheck.md_potentials are empty).".into()));
     } else {
         b.push(Block::Heading("0 K constants from LAMMPS".into()));
         let mut rows = vec![];
@@ -861,30 +1060,109 @@ pub fn report_blocks(v: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>>
             for e in arr(py, "errors") {
                 b.push(Block::Warning(format!("PySCF: {}", e.as_str().unwrap_or(""))));
             }
-            let rows: Vec<Vec<String>> = arr(py, "settings")
-                .iter()
-                .map(|r| {
-                    vec![text(r, "element"), format!("{0}×{0}×{0}", text(r, "kmesh")), text(r, "basis"), format!("{} ± {}", fmt_sig(num(r, "Cprime_GPa"), 4), fmt_sig(num(r, "Cprime_se_GPa"), 2)), format!("{} ± {}", fmt_sig(num(r, "C44_GPa"), 4), fmt_sig(num(r, "C44_se_GPa"), 2)), fmt_sig(num(r, "dCprime_GPa"), 3), fmt_sig(num(r, "dC44_GPa"), 3), fmt_sig(num(r, "symmetry_gap_meV"), 2), fmt_sig(num(r, "moment_muB"), 3), text(r, "scf_runs"), fmt_sig(num(r, "wall_s"), 3)]
-                })
-                .collect();
-            b.push(Block::Table {
-                caption: "PBE/GTH energy–strain runs on a one-atom FCC cell (cf. seed Figure 33): C′ and C44 per setting, their difference from the last (most converged) setting, the cubic-symmetry gap |E(tetragonal ∥x) − E(∥y)| and the wall time.".into(),
-                header: ["element", "k-mesh", "basis", "C′ (GPa)", "C44 (GPa)", "ΔC′ (GPa)", "ΔC44 (GPa)", "symmetry gap (meV)", "moment (μB)", "SCF runs", "wall (s)"].map(String::from).to_vec(),
-                rows,
-            });
+            let opt = |r: &Value, k: &str, d: usize| if num(r, k).is_finite() { fmt_sig(num(r, k), d) } else { "—".into() };
+            let cut = |r: &Value| if num(r, "ke_cutoff_hartree").is_finite() { fmt_sig(num(r, "ke_cutoff_hartree"), 3) } else { "default".into() };
+            let row = |r: &Value, with_d: bool| {
+                let mut v = vec![
+                    text(r, "element"),
+                    format!("{0}×{0}×{0}", text(r, "kmesh")),
+                    text(r, "basis"),
+                    cut(r),
+                    format!("{} ± {}", fmt_sig(num(r, "Cprime_GPa"), 4), fmt_sig(num(r, "Cprime_se_GPa"), 2)),
+                    format!("{} ± {}", fmt_sig(num(r, "C44_GPa"), 4), fmt_sig(num(r, "C44_se_GPa"), 2)),
+                    opt(r, "B_GPa", 4),
+                    opt(r, "C11_GPa", 4),
+                    opt(r, "C12_GPa", 4),
+                    opt(r, "pressure_GPa", 3),
+                ];
+                if with_d {
+                    v.extend([opt(r, "dCprime_GPa", 3), opt(r, "dC44_GPa", 3), opt(r, "dB_GPa", 3)]);
+                }
+                v.extend([fmt_sig(num(r, "symmetry_gap_meV"), 2), fmt_sig(num(r, "moment_muB"), 3), text(r, "scf_runs"), fmt_sig(num(r, "wall_s"), 3)]);
+                v
+            };
+            let head = |with_d: bool| {
+                let mut h: Vec<String> = ["element", "k-mesh", "basis", "cutoff (Ha)", "C′ (GPa)", "C44 (GPa)", "B (GPa)", "C11 (GPa)", "C12 (GPa)", "P (GPa)"].map(String::from).to_vec();
+                if with_d {
+                    h.extend(["ΔC′ (GPa)", "ΔC44 (GPa)", "ΔB (GPa)"].map(String::from));
+                }
+                h.extend(["symmetry gap (meV)", "moment (μB)", "SCF runs", "wall (s)"].map(String::from));
+                h
+            };
+            let sweeps = arr(py, "sweeps");
+            if sweeps.is_empty() {
+                b.push(Block::Table {
+                    caption: "PBE/GTH energy–strain runs on a one-atom FCC cell: C′ (Eq. 15) and C44 (Eq. 18) from volume-conserving strains, B from E(V) at ±δ with the residual pressure P of the cell, C11 = B + 4C′/3 and C12 = B − 2C′/3, the cubic-symmetry gap |E(tetragonal ∥x) − E(∥y)| and the wall time.".into(),
+                    header: head(false),
+                    rows: arr(py, "settings").iter().map(|r| row(r, false)).collect(),
+                });
+            }
+            for sw in sweeps {
+                let varied = text(sw, "varied");
+                b.push(Block::Table {
+                    caption: format!(
+                        "Convergence against the {varied} (cf. seed Figure 33), other settings at the base values: constants per setting, their difference Δ from the last (most converged) setting of this sweep, and the wall time of the setting{}.",
+                        if sw["complete"].as_bool() == Some(false) { " — incomplete: a setting failed (see the warnings above)" } else { "" }
+                    ),
+                    header: head(true),
+                    rows: arr(sw, "rows").iter().map(|r| row(r, true)).collect(),
+                });
+                if varied == "k-mesh" {
+                    if let Some(last) = arr(sw, "rows").last() {
+                        // What denser meshes would cost at the same cutoff and basis (the
+                        // cost model of `scf_seconds_estimate`, 8 SCF runs per setting).
+                        let mut s = smoke_setting();
+                        s.basis = text(last, "basis");
+                        s.ke_cutoff_hartree = Some(num(last, "ke_cutoff_hartree")).filter(|c| c.is_finite());
+                        s.threads = num(last, "threads").max(1.0) as usize;
+                        let runs = num(last, "scf_runs").max(1.0);
+                        let k0 = num(last, "kmesh") as usize;
+                        let proj: Vec<String> = [k0 + 2, k0 + 4, 12.max(k0 + 6)]
+                            .iter()
+                            .map(|&k| {
+                                s.kmesh = k;
+                                format!("{k}×{k}×{k}: {:.1} h", runs * scf_seconds_estimate(&s) / 3600.0)
+                            })
+                            .collect();
+                        b.push(Block::Text(format!(
+                            "Cost of denser k-meshes at the same cutoff and basis ({} threads, {} SCF runs per setting, from the measured cost model): {}. Metallic Ni needs about 12×12×12 or more for C′ to within a few GPa.",
+                            s.threads, runs, proj.join("; ")
+                        )));
+                    }
+                }
+                let f = format!("fig33_{}.png", varied.replace('-', ""));
+                if out.join(&f).is_file() {
+                    b.push(Block::Image { path: PathBuf::from(f), caption: format!("C′, C44 and B against the {varied}, cf. seed Figure 33.") });
+                }
+            }
             if text(py, "mode") == "study" {
-                if let Some(last) = arr(py, "settings").last() {
-                    let cp_seed = (SEED_DFT_NI_GPA[0] - SEED_DFT_NI_GPA[1]) / 2.0;
-                    b.push(Block::Comparisons {
-                        caption: "Most converged PySCF setting against the seed's VASP values for pure Ni (Table 7).".into(),
-                        rows: vec![
-                            Comparison::new("C′ PySCF", "GPa", num(last, "Cprime_GPa"), Some(cp_seed), "seed Table 7 (55.7 GPa)").pm(num(last, "Cprime_se_GPa")),
-                            Comparison::new("C44 PySCF", "GPa", num(last, "C44_GPa"), Some(SEED_DFT_NI_GPA[2]), "seed Table 7").pm(num(last, "C44_se_GPa")),
-                        ],
-                    });
+                let cp_seed = (SEED_DFT_NI_GPA[0] - SEED_DFT_NI_GPA[1]) / 2.0;
+                let b_seed = (SEED_DFT_NI_GPA[0] + 2.0 * SEED_DFT_NI_GPA[1]) / 3.0;
+                let compare = |r: &Value, caption: String| Block::Comparisons {
+                    caption,
+                    rows: vec![
+                        Comparison::new("C11 PySCF", "GPa", num(r, "C11_GPa"), Some(SEED_DFT_NI_GPA[0]), "seed Table 7"),
+                        Comparison::new("C12 PySCF", "GPa", num(r, "C12_GPa"), Some(SEED_DFT_NI_GPA[1]), "seed Table 7"),
+                        Comparison::new("C44 PySCF", "GPa", num(r, "C44_GPa"), Some(SEED_DFT_NI_GPA[2]), "seed Table 7").pm(num(r, "C44_se_GPa")),
+                        Comparison::new("C′ PySCF", "GPa", num(r, "Cprime_GPa"), Some(cp_seed), "seed Table 7 (C11 − C12)/2").pm(num(r, "Cprime_se_GPa")),
+                        Comparison::new("B PySCF", "GPa", num(r, "B_GPa"), Some(b_seed), "seed Table 7 (C11 + 2C12)/3"),
+                    ],
+                };
+                // The densest k-mesh as run, then the additive estimate with the cutoff and
+                // basis corrections.
+                let best = sweeps.iter().find(|s| text(s, "varied") == "k-mesh").and_then(|s| arr(s, "rows").last()).or_else(|| arr(py, "settings").last());
+                if let Some(last) = best {
+                    b.push(compare(last, format!("Densest k-mesh of the study as run ({0}×{0}×{0}, {1}, {2} Ha) against the seed's VASP values for pure Ni (Table 7).", text(last, "kmesh"), text(last, "basis"), cut(last))));
+                }
+                let comp = &py["composite"];
+                if comp.is_object() && num(comp, "corrections") > 0.0 {
+                    b.push(compare(comp, format!(
+                        "Additive estimate of the converged values ({}: the cutoff and basis corrections measured at the base k-mesh, assumed independent of k) against the seed's Table 7. PySCF's Gaussian basis sets and GTH pseudopotential are not VASP's PAW set, so a residual difference of the order of the basis correction is expected.",
+                        text(comp, "terms")
+                    )));
                 }
             } else {
-                b.push(Block::Text("Smoke case (Al, coarse settings) checks the DFT energy–strain path end to end; its constants are not converged. Set xcheck.pyscf = \"study\" for the Ni convergence study.".into()));
+                b.push(Block::Text("Smoke case (Al, coarse settings) checks the DFT energy–strain path end to end; its constants are not converged. Set xcheck.pyscf = \"study\" (or run pipeline/ni-dft-study.toml) for the Ni convergence study.".into()));
             }
         }
     }
@@ -1075,6 +1353,97 @@ mod tests {
         assert!(XcheckStage.configure(&s).unwrap_err().to_string().contains("Cr"));
         let s = Scene::parse("[scene]\nstages=[\"xcheck\"]\n[xcheck]\npyscf=\"maybe\"\n", Path::new("t.toml"), root, &["xcheck"]).unwrap();
         assert!(XcheckStage.configure(&s).unwrap_err().to_string().contains("xcheck.pyscf"));
+        let s = Scene::parse("[scene]\nstages=[\"xcheck\"]\n[xcheck]\npyscf=\"study\"\npyscf_bases=[]\n", Path::new("t.toml"), root, &["xcheck"]).unwrap();
+        assert!(XcheckStage.configure(&s).unwrap_err().to_string().contains("xcheck.pyscf_bases"));
+    }
+
+    #[test]
+    fn composite_adds_the_cutoff_and_basis_corrections_to_the_densest_k_mesh() {
+        let set = |k: usize, cut: f64, basis: &str| Setting {
+            element: "Ni".into(),
+            a_angstrom: 3.52,
+            kmesh: k,
+            basis: basis.into(),
+            pseudo: "gth-pbe".into(),
+            ke_cutoff_hartree: Some(cut),
+            smearing_hartree: 0.005,
+            spin_polarised: true,
+            strains: vec![0.01],
+            bulk_strain: Some(0.01),
+            threads: 1,
+        };
+        let res = |s: Setting, cp: f64, c44: f64, b: f64| pyscf::DftResult {
+            setting: s,
+            cprime: (cp * 1e9, 1e9),
+            c44: (c44 * 1e9, 2e9),
+            bulk: Some(b * 1e9),
+            pressure: Some(0.0),
+            symmetry_gap_j: 0.0,
+            moment_bohr_magneton: 0.6,
+            scf_runs: 8,
+            wall_s: 1.0,
+            converged: true,
+        };
+        // Settings: 0 = (k2, 80 Ha, SZV) base, 1 = (k4, 80, SZV), 2 = (k2, 160, SZV), 3 = (k2, 80, DZVP).
+        let rows = [
+            res(set(2, 80.0, "szv"), 40.0, 100.0, 180.0),
+            res(set(4, 80.0, "szv"), 50.0, 120.0, 190.0),
+            res(set(2, 160.0, "szv"), 45.0, 90.0, 185.0),
+            res(set(2, 80.0, "dzvp"), 38.0, 110.0, 178.0),
+        ];
+        let sweeps = [
+            Sweep { varied: "k-mesh", settings: vec![0, 1] },
+            Sweep { varied: "cutoff", settings: vec![0, 2] },
+            Sweep { varied: "basis", settings: vec![0, 3] },
+        ];
+        let c = composite_estimate(&sweeps, &|i| rows.get(i));
+        // C′ = 50 + (45 − 40) + (38 − 40) = 53; C44 = 120 − 10 + 10 = 120; B = 190 + 5 − 2 = 193.
+        assert!((num(&c, "Cprime_GPa") - 53.0).abs() < 1e-9, "{c}");
+        assert!((num(&c, "C44_GPa") - 120.0).abs() < 1e-9);
+        assert!((num(&c, "B_GPa") - 193.0).abs() < 1e-9);
+        assert!((num(&c, "C11_GPa") - (193.0 + 4.0 * 53.0 / 3.0)).abs() < 1e-9);
+        assert!((num(&c, "C12_GPa") - (193.0 - 2.0 * 53.0 / 3.0)).abs() < 1e-9);
+        // Five independent standard errors of 1 GPa in quadrature.
+        assert!((num(&c, "Cprime_se_GPa") - 5f64.sqrt()).abs() < 1e-9);
+        assert_eq!(num(&c, "corrections"), 2.0);
+        // A failed setting leaves no estimate.
+        let c = composite_estimate(&sweeps, &|i| if i == 3 { None } else { rows.get(i) });
+        assert!(c.is_null());
+    }
+
+    #[test]
+    fn figure33_study_varies_one_factor_at_a_time_around_the_base_setting() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let s = Scene::parse("[scene]\nstages=[\"xcheck\"]\n[xcheck]\npyscf=\"study\"\n", Path::new("t.toml"), root, &["xcheck"]).unwrap();
+        let p: Params = s.section("xcheck").unwrap();
+        let (set, sweeps) = study_plan(&p);
+        // k sweep 2,4,6,8 at (SZV, 160 Ha); cutoff sweep 80,120,160 Ha at k = 2; basis sweep
+        // SZV, DZVP at (k = 2, 160 Ha). The base (k = 2, SZV, 160 Ha) is shared: 4 + 2 + 1 settings.
+        assert_eq!(set.len(), 7);
+        assert_eq!(sweeps.iter().map(|s| s.varied).collect::<Vec<_>>(), ["k-mesh", "cutoff", "basis"]);
+        let base = sweeps[0].settings[0];
+        assert_eq!(*sweeps[1].settings.last().unwrap(), base);
+        assert_eq!(sweeps[2].settings[0], base);
+        for sw in &sweeps {
+            // exactly one parameter changes along a sweep
+            for w in sw.settings.windows(2) {
+                let (a, b) = (&set[w[0]], &set[w[1]]);
+                let changed = [a.kmesh != b.kmesh, a.ke_cutoff_hartree != b.ke_cutoff_hartree, a.basis != b.basis];
+                assert_eq!(changed.iter().filter(|c| **c).count(), 1, "{}", sw.varied);
+            }
+        }
+        // The cost model reproduces the measured 2-core timings it was built from (±20 %).
+        let mut t = set[base].clone();
+        t.threads = 2;
+        for (k, cut, secs) in [(2, 40.0, 10.5), (4, 40.0, 30.0), (6, 40.0, 84.6), (2, 80.0, 29.1), (2, 120.0, 52.8), (2, 160.0, 76.0), (4, 160.0, 124.1)] {
+            t.kmesh = k;
+            t.ke_cutoff_hartree = Some(cut);
+            let e = scf_seconds_estimate(&t);
+            assert!((e / secs - 1.0).abs() < 0.2, "k = {k}, {cut} Ha: {e} s against {secs} s");
+        }
+        // A base cutoff outside the sweep is refused by name.
+        let s = Scene::parse("[scene]\nstages=[\"xcheck\"]\n[xcheck]\npyscf=\"study\"\npyscf_base_ke_cutoff_hartree=100.0\n", Path::new("t.toml"), root, &["xcheck"]).unwrap();
+        assert!(XcheckStage.configure(&s).unwrap_err().to_string().contains("xcheck.pyscf_base_ke_cutoff_hartree"));
     }
 
     #[test]
