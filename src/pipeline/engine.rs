@@ -561,7 +561,8 @@ impl<'r> Engine<'r> {
         // exactly what `report.md` links.
         let img = self.reports_dir.join("img");
         if img.is_dir() {
-            let keep: std::collections::BTreeSet<_> = io::list_files(&src.join("img")).unwrap_or_default().into_iter().collect();
+            // An unreadable new img/ is an error, not an empty set (that would delete every figure).
+            let keep: std::collections::BTreeSet<_> = io::list_files(&src.join("img"))?.into_iter().collect();
             for rel in io::list_files(&img)? {
                 if !keep.contains(&rel) {
                     let f = img.join(&rel);
