@@ -42,7 +42,7 @@ fn run(root: &Path, sc: &Scene) -> matpipe::Result<std::path::PathBuf> {
     fs::create_dir_all(&out).unwrap();
     let mut up = BTreeMap::new();
     up.insert("elastic", root.join("elastic"));
-    let mut ctx = RunContext { stage: "calibrate", out_dir: out.clone(), upstream: up, scene: sc, threads: 1, seed: 3, quiet: true };
+    let mut ctx = RunContext { stage: "calibrate", out_dir: out.clone(), upstream: up, previous: None, scene: sc, threads: 1, seed: 3, quiet: true };
     st.run(&cfg, &mut ctx)?;
     Ok(out)
 }

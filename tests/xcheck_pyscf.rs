@@ -18,8 +18,10 @@ fn pyscf_smoke_runs_the_energy_strain_path_cubic_consistent_with_a_convex_e_of_v
     let d = tempfile::tempdir().unwrap();
     let s = smoke_setting();
     let mut calls = 0;
-    let r = run_setting(&py, &root.join("scripts/xcheck/pyscf_strain.py"), d.path(), "smoke", &s, Duration::from_secs(1800), |_, _| calls += 1).unwrap();
-    assert!(r.converged);
+    let script = root.join("scripts/xcheck/pyscf_strain.py");
+    let cache = d.path().join("cache");
+    let r = run_setting(&py, &script, d.path(), "smoke", &s, Duration::from_secs(1800), Some(&cache), |_, _| calls += 1).unwrap();
+    assert!(r.converged && !r.reused);
     // 0, tetragonal, orthorhombic, tetragonal along y, and V(1 ± δ)³.
     assert_eq!(r.scf_runs, 6);
     assert_eq!(calls, 6);
@@ -38,4 +40,9 @@ fn pyscf_smoke_runs_the_energy_strain_path_cubic_consistent_with_a_convex_e_of_v
     assert!(r.cprime.0.is_finite() && r.c44.0.is_finite());
     assert!(r.cprime.0.abs() < 2e12 && r.c44.0.abs() < 2e12, "C′ = {:?}, C44 = {:?}", r.cprime, r.c44);
     assert!(d.path().join("smoke.json").is_file() && d.path().join("smoke.out").is_file());
+    // The same setting again is read back from the cache: the same energies, hence the
+    // same constants bit for bit, and the first run's wall time.
+    let again = run_setting(&py, &script, d.path(), "smoke", &s, Duration::from_secs(1800), Some(&cache), |_, _| {}).unwrap();
+    assert!(again.reused);
+    assert_eq!((again.cprime, again.c44, again.bulk, again.wall_s), (r.cprime, r.c44, r.bulk, r.wall_s));
 }

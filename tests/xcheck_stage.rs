@@ -34,7 +34,7 @@ fn tiny_scene_runs_and_reports_every_part() {
     let scene = Scene::parse(SCENE, Path::new("pipeline/test.toml"), &root, &["xcheck"]).unwrap();
     let cfg = XcheckStage.configure(&scene).unwrap();
     let d = tempfile::tempdir().unwrap();
-    let mut ctx = RunContext { stage: "xcheck", out_dir: d.path().to_path_buf(), upstream: BTreeMap::new(), scene: &scene, threads: 1, seed: 5, quiet: true };
+    let mut ctx = RunContext { stage: "xcheck", out_dir: d.path().to_path_buf(), upstream: BTreeMap::new(), previous: None, scene: &scene, threads: 1, seed: 5, quiet: true };
     XcheckStage.run(&cfg, &mut ctx).unwrap();
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(d.path().join("results.json")).unwrap()).unwrap();
     // Symmetry: ideal FCC cubic; SQS lower.

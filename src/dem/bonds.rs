@@ -117,12 +117,13 @@ pub struct Bonds {
     /// Optional 3×3 law (present ⇔ [`Bonds::law`] is [`BondLaw::Matrix`]).
     pub matrices: Option<BondMatrices>,
     /// What each bond does to its ends, written by the force kernel (scratch):
-    /// `[force, torque]` on `i`, then on `j`. Seen flat ([`Bonds::end_loads`]), bond
-    /// `b`'s end `e` is record `2b + e` — the code the element → bond incidence
-    /// stores — so the element pass reads one contiguous 48-byte record per incidence.
-    /// (Twelve values per bond rather than nine without the redundant `−F`: the
-    /// power-of-two interleave vectorises, nine does not.)
-    pub(crate) ends: Vec<[EndLoad; 2]>,
+    /// `[force, torque]` on `i` for every bond, then on `j` for every bond, so bond
+    /// `b`'s end `e` is record `e·n + b` (n bonds) — the code the element → bond
+    /// incidence stores ([`Bonds::end_code`]) — and the element pass reads one
+    /// contiguous 48-byte record per incidence. Two stride-6 streams rather than one
+    /// stride-12 record per bond: the vectorised kernel stores stride 6 with contiguous
+    /// vector stores after in-register shuffles, where stride 12 fell back to scatters.
+    pub(crate) ends: Vec<EndLoad>,
 }
 
 /// Force and torque a bond applies to one of its ends (N, N·m).
@@ -408,34 +409,43 @@ impl Bonds {
     /// the loads on its two ends (the force kernel of a step; parallel, deterministic).
     pub fn compute(&mut self, e: &Elements, dt: f64) {
         let n = self.len();
-        if self.ends.len() != n {
-            self.ends.resize(n, [[Vector3::zeros(); 2]; 2]);
+        if self.ends.len() != 2 * n {
+            self.ends.resize(2 * n, [Vector3::zeros(); 2]);
         }
+        let (ends_i, ends_j) = self.ends.split_at_mut(n);
         let (ii, jj, rad, kn, ks, l0) = (&self.i, &self.j, &self.radius, &self.kn, &self.ks, &self.len0);
         match &mut self.matrices {
-            None => par::for_chunks2(&mut self.state, &mut self.ends, |c, st, out| {
+            None => par::for_chunks3(&mut self.state, ends_i, ends_j, |c, st, oi, oj| {
                 let off = c * par::CHUNK;
                 let cols = Cols { i: &ii[off..], j: &jj[off..], rad: &rad[off..], l0: &l0[off..], kn: &kn[off..], ks: &ks[off..] };
-                scalar_chunk(e, &cols, dt, st, out);
+                scalar_chunk(e, &cols, dt, st, oi, oj);
             }),
             Some(m) => {
                 let kk = &m.k;
-                par::for_chunks3(&mut self.state, &mut self.ends, &mut m.frame, |c, st, out, fr| {
+                par::for_chunks4(&mut self.state, ends_i, ends_j, &mut m.frame, |c, st, oi, oj, fr| {
                     let off = c * par::CHUNK;
                     for k in 0..st.len() {
                         let b = off + k;
                         let ctx = Pair { i: ii[b] as usize, j: jj[b] as usize };
                         let [ti, tj] = kernel::<true>(e, ctx, rad[b], l0[b], kn[b], ks[b], dt, &mut st[k], Some((&mut fr[k], &kk[b])));
-                        out[k] = [[-st[k].force, ti], [st[k].force, tj]];
+                        oi[k] = [-st[k].force, ti];
+                        oj[k] = [st[k].force, tj];
                     }
                 });
             }
         }
     }
 
-    /// The end loads of the last [`Bonds::compute`], bond `b`'s end `e` at `2b + e`.
+    /// The end loads of the last [`Bonds::compute`], bond `b`'s end `e` at
+    /// [`Bonds::end_code`]`(b, e)`.
     pub(crate) fn end_loads(&self) -> &[EndLoad] {
-        self.ends.as_flattened()
+        &self.ends
+    }
+
+    /// Index of bond `b`'s end `e` (0 = `i`, 1 = `j`) in [`Bonds::end_loads`]: `e·n + b`.
+    #[inline(always)]
+    pub(crate) fn end_code(n: usize, b: usize, e: usize) -> u32 {
+        (e * n + b) as u32
     }
 }
 
@@ -452,33 +462,33 @@ struct Cols<'a> {
 /// Scalar-law kernel over one chunk; compiled for AVX-512 and AVX2 as well and
 /// picked at run time. No fused multiply-add is used, and vector lanes do exactly the
 /// IEEE operations of the scalar code, so every variant gives bitwise the same result.
-fn scalar_chunk(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState], out: &mut [[EndLoad; 2]]) {
+fn scalar_chunk(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState], oi: &mut [EndLoad], oj: &mut [EndLoad]) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU supports AVX-512F (checked just above).
-            unsafe { scalar_chunk_avx512(e, c, dt, st, out) };
+            unsafe { scalar_chunk_avx512(e, c, dt, st, oi, oj) };
             return;
         }
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2 (checked just above).
-            unsafe { scalar_chunk_avx2(e, c, dt, st, out) };
+            unsafe { scalar_chunk_avx2(e, c, dt, st, oi, oj) };
             return;
         }
     }
-    scalar_chunk_generic(e, c, dt, st, out);
+    scalar_chunk_generic(e, c, dt, st, oi, oj);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn scalar_chunk_avx512(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState], out: &mut [[EndLoad; 2]]) {
-    scalar_chunk_generic(e, c, dt, st, out)
+unsafe fn scalar_chunk_avx512(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState], oi: &mut [EndLoad], oj: &mut [EndLoad]) {
+    scalar_chunk_generic(e, c, dt, st, oi, oj)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn scalar_chunk_avx2(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState], out: &mut [[EndLoad; 2]]) {
-    scalar_chunk_generic(e, c, dt, st, out)
+unsafe fn scalar_chunk_avx2(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState], oi: &mut [EndLoad], oj: &mut [EndLoad]) {
+    scalar_chunk_generic(e, c, dt, st, oi, oj)
 }
 
 /// Flat view of a slice of vectors (nalgebra's `Vector3<f64>` is `repr(C)` `[f64; 3]`).
@@ -497,27 +507,27 @@ fn flat_state(v: &mut [BondState]) -> &mut [f64] {
 }
 
 #[inline(always)]
-fn flat_ends(v: &mut [[EndLoad; 2]]) -> &mut [f64] {
-    const _: () = assert!(std::mem::size_of::<[EndLoad; 2]>() == 96);
-    // SAFETY: [[Vector3<f64>; 2]; 2] is twelve contiguous f64.
-    unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr() as *mut f64, 12 * v.len()) }
+fn flat_ends(v: &mut [EndLoad]) -> &mut [f64] {
+    const _: () = assert!(std::mem::size_of::<EndLoad>() == 48);
+    // SAFETY: [Vector3<f64>; 2] is six contiguous f64.
+    unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr() as *mut f64, 6 * v.len()) }
 }
 
 #[inline(always)]
-fn scalar_chunk_generic(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState], out: &mut [[EndLoad; 2]]) {
+fn scalar_chunk_generic(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState], oi: &mut [EndLoad], oj: &mut [EndLoad]) {
     let n = st.len();
     let ne = e.len();
-    assert_eq!(out.len(), n, "one load record per bond");
+    assert!(oi.len() == n && oj.len() == n, "one load record per bond end");
     let (ci, cj) = (&c.i[..n], &c.j[..n]);
     assert!(ci.iter().chain(cj).all(|&k| (k as usize) < ne), "bond joins an element that does not exist");
     let (x, v, w, r) = (flat(&e.x), flat(&e.v), flat(&e.w), &e.radius[..ne]);
     let (crb, cl0, ckn, cks) = (&c.rad[..n], &c.l0[..n], &c.kn[..n], &c.ks[..n]);
     let sf = flat_state(st);
-    let tf = flat_ends(out);
+    let (ti, tj) = (flat_ends(oi), flat_ends(oj));
     let h = 0.5 * dt;
     for k in 0..n {
-        // SAFETY: i, j < ne (checked above); k < n, and the flat arrays hold 3·ne, 6·n
-        // and 12·n values.
+        // SAFETY: i, j < ne (checked above); k < n, and the flat arrays hold 3·ne and
+        // 6·n values.
         unsafe {
             let ie = *ci.get_unchecked(k) as usize;
             let je = *cj.get_unchecked(k) as usize;
@@ -578,10 +588,11 @@ fn scalar_chunk_generic(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState
             *sf.get_unchecked_mut(s6 + 4) = qy;
             *sf.get_unchecked_mut(s6 + 5) = qz;
             let (cx, cy, cz) = (ny * fz - nz * fy, nz * fx - nx * fz, nx * fy - ny * fx);
-            let t12 = 12 * k;
-            let loads = [-fx, -fy, -fz, -qx - cx * ai, -qy - cy * ai, -qz - cz * ai, fx, fy, fz, qx - cx * aj, qy - cy * aj, qz - cz * aj];
-            for (o, val) in loads.into_iter().enumerate() {
-                *tf.get_unchecked_mut(t12 + o) = val;
+            let li = [-fx, -fy, -fz, -qx - cx * ai, -qy - cy * ai, -qz - cz * ai];
+            let lj = [fx, fy, fz, qx - cx * aj, qy - cy * aj, qz - cz * aj];
+            for o in 0..6 {
+                *ti.get_unchecked_mut(s6 + o) = li[o];
+                *tj.get_unchecked_mut(s6 + o) = lj[o];
             }
         }
     }
@@ -737,8 +748,9 @@ mod tests {
             assert!(close(&b.state[k].force, &reference[k].force), "force of bond {k}");
             assert!(close(&b.state[k].moment, &reference[k].moment), "moment of bond {k}");
             let l = b.end_loads();
-            assert!(close(&l[2 * k][1], &torques[k][0]) && close(&l[2 * k + 1][1], &torques[k][1]), "torques of bond {k}");
-            assert!(l[2 * k][0] == -b.state[k].force && l[2 * k + 1][0] == b.state[k].force);
+            let (li, lj) = (&l[Bonds::end_code(b.len(), k, 0) as usize], &l[Bonds::end_code(b.len(), k, 1) as usize]);
+            assert!(close(&li[1], &torques[k][0]) && close(&lj[1], &torques[k][1]), "torques of bond {k}");
+            assert!(li[0] == -b.state[k].force && lj[0] == b.state[k].force);
         }
     }
 
@@ -759,15 +771,16 @@ mod tests {
         let cols = Cols { i: &b.i, j: &b.j, rad: &b.radius, l0: &b.len0, kn: &b.kn, ks: &b.ks };
         let run = |simd: bool| {
             let mut st = b.state[..n].to_vec();
-            let mut out = vec![[[Vector3::zeros(); 2]; 2]; n];
+            let mut oi = vec![[Vector3::zeros(); 2]; n];
+            let mut oj = oi.clone();
             for _ in 0..3 {
                 if simd {
-                    scalar_chunk(&e, &cols, 1e-6, &mut st, &mut out);
+                    scalar_chunk(&e, &cols, 1e-6, &mut st, &mut oi, &mut oj);
                 } else {
-                    scalar_chunk_generic(&e, &cols, 1e-6, &mut st, &mut out);
+                    scalar_chunk_generic(&e, &cols, 1e-6, &mut st, &mut oi, &mut oj);
                 }
             }
-            (st, out)
+            (st, (oi, oj))
         };
         let (s1, o1) = run(true);
         let (s2, o2) = run(false);

@@ -67,6 +67,29 @@ where
     }
 }
 
+/// As [`for_chunks`] over four arrays of equal length, chunked alike.
+pub fn for_chunks4<A: Send, B: Send, C: Send, D: Send, F>(a: &mut [A], b: &mut [B], c: &mut [C], d: &mut [D], f: F)
+where
+    F: Fn(usize, &mut [A], &mut [B], &mut [C], &mut [D]) + Sync + Send,
+{
+    debug_assert!(a.len() == b.len() && a.len() == c.len() && a.len() == d.len());
+    if use_pool(a.len()) {
+        a.par_chunks_mut(CHUNK)
+            .zip(b.par_chunks_mut(CHUNK))
+            .zip(c.par_chunks_mut(CHUNK))
+            .zip(d.par_chunks_mut(CHUNK))
+            .enumerate()
+            .for_each(|(k, (((s, t), u), v))| f(k, s, t, u, v));
+    } else {
+        a.chunks_mut(CHUNK)
+            .zip(b.chunks_mut(CHUNK))
+            .zip(c.chunks_mut(CHUNK))
+            .zip(d.chunks_mut(CHUNK))
+            .enumerate()
+            .for_each(|(k, (((s, t), u), v))| f(k, s, t, u, v));
+    }
+}
+
 /// Number of chunks covering `n` items.
 pub fn chunks(n: usize) -> usize {
     n.div_ceil(CHUNK)

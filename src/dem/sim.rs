@@ -61,7 +61,8 @@ impl Default for SimParams {
     }
 }
 
-/// Element → interaction incidences (CSR): entry `(k << 1) | end`, `end` = 1 when the
+/// Element → interaction incidences (CSR): entry `code(k, end)` (contacts: `(k << 1) | end`;
+/// bonds: the end-load record, see [`Bonds::end_code`]), `end` = 1 when the
 /// element is the interaction's `j`.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Incidence {
@@ -71,7 +72,19 @@ pub(crate) struct Incidence {
 }
 
 impl Incidence {
+    /// Incidences coded `(k << 1) | end` (contacts).
     pub fn build(n: usize, i: &[u32], j: &[u32]) -> Self {
+        Self::build_coded(n, i, j, |k, end| ((k as u32) << 1) | end as u32)
+    }
+
+    /// Incidences coded as the bonds' end-load records ([`Bonds::end_code`]).
+    pub fn build_bonds(n: usize, i: &[u32], j: &[u32]) -> Self {
+        let nb = i.len();
+        Self::build_coded(n, i, j, |k, end| Bonds::end_code(nb, k, end))
+    }
+
+    /// Incidences of `n` elements to interactions `(i[k], j[k])`, each end coded by `code(k, end)`.
+    fn build_coded(n: usize, i: &[u32], j: &[u32], code: impl Fn(usize, usize) -> u32) -> Self {
         let mut start = vec![0u32; n + 1];
         for k in 0..i.len() {
             start[i[k] as usize + 1] += 1;
@@ -84,10 +97,10 @@ impl Incidence {
         let mut list = vec![0u32; 2 * i.len()];
         for k in 0..i.len() {
             let a = i[k] as usize;
-            list[fill[a] as usize] = (k as u32) << 1;
+            list[fill[a] as usize] = code(k, 0);
             fill[a] += 1;
             let b = j[k] as usize;
-            list[fill[b] as usize] = ((k as u32) << 1) | 1;
+            list[fill[b] as usize] = code(k, 1);
             fill[b] += 1;
         }
         Incidence { start, list, built_for: i.len() }
@@ -171,7 +184,7 @@ impl Simulation {
 
     /// Call after adding or removing bonds (not needed after changing stiffnesses).
     pub fn bonds_changed(&mut self) {
-        self.bond_inc = Incidence::build(self.elements.len(), &self.bonds.i, &self.bonds.j);
+        self.bond_inc = Incidence::build_bonds(self.elements.len(), &self.bonds.i, &self.bonds.j);
     }
 
     /// Simulated time, s.
@@ -623,8 +636,8 @@ fn element_chunk_generic(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], 
             let m = mass[el];
             let mut f = g * m;
             let mut t = Vector3::zeros();
-            // Fixed-order sum over the element's bonds; the incidence code 2b + end is
-            // the index of the bond's load record for this end (branch-free).
+            // Fixed-order sum over the element's bonds; the incidence code is the index
+            // of the bond's load record for this end (`Bonds::end_code`, branch-free).
             for &code in &bi.list[bi.start[el] as usize..bi.start[el + 1] as usize] {
                 let r = &bends[code as usize];
                 f += r[0];

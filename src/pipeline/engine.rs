@@ -448,6 +448,7 @@ impl<'r> Engine<'r> {
                 stage: name,
                 out_dir: staging.clone(),
                 upstream,
+                previous: Some(self.stage_dir(name)).filter(|d| d.is_dir()),
                 scene: &self.scene,
                 threads,
                 seed: self.scene.meta.seed,

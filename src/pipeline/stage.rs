@@ -46,6 +46,10 @@ pub struct RunContext<'a> {
     pub out_dir: PathBuf,
     /// Output folders of the upstream stages present in the scene.
     pub upstream: BTreeMap<&'static str, PathBuf>,
+    /// This stage's last committed output folder, if any (read only). A stage may
+    /// reuse an expensive result from it when the result's own content key (a hash of
+    /// everything it depends on) matches; the engine never copies anything forward.
+    pub previous: Option<PathBuf>,
     /// The scene.
     pub scene: &'a Scene,
     /// Worker threads of the pool the stage runs in.

@@ -14,6 +14,15 @@
 //! the full cubic set C11 = B + 4C′/3, C12 = B − 2C′/3 (seed Eq. 10–12), comparable with
 //! the seed's Table 7.
 //!
+//! Reuse: a finished setting is kept as a cache entry `<key>.json` whose key is the
+//! blake3 hash of the job file the script reads (element, cell, k-mesh, basis,
+//! pseudopotential, cutoff, smearing, spin, every deformation gradient) followed by the
+//! script's own text. A later run with the same key reads the SCF energies back instead
+//! of recomputing them, so extending a study (one more k-mesh, another basis) costs only
+//! the new settings. The OpenMP thread count is not part of the key: it changes the
+//! wall time, not the energies; an entry keeps the wall time and threads it was
+//! measured with.
+//!
 //! Cubic consistency: the tetragonal strain along x and the same strain along y
 //! (a cyclic permutation) are related by a cube symmetry, so their energies must agree;
 //! the check reports the difference.
@@ -122,6 +131,78 @@ pub struct DftResult {
     pub wall_s: f64,
     /// Every SCF converged.
     pub converged: bool,
+    /// Read back from a cache entry (its wall time is the one measured when it ran).
+    #[serde(default)]
+    pub reused: bool,
+}
+
+/// One finished setting, as kept for reuse.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CacheEntry {
+    /// blake3 key of job text + script text ([`cache_key`]).
+    pub key: String,
+    /// Wall time of the setting when it ran, s.
+    pub wall_s: f64,
+    /// OpenMP threads it ran with.
+    pub threads: usize,
+    /// When it finished, seconds since the Unix epoch.
+    pub finished_unix_s: u64,
+    /// The script's standard output (one JSON line per SCF state).
+    pub output: String,
+}
+
+/// The job file the script reads for setting `s` (pretty JSON; this exact text is hashed).
+pub fn job_text(s: &Setting) -> Result<String> {
+    let st = states(s);
+    let job = serde_json::json!({
+        "element": s.element, "a_angstrom": s.a_angstrom, "kmesh": [s.kmesh, s.kmesh, s.kmesh],
+        "basis": s.basis, "pseudo": s.pseudo, "xc": "pbe", "ke_cutoff_hartree": s.ke_cutoff_hartree,
+        "smearing_hartree": s.smearing_hartree, "spin_polarised": s.spin_polarised, "initial_moment": 0.6,
+        "states": st.iter().enumerate().map(|(i, (m, ax, e))| {
+            let f = state_gradient(*m, *e, *ax);
+            serde_json::json!({"id": i, "F": [[f[(0,0)], f[(0,1)], f[(0,2)]], [f[(1,0)], f[(1,1)], f[(1,2)]], [f[(2,0)], f[(2,1)], f[(2,2)]]]})
+        }).collect::<Vec<_>>(),
+    });
+    serde_json::to_string_pretty(&job).map_err(|e| Error::invalid("pyscf job", e.to_string()))
+}
+
+/// Cache key of a job: blake3(job text ‖ script text), hex.
+pub fn cache_key(job: &str, script: &[u8]) -> String {
+    let mut h = blake3::Hasher::new();
+    h.update(job.as_bytes());
+    h.update(script);
+    h.finalize().to_hex().to_string()
+}
+
+/// The entry of `key` in `dir`, if present, readable and complete for `n_states`
+/// states; anything else (absent, unreadable, another key, too few lines) is a miss and
+/// the setting is recomputed, its entry rewritten.
+pub fn cached(dir: &Path, key: &str, n_states: usize) -> Option<CacheEntry> {
+    let f = dir.join(format!("{key}.json"));
+    let e: CacheEntry = serde_json::from_str(&std::fs::read_to_string(f).ok()?).ok()?;
+    let n = e.output.lines().filter(|l| serde_json::from_str::<Line_>(l).is_ok()).count();
+    (e.key == key && n == n_states && e.wall_s.is_finite()).then_some(e)
+}
+
+/// Copy every cache entry of `from` (the previous run's) into `to` (this run's), so a
+/// setting removed from a scene and added back later is still reused. Returns the count.
+pub fn carry_cache(from: &Path, to: &Path) -> Result<usize> {
+    let Ok(rd) = std::fs::read_dir(from) else { return Ok(0) };
+    std::fs::create_dir_all(to).map_err(|e| Error::io(to, e))?;
+    let mut n = 0;
+    for e in rd {
+        let p = e.map_err(|e| Error::io(from, e))?.path();
+        let is_entry = p.extension().is_some_and(|x| x == "json") && p.file_stem().is_some_and(|s| s.len() == 64 && s.to_string_lossy().bytes().all(|b| b.is_ascii_hexdigit()));
+        if is_entry {
+            let dst = to.join(p.file_name().unwrap_or_default());
+            if !dst.exists() {
+                std::fs::copy(&p, &dst).map_err(|e| Error::io(&dst, e))?;
+                n += 1;
+            }
+        }
+    }
+    Ok(n)
 }
 
 #[derive(Deserialize)]
@@ -170,6 +251,9 @@ pub fn omp_threads(s: &Setting) -> usize {
 }
 
 /// Run one setting with `python` in folder `dir`; `progress(i, n)` after each SCF.
+/// With `cache` = Some(folder), a matching entry there is read back instead (no
+/// process is started) and a fresh result is stored there.
+#[allow(clippy::too_many_arguments)]
 pub fn run_setting(
     python: &Path,
     script: &Path,
@@ -177,6 +261,7 @@ pub fn run_setting(
     name: &str,
     s: &Setting,
     timeout: Duration,
+    cache: Option<&Path>,
     mut progress: impl FnMut(usize, usize),
 ) -> Result<DftResult> {
     if s.strains.is_empty() || s.strains.iter().any(|e| !(e.is_finite() && *e > 0.0 && *e < 0.1)) {
@@ -192,18 +277,27 @@ pub fn run_setting(
     }
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let st = states(s);
-    let job = serde_json::json!({
-        "element": s.element, "a_angstrom": s.a_angstrom, "kmesh": [s.kmesh, s.kmesh, s.kmesh],
-        "basis": s.basis, "pseudo": s.pseudo, "xc": "pbe", "ke_cutoff_hartree": s.ke_cutoff_hartree,
-        "smearing_hartree": s.smearing_hartree, "spin_polarised": s.spin_polarised, "initial_moment": 0.6,
-        "states": st.iter().enumerate().map(|(i, (m, ax, e))| {
-            let f = state_gradient(*m, *e, *ax);
-            serde_json::json!({"id": i, "F": [[f[(0,0)], f[(0,1)], f[(0,2)]], [f[(1,0)], f[(1,1)], f[(1,2)]], [f[(2,0)], f[(2,1)], f[(2,2)]]]})
-        }).collect::<Vec<_>>(),
-    });
+    let job = job_text(s)?;
     let jf = dir.join(format!("{name}.json"));
-    crate::io::write_json(&jf, &job)?;
+    crate::io::atomic_write(&jf, job.as_bytes())?;
     let out_f = dir.join(format!("{name}.out"));
+    let key = match cache {
+        Some(_) => Some(cache_key(&job, &std::fs::read(script).map_err(|e| Error::io(script, e))?)),
+        None => None,
+    };
+    if let (Some(c), Some(k)) = (cache, &key) {
+        if let Some(e) = cached(c, k, st.len()) {
+            crate::io::atomic_write(&out_f, e.output.as_bytes())?;
+            let mut lines = parse_lines(&e.output);
+            lines.sort_by_key(|l| l.id);
+            progress(st.len(), st.len());
+            let mut s2 = s.clone();
+            s2.threads = e.threads;
+            let mut r = analyse(&s2, &st, &lines, e.wall_s, &c.join(format!("{k}.json")))?;
+            r.reused = true;
+            return Ok(r);
+        }
+    }
     let err_f = dir.join(format!("{name}.err"));
     let errfile = std::fs::File::create(&err_f).map_err(|e| Error::io(&err_f, e))?;
     let t0 = Instant::now();
@@ -260,7 +354,18 @@ pub fn run_setting(
         ));
     }
     lines.sort_by_key(|l| l.id);
-    analyse(s, &st, &lines, wall_s, &out_f)
+    let r = analyse(s, &st, &lines, wall_s, &out_f)?;
+    if let (Some(c), Some(k)) = (cache, key) {
+        std::fs::create_dir_all(c).map_err(|e| Error::io(c, e))?;
+        let finished_unix_s = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
+        let entry = CacheEntry { key: k.clone(), wall_s, threads: omp_threads(s), finished_unix_s, output: raw };
+        crate::io::write_json(&c.join(format!("{k}.json")), &entry)?;
+    }
+    Ok(r)
+}
+
+fn parse_lines(raw: &str) -> Vec<Line_> {
+    raw.lines().filter_map(|l| serde_json::from_str::<Line_>(l).ok()).collect()
 }
 
 fn analyse(s: &Setting, st: &[(Option<StrainMode>, usize, f64)], lines: &[Line_], wall_s: f64, file: &Path) -> Result<DftResult> {
@@ -319,6 +424,7 @@ fn analyse(s: &Setting, st: &[(Option<StrainMode>, usize, f64)], lines: &[Line_]
         scf_runs: lines.len(),
         wall_s,
         converged: lines.iter().all(|l| l.converged),
+        reused: false,
     })
 }
 
@@ -395,11 +501,90 @@ mod tests {
         }
     }
 
+    /// Script output of `s` for a cubic crystal with C′ = 55.7, C44 = 128.8, B = 200.1 GPa.
+    fn fake_output(s: &Setting) -> String {
+        let st = states(s);
+        let v_b3 = 73.0;
+        let v = v_b3 * BOHR.powi(3);
+        st.iter()
+            .enumerate()
+            .map(|(i, (m, _, e))| {
+                let (c, vol) = match m {
+                    Some(StrainMode::Tetragonal) => (55.7e9, v_b3),
+                    Some(StrainMode::Orthorhombic) => (128.8e9, v_b3),
+                    Some(StrainMode::Volume) => (0.0, v_b3 * (1.0 + e).powi(3)),
+                    None => (0.0, v_b3),
+                };
+                let dv = (vol - v_b3) * BOHR.powi(3);
+                let de = 2.0 * v * c * e * e + 200.1e9 * dv * dv / (2.0 * v);
+                format!("{}\n", serde_json::json!({"id": i, "energy_hartree": -170.0 + de / HARTREE, "volume_bohr3": vol, "converged": true, "moment_bohr_magneton": 0.6}))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_cached_setting_is_read_back_and_any_change_of_job_or_script_misses() {
+        let d = tempfile::tempdir().unwrap();
+        let script = d.path().join("script.py");
+        std::fs::write(&script, "print('v1')\n").unwrap();
+        let cache = d.path().join("cache");
+        std::fs::create_dir_all(&cache).unwrap();
+        let s = setting();
+        let key = cache_key(&job_text(&s).unwrap(), &std::fs::read(&script).unwrap());
+        let entry = CacheEntry { key: key.clone(), wall_s: 608.0, threads: 2, finished_unix_s: 1, output: fake_output(&s) };
+        crate::io::write_json(&cache.join(format!("{key}.json")), &entry).unwrap();
+        // A hit starts no process: the python path does not exist.
+        let py = Path::new("/nonexistent/python");
+        let run = |s: &Setting| run_setting(py, &script, &d.path().join("work"), "t", s, Duration::from_secs(1), Some(&cache), |_, _| {});
+        let r = run(&s).unwrap();
+        assert!(r.reused);
+        assert_eq!((r.wall_s, r.setting.threads), (608.0, 2));
+        assert!((r.cprime.0 / 55.7e9 - 1.0).abs() < 1e-9 && (r.c44.0 / 128.8e9 - 1.0).abs() < 1e-9);
+        assert!((r.bulk.unwrap() / 200.1e9 - 1.0).abs() < 1e-6);
+        // The job file and the output are written as for a fresh run.
+        assert_eq!(std::fs::read_to_string(d.path().join("work/t.out")).unwrap(), entry.output);
+        // Another k-mesh, cutoff or smearing is another key: a miss, so the (missing) python is started.
+        for change in [|s: &mut Setting| s.kmesh = 4, |s: &mut Setting| s.ke_cutoff_hartree = Some(120.0), |s: &mut Setting| s.smearing_hartree = 0.01] {
+            let mut s2 = s.clone();
+            change(&mut s2);
+            assert!(run(&s2).unwrap_err().to_string().contains("cannot start"));
+        }
+        // The thread count is not part of the key.
+        let mut s3 = s.clone();
+        s3.threads = 7;
+        assert!(run(&s3).unwrap().reused);
+        // A changed script misses.
+        std::fs::write(&script, "print('v2')\n").unwrap();
+        assert!(run(&s).unwrap_err().to_string().contains("cannot start"));
+        // An entry with fewer SCF lines than states (a truncated file) misses.
+        assert!(cached(&cache, &key, states(&s).len() + 1).is_none());
+    }
+
+    #[test]
+    fn carry_cache_copies_entries_only_and_keeps_newer_ones() {
+        let d = tempfile::tempdir().unwrap();
+        let (from, to) = (d.path().join("a"), d.path().join("b"));
+        std::fs::create_dir_all(&from).unwrap();
+        std::fs::create_dir_all(&to).unwrap();
+        let k1 = "a".repeat(64);
+        let k2 = "b".repeat(64);
+        std::fs::write(from.join(format!("{k1}.json")), "old1").unwrap();
+        std::fs::write(from.join(format!("{k2}.json")), "old2").unwrap();
+        std::fs::write(from.join("notes.json"), "x").unwrap();
+        std::fs::write(to.join(format!("{k2}.json")), "new2").unwrap();
+        assert_eq!(carry_cache(&from, &to).unwrap(), 1);
+        assert_eq!(std::fs::read_to_string(to.join(format!("{k1}.json"))).unwrap(), "old1");
+        assert_eq!(std::fs::read_to_string(to.join(format!("{k2}.json"))).unwrap(), "new2");
+        assert!(!to.join("notes.json").exists());
+        // No previous cache: nothing to carry.
+        assert_eq!(carry_cache(&d.path().join("none"), &to).unwrap(), 0);
+    }
+
     #[test]
     fn bad_settings_are_refused_before_any_run() {
         let mut s = setting();
         s.strains = vec![0.5];
-        let e = run_setting(Path::new("/nonexistent"), Path::new("x"), Path::new("/tmp"), "t", &s, Duration::from_secs(1), |_, _| {}).unwrap_err();
+        let e = run_setting(Path::new("/nonexistent"), Path::new("x"), Path::new("/tmp"), "t", &s, Duration::from_secs(1), None, |_, _| {}).unwrap_err();
         assert!(e.to_string().contains("strains"), "{e}");
     }
 }

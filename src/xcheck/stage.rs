@@ -132,6 +132,10 @@ pub struct Params {
     /// Timeout of one PySCF setting, s.
     #[serde(default = "d_ptimeout")]
     pub pyscf_timeout_s: f64,
+    /// Reuse finished PySCF settings of the previous run whose inputs and script are
+    /// unchanged (blake3 key, see `xcheck::pyscf`); false recomputes every setting.
+    #[serde(default = "d_true")]
+    pub pyscf_reuse: bool,
 }
 
 fn d_pots() -> Vec<String> {
@@ -320,17 +324,26 @@ pub struct Sweep {
     pub settings: Vec<usize>,
 }
 
-/// Per-SCF wall time model of one-atom Ni on 2 cores, s:
-/// t = 6·(E_cut/40 Ha)^1.76 + 0.36·k³·(E_cut/40 Ha)^0.63 (a k-independent part that grows
-/// with the FFT mesh and a part per k-point), ×3.4 for a DZVP basis, ×2/threads.
-/// Measured with the minimal basis: 6, 10.5, 30 and 85 s at k = 1, 2, 4, 6 (40 Ha);
-/// 29, 53 and 76 s at k = 2 with 80, 120 and 160 Ha, 124 s at k = 4 with 160 Ha; DZVP
-/// 3.4× SZV at k = 2, 80 Ha.
+/// Per-SCF wall time model of one-atom Ni on 2 cores, s, with c = E_cut/40 Ha and
+/// N_k = k³ k-points:
+///
+/// ```text
+///     t = 6.8·c^1.71 + 0.31·N_k·c^0.54·(1 + N_k·c^1.5/716)
+/// ```
+///
+/// a k-independent part that grows with the FFT mesh, a part per k-point, and a
+/// penalty once the k-point orbitals on the FFT grid (∝ N_k·c^1.5) outgrow memory and
+/// PySCF works in blocks; ×3.4 for a DZVP basis, ×2/threads. Fitted (log least
+/// squares) to the minimal-basis timings: 6, 10.5, 30 and 85 s at k = 1, 2, 4, 6
+/// (40 Ha); 29, 53 and 76 s at k = 2 with 80, 120 and 160 Ha; 124 and 597 s at k = 4
+/// and 6 with 160 Ha (the k = 6 runs shared the machine with a compiler part of the
+/// time). Every point is within 18 %. DZVP: 3.4× SZV at k = 2, 80 Ha.
 pub fn scf_seconds_estimate(s: &Setting) -> f64 {
-    let k3 = (s.kmesh.pow(3)) as f64;
-    let cut = s.ke_cutoff_hartree.unwrap_or(1000.0) / 40.0;
+    let nk = (s.kmesh.pow(3)) as f64;
+    let c = s.ke_cutoff_hartree.unwrap_or(1000.0) / 40.0;
     let basis = if s.basis.contains("dzvp") { 3.4 } else if s.basis.contains("tzv") { 8.0 } else { 1.0 };
-    (6.0 * cut.powf(1.76) + 0.36 * k3 * cut.powf(0.63)) * basis * 2.0 / pyscf::omp_threads(s).max(1) as f64
+    let t = 6.8 * c.powf(1.71) + 0.31 * nk * c.powf(0.54) * (1.0 + nk * c.powf(1.5) / 716.0);
+    t * basis * 2.0 / pyscf::omp_threads(s).max(1) as f64
 }
 
 /// The Ni convergence study (seed Figure 33), one factor at a time around a base
@@ -703,10 +716,27 @@ fn run_pyscf(p: &Params, root: &Path, out: &Path, ctx: &RunContext<'_>) -> Resul
     } else {
         study_plan(p)
     };
-    let n_scf: usize = settings.iter().map(|s| pyscf::states(s).len()).sum();
+    // Finished settings of the previous run carry forward (see `pyscf` module docs).
+    let cache = out.join("pyscf/cache");
+    let mut carried = 0;
+    if p.pyscf_reuse {
+        if let Some(prev) = &ctx.previous {
+            carried = pyscf::carry_cache(&prev.join("pyscf/cache"), &cache)?;
+        }
+    }
+    let script_text = std::fs::read(&script).map_err(|e| Error::io(&script, e))?;
+    let mut hits = vec![false; settings.len()];
+    if p.pyscf_reuse {
+        for (i, s) in settings.iter().enumerate() {
+            hits[i] = pyscf::cached(&cache, &pyscf::cache_key(&pyscf::job_text(s)?, &script_text), pyscf::states(s).len()).is_some();
+        }
+    }
+    let n_scf: usize = settings.iter().zip(&hits).filter(|(_, h)| !**h).map(|(s, _)| pyscf::states(s).len()).sum();
+    let n_reused = hits.iter().filter(|h| **h).count();
     if p.pyscf == "study" {
-        let est: f64 = settings.iter().map(|s| pyscf::states(s).len() as f64 * scf_seconds_estimate(s)).sum();
-        ctx.note(&format!("PySCF study: {} settings, {n_scf} SCF runs, estimated {:.0} min", settings.len(), est / 60.0));
+        let est: f64 = settings.iter().zip(&hits).filter(|(_, h)| !**h).map(|(s, _)| pyscf::states(s).len() as f64 * scf_seconds_estimate(s)).sum();
+        let reuse = if n_reused > 0 { format!(" ({n_reused} reused from the previous run)") } else { String::new() };
+        ctx.note(&format!("PySCF study: {} settings{reuse}, {n_scf} SCF runs to do, estimated {:.0} min", settings.len(), est.max(0.0) / 60.0));
     }
     let pb = ctx.progress(n_scf as u64, "PySCF SCF runs");
     let mut rows = vec![];
@@ -714,7 +744,13 @@ fn run_pyscf(p: &Params, root: &Path, out: &Path, ctx: &RunContext<'_>) -> Resul
     for (i, s) in settings.iter().enumerate() {
         // A failed DFT setting (SCF trouble, timeout) is reported, not fatal: the
         // cross-check is optional and the other settings still mean something.
-        match pyscf::run_setting(&py, &script, &out.join("pyscf"), &format!("setting_{i}"), s, Duration::from_secs_f64(p.pyscf_timeout_s), |_, _| pb.inc(1)) {
+        let c = p.pyscf_reuse.then_some(cache.as_path());
+        let hit = hits[i];
+        match pyscf::run_setting(&py, &script, &out.join("pyscf"), &format!("setting_{i}"), s, Duration::from_secs_f64(p.pyscf_timeout_s), c, |_, _| {
+            if !hit {
+                pb.inc(1)
+            }
+        }) {
             Ok(r) => rows.push((i, r)),
             Err(e) => {
                 ctx.note(&format!("PySCF setting {i} failed: {e}"));
@@ -734,7 +770,7 @@ fn run_pyscf(p: &Params, root: &Path, out: &Path, ctx: &RunContext<'_>) -> Resul
                "Cprime_GPa": r.cprime.0 / 1e9, "Cprime_se_GPa": r.cprime.1 / 1e9, "C44_GPa": r.c44.0 / 1e9, "C44_se_GPa": r.c44.1 / 1e9,
                "B_GPa": gpa(r.bulk), "pressure_GPa": gpa(r.pressure), "C11_GPa": c11, "C12_GPa": c12,
                "symmetry_gap_meV": r.symmetry_gap_j / 1.602_176_634e-22, "moment_muB": r.moment_bohr_magneton,
-               "scf_runs": r.scf_runs, "converged": r.converged, "wall_s": r.wall_s, "threads": pyscf::omp_threads(&r.setting)})
+               "scf_runs": r.scf_runs, "converged": r.converged, "wall_s": r.wall_s, "threads": pyscf::omp_threads(&r.setting), "reused": r.reused})
     };
     let out_rows: Vec<Value> = rows.iter().map(|(i, r)| row_json(*i, r)).collect();
     // Each sweep: its rows with differences from the sweep's last (most converged) setting.
@@ -761,7 +797,7 @@ fn run_pyscf(p: &Params, root: &Path, out: &Path, ctx: &RunContext<'_>) -> Resul
         .collect();
     let composite = composite_estimate(&sweeps, &|i| by_setting(i));
     Ok(json!({"available": true, "mode": p.pyscf, "python": py.display().to_string(), "settings": out_rows, "sweeps": sweeps_json,
-              "composite": composite, "errors": errors}))
+              "composite": composite, "errors": errors, "reuse": p.pyscf_reuse, "reused": rows.iter().filter(|(_, r)| r.reused).count(), "carried_entries": carried}))
 }
 
 /// Additive (focal-point) estimate of the converged constants from one-factor sweeps:
@@ -777,6 +813,7 @@ fn composite_estimate<'a>(sweeps: &[Sweep], by_setting: &dyn Fn(usize) -> Option
     let (mut cp, mut c44, mut b) = (top.cprime.0, top.c44.0, top.bulk);
     let (mut vcp, mut v44) = (top.cprime.1.powi(2), top.c44.1.powi(2));
     let mut parts = vec![format!("k = {}", top.setting.kmesh)];
+    let mut worst = 0.0f64;
     for sw in sweeps.iter().filter(|s| s.varied != "k-mesh") {
         if sw.settings.iter().any(|&i| get(i).is_none()) {
             return Value::Null;
@@ -787,6 +824,11 @@ fn composite_estimate<'a>(sweeps: &[Sweep], by_setting: &dyn Fn(usize) -> Option
         let (Some(first), Some(last)) = (base, sw.settings.last().and_then(|&i| get(i))) else { return Value::Null };
         if std::ptr::eq(first, last) {
             continue;
+        }
+        let rel = |d: f64, x: f64| if x != 0.0 { (d / x).abs() } else { f64::INFINITY };
+        worst = worst.max(rel(last.cprime.0 - first.cprime.0, top.cprime.0)).max(rel(last.c44.0 - first.c44.0, top.c44.0));
+        if let (Some(l), Some(f), Some(t)) = (last.bulk, first.bulk, top.bulk) {
+            worst = worst.max(rel(l - f, t));
         }
         cp += last.cprime.0 - first.cprime.0;
         c44 += last.c44.0 - first.c44.0;
@@ -806,7 +848,8 @@ fn composite_estimate<'a>(sweeps: &[Sweep], by_setting: &dyn Fn(usize) -> Option
         None => (None, None),
     };
     json!({"Cprime_GPa": cp / 1e9, "Cprime_se_GPa": vcp.sqrt() / 1e9, "C44_GPa": c44 / 1e9, "C44_se_GPa": v44.sqrt() / 1e9,
-           "B_GPa": b.map(|x| x / 1e9), "C11_GPa": c11, "C12_GPa": c12, "terms": parts.join(" + "), "corrections": parts.len() - 1})
+           "B_GPa": b.map(|x| x / 1e9), "C11_GPa": c11, "C12_GPa": c12, "terms": parts.join(" + "), "corrections": parts.len() - 1,
+           "largest_relative_correction": worst})
 }
 
 fn arr<'a>(v: &'a Value, k: &str) -> &'a [Value] {
@@ -818,6 +861,10 @@ fn num(v: &Value, k: &str) -> f64 {
 fn text(v: &Value, k: &str) -> String {
     v.get(k).map(|x| x.as_str().map(str::to_owned).unwrap_or_else(|| x.to_string())).unwrap_or_default()
 }
+
+/// Largest correction of the additive estimate, relative to the value it corrects, at
+/// which the estimate is still shown: beyond it the errors are plainly not additive.
+const COMPOSITE_TRUST: f64 = 0.25;
 
 /// Alers et al. (1960) Ni: (T_K, C11, C12, C44) in Pa.
 pub fn read_alers(path: &Path) -> Result<Vec<(f64, [f64; 3])>> {
@@ -1060,6 +1107,13 @@ pub fn report_blocks(v: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>>
             for e in arr(py, "errors") {
                 b.push(Block::Warning(format!("PySCF: {}", e.as_str().unwrap_or(""))));
             }
+            let reused = num(py, "reused");
+            if reused > 0.0 {
+                b.push(Block::Text(format!(
+                    "{reused} of {} settings were reused from an earlier run: same job (cell, strains, k-mesh, basis, cutoff, smearing, spin) and same script, by blake3 key; their wall times, marked (reused), are those measured when they ran. Set xcheck.pyscf_reuse = false to recompute every setting.",
+                    arr(py, "settings").len()
+                )));
+            }
             let opt = |r: &Value, k: &str, d: usize| if num(r, k).is_finite() { fmt_sig(num(r, k), d) } else { "—".into() };
             let cut = |r: &Value| if num(r, "ke_cutoff_hartree").is_finite() { fmt_sig(num(r, "ke_cutoff_hartree"), 3) } else { "default".into() };
             let row = |r: &Value, with_d: bool| {
@@ -1078,7 +1132,7 @@ pub fn report_blocks(v: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>>
                 if with_d {
                     v.extend([opt(r, "dCprime_GPa", 3), opt(r, "dC44_GPa", 3), opt(r, "dB_GPa", 3)]);
                 }
-                v.extend([fmt_sig(num(r, "symmetry_gap_meV"), 2), fmt_sig(num(r, "moment_muB"), 3), text(r, "scf_runs"), fmt_sig(num(r, "wall_s"), 3)]);
+                v.extend([fmt_sig(num(r, "symmetry_gap_meV"), 2), fmt_sig(num(r, "moment_muB"), 3), text(r, "scf_runs"), format!("{}{}", fmt_sig(num(r, "wall_s"), 3), if r["reused"].as_bool() == Some(true) { " (reused)" } else { "" })]);
                 v
             };
             let head = |with_d: bool| {
@@ -1125,7 +1179,7 @@ pub fn report_blocks(v: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>>
                             })
                             .collect();
                         b.push(Block::Text(format!(
-                            "Cost of denser k-meshes at the same cutoff and basis ({} threads, {} SCF runs per setting, from the measured cost model): {}. Metallic Ni needs about 12×12×12 or more for C′ to within a few GPa.",
+                            "Cost of denser k-meshes at the same cutoff and basis ({} threads, {} SCF runs per setting, from the cost model fitted to the measured runs; beyond 6×6×6 it extrapolates its memory term, so read these as orders of magnitude): {}. Metallic Ni needs about 12×12×12 or more for C′ to within a few GPa.",
                             s.threads, runs, proj.join("; ")
                         )));
                     }
@@ -1155,7 +1209,16 @@ pub fn report_blocks(v: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>>
                     b.push(compare(last, format!("Densest k-mesh of the study as run ({0}×{0}×{0}, {1}, {2} Ha) against the seed's VASP values for pure Ni (Table 7).", text(last, "kmesh"), text(last, "basis"), cut(last))));
                 }
                 let comp = &py["composite"];
-                if comp.is_object() && num(comp, "corrections") > 0.0 {
+                let worst = num(comp, "largest_relative_correction");
+                if comp.is_object() && num(comp, "corrections") > 0.0 && worst > COMPOSITE_TRUST {
+                    // A correction as large as the value it corrects: the cutoff or basis
+                    // error measured at the base k-mesh does not carry over to the densest one.
+                    b.push(Block::Warning(format!(
+                        "Additive estimate withheld: a correction ({}) measured at the base k-mesh is {:.0} % of the constant it would correct (limit {:.0} %), so the k-point and {} errors are not independent there and their sum means nothing (it would give C′ = {} GPa, C44 = {} GPa, B = {} GPa). Run the basis and cutoff sweeps at a denser base mesh (xcheck.pyscf_base_kmesh).",
+                        text(comp, "terms"), 100.0 * worst, 100.0 * COMPOSITE_TRUST, if text(comp, "terms").contains("basis") { "basis" } else { "cutoff" },
+                        fmt_sig(num(comp, "Cprime_GPa"), 3), fmt_sig(num(comp, "C44_GPa"), 3), fmt_sig(num(comp, "B_GPa"), 3)
+                    )));
+                } else if comp.is_object() && num(comp, "corrections") > 0.0 {
                     b.push(compare(comp, format!(
                         "Additive estimate of the converged values ({}: the cutoff and basis corrections measured at the base k-mesh, assumed independent of k) against the seed's Table 7. PySCF's Gaussian basis sets and GTH pseudopotential are not VASP's PAW set, so a residual difference of the order of the basis correction is expected.",
                         text(comp, "terms")
@@ -1383,6 +1446,7 @@ mod tests {
             scf_runs: 8,
             wall_s: 1.0,
             converged: true,
+            reused: false,
         };
         // Settings: 0 = (k2, 80 Ha, SZV) base, 1 = (k4, 80, SZV), 2 = (k2, 160, SZV), 3 = (k2, 80, DZVP).
         let rows = [
@@ -1406,6 +1470,15 @@ mod tests {
         // Five independent standard errors of 1 GPa in quadrature.
         assert!((num(&c, "Cprime_se_GPa") - 5f64.sqrt()).abs() < 1e-9);
         assert_eq!(num(&c, "corrections"), 2.0);
+        // The largest correction relative to the densest k-mesh's value: |45 − 40| / 50.
+        assert!((num(&c, "largest_relative_correction") - 0.1).abs() < 1e-12, "{c}");
+        assert!(num(&c, "largest_relative_correction") < COMPOSITE_TRUST);
+        // A basis correction larger than the value it corrects is flagged (what the Ni
+        // study gives at k = 2: the minimal basis's C′ there is not even positive).
+        let mut wild = rows.clone();
+        wild[3].cprime.0 = 120e9;
+        let c = composite_estimate(&sweeps, &|i| wild.get(i));
+        assert!((num(&c, "largest_relative_correction") - 1.6).abs() < 1e-12, "{c}");
         // A failed setting leaves no estimate.
         let c = composite_estimate(&sweeps, &|i| if i == 3 { None } else { rows.get(i) });
         assert!(c.is_null());
@@ -1435,7 +1508,7 @@ mod tests {
         // The cost model reproduces the measured 2-core timings it was built from (±20 %).
         let mut t = set[base].clone();
         t.threads = 2;
-        for (k, cut, secs) in [(2, 40.0, 10.5), (4, 40.0, 30.0), (6, 40.0, 84.6), (2, 80.0, 29.1), (2, 120.0, 52.8), (2, 160.0, 76.0), (4, 160.0, 124.1)] {
+        for (k, cut, secs) in [(1, 40.0, 6.0), (2, 40.0, 10.5), (4, 40.0, 30.0), (6, 40.0, 84.6), (2, 80.0, 29.1), (2, 120.0, 52.8), (2, 160.0, 76.0), (4, 160.0, 124.1), (6, 160.0, 597.0)] {
             t.kmesh = k;
             t.ke_cutoff_hartree = Some(cut);
             let e = scf_seconds_estimate(&t);
