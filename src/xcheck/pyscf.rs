@@ -454,23 +454,10 @@ mod tests {
         // E(V) = E0 − P ΔV + B ΔV²/(2V0) with B = 200.1 GPa and P = 3 GPa.
         let s = setting();
         let st = states(&s);
-        let v_b3 = 73.0;
-        let v = v_b3 * BOHR.powi(3);
         let (b_pa, p_pa) = (200.1e9, 3.0e9);
-        let lines: Vec<Line_> = st
-            .iter()
-            .enumerate()
-            .map(|(i, (m, _, e))| {
-                let (c, vol) = match m {
-                    Some(StrainMode::Tetragonal) => (55.7e9, v_b3),
-                    Some(StrainMode::Orthorhombic) => (128.8e9, v_b3),
-                    Some(StrainMode::Volume) => (0.0, v_b3 * (1.0 + e).powi(3)),
-                    None => (0.0, v_b3),
-                };
-                let dv = (vol - v_b3) * BOHR.powi(3);
-                let de = 2.0 * v * c * e * e - p_pa * dv + b_pa * dv * dv / (2.0 * v);
-                Line_ { id: i, energy_hartree: -170.0 + de / HARTREE, volume_bohr3: vol, converged: true, moment_bohr_magneton: 0.6 }
-            })
+        let lines: Vec<Line_> = synthetic(&s, p_pa)
+            .into_iter()
+            .map(|(id, energy_hartree, volume_bohr3)| Line_ { id, energy_hartree, volume_bohr3, converged: true, moment_bohr_magneton: 0.6 })
             .collect();
         let r = analyse(&s, &st, &lines, 1.0, Path::new("x")).unwrap();
         assert!((r.cprime.0 / 55.7e9 - 1.0).abs() < 1e-9, "{:?}", r.cprime);
@@ -501,12 +488,14 @@ mod tests {
         }
     }
 
-    /// Script output of `s` for a cubic crystal with C′ = 55.7, C44 = 128.8, B = 200.1 GPa.
-    fn fake_output(s: &Setting) -> String {
-        let st = states(s);
+    /// (id, E in Ha, V in bohr³) of each state of `s` for a cubic crystal with C′ = 55.7,
+    /// C44 = 128.8, B = 200.1 GPa and residual pressure `p_pa`: ΔE = 2V·C·ε² (Eq. 14, 17)
+    /// for the shear states, E0 − P·ΔV + B·ΔV²/(2V) for the hydrostatic ones.
+    fn synthetic(s: &Setting, p_pa: f64) -> Vec<(usize, f64, f64)> {
         let v_b3 = 73.0;
         let v = v_b3 * BOHR.powi(3);
-        st.iter()
+        states(s)
+            .iter()
             .enumerate()
             .map(|(i, (m, _, e))| {
                 let (c, vol) = match m {
@@ -516,9 +505,17 @@ mod tests {
                     None => (0.0, v_b3),
                 };
                 let dv = (vol - v_b3) * BOHR.powi(3);
-                let de = 2.0 * v * c * e * e + 200.1e9 * dv * dv / (2.0 * v);
-                format!("{}\n", serde_json::json!({"id": i, "energy_hartree": -170.0 + de / HARTREE, "volume_bohr3": vol, "converged": true, "moment_bohr_magneton": 0.6}))
+                let de = 2.0 * v * c * e * e - p_pa * dv + 200.1e9 * dv * dv / (2.0 * v);
+                (i, -170.0 + de / HARTREE, vol)
             })
+            .collect()
+    }
+
+    /// The script's output for [`synthetic`] energies with zero residual pressure.
+    fn fake_output(s: &Setting) -> String {
+        synthetic(s, 0.0)
+            .into_iter()
+            .map(|(id, e, vol)| format!("{}\n", serde_json::json!({"id": id, "energy_hartree": e, "volume_bohr3": vol, "converged": true, "moment_bohr_magneton": 0.6})))
             .collect()
     }
 
