@@ -211,9 +211,7 @@ impl Stage for CalibrateStage {
         if p.tensor_elements != 0 {
             scene.check_range("calibrate.tensor_elements", p.tensor_elements as f64, 100.0, 1e6, "elements")?;
         }
-        for (i, &n) in p.mrv_elements.iter().enumerate() {
-            scene.check_range(&format!("calibrate.mrv_elements[{i}]"), n as f64, 100.0, 1e6, "elements")?;
-        }
+        scene.check_each("calibrate.mrv_elements", p.mrv_elements.iter().map(|&n| n as f64), 100.0, 1e6, "elements")?;
         Ok(Configured { params: normalise(&p), inputs: vec![crystals] })
     }
 

@@ -215,6 +215,11 @@ impl Scene {
         }
     }
 
+    /// [`Scene::check_range`] for every entry of a list, each named `key[i]`.
+    pub fn check_each(&self, key: &str, values: impl IntoIterator<Item = f64>, lo: f64, hi: f64, unit: &str) -> Result<()> {
+        values.into_iter().enumerate().try_for_each(|(i, v)| self.check_range(&format!("{key}[{i}]"), v, lo, hi, unit))
+    }
+
     /// Scene-error helper for stages.
     pub fn error(&self, key: &str, msg: impl Into<String>) -> Error {
         Error::scene(&self.file, key, msg)

@@ -323,9 +323,7 @@ impl Stage for TensileStage {
             inputs.push(scene.input_path(&format!("{key}.file"), &c.file)?);
             check_units(scene, &key, &c.columns)?;
             scene.check_range(&format!("{key}.stress_MPa"), c.stress_MPa, 1e-3, 1e5, "MPa")?;
-            for (j, s) in c.time_to_strain.iter().enumerate() {
-                scene.check_range(&format!("{key}.time_to_strain[{j}]"), *s, 1e-9, 10.0, "")?;
-            }
+            scene.check_each(&format!("{key}.time_to_strain"), c.time_to_strain.iter().copied(), 1e-9, 10.0, "")?;
         }
         Ok(Configured { params: normalise(&p), inputs })
     }

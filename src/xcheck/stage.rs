@@ -250,9 +250,7 @@ fn check(scene: &Scene, p: &Params) -> Result<()> {
     }
     scene.check_range("xcheck.sqs_shells", p.sqs_shells as f64, 1.0, 4.0, "shells (fit a 3×3×3 cell)")?;
     scene.check_range("xcheck.sqs_sweeps", p.sqs_sweeps as f64, 0.0, 1e5, "swaps per atom")?;
-    for (i, t) in p.md_temperatures_K.iter().enumerate() {
-        scene.check_range(&format!("xcheck.md_temperatures_K[{i}]"), *t, 1.0, 3000.0, "K")?;
-    }
+    scene.check_each("xcheck.md_temperatures_K", p.md_temperatures_K.iter().copied(), 1.0, 3000.0, "K")?;
     scene.check_range("xcheck.md_replicas", p.md_replicas as f64, 1.0, 100.0, "")?;
     scene.check_range("xcheck.md_max_strain", p.md_max_strain, 1e-4, 0.05, "")?;
     scene.check_range("xcheck.md_timestep_ps", p.md_timestep_ps, 1e-4, 0.005, "ps")?;
@@ -263,15 +261,9 @@ fn check(scene: &Scene, p: &Params) -> Result<()> {
     if !["off", "smoke", "study"].contains(&p.pyscf.as_str()) {
         return Err(scene.error("xcheck.pyscf", format!("`{}`: expected \"off\", \"smoke\" or \"study\"", p.pyscf)));
     }
-    for (i, k) in p.pyscf_kmeshes.iter().enumerate() {
-        scene.check_range(&format!("xcheck.pyscf_kmeshes[{i}]"), *k as f64, 1.0, 8.0, "k-points per direction")?;
-    }
-    for (i, e) in p.pyscf_strains.iter().enumerate() {
-        scene.check_range(&format!("xcheck.pyscf_strains[{i}]"), *e, 1e-4, 0.05, "")?;
-    }
-    for (i, e) in p.pyscf_ke_cutoffs_hartree.iter().enumerate() {
-        scene.check_range(&format!("xcheck.pyscf_ke_cutoffs_hartree[{i}]"), *e, 5.0, 2000.0, "Hartree")?;
-    }
+    scene.check_each("xcheck.pyscf_kmeshes", p.pyscf_kmeshes.iter().map(|&k| k as f64), 1.0, 8.0, "k-points per direction")?;
+    scene.check_each("xcheck.pyscf_strains", p.pyscf_strains.iter().copied(), 1e-4, 0.05, "")?;
+    scene.check_each("xcheck.pyscf_ke_cutoffs_hartree", p.pyscf_ke_cutoffs_hartree.iter().copied(), 5.0, 2000.0, "Hartree")?;
     scene.check_range("xcheck.pyscf_base_kmesh", p.pyscf_base_kmesh as f64, 1.0, 8.0, "k-points per direction")?;
     scene.check_range("xcheck.pyscf_bulk_strain", p.pyscf_bulk_strain, 1e-4, 0.03, "")?;
     scene.check_range("xcheck.pyscf_smearing_hartree", p.pyscf_smearing_hartree, 1e-4, 0.1, "Hartree")?;
@@ -1418,6 +1410,10 @@ mod tests {
         assert!(XcheckStage.configure(&s).unwrap_err().to_string().contains("xcheck.pyscf"));
         let s = Scene::parse("[scene]\nstages=[\"xcheck\"]\n[xcheck]\npyscf=\"study\"\npyscf_bases=[]\n", Path::new("t.toml"), root, &["xcheck"]).unwrap();
         assert!(XcheckStage.configure(&s).unwrap_err().to_string().contains("xcheck.pyscf_bases"));
+        // A list entry out of range is named with its index.
+        let s = Scene::parse("[scene]\nstages=[\"xcheck\"]\n[xcheck]\npyscf_strains=[0.01, 0.5]\n", Path::new("t.toml"), root, &["xcheck"]).unwrap();
+        let e = XcheckStage.configure(&s).unwrap_err().to_string();
+        assert!(e.contains("xcheck.pyscf_strains[1]") && e.contains("t.toml"), "{e}");
     }
 
     #[test]
