@@ -519,7 +519,9 @@ fn scalar_chunk_generic(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState
     let ne = e.len();
     assert!(oi.len() == n && oj.len() == n, "one load record per bond end");
     let (ci, cj) = (&c.i[..n], &c.j[..n]);
-    assert!(ci.iter().chain(cj).all(|&k| (k as usize) < ne), "bond joins an element that does not exist");
+    // One vectorised pass over the indices (a `chain().all()` runs element by element).
+    let top = ci.iter().zip(cj).fold(0u32, |m, (&a, &b)| m.max(a).max(b));
+    assert!(n == 0 || (top as usize) < ne, "bond joins an element that does not exist");
     let (x, v, w, r) = (flat(&e.x), flat(&e.v), flat(&e.w), &e.radius[..ne]);
     let (crb, cl0, ckn, cks) = (&c.rad[..n], &c.l0[..n], &c.kn[..n], &c.ks[..n]);
     let sf = flat_state(st);

@@ -593,10 +593,16 @@ struct StepCtx<'a> {
 }
 
 /// The element pass over one chunk (gather, damping, constraints, integration); also
-/// compiled for AVX2 and picked at run time (same results: no fused multiply-add).
+/// compiled for AVX-512 and AVX2 and picked at run time (same results: no fused
+/// multiply-add).
 fn element_chunk(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], vs: &mut [Vector3<f64>], ws: &mut [Vector3<f64>]) {
     #[cfg(target_arch = "x86_64")]
     {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked just above).
+            unsafe { element_chunk_avx512(cx, off, xs, vs, ws) };
+            return;
+        }
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2 (checked just above).
             unsafe { element_chunk_avx2(cx, off, xs, vs, ws) };
@@ -604,6 +610,12 @@ fn element_chunk(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], vs: &mut
         }
     }
     element_chunk_generic(cx, off, xs, vs, ws);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn element_chunk_avx512(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], vs: &mut [Vector3<f64>], ws: &mut [Vector3<f64>]) {
+    element_chunk_generic(cx, off, xs, vs, ws)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -667,9 +679,16 @@ fn element_chunk_generic(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], 
         // (B) damping and velocity update, lane by lane. Local damping
         // F_a −= α·|F_a|·sign(v_a) with sign(0) = 0 (no damping of a component at rest).
         let (ms, is) = (&mass[off + lo..off + lo + cnt], &inertia[off + lo..off + lo + cnt]);
+        // Δt/m and Δt/I once per element (the same quotients for the three axes).
+        let (mut dtm, mut dti) = ([0.0f64; EB], [0.0f64; EB]);
+        for k in 0..cnt {
+            dtm[k] = dt / ms[k];
+            dti[k] = dt / is[k];
+        }
         for a in 0..3 {
             let (f, t, v, w) = (&fb[a][..cnt], &tb[a][..cnt], &mut vb[a][..cnt], &mut wb[a][..cnt]);
             let (v, w) = (&mut v[..cnt], &mut w[..cnt]);
+            let (dtm, dti) = (&dtm[..cnt], &dti[..cnt]);
             for k in 0..cnt {
                 let (mut fk, mut tk) = (f[k], t[k]);
                 let (vk, wk) = (v[k], w[k]);
@@ -681,8 +700,8 @@ fn element_chunk_generic(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], 
                     fk -= vk * (visc * ms[k]);
                     tk -= wk * (visc * is[k]);
                 }
-                v[k] = vk + fk * (dt / ms[k]);
-                w[k] = wk + tk * (dt / is[k]);
+                v[k] = vk + fk * dtm[k];
+                w[k] = wk + tk * dti[k];
             }
         }
         // (C) grips and positions.
