@@ -459,9 +459,10 @@ struct Cols<'a> {
     ks: &'a [f64],
 }
 
-/// Scalar-law kernel over one chunk; compiled for AVX-512 and AVX2 as well and
-/// picked at run time. No fused multiply-add is used, and vector lanes do exactly the
-/// IEEE operations of the scalar code, so every variant gives bitwise the same result.
+/// Scalar-law kernel over one chunk; compiled for AVX-512 and AVX2 + FMA as well and
+/// picked at run time. Vector lanes do exactly the IEEE operations of the scalar code
+/// (fused multiply-adds included, [`fma`]), so every variant gives bitwise the same
+/// result.
 fn scalar_chunk(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState], oi: &mut [EndLoad], oj: &mut [EndLoad]) {
     #[cfg(target_arch = "x86_64")]
     {
@@ -470,8 +471,8 @@ fn scalar_chunk(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState], oi: &
             unsafe { scalar_chunk_avx512(e, c, dt, st, oi, oj) };
             return;
         }
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above).
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU supports AVX2 and FMA (checked just above).
             unsafe { scalar_chunk_avx2(e, c, dt, st, oi, oj) };
             return;
         }
@@ -486,7 +487,7 @@ unsafe fn scalar_chunk_avx512(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [Bon
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = "avx2,fma")]
 unsafe fn scalar_chunk_avx2(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState], oi: &mut [EndLoad], oj: &mut [EndLoad]) {
     scalar_chunk_generic(e, c, dt, st, oi, oj)
 }
@@ -543,55 +544,68 @@ fn scalar_chunk_generic(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState
             let s6 = 6 * k;
             let f0 = (*sf.get_unchecked(s6), *sf.get_unchecked(s6 + 1), *sf.get_unchecked(s6 + 2));
             let m0 = (*sf.get_unchecked(s6 + 3), *sf.get_unchecked(s6 + 4), *sf.get_unchecked(s6 + 5));
-            let len = (dx * dx + dy * dy + dz * dz).sqrt();
-            let inv = 1.0 / len;
+            // The bond's rotation over the step, t = (h/ℓ²)·T with the mid-step branch
+            // vector r = d − Δv·h: T = d × Δv + r·½(ω̄·r), and the Cayley factor
+            // 2/(1 + |t|²) = 2ℓ⁴/P with P = ℓ⁴ + h²|T|². One division gives both 1/ℓ and
+            // 1/P: q = 1/(ℓP), 1/ℓ = qP, 2/(1 + |t|²) = 2ℓ⁴·ℓq.
+            let len2 = dot3((dx, dy, dz), (dx, dy, dz));
+            let len = len2.sqrt();
+            let (rx, ry, rz) = (fma(-ux, h, dx), fma(-uy, h, dy), fma(-uz, h, dz));
+            let spin = 0.5 * dot3((pix + pjx, piy + pjy, piz + pjz), (rx, ry, rz));
+            let (ex, ey, ez) = cross3((dx, dy, dz), (ux, uy, uz));
+            let (tx, ty, tz) = (fma(rx, spin, ex), fma(ry, spin, ey), fma(rz, spin, ez));
+            let l4 = len2 * len2;
+            let p = fma(h * h, dot3((tx, ty, tz), (tx, ty, tz)), l4);
+            let q = 1.0 / (len * p);
+            let inv = q * p;
+            let ht = h * (inv * inv);
+            let (tx, ty, tz) = (tx * ht, ty * ht, tz * ht);
+            let sc = (2.0 * l4) * (len * q);
             let (nx, ny, nz) = (dx * inv, dy * inv, dz * inv);
-            let (mx, my, mz) = ((dx - ux * h) * inv, (dy - uy * h) * inv, (dz - uz * h) * inv);
-            let spin = 0.5 * ((pix + pjx) * mx + (piy + pjy) * my + (piz + pjz) * mz);
-            let i2 = inv * inv;
-            let tx = ((dy * uz - dz * uy) * i2 + mx * spin) * h;
-            let ty = ((dz * ux - dx * uz) * i2 + my * spin) * h;
-            let tz = ((dx * uy - dy * ux) * i2 + mz * spin) * h;
-            let sc = 2.0 / (1.0 + (tx * tx + ty * ty + tz * tz));
+            let (mx, my, mz) = (rx * inv, ry * inv, rz * inv);
             let (fx, fy, fz) = cayley3(f0, (tx, ty, tz), sc);
             let (qx, qy, qz) = cayley3(m0, (tx, ty, tz), sc);
             let gap = len - ri - rj;
-            let ai = ri + 0.5 * gap;
-            let aj = rj + 0.5 * gap;
+            let ai = fma(0.5, gap, ri);
+            let aj = fma(0.5, gap, rj);
             let (ax, ay, az) = (mx * ai, my * ai, mz * ai);
             let (bx, by, bz) = (mx * aj, my * aj, mz * aj);
-            let dux = (ux - (pjy * bz - pjz * by) - (piy * az - piz * ay)) * dt;
-            let duy = (uy - (pjz * bx - pjx * bz) - (piz * ax - pix * az)) * dt;
-            let duz = (uz - (pjx * by - pjy * bx) - (pix * ay - piy * ax)) * dt;
+            let (wbx, wby, wbz) = cross3((pjx, pjy, pjz), (bx, by, bz));
+            let (wax, way, waz) = cross3((pix, piy, piz), (ax, ay, az));
+            let dux = (ux - wbx - wax) * dt;
+            let duy = (uy - wby - way) * dt;
+            let duz = (uz - wbz - waz) * dt;
             let rb = *crb.get_unchecked(k);
             let area = std::f64::consts::PI * rb * rb;
             let ib = 0.25 * area * rb * rb;
             let jb = 2.0 * ib;
             let (kn, ks) = (*ckn.get_unchecked(k), *cks.get_unchecked(k));
             let dl = len - *cl0.get_unchecked(k);
-            let dun = dux * nx + duy * ny + duz * nz;
-            let fnn = nx * fx + ny * fy + nz * fz;
+            let dun = dot3((dux, duy, duz), (nx, ny, nz));
+            let fnn = dot3((nx, ny, nz), (fx, fy, fz));
             let ksa = ks * area;
             let kna = kn * area * dl;
-            let fx = fx - nx * fnn - (dux - nx * dun) * ksa - nx * kna;
-            let fy = fy - ny * fnn - (duy - ny * dun) * ksa - ny * kna;
-            let fz = fz - nz * fnn - (duz - nz * dun) * ksa - nz * kna;
+            // F − n(n·F) − (Δu − n(n·Δu))·kₛA − n·kₙA·Δℓ
+            let fx = fma(-nx, kna, fma(-fma(-nx, dun, dux), ksa, fma(-nx, fnn, fx)));
+            let fy = fma(-ny, kna, fma(-fma(-ny, dun, duy), ksa, fma(-ny, fnn, fy)));
+            let fz = fma(-nz, kna, fma(-fma(-nz, dun, duz), ksa, fma(-nz, fnn, fz)));
             let (hx, hy, hz) = ((pjx - pix) * dt, (pjy - piy) * dt, (pjz - piz) * dt);
-            let htn = hx * nx + hy * ny + hz * nz;
+            let htn = dot3((hx, hy, hz), (nx, ny, nz));
             let ksj = ks * jb * htn;
             let kni = kn * ib;
-            let qx = qx - (nx * ksj + (hx - nx * htn) * kni);
-            let qy = qy - (ny * ksj + (hy - ny * htn) * kni);
-            let qz = qz - (nz * ksj + (hz - nz * htn) * kni);
+            // M − n·kₛJ(n·Δθ) − (Δθ − n(n·Δθ))·kₙI
+            let qx = qx - fma(nx, ksj, fma(-nx, htn, hx) * kni);
+            let qy = qy - fma(ny, ksj, fma(-ny, htn, hy) * kni);
+            let qz = qz - fma(nz, ksj, fma(-nz, htn, hz) * kni);
             *sf.get_unchecked_mut(s6) = fx;
             *sf.get_unchecked_mut(s6 + 1) = fy;
             *sf.get_unchecked_mut(s6 + 2) = fz;
             *sf.get_unchecked_mut(s6 + 3) = qx;
             *sf.get_unchecked_mut(s6 + 4) = qy;
             *sf.get_unchecked_mut(s6 + 5) = qz;
-            let (cx, cy, cz) = (ny * fz - nz * fy, nz * fx - nx * fz, nx * fy - ny * fx);
-            let li = [-fx, -fy, -fz, -qx - cx * ai, -qy - cy * ai, -qz - cz * ai];
-            let lj = [fx, fy, fz, qx - cx * aj, qy - cy * aj, qz - cz * aj];
+            let (cx, cy, cz) = cross3((nx, ny, nz), (fx, fy, fz));
+            let li = [-fx, -fy, -fz, -fma(cx, ai, qx), -fma(cy, ai, qy), -fma(cz, ai, qz)];
+            let lj = [fx, fy, fz, fma(-cx, aj, qx), fma(-cy, aj, qy), fma(-cz, aj, qz)];
             for o in 0..6 {
                 *ti.get_unchecked_mut(s6 + o) = li[o];
                 *tj.get_unchecked_mut(s6 + o) = lj[o];
@@ -600,12 +614,31 @@ fn scalar_chunk_generic(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState
     }
 }
 
+/// `a·b + c` with one rounding (IEEE fused multiply-add: the same bits in every
+/// variant, in hardware where the CPU has it).
+#[inline(always)]
+fn fma(a: f64, b: f64, c: f64) -> f64 {
+    a.mul_add(b, c)
+}
+
+/// `a·b` of component triples.
+#[inline(always)]
+fn dot3(a: (f64, f64, f64), b: (f64, f64, f64)) -> f64 {
+    fma(a.0, b.0, fma(a.1, b.1, a.2 * b.2))
+}
+
+/// `a × b` of component triples.
+#[inline(always)]
+fn cross3(a: (f64, f64, f64), b: (f64, f64, f64)) -> (f64, f64, f64) {
+    (fma(a.1, b.2, -(a.2 * b.1)), fma(a.2, b.0, -(a.0 * b.2)), fma(a.0, b.1, -(a.1 * b.0)))
+}
+
 /// [`cayley`] on component triples.
 #[inline(always)]
 fn cayley3(x: (f64, f64, f64), t: (f64, f64, f64), sc: f64) -> (f64, f64, f64) {
-    let a = (t.1 * x.2 - t.2 * x.1, t.2 * x.0 - t.0 * x.2, t.0 * x.1 - t.1 * x.0);
-    let b = (t.1 * a.2 - t.2 * a.1, t.2 * a.0 - t.0 * a.2, t.0 * a.1 - t.1 * a.0);
-    (x.0 + (a.0 + b.0) * sc, x.1 + (a.1 + b.1) * sc, x.2 + (a.2 + b.2) * sc)
+    let a = cross3(t, x);
+    let b = cross3(t, a);
+    (fma(a.0 + b.0, sc, x.0), fma(a.1 + b.1, sc, x.1), fma(a.2 + b.2, sc, x.2))
 }
 
 #[derive(Clone, Copy)]
