@@ -804,23 +804,35 @@ mod tests {
         let b = &sim.bonds;
         let n = b.len().min(par::CHUNK);
         let cols = Cols { i: &b.i, j: &b.j, rad: &b.radius, l0: &b.len0, kn: &b.kn, ks: &b.ks };
-        let run = |simd: bool| {
+        // 0: picked at run time, 1: portable, 2: AVX2 + FMA forced (where the CPU has it).
+        let run = |variant: u8| {
             let mut st = b.state[..n].to_vec();
             let mut oi = vec![[Vector3::zeros(); 2]; n];
             let mut oj = oi.clone();
             for _ in 0..3 {
-                if simd {
-                    scalar_chunk(&e, &cols, 1e-6, &mut st, &mut oi, &mut oj);
-                } else {
-                    scalar_chunk_generic(&e, &cols, 1e-6, &mut st, &mut oi, &mut oj);
+                match variant {
+                    0 => scalar_chunk(&e, &cols, 1e-6, &mut st, &mut oi, &mut oj),
+                    1 => scalar_chunk_generic(&e, &cols, 1e-6, &mut st, &mut oi, &mut oj),
+                    _ => {
+                        #[cfg(target_arch = "x86_64")]
+                        // SAFETY: only called when the CPU has AVX2 and FMA (checked below).
+                        unsafe {
+                            scalar_chunk_avx2(&e, &cols, 1e-6, &mut st, &mut oi, &mut oj)
+                        }
+                    }
                 }
             }
             (st, (oi, oj))
         };
-        let (s1, o1) = run(true);
-        let (s2, o2) = run(false);
+        let (s1, o1) = run(0);
+        let (s2, o2) = run(1);
         assert!(s1.iter().any(|s| s.force.norm() > 0.0));
         assert!(s1 == s2 && o1 == o2, "SIMD and portable kernels differ");
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            let (s3, o3) = run(2);
+            assert!(s3 == s2 && o3 == o2, "AVX2 and portable kernels differ");
+        }
     }
 
     #[test]

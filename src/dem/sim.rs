@@ -481,28 +481,43 @@ impl Simulation {
     }
 
     fn integrate(&mut self, dt: f64) {
-        let p = self.params;
         let e = &mut self.elements;
-        let (radius, mass, inertia) = (&e.radius, &e.mass, &e.inertia);
-        let bi = &self.bond_inc;
-        let bends = self.bonds.end_loads();
+        let (mut x, mut v, mut w) = (std::mem::take(&mut e.x), std::mem::take(&mut e.v), std::mem::take(&mut e.w));
+        let cx = self.step_ctx(dt);
+        par::for_chunks3(&mut x, &mut v, &mut w, |c, xs, vs, ws| element_chunk(&cx, c * par::CHUNK, xs, vs, ws));
+        let e = &mut self.elements;
+        (e.x, e.v, e.w) = (x, v, w);
+    }
+
+    /// What the element pass reads (all but the positions, velocities and spins it updates).
+    fn step_ctx(&self, dt: f64) -> StepCtx<'_> {
+        let p = self.params;
+        let e = &self.elements;
         let (ci, cforce, ctq) = match &self.contacts {
             Some(c) => (Some(&self.contact_inc), &c.force[..], &c.torque[..]),
             None => (None, &[][..], &[][..]),
         };
-        let walls = &self.walls[..];
-        let mask = &self.grip_mask[..];
-        let gvel = &self.grip_vel[..];
         let l = self.velocity_gradient;
-        let centre = self.centre;
-        let spin = spin_of(&l);
-        let alpha = p.local_damping;
-        let visc = p.viscous_per_s;
-        let g = p.gravity;
-        let cx = StepCtx {
-            radius, mass, inertia, bi, bends, ci, cforce, ctq, walls, mask, gvel, l, centre, spin, alpha, visc, g, dt,
-        };
-        par::for_chunks3(&mut e.x, &mut e.v, &mut e.w, |c, xs, vs, ws| element_chunk(&cx, c * par::CHUNK, xs, vs, ws));
+        StepCtx {
+            radius: &e.radius,
+            mass: &e.mass,
+            inertia: &e.inertia,
+            bi: &self.bond_inc,
+            bends: self.bonds.end_loads(),
+            ci,
+            cforce,
+            ctq,
+            walls: &self.walls,
+            mask: &self.grip_mask,
+            gvel: &self.grip_vel,
+            l,
+            centre: self.centre,
+            spin: spin_of(&l),
+            alpha: p.local_damping,
+            visc: p.viscous_per_s,
+            g: p.gravity,
+            dt,
+        }
     }
 
     /// Check for non-finite values and runaway motion.
@@ -739,5 +754,59 @@ fn sign(x: f64) -> f64 {
         -1.0
     } else {
         0.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The element pass compiled for AVX-512, for AVX2 and portably gives the same bits.
+    #[test]
+    fn element_pass_variants_agree_bitwise() {
+        use rand::{Rng, SeedableRng};
+        let (mut sim, _) = crate::dem::bench::lattice(3000, 9).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for k in 0..sim.elements.len() {
+            sim.elements.v[k] = Vector3::from_fn(|_, _| rng.gen::<f64>() - 0.5);
+            sim.elements.w[k] = Vector3::from_fn(|_, _| 10.0 * (rng.gen::<f64>() - 0.5));
+            sim.elements.x[k] += Vector3::from_fn(|_, _| 1e-5 * (rng.gen::<f64>() - 0.5));
+        }
+        sim.params.viscous_per_s = 3.0;
+        let dt = sim.update_dt().unwrap();
+        sim.bonds.compute(&sim.elements, dt);
+        assert!(sim.grip_mask.iter().any(|&m| m != 0), "the case has grips");
+        let cx = sim.step_ctx(dt);
+        let run = |variant: u8| {
+            let (mut x, mut v, mut w) = (sim.elements.x.clone(), sim.elements.v.clone(), sim.elements.w.clone());
+            let n = x.len();
+            for off in (0..n).step_by(par::CHUNK) {
+                let hi = (off + par::CHUNK).min(n);
+                let (xs, vs, ws) = (&mut x[off..hi], &mut v[off..hi], &mut w[off..hi]);
+                match variant {
+                    0 => element_chunk_generic(&cx, off, xs, vs, ws),
+                    #[cfg(target_arch = "x86_64")]
+                    // SAFETY: called only when the CPU has the feature (checked below).
+                    1 => unsafe { element_chunk_avx2(&cx, off, xs, vs, ws) },
+                    #[cfg(target_arch = "x86_64")]
+                    // SAFETY: as above.
+                    2 => unsafe { element_chunk_avx512(&cx, off, xs, vs, ws) },
+                    _ => element_chunk(&cx, off, xs, vs, ws),
+                }
+            }
+            (x, v, w)
+        };
+        let reference = run(0);
+        assert!(reference.1 != sim.elements.v, "the pass changed the velocities");
+        assert!(run(3) == reference, "dispatched variant differs from the portable one");
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                assert!(run(1) == reference, "AVX2 variant differs");
+            }
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                assert!(run(2) == reference, "AVX-512 variant differs");
+            }
+        }
     }
 }
