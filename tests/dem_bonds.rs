@@ -44,7 +44,7 @@ fn axial_mode_gives_kn_a_delta() {
     assert!(close(fnn, KN * a * delta, 1e-6), "tension {fnn} vs {}", KN * a * delta);
     assert!(fs.norm() < 1e-12 * fnn && mt == 0.0 && mb.norm() == 0.0);
     // Force on j points back to i.
-    assert!(b.state[0].force.x < 0.0);
+    assert!(b.state.get(0).force.x < 0.0);
     assert!(close(b.energy(&e, 0), 0.5 * KN * a * delta * delta, 1e-6));
     // Compression is the mirror image (zero element stiffness: symmetric, Fig. 40–41).
     drive(&mut e, &mut b, Vector3::new(-2.0 * delta / 100.0, 0.0, 0.0), Vector3::zeros(), 100, 1.0);
@@ -60,7 +60,7 @@ fn shear_mode_gives_ks_a_delta() {
     drive(&mut e, &mut b, Vector3::new(0.0, delta / 100.0, 0.0), Vector3::zeros(), 100, 1.0);
     let (fnn, fs, mt, mb) = b.components(&e, 0);
     assert!(close(fs.norm(), KS * a * delta, 1e-6), "shear {} vs {}", fs.norm(), KS * a * delta);
-    assert!(b.state[0].force.y < 0.0, "shear force on j opposes its motion");
+    assert!(b.state.get(0).force.y < 0.0, "shear force on j opposes its motion");
     assert!(fnn.abs() < 1e-6 * fs.norm() && mt == 0.0 && mb.norm() < 1e-20);
 }
 
@@ -95,7 +95,7 @@ fn large_rigid_rotation_carries_bond_forces_without_drift() {
     // Preload in every mode (strains ~1e-4).
     drive(&mut e, &mut b, Vector3::new(1e-7, 2e-7, -1e-7) / 10.0, Vector3::new(3e-5, -2e-5, 4e-5) / 10.0, 10, 1.0);
     let (f0, fs0, mt0, mb0) = b.components(&e, 0);
-    let state0 = b.state[0];
+    let state0 = b.state.get(0);
     let c = (e.x[0] + e.x[1]) * 0.5;
     let axis = Unit::new_normalize(Vector3::new(0.3, 0.5, 0.8));
     let phi = 1e-4;
@@ -120,7 +120,7 @@ fn large_rigid_rotation_carries_bond_forces_without_drift() {
     assert!(rel < 1e-3, "shear magnitude changed by {rel:e}");
     assert!((fs1 - total * fs0).norm() < 1e-3 * fs0.norm(), "shear force turned with the bond");
     assert!(close(mt1, mt0, 1e-6) && close(mb1.norm(), mb0.norm(), 1e-6), "moments {mt1} {mt0} {} {}", mb1.norm(), mb0.norm());
-    assert!((b.state[0].moment - total * state0.moment).norm() < 1e-3 * state0.moment.norm());
+    assert!((b.state.get(0).moment - total * state0.moment).norm() < 1e-3 * state0.moment.norm());
 }
 
 #[test]
@@ -135,8 +135,8 @@ fn rigid_translation_gives_no_force() {
         b.compute(&e, 1e-6);
     }
     // Zero up to the rounding of the positions (a 1e-15 m stretch).
-    assert!(b.state[0].force.norm() < KN * disc(R).0 * 1e-15);
-    assert_eq!(b.state[0].moment.norm(), 0.0);
+    assert!(b.state.get(0).force.norm() < KN * disc(R).0 * 1e-15);
+    assert_eq!(b.state.get(0).moment.norm(), 0.0);
 }
 
 #[test]
@@ -163,8 +163,8 @@ fn swapping_the_two_elements_gives_identical_forces() {
         b2.compute(&e2, 1e-6);
     }
     // Force on element b: +F in pair 1 (b is j), −F in pair 2 (b is i).
-    let (f1, f2) = (b1.state[0].force, -b2.state[0].force);
-    let (m1, m2) = (b1.state[0].moment, -b2.state[0].moment);
+    let (f1, f2) = (b1.state.get(0).force, -b2.state.get(0).force);
+    let (m1, m2) = (b1.state.get(0).moment, -b2.state.get(0).moment);
     assert!((f1 - f2).norm() <= 1e-12 * f1.norm(), "{f1} vs {f2}");
     assert!((m1 - m2).norm() <= 1e-12 * m1.norm(), "{m1} vs {m2}");
 }
@@ -178,7 +178,7 @@ fn matrix_law_with_diagonal_k_equals_scalar_law_and_couples_when_asked() {
     let w = Vector3::new(1e-9, -2e-9, 3e-9);
     drive(&mut e1, &mut b1, v, w, 100, 1.0);
     drive(&mut e2, &mut b2, v, w, 100, 1.0);
-    let (f1, f2) = (b1.state[0].force, b2.state[0].force);
+    let (f1, f2) = (b1.state.get(0).force, b2.state.get(0).force);
     assert!((f1 - f2).norm() <= 1e-9 * f1.norm(), "{f1} vs {f2}");
     assert!(close(b1.energy(&e1, 0), b2.energy(&e2, 0), 1e-6));
     // Off-diagonal coupling: normal stretch produces a t₁ shear force F_t1 = −A·K_t1,n·δ.
@@ -195,7 +195,7 @@ fn matrix_law_with_diagonal_k_equals_scalar_law_and_couples_when_asked() {
     drive(&mut e3, &mut b3, Vector3::new(delta / 10.0, 0.0, 0.0), Vector3::zeros(), 10, 1.0);
     let t1 = b3.matrices.as_ref().unwrap().frame[0].t1;
     let (a, _, _) = disc(R);
-    assert!(close(b3.state[0].force.dot(&t1), -a * kc * delta, 1e-6));
+    assert!(close(b3.state.get(0).force.dot(&t1), -a * kc * delta, 1e-6));
 }
 
 #[test]
@@ -345,7 +345,7 @@ fn element_stiffness_breaks_tension_compression_symmetry() {
         s.set_loading(Matrix3::zeros(), Vector3::zeros(), vec![Grip::moving(vec![1], Vector3::new(dx / 1e-7, 0.0, 0.0)), Grip::moving(vec![0], Vector3::zeros())]).unwrap();
         s.params.dt = Some(1e-9);
         s.run(100).unwrap();
-        let f = s.bonds.state[0].force.x + s.contacts.as_ref().map(|c| c.force.first().map(|f| f.x).unwrap_or(0.0)).unwrap_or(0.0);
+        let f = s.bonds.state.get(0).force.x + s.contacts.as_ref().map(|c| c.force.first().map(|f| f.x).unwrap_or(0.0)).unwrap_or(0.0);
         // The forces of the last step were computed from the positions before it: 99 of
         // the 100 displacement increments.
         -f / (0.99 * dx)

@@ -55,6 +55,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
+use super::bond_state::{self, BondStates};
 use super::elements::Elements;
 use super::par;
 use crate::error::{Error, Result};
@@ -112,8 +113,8 @@ pub struct Bonds {
     pub kn: Vec<f64>,
     /// Shear stiffness per unit area kₛ, Pa/m.
     pub ks: Vec<f64>,
-    /// Force and moment of each bond.
-    pub state: Vec<BondState>,
+    /// Force and moment of each bond ([`BondStates`]: stored by component).
+    pub state: BondStates,
     /// Optional 3×3 law (present ⇔ [`Bonds::law`] is [`BondLaw::Matrix`]).
     pub matrices: Option<BondMatrices>,
     /// What each bond does to its ends, written by the force kernel (scratch):
@@ -208,21 +209,7 @@ impl Bonds {
     /// Keep only the bonds for which `keep(b)` is true (bond breakage).
     pub fn retain(&mut self, keep: impl Fn(usize) -> bool) {
         let idx: Vec<usize> = (0..self.len()).filter(|&b| keep(b)).collect();
-        fn pick<T: Clone>(v: &[T], idx: &[usize]) -> Vec<T> {
-            idx.iter().map(|&k| v[k].clone()).collect()
-        }
-        self.i = pick(&self.i, &idx);
-        self.j = pick(&self.j, &idx);
-        self.n0 = pick(&self.n0, &idx);
-        self.radius = pick(&self.radius, &idx);
-        self.len0 = pick(&self.len0, &idx);
-        self.kn = pick(&self.kn, &idx);
-        self.ks = pick(&self.ks, &idx);
-        self.state = pick(&self.state, &idx);
-        if let Some(m) = &mut self.matrices {
-            m.k = pick(&m.k, &idx);
-            m.frame = pick(&m.frame, &idx);
-        }
+        self.retain_order(&idx);
     }
 
     /// Set every bond's kₙ, kₛ (Pa/m) from its initial direction: `f(n0) = (kn, ks)`.
@@ -272,7 +259,8 @@ impl Bonds {
             m.k.push(q.transpose() * kg * q);
             // Carry the current shear state over into the frame (stress-free bonds: zero).
             let n_now = n;
-            let fs = self.state[b].force - n_now * n_now.dot(&self.state[b].force);
+            let f = self.state.get(b).force;
+            let fs = f - n_now * n_now.dot(&f);
             let (a, _, _) = disc(self.radius[b]);
             let kl = m.k[b];
             let u = if fs.norm() > 0.0 && kl[(1, 1)] > 0.0 && kl[(2, 2)] > 0.0 {
@@ -312,7 +300,7 @@ impl Bonds {
     /// (signed) and bending moment vector of bond `b`.
     pub fn components(&self, e: &Elements, b: usize) -> (f64, Vector3<f64>, f64, Vector3<f64>) {
         let n = self.normal(e, b);
-        let s = &self.state[b];
+        let s = self.state.get(b);
         // Force on j points towards i in tension.
         let fnn = -s.force.dot(&n);
         let fs = s.force + n * fnn;
@@ -367,8 +355,8 @@ impl Bonds {
                 self.i[b] = c;
                 self.j[b] = a;
                 self.n0[b] = -self.n0[b];
-                self.state[b].force = -self.state[b].force;
-                self.state[b].moment = -self.state[b].moment;
+                let s = self.state.get(b);
+                self.state.set(b, BondState { force: -s.force, moment: -s.moment });
                 if let Some(m) = &mut self.matrices {
                     // Frame (n, t₁, t₂) → (−n, t₁, −t₂): coordinates change by
                     // S = diag(−1, 1, −1), K → S·K·S; u = x_j − x_i flips, so the shear
@@ -398,7 +386,7 @@ impl Bonds {
         self.len0 = pick(&self.len0, order);
         self.kn = pick(&self.kn, order);
         self.ks = pick(&self.ks, order);
-        self.state = pick(&self.state, order);
+        self.state = self.state.pick(order);
         if let Some(m) = &mut self.matrices {
             m.k = pick(&m.k, order);
             m.frame = pick(&m.frame, order);
@@ -414,22 +402,29 @@ impl Bonds {
         }
         let (ends_i, ends_j) = self.ends.split_at_mut(n);
         let (ii, jj, rad, kn, ks, l0) = (&self.i, &self.j, &self.radius, &self.kn, &self.ks, &self.len0);
+        let blocks = self.state.blocks_mut();
         match &mut self.matrices {
-            None => par::for_chunks3(&mut self.state, ends_i, ends_j, |c, st, oi, oj| {
-                let off = c * par::CHUNK;
-                let cols = Cols { i: &ii[off..], j: &jj[off..], rad: &rad[off..], l0: &l0[off..], kn: &kn[off..], ks: &ks[off..] };
-                scalar_chunk(e, &cols, dt, st, oi, oj);
-            }),
+            None => {
+                let per_chunk: Vec<_> = blocks.zip(ends_j.chunks_mut(par::CHUNK)).collect();
+                par::for_chunks_with(ends_i, per_chunk, |c, oi, (st, oj)| {
+                    let off = c * par::CHUNK;
+                    let cols = Cols { i: &ii[off..], j: &jj[off..], rad: &rad[off..], l0: &l0[off..], kn: &kn[off..], ks: &ks[off..] };
+                    scalar_chunk(e, &cols, dt, st, oi, oj);
+                })
+            }
             Some(m) => {
                 let kk = &m.k;
-                par::for_chunks4(&mut self.state, ends_i, ends_j, &mut m.frame, |c, st, oi, oj, fr| {
+                let per_chunk: Vec<_> = blocks.zip(ends_i.chunks_mut(par::CHUNK).zip(ends_j.chunks_mut(par::CHUNK))).collect();
+                par::for_chunks_with(&mut m.frame, per_chunk, |c, fr, (st, (oi, oj))| {
                     let off = c * par::CHUNK;
-                    for k in 0..st.len() {
+                    for k in 0..fr.len() {
                         let b = off + k;
                         let ctx = Pair { i: ii[b] as usize, j: jj[b] as usize };
-                        let [ti, tj] = kernel::<true>(e, ctx, rad[b], l0[b], kn[b], ks[b], dt, &mut st[k], Some((&mut fr[k], &kk[b])));
-                        oi[k] = [-st[k].force, ti];
-                        oj[k] = [st[k].force, tj];
+                        let mut s = bond_state::block_get(st, k);
+                        let [ti, tj] = kernel::<true>(e, ctx, rad[b], l0[b], kn[b], ks[b], dt, &mut s, Some((&mut fr[k], &kk[b])));
+                        bond_state::block_set(st, k, &s);
+                        oi[k] = [-s.force, ti];
+                        oj[k] = [s.force, tj];
                     }
                 });
             }
@@ -463,7 +458,7 @@ struct Cols<'a> {
 /// picked at run time. Vector lanes do exactly the IEEE operations of the scalar code
 /// (fused multiply-adds included, [`fma`]), so every variant gives bitwise the same
 /// result.
-fn scalar_chunk(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState], oi: &mut [EndLoad], oj: &mut [EndLoad]) {
+fn scalar_chunk(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [f64], oi: &mut [EndLoad], oj: &mut [EndLoad]) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f") {
@@ -482,13 +477,13 @@ fn scalar_chunk(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState], oi: &
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn scalar_chunk_avx512(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState], oi: &mut [EndLoad], oj: &mut [EndLoad]) {
+unsafe fn scalar_chunk_avx512(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [f64], oi: &mut [EndLoad], oj: &mut [EndLoad]) {
     scalar_chunk_generic(e, c, dt, st, oi, oj)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn scalar_chunk_avx2(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState], oi: &mut [EndLoad], oj: &mut [EndLoad]) {
+unsafe fn scalar_chunk_avx2(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [f64], oi: &mut [EndLoad], oj: &mut [EndLoad]) {
     scalar_chunk_generic(e, c, dt, st, oi, oj)
 }
 
@@ -501,13 +496,6 @@ fn flat(v: &[Vector3<f64>]) -> &[f64] {
 }
 
 #[inline(always)]
-fn flat_state(v: &mut [BondState]) -> &mut [f64] {
-    const _: () = assert!(std::mem::size_of::<BondState>() == 48);
-    // SAFETY: BondState is two Vector3<f64> (repr(C) via derive? checked by size) laid out contiguously.
-    unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr() as *mut f64, 6 * v.len()) }
-}
-
-#[inline(always)]
 fn flat_ends(v: &mut [EndLoad]) -> &mut [f64] {
     const _: () = assert!(std::mem::size_of::<EndLoad>() == 48);
     // SAFETY: [Vector3<f64>; 2] is six contiguous f64.
@@ -515,19 +503,20 @@ fn flat_ends(v: &mut [EndLoad]) -> &mut [f64] {
 }
 
 #[inline(always)]
-fn scalar_chunk_generic(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState], oi: &mut [EndLoad], oj: &mut [EndLoad]) {
-    let n = st.len();
+fn scalar_chunk_generic(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [f64], oi: &mut [EndLoad], oj: &mut [EndLoad]) {
+    let n = oi.len();
     let ne = e.len();
-    assert!(oi.len() == n && oj.len() == n, "one load record per bond end");
+    assert!(oj.len() == n && n <= par::CHUNK && st.len() >= bond_state::BLOCK, "one state block and load record per bond end");
     let (ci, cj) = (&c.i[..n], &c.j[..n]);
     // One vectorised pass over the indices (a `chain().all()` runs element by element).
     let top = ci.iter().zip(cj).fold(0u32, |m, (&a, &b)| m.max(a).max(b));
     assert!(n == 0 || (top as usize) < ne, "bond joins an element that does not exist");
     let (x, v, w, r) = (flat(&e.x), flat(&e.v), flat(&e.w), &e.radius[..ne]);
     let (crb, cl0, ckn, cks) = (&c.rad[..n], &c.l0[..n], &c.kn[..n], &c.ks[..n]);
-    let sf = flat_state(st);
+    let sf = &mut st[..bond_state::BLOCK];
     let (ti, tj) = (flat_ends(oi), flat_ends(oj));
     let h = 0.5 * dt;
+    const C: usize = par::CHUNK;
     for k in 0..n {
         // SAFETY: i, j < ne (checked above); k < n, and the flat arrays hold 3·ne and
         // 6·n values.
@@ -542,8 +531,9 @@ fn scalar_chunk_generic(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState
             let (pjx, pjy, pjz) = (g(w, j), g(w, j + 1), g(w, j + 2));
             let (ri, rj) = (*r.get_unchecked(ie), *r.get_unchecked(je));
             let s6 = 6 * k;
-            let f0 = (*sf.get_unchecked(s6), *sf.get_unchecked(s6 + 1), *sf.get_unchecked(s6 + 2));
-            let m0 = (*sf.get_unchecked(s6 + 3), *sf.get_unchecked(s6 + 4), *sf.get_unchecked(s6 + 5));
+            // Component c of bond k at c·CHUNK + k (`bond_state`).
+            let sv = |c: usize| *sf.get_unchecked(c * C + k);
+            let (f0, m0) = ((sv(0), sv(1), sv(2)), (sv(3), sv(4), sv(5)));
             // The bond's rotation over the step, t = (h/ℓ²)·T with the mid-step branch
             // vector r = d − Δv·h: T = d × Δv + r·½(ω̄·r), and the Cayley factor
             // 2/(1 + |t|²) = 2ℓ⁴/P with P = ℓ⁴ + h²|T|². One division gives both 1/ℓ and
@@ -597,12 +587,12 @@ fn scalar_chunk_generic(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [BondState
             let qx = qx - fma(nx, ksj, fma(-nx, htn, hx) * kni);
             let qy = qy - fma(ny, ksj, fma(-ny, htn, hy) * kni);
             let qz = qz - fma(nz, ksj, fma(-nz, htn, hz) * kni);
-            *sf.get_unchecked_mut(s6) = fx;
-            *sf.get_unchecked_mut(s6 + 1) = fy;
-            *sf.get_unchecked_mut(s6 + 2) = fz;
-            *sf.get_unchecked_mut(s6 + 3) = qx;
-            *sf.get_unchecked_mut(s6 + 4) = qy;
-            *sf.get_unchecked_mut(s6 + 5) = qz;
+            *sf.get_unchecked_mut(k) = fx;
+            *sf.get_unchecked_mut(C + k) = fy;
+            *sf.get_unchecked_mut(2 * C + k) = fz;
+            *sf.get_unchecked_mut(3 * C + k) = qx;
+            *sf.get_unchecked_mut(4 * C + k) = qy;
+            *sf.get_unchecked_mut(5 * C + k) = qz;
             let (cx, cy, cz) = cross3((nx, ny, nz), (fx, fy, fz));
             let li = [-fx, -fy, -fz, -fma(cx, ai, qx), -fma(cy, ai, qy), -fma(cz, ai, qz)];
             let lj = [fx, fy, fz, fma(-cx, aj, qx), fma(-cy, aj, qy), fma(-cz, aj, qz)];
@@ -763,15 +753,16 @@ mod tests {
         let pairs: Vec<(u32, u32)> = (0..n as u32 - 1).map(|k| (k, k + 1)).collect();
         let mut b = Bonds::from_pairs(&e, &pairs, 1.0, 2.0, 0.7).unwrap();
         for k in 0..b.len() {
-            b.state[k].force = Vector3::from_fn(|_, _| rng.gen::<f64>() - 0.5);
-            b.state[k].moment = Vector3::from_fn(|_, _| rng.gen::<f64>() - 0.5);
+            let force = Vector3::from_fn(|_, _| rng.gen::<f64>() - 0.5);
+            let moment = Vector3::from_fn(|_, _| rng.gen::<f64>() - 0.5);
+            b.state.set(k, BondState { force, moment });
             b.len0[k] *= 1.0 + 0.01 * (rng.gen::<f64>() - 0.5);
         }
         for k in 0..n {
             e.x[k] += Vector3::from_fn(|_, _| 0.05 * (rng.gen::<f64>() - 0.5));
         }
         let dt = 0.01;
-        let mut reference = b.state.clone();
+        let mut reference: Vec<BondState> = b.state.iter().collect();
         let mut torques = vec![];
         for k in 0..b.len() {
             let p = Pair { i: b.i[k] as usize, j: b.j[k] as usize };
@@ -780,12 +771,13 @@ mod tests {
         b.compute(&e, dt);
         let close = |a: &Vector3<f64>, c: &Vector3<f64>| (a - c).norm() <= 1e-12 * (1.0 + c.norm());
         for k in 0..b.len() {
-            assert!(close(&b.state[k].force, &reference[k].force), "force of bond {k}");
-            assert!(close(&b.state[k].moment, &reference[k].moment), "moment of bond {k}");
+            let s = b.state.get(k);
+            assert!(close(&s.force, &reference[k].force), "force of bond {k}");
+            assert!(close(&s.moment, &reference[k].moment), "moment of bond {k}");
             let l = b.end_loads();
             let (li, lj) = (&l[Bonds::end_code(b.len(), k, 0) as usize], &l[Bonds::end_code(b.len(), k, 1) as usize]);
             assert!(close(&li[1], &torques[k][0]) && close(&lj[1], &torques[k][1]), "torques of bond {k}");
-            assert!(li[0] == -b.state[k].force && lj[0] == b.state[k].force);
+            assert!(li[0] == -s.force && lj[0] == s.force);
         }
     }
 
@@ -806,7 +798,7 @@ mod tests {
         let cols = Cols { i: &b.i, j: &b.j, rad: &b.radius, l0: &b.len0, kn: &b.kn, ks: &b.ks };
         // 0: picked at run time, 1: portable, 2: AVX2 + FMA forced (where the CPU has it).
         let run = |variant: u8| {
-            let mut st = b.state[..n].to_vec();
+            let mut st = vec![0.0; bond_state::BLOCK];
             let mut oi = vec![[Vector3::zeros(); 2]; n];
             let mut oj = oi.clone();
             for _ in 0..3 {
@@ -826,7 +818,7 @@ mod tests {
         };
         let (s1, o1) = run(0);
         let (s2, o2) = run(1);
-        assert!(s1.iter().any(|s| s.force.norm() > 0.0));
+        assert!(s1.iter().any(|&v| v != 0.0));
         assert!(s1 == s2 && o1 == o2, "SIMD and portable kernels differ");
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {

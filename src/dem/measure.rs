@@ -101,7 +101,7 @@ impl MeasurementSpheres {
                 for &k in list {
                     let k = k as usize;
                     let d = e.x[b.j[k] as usize] - e.x[b.i[k] as usize];
-                    s -= b.state[k].force * d.transpose();
+                    s -= b.state.force(k) * d.transpose();
                 }
                 (s + s.transpose()) * (0.5 / vol)
             })

@@ -79,6 +79,7 @@
 pub mod anisotropy;
 pub mod assembly;
 pub mod bench;
+pub mod bond_state;
 pub mod bonds;
 pub mod contacts;
 pub mod elements;
@@ -92,6 +93,7 @@ pub mod sim;
 mod stage;
 pub mod timestep;
 
+pub use bond_state::BondStates;
 pub use bonds::{BondLaw, BondMatrices, BondState, Bonds};
 pub use contacts::{ContactModel, Contacts, Wall};
 pub use elements::Elements;

@@ -343,7 +343,7 @@ impl Simulation {
                 .collect();
             parts.into_iter().fold(Matrix3::zeros(), |a, x| a + x)
         };
-        let mut s = chunked(b.len(), &|k| (b.state[k].force, b.i[k] as usize, b.j[k] as usize));
+        let mut s = chunked(b.len(), &|k| (b.state.force(k), b.i[k] as usize, b.j[k] as usize));
         if let Some(c) = &self.contacts {
             s += chunked(c.len(), &|k| (c.force[k], c.i[k] as usize, c.j[k] as usize));
         }

@@ -185,7 +185,7 @@ fn block_stress(sim: &crate::dem::sim::Simulation, block: &[u8]) -> [Matrix3<f64
     let mut s = [Matrix3::zeros(); BLOCKS];
     for k in 0..b.len() {
         let d = e.x[b.j[k] as usize] - e.x[b.i[k] as usize];
-        s[block[k] as usize] -= b.state[k].force * d.transpose();
+        s[block[k] as usize] -= b.state.force(k) * d.transpose();
     }
     let f = 0.5 * BLOCKS as f64 / sim.volume();
     s.map(|m| (m + m.transpose()) * f)
