@@ -67,40 +67,8 @@ where
     }
 }
 
-/// As [`for_chunks`] over four arrays of equal length, chunked alike.
-pub fn for_chunks4<A: Send, B: Send, C: Send, D: Send, F>(a: &mut [A], b: &mut [B], c: &mut [C], d: &mut [D], f: F)
-where
-    F: Fn(usize, &mut [A], &mut [B], &mut [C], &mut [D]) + Sync + Send,
-{
-    debug_assert!(a.len() == b.len() && a.len() == c.len() && a.len() == d.len());
-    if use_pool(a.len()) {
-        a.par_chunks_mut(CHUNK)
-            .zip(b.par_chunks_mut(CHUNK))
-            .zip(c.par_chunks_mut(CHUNK))
-            .zip(d.par_chunks_mut(CHUNK))
-            .enumerate()
-            .for_each(|(k, (((s, t), u), v))| f(k, s, t, u, v));
-    } else {
-        a.chunks_mut(CHUNK)
-            .zip(b.chunks_mut(CHUNK))
-            .zip(c.chunks_mut(CHUNK))
-            .zip(d.chunks_mut(CHUNK))
-            .enumerate()
-            .for_each(|(k, (((s, t), u), v))| f(k, s, t, u, v));
-    }
-}
-
-/// Cut `K` columns of equal length into [`CHUNK`]-sized pieces: one `K`-array of
-/// pieces per chunk, for [`for_chunks_with`].
-pub fn chunk_columns<'a, const K: usize>(cols: [&'a mut [f64]; K]) -> Vec<[&'a mut [f64]; K]> {
-    let n = cols.first().map_or(0, |c| c.len());
-    assert!(cols.iter().all(|c| c.len() == n), "columns of equal length");
-    let mut pieces = cols.map(|c| c.chunks_mut(CHUNK));
-    (0..chunks(n)).map(|_| std::array::from_fn(|k| pieces[k].next().unwrap_or_default())).collect()
-}
-
 /// As [`for_chunks`], each chunk of `a` handed over with its own item of `extra`
-/// (one per chunk, e.g. from [`chunk_columns`]).
+/// (one per chunk, e.g. the chunk's pieces of other arrays cut differently).
 pub fn for_chunks_with<A: Send, T: Send, F>(a: &mut [A], extra: Vec<T>, f: F)
 where
     F: Fn(usize, &mut [A], T) + Sync + Send,
@@ -110,20 +78,6 @@ where
         a.par_chunks_mut(CHUNK).zip(extra).enumerate().for_each(|(c, (s, t))| f(c, s, t));
     } else {
         a.chunks_mut(CHUNK).zip(extra).enumerate().for_each(|(c, (s, t))| f(c, s, t));
-    }
-}
-
-/// As [`for_chunks_with`] over two arrays of equal length, chunked alike.
-pub fn for_chunks2_with<A: Send, B: Send, T: Send, F>(a: &mut [A], b: &mut [B], extra: Vec<T>, f: F)
-where
-    F: Fn(usize, &mut [A], &mut [B], T) + Sync + Send,
-{
-    assert_eq!(a.len(), b.len());
-    assert_eq!(chunks(a.len()), extra.len(), "one extra item per chunk");
-    if use_pool(a.len()) {
-        a.par_chunks_mut(CHUNK).zip(b.par_chunks_mut(CHUNK)).zip(extra).enumerate().for_each(|(c, ((s, t), u))| f(c, s, t, u));
-    } else {
-        a.chunks_mut(CHUNK).zip(b.chunks_mut(CHUNK)).zip(extra).enumerate().for_each(|(c, ((s, t), u))| f(c, s, t, u));
     }
 }
 
