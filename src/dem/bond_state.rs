@@ -24,7 +24,10 @@ use super::par::CHUNK;
 pub(crate) const BLOCK: usize = 6 * CHUNK;
 
 /// Forces and moments of all bonds (N, N·m), by component in blocks of [`CHUNK`].
-#[derive(Debug, Clone, Default)]
+///
+/// Equality compares every stored value; the padding is always zero, so two equal
+/// sets of states compare equal.
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct BondStates {
     rows: Vec<f64>,
     n: usize,
@@ -116,12 +119,6 @@ pub(crate) fn block_set(block: &mut [f64], k: usize, s: &BondState) {
     for c in 0..3 {
         block[c * CHUNK + k] = s.force[c];
         block[(3 + c) * CHUNK + k] = s.moment[c];
-    }
-}
-
-impl PartialEq for BondStates {
-    fn eq(&self, o: &Self) -> bool {
-        self.n == o.n && self.rows == o.rows
     }
 }
 

@@ -400,6 +400,7 @@ impl Bonds {
         if self.ends.len() != 2 * n {
             self.ends.resize(2 * n, [Vector3::zeros(); 2]);
         }
+        assert_eq!(self.state.len(), n, "one force and moment per bond");
         let (ends_i, ends_j) = self.ends.split_at_mut(n);
         let (ii, jj, rad, kn, ks, l0) = (&self.i, &self.j, &self.radius, &self.kn, &self.ks, &self.len0);
         let blocks = self.state.blocks_mut();
@@ -518,8 +519,8 @@ fn scalar_chunk_generic(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [f64], oi:
     let h = 0.5 * dt;
     const C: usize = par::CHUNK;
     for k in 0..n {
-        // SAFETY: i, j < ne (checked above); k < n, and the flat arrays hold 3·ne and
-        // 6·n values.
+        // SAFETY: i, j < ne (checked above); k < n ≤ CHUNK; the flat element arrays
+        // hold 3·ne values, the state block 6·CHUNK and the load arrays 6·n.
         unsafe {
             let ie = *ci.get_unchecked(k) as usize;
             let je = *cj.get_unchecked(k) as usize;
