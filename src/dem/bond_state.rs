@@ -101,8 +101,9 @@ impl BondStates {
     }
 
     /// One `6·CHUNK` block per chunk of bonds (the kernel's view).
-    pub(crate) fn blocks_mut(&mut self) -> std::slice::ChunksMut<'_, f64> {
-        self.rows.chunks_mut(BLOCK)
+    /// All blocks, one after the other ([`BLOCK`] values per chunk of bonds).
+    pub(crate) fn rows_mut(&mut self) -> &mut [f64] {
+        &mut self.rows
     }
 }
 

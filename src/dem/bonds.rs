@@ -118,10 +118,12 @@ pub struct Bonds {
     /// Optional 3×3 law (present ⇔ [`Bonds::law`] is [`BondLaw::Matrix`]).
     pub matrices: Option<BondMatrices>,
     /// What each bond does to its ends, written by the force kernel (scratch):
-    /// `[force, torque]` on `i` for every bond, then on `j` for every bond, so bond
-    /// `b`'s end `e` is record `e·n + b` (n bonds) — the code the element → bond
-    /// incidence stores ([`Bonds::end_code`]) — and the element pass reads one
-    /// contiguous 48-byte record per incidence. Two stride-6 streams rather than one
+    /// `[force, torque]`, per chunk of [`par::CHUNK`] bonds first on `i` for each of its
+    /// bonds, then on `j`, so bond `b`'s end `e` is record `(b / C)·2C + e·C + b mod C`
+    /// — the code the element → bond incidence stores ([`Bonds::end_code`]) — and the
+    /// element pass reads one contiguous 48-byte record per incidence. A chunk's
+    /// records are one piece, handed to its kernel task with the chunk's state block
+    /// (no per-step list of slices). Two stride-6 streams rather than one
     /// stride-12 record per bond: the vectorised kernel stores stride 6 with contiguous
     /// vector stores after in-register shuffles, where stride 12 fell back to scatters.
     pub(crate) ends: Vec<EndLoad>,
@@ -397,27 +399,32 @@ impl Bonds {
     /// the loads on its two ends (the force kernel of a step; parallel, deterministic).
     pub fn compute(&mut self, e: &Elements, dt: f64) {
         let n = self.len();
-        if self.ends.len() != 2 * n {
-            self.ends.resize(2 * n, [Vector3::zeros(); 2]);
+        const C: usize = par::CHUNK;
+        let nrec = 2 * C * par::chunks(n);
+        if self.ends.len() != nrec {
+            self.ends.resize(nrec, [Vector3::zeros(); 2]);
         }
         assert_eq!(self.state.len(), n, "one force and moment per bond");
-        let (ends_i, ends_j) = self.ends.split_at_mut(n);
         let (ii, jj, rad, kn, ks, l0) = (&self.i, &self.j, &self.radius, &self.kn, &self.ks, &self.len0);
-        let blocks = self.state.blocks_mut();
+        let rows = self.state.rows_mut();
+        // Chunk c's records: its bonds' `i` ends, then (from C on) their `j` ends.
+        fn ends_of(n: usize, c: usize, piece: &mut [EndLoad]) -> (&mut [EndLoad], &mut [EndLoad]) {
+            let m = C.min(n - c * C);
+            let (oi, oj) = piece.split_at_mut(C);
+            (&mut oi[..m], &mut oj[..m])
+        }
         match &mut self.matrices {
-            None => {
-                let per_chunk: Vec<_> = blocks.zip(ends_j.chunks_mut(par::CHUNK)).collect();
-                par::for_chunks_with(ends_i, per_chunk, |c, oi, (st, oj)| {
-                    let off = c * par::CHUNK;
-                    let cols = Cols { i: &ii[off..], j: &jj[off..], rad: &rad[off..], l0: &l0[off..], kn: &kn[off..], ks: &ks[off..] };
-                    scalar_chunk(e, &cols, dt, st, oi, oj);
-                })
-            }
+            None => par::for_pieces2(&mut self.ends, 2 * C, rows, bond_state::BLOCK, |c, piece, st| {
+                let off = c * C;
+                let cols = Cols { i: &ii[off..], j: &jj[off..], rad: &rad[off..], l0: &l0[off..], kn: &kn[off..], ks: &ks[off..] };
+                let (oi, oj) = ends_of(n, c, piece);
+                scalar_chunk(e, &cols, dt, st, oi, oj);
+            }),
             Some(m) => {
                 let kk = &m.k;
-                let per_chunk: Vec<_> = blocks.zip(ends_i.chunks_mut(par::CHUNK).zip(ends_j.chunks_mut(par::CHUNK))).collect();
-                par::for_chunks_with(&mut m.frame, per_chunk, |c, fr, (st, (oi, oj))| {
-                    let off = c * par::CHUNK;
+                par::for_pieces3(&mut m.frame, C, rows, bond_state::BLOCK, &mut self.ends, 2 * C, |c, fr, st, piece| {
+                    let off = c * C;
+                    let (oi, oj) = ends_of(n, c, piece);
                     for k in 0..fr.len() {
                         let b = off + k;
                         let ctx = Pair { i: ii[b] as usize, j: jj[b] as usize };
@@ -438,10 +445,13 @@ impl Bonds {
         &self.ends
     }
 
-    /// Index of bond `b`'s end `e` (0 = `i`, 1 = `j`) in [`Bonds::end_loads`]: `e·n + b`.
+    /// Index of bond `b`'s end `e` (0 = `i`, 1 = `j`) in [`Bonds::end_loads`]:
+    /// `(b / C)·2C + e·C + b mod C` with `C` = [`par::CHUNK`] (each chunk's `i` ends,
+    /// then its `j` ends).
     #[inline(always)]
-    pub(crate) fn end_code(n: usize, b: usize, e: usize) -> u32 {
-        (e * n + b) as u32
+    pub(crate) fn end_code(b: usize, e: usize) -> u32 {
+        const C: usize = par::CHUNK;
+        ((b / C) * 2 * C + e * C + b % C) as u32
     }
 }
 
@@ -776,7 +786,7 @@ mod tests {
             assert!(close(&s.force, &reference[k].force), "force of bond {k}");
             assert!(close(&s.moment, &reference[k].moment), "moment of bond {k}");
             let l = b.end_loads();
-            let (li, lj) = (&l[Bonds::end_code(b.len(), k, 0) as usize], &l[Bonds::end_code(b.len(), k, 1) as usize]);
+            let (li, lj) = (&l[Bonds::end_code(k, 0) as usize], &l[Bonds::end_code(k, 1) as usize]);
             assert!(close(&li[1], &torques[k][0]) && close(&lj[1], &torques[k][1]), "torques of bond {k}");
             assert!(li[0] == -s.force && lj[0] == s.force);
         }

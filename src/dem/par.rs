@@ -67,17 +67,38 @@ where
     }
 }
 
-/// As [`for_chunks`], each chunk of `a` handed over with its own item of `extra`
-/// (one per chunk, e.g. the chunk's pieces of other arrays cut differently).
-pub fn for_chunks_with<A: Send, T: Send, F>(a: &mut [A], extra: Vec<T>, f: F)
+/// Run `f(c, a_c, b_c)` over the work chunks `c`, each laid out as a piece of `ka` items
+/// of `a` and one of `kb` items of `b` (the same chunk of bonds stored at different
+/// strides), in parallel when worthwhile.
+pub fn for_pieces2<A: Send, B: Send, F>(a: &mut [A], ka: usize, b: &mut [B], kb: usize, f: F)
 where
-    F: Fn(usize, &mut [A], T) + Sync + Send,
+    F: Fn(usize, &mut [A], &mut [B]) + Sync + Send,
 {
-    assert_eq!(chunks(a.len()), extra.len(), "one extra item per chunk");
-    if use_pool(a.len()) {
-        a.par_chunks_mut(CHUNK).zip(extra).enumerate().for_each(|(c, (s, t))| f(c, s, t));
+    let n = a.len().div_ceil(ka);
+    assert_eq!(n, b.len().div_ceil(kb), "one piece of each array per chunk");
+    if use_pool(n * CHUNK) {
+        a.par_chunks_mut(ka).zip(b.par_chunks_mut(kb)).enumerate().for_each(|(c, (s, t))| f(c, s, t));
     } else {
-        a.chunks_mut(CHUNK).zip(extra).enumerate().for_each(|(c, (s, t))| f(c, s, t));
+        a.chunks_mut(ka).zip(b.chunks_mut(kb)).enumerate().for_each(|(c, (s, t))| f(c, s, t));
+    }
+}
+
+/// As [`for_pieces2`] over three arrays.
+#[allow(clippy::too_many_arguments)]
+pub fn for_pieces3<A: Send, B: Send, C: Send, F>(a: &mut [A], ka: usize, b: &mut [B], kb: usize, c: &mut [C], kc: usize, f: F)
+where
+    F: Fn(usize, &mut [A], &mut [B], &mut [C]) + Sync + Send,
+{
+    let n = a.len().div_ceil(ka);
+    assert!(n == b.len().div_ceil(kb) && n == c.len().div_ceil(kc), "one piece of each array per chunk");
+    if use_pool(n * CHUNK) {
+        a.par_chunks_mut(ka)
+            .zip(b.par_chunks_mut(kb))
+            .zip(c.par_chunks_mut(kc))
+            .enumerate()
+            .for_each(|(k, ((s, t), u))| f(k, s, t, u));
+    } else {
+        a.chunks_mut(ka).zip(b.chunks_mut(kb)).zip(c.chunks_mut(kc)).enumerate().for_each(|(k, ((s, t), u))| f(k, s, t, u));
     }
 }
 

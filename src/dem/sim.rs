@@ -79,8 +79,7 @@ impl Incidence {
 
     /// Incidences coded as the bonds' end-load records ([`Bonds::end_code`]).
     pub fn build_bonds(n: usize, i: &[u32], j: &[u32]) -> Self {
-        let nb = i.len();
-        Self::build_coded(n, i, j, |k, end| Bonds::end_code(nb, k, end))
+        Self::build_coded(n, i, j, Bonds::end_code)
     }
 
     /// Incidences of `n` elements to interactions `(i[k], j[k])`, each end coded by `code(k, end)`.
