@@ -58,6 +58,7 @@ use nalgebra::{Matrix3, Vector3};
 use super::bond_state::{self, BondStates};
 use super::elements::Elements;
 use super::par;
+use super::simd::{self, Level};
 use crate::error::{Error, Result};
 
 /// Force and moment carried by a bond (on element `j`; the opposite acts on `i`), N and N·m.
@@ -142,7 +143,11 @@ pub fn disc(r: f64) -> (f64, f64, f64) {
 
 /// A unit vector perpendicular to `n` (deterministic).
 pub fn perpendicular(n: &Vector3<f64>) -> Vector3<f64> {
-    let a = if n.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+    let a = if n.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
     let t = a - n * n.dot(&a);
     t / t.norm()
 }
@@ -169,14 +174,29 @@ impl Bonds {
 
     /// Bonds between the given pairs of `elements`, stress-free, radius multiplier `lambda`,
     /// stiffness per unit area `kn`, `ks` (Pa/m). Pairs are stored with `i < j`, sorted.
-    pub fn from_pairs(elements: &Elements, pairs: &[(u32, u32)], lambda: f64, kn: f64, ks: f64) -> Result<Self> {
-        let mut p: Vec<(u32, u32)> = pairs.iter().map(|&(a, b)| if a < b { (a, b) } else { (b, a) }).collect();
+    pub fn from_pairs(
+        elements: &Elements,
+        pairs: &[(u32, u32)],
+        lambda: f64,
+        kn: f64,
+        ks: f64,
+    ) -> Result<Self> {
+        let mut p: Vec<(u32, u32)> = pairs
+            .iter()
+            .map(|&(a, b)| if a < b { (a, b) } else { (b, a) })
+            .collect();
         p.sort_unstable();
         p.dedup();
         let mut b = Bonds::default();
         for &(i, j) in &p {
             if i == j || j as usize >= elements.len() {
-                return Err(Error::invalid("bond", format!("bond ({i}, {j}) does not join two elements of {}", elements.len())));
+                return Err(Error::invalid(
+                    "bond",
+                    format!(
+                        "bond ({i}, {j}) does not join two elements of {}",
+                        elements.len()
+                    ),
+                ));
             }
             b.push(elements, i, j, lambda, kn, ks)?;
         }
@@ -184,18 +204,30 @@ impl Bonds {
     }
 
     /// Add a stress-free bond between `i` and `j`.
-    pub fn push(&mut self, elements: &Elements, i: u32, j: u32, lambda: f64, kn: f64, ks: f64) -> Result<()> {
+    pub fn push(
+        &mut self,
+        elements: &Elements,
+        i: u32,
+        j: u32,
+        lambda: f64,
+        kn: f64,
+        ks: f64,
+    ) -> Result<()> {
         let (i, j) = if i < j { (i, j) } else { (j, i) };
         let d = elements.x[j as usize] - elements.x[i as usize];
         let len = d.norm();
         if !(len > 0.0) {
-            return Err(Error::invalid("bond", format!("elements {i} and {j} are at the same place")));
+            return Err(Error::invalid(
+                "bond",
+                format!("elements {i} and {j} are at the same place"),
+            ));
         }
         let n0 = d / len;
         self.i.push(i);
         self.j.push(j);
         self.n0.push(n0);
-        self.radius.push(lambda * elements.radius[i as usize].min(elements.radius[j as usize]));
+        self.radius
+            .push(lambda * elements.radius[i as usize].min(elements.radius[j as usize]));
         self.len0.push(len);
         self.kn.push(kn);
         self.ks.push(ks);
@@ -203,7 +235,10 @@ impl Bonds {
         if let Some(m) = &mut self.matrices {
             let k = Matrix3::from_diagonal(&Vector3::new(kn, ks, ks));
             m.k.push(k);
-            m.frame.push(BondFrame { t1: perpendicular(&n0), us: [0.0; 2] });
+            m.frame.push(BondFrame {
+                t1: perpendicular(&n0),
+                us: [0.0; 2],
+            });
         }
         Ok(())
     }
@@ -219,7 +254,10 @@ impl Bonds {
         for b in 0..self.len() {
             let (kn, ks) = f(&self.n0[b]);
             if !(kn.is_finite() && ks.is_finite() && kn >= 0.0 && ks >= 0.0) {
-                return Err(Error::invalid("bond stiffness", format!("bond {b}: kn = {kn}, ks = {ks} (need finite, ≥ 0)")));
+                return Err(Error::invalid(
+                    "bond stiffness",
+                    format!("bond {b}: kn = {kn}, ks = {ks} (need finite, ≥ 0)"),
+                ));
             }
             self.kn[b] = kn;
             self.ks[b] = ks;
@@ -237,23 +275,35 @@ impl Bonds {
         &mut self,
         f: impl Fn(&Vector3<f64>) -> (Matrix3<f64>, (f64, f64)),
     ) -> Result<()> {
-        let mut m = BondMatrices { k: Vec::with_capacity(self.len()), frame: Vec::with_capacity(self.len()) };
+        let mut m = BondMatrices {
+            k: Vec::with_capacity(self.len()),
+            frame: Vec::with_capacity(self.len()),
+        };
         for b in 0..self.len() {
             let n = self.n0[b];
             let (kg, (kn, ks)) = f(&n);
             let sym = (kg - kg.transpose()).norm() <= 1e-9 * kg.norm();
             if !sym || !kg.iter().all(|v| v.is_finite()) {
-                return Err(Error::invalid("bond stiffness matrix", format!("bond {b}: K must be finite and symmetric")));
+                return Err(Error::invalid(
+                    "bond stiffness matrix",
+                    format!("bond {b}: K must be finite and symmetric"),
+                ));
             }
             let ev = kg.symmetric_eigenvalues();
             if ev.min() < -1e-12 * ev.max().abs() {
                 return Err(Error::numerical(
                     "bond stiffness matrix",
-                    format!("bond {b}: K is not positive semi-definite (eigenvalues {:?})", ev.as_slice()),
+                    format!(
+                        "bond {b}: K is not positive semi-definite (eigenvalues {:?})",
+                        ev.as_slice()
+                    ),
                 ));
             }
             if !(kn.is_finite() && ks.is_finite() && kn >= 0.0 && ks >= 0.0) {
-                return Err(Error::invalid("bond stiffness", format!("bond {b}: kn = {kn}, ks = {ks}")));
+                return Err(Error::invalid(
+                    "bond stiffness",
+                    format!("bond {b}: kn = {kn}, ks = {ks}"),
+                ));
             }
             let t1 = perpendicular(&n);
             let t2 = n.cross(&t1);
@@ -266,7 +316,10 @@ impl Bonds {
             let (a, _, _) = disc(self.radius[b]);
             let kl = m.k[b];
             let u = if fs.norm() > 0.0 && kl[(1, 1)] > 0.0 && kl[(2, 2)] > 0.0 {
-                [-fs.dot(&t1) / (a * kl[(1, 1)]), -fs.dot(&t2) / (a * kl[(2, 2)])]
+                [
+                    -fs.dot(&t1) / (a * kl[(1, 1)]),
+                    -fs.dot(&t2) / (a * kl[(2, 2)]),
+                ]
             } else {
                 [0.0; 2]
             };
@@ -316,7 +369,10 @@ impl Bonds {
         let (fnn, fs, mt, mb) = self.components(e, b);
         let r = self.radius[b];
         let (a, i, j) = disc(r);
-        (fnn.abs() / a + mb.norm() * r / i, fs.norm() / a + mt.abs() * r / j)
+        (
+            fnn.abs() / a + mb.norm() * r / i,
+            fs.norm() / a + mt.abs() * r / j,
+        )
     }
 
     /// Elastic energy stored in bond `b`, J:
@@ -358,7 +414,13 @@ impl Bonds {
                 self.j[b] = a;
                 self.n0[b] = -self.n0[b];
                 let s = self.state.get(b);
-                self.state.set(b, BondState { force: -s.force, moment: -s.moment });
+                self.state.set(
+                    b,
+                    BondState {
+                        force: -s.force,
+                        moment: -s.moment,
+                    },
+                );
                 if let Some(m) = &mut self.matrices {
                     // Frame (n, t₁, t₂) → (−n, t₁, −t₂): coordinates change by
                     // S = diag(−1, 1, −1), K → S·K·S; u = x_j − x_i flips, so the shear
@@ -405,7 +467,14 @@ impl Bonds {
             self.ends.resize(nrec, [Vector3::zeros(); 2]);
         }
         assert_eq!(self.state.len(), n, "one force and moment per bond");
-        let (ii, jj, rad, kn, ks, l0) = (&self.i, &self.j, &self.radius, &self.kn, &self.ks, &self.len0);
+        let (ii, jj, rad, kn, ks, l0) = (
+            &self.i,
+            &self.j,
+            &self.radius,
+            &self.kn,
+            &self.ks,
+            &self.len0,
+        );
         let rows = self.state.rows_mut();
         // Chunk c's records: its bonds' `i` ends, then (from C on) their `j` ends.
         fn ends_of(n: usize, c: usize, piece: &mut [EndLoad]) -> (&mut [EndLoad], &mut [EndLoad]) {
@@ -414,27 +483,61 @@ impl Bonds {
             (&mut oi[..m], &mut oj[..m])
         }
         match &mut self.matrices {
-            None => par::for_pieces2(&mut self.ends, 2 * C, rows, bond_state::BLOCK, |c, piece, st| {
-                let off = c * C;
-                let cols = Cols { i: &ii[off..], j: &jj[off..], rad: &rad[off..], l0: &l0[off..], kn: &kn[off..], ks: &ks[off..] };
-                let (oi, oj) = ends_of(n, c, piece);
-                scalar_chunk(e, &cols, dt, st, oi, oj);
-            }),
+            None => par::for_pieces2(
+                &mut self.ends,
+                2 * C,
+                rows,
+                bond_state::BLOCK,
+                |c, piece, st| {
+                    let off = c * C;
+                    let cols = Cols {
+                        i: &ii[off..],
+                        j: &jj[off..],
+                        rad: &rad[off..],
+                        l0: &l0[off..],
+                        kn: &kn[off..],
+                        ks: &ks[off..],
+                    };
+                    let (oi, oj) = ends_of(n, c, piece);
+                    scalar_chunk(e, &cols, dt, st, oi, oj);
+                },
+            ),
             Some(m) => {
                 let kk = &m.k;
-                par::for_pieces3(&mut m.frame, C, rows, bond_state::BLOCK, &mut self.ends, 2 * C, |c, fr, st, piece| {
-                    let off = c * C;
-                    let (oi, oj) = ends_of(n, c, piece);
-                    for k in 0..fr.len() {
-                        let b = off + k;
-                        let ctx = Pair { i: ii[b] as usize, j: jj[b] as usize };
-                        let mut s = bond_state::block_get(st, k);
-                        let [ti, tj] = kernel::<true>(e, ctx, rad[b], l0[b], kn[b], ks[b], dt, &mut s, Some((&mut fr[k], &kk[b])));
-                        bond_state::block_set(st, k, &s);
-                        oi[k] = [-s.force, ti];
-                        oj[k] = [s.force, tj];
-                    }
-                });
+                par::for_pieces3(
+                    &mut m.frame,
+                    C,
+                    rows,
+                    bond_state::BLOCK,
+                    &mut self.ends,
+                    2 * C,
+                    |c, fr, st, piece| {
+                        let off = c * C;
+                        let (oi, oj) = ends_of(n, c, piece);
+                        for k in 0..fr.len() {
+                            let b = off + k;
+                            let ctx = Pair {
+                                i: ii[b] as usize,
+                                j: jj[b] as usize,
+                            };
+                            let mut s = bond_state::block_get(st, k);
+                            let [ti, tj] = kernel::<true>(
+                                e,
+                                ctx,
+                                rad[b],
+                                l0[b],
+                                kn[b],
+                                ks[b],
+                                dt,
+                                &mut s,
+                                Some((&mut fr[k], &kk[b])),
+                            );
+                            bond_state::block_set(st, k, &s);
+                            oi[k] = [-s.force, ti];
+                            oj[k] = [s.force, tj];
+                        }
+                    },
+                );
             }
         }
     }
@@ -469,32 +572,52 @@ struct Cols<'a> {
 /// picked at run time. Vector lanes do exactly the IEEE operations of the scalar code
 /// (fused multiply-adds included, [`fma`]), so every variant gives bitwise the same
 /// result.
-fn scalar_chunk(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [f64], oi: &mut [EndLoad], oj: &mut [EndLoad]) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU supports AVX-512F (checked just above).
-            unsafe { scalar_chunk_avx512(e, c, dt, st, oi, oj) };
-            return;
-        }
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
-            // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-            unsafe { scalar_chunk_avx2(e, c, dt, st, oi, oj) };
-            return;
-        }
+fn scalar_chunk(
+    e: &Elements,
+    c: &Cols<'_>,
+    dt: f64,
+    st: &mut [f64],
+    oi: &mut [EndLoad],
+    oj: &mut [EndLoad],
+) {
+    match simd::level() {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: the level is never above what the CPU supports (`simd::level`).
+        Level::Avx512 => unsafe { scalar_chunk_avx512(e, c, dt, st, oi, oj) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as above (AVX2 and FMA).
+        Level::Avx2 => unsafe { scalar_chunk_avx2(e, c, dt, st, oi, oj) },
+        _ => scalar_chunk_generic(e, c, dt, st, oi, oj),
     }
-    scalar_chunk_generic(e, c, dt, st, oi, oj);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn scalar_chunk_avx512(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [f64], oi: &mut [EndLoad], oj: &mut [EndLoad]) {
-    scalar_chunk_generic(e, c, dt, st, oi, oj)
+unsafe fn scalar_chunk_avx512(
+    e: &Elements,
+    c: &Cols<'_>,
+    dt: f64,
+    st: &mut [f64],
+    oi: &mut [EndLoad],
+    oj: &mut [EndLoad],
+) {
+    // SAFETY: the CPU supports AVX-512F (this function's contract); indices are checked
+    // by the body before phase 1 runs.
+    scalar_chunk_body(e, c, dt, st, oi, oj, |x, v, w, r, ci, cj, g| unsafe {
+        geo_avx512(x, v, w, r, ci, cj, g)
+    })
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn scalar_chunk_avx2(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [f64], oi: &mut [EndLoad], oj: &mut [EndLoad]) {
+unsafe fn scalar_chunk_avx2(
+    e: &Elements,
+    c: &Cols<'_>,
+    dt: f64,
+    st: &mut [f64],
+    oi: &mut [EndLoad],
+    oj: &mut [EndLoad],
+) {
     scalar_chunk_generic(e, c, dt, st, oi, oj)
 }
 
@@ -513,34 +636,251 @@ fn flat_ends(v: &mut [EndLoad]) -> &mut [f64] {
     unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr() as *mut f64, 6 * v.len()) }
 }
 
+/// Bonds per block of the kernel's two phases.
+pub(crate) const KB: usize = 64;
+
+/// What phase 1 of the kernel gathers for a block of [`KB`] bonds, by component:
+/// `d = xⱼ − xᵢ`, `Δv = vⱼ − vᵢ`, `ωᵢ`, `ωⱼ`, `Rᵢ`, `Rⱼ`. Phase 2 reads it back from L1
+/// with contiguous loads, so that its long arithmetic chain does not wait on gathers.
+#[repr(C, align(64))]
+pub(crate) struct Geo {
+    pub d: [[f64; KB]; 3],
+    pub u: [[f64; KB]; 3],
+    pub wi: [[f64; KB]; 3],
+    pub wj: [[f64; KB]; 3],
+    pub ri: [f64; KB],
+    pub rj: [f64; KB],
+}
+
+impl Geo {
+    fn new() -> Self {
+        Geo {
+            d: [[0.0; KB]; 3],
+            u: [[0.0; KB]; 3],
+            wi: [[0.0; KB]; 3],
+            wj: [[0.0; KB]; 3],
+            ri: [0.0; KB],
+            rj: [0.0; KB],
+        }
+    }
+}
+
+/// Phase 1, portable: bonds `k0..ci.len()` of the block (`ci.len() ≤ KB`).
+///
+/// # Safety
+/// Every index in `ci`, `cj` is below the element count; `x`, `v`, `w` hold three and
+/// `r` one value per element.
 #[inline(always)]
-fn scalar_chunk_generic(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [f64], oi: &mut [EndLoad], oj: &mut [EndLoad]) {
+unsafe fn geo_scalar(
+    x: &[f64],
+    v: &[f64],
+    w: &[f64],
+    r: &[f64],
+    ci: &[u32],
+    cj: &[u32],
+    k0: usize,
+    out: &mut Geo,
+) {
+    for k in k0..ci.len() {
+        let ie = *ci.get_unchecked(k) as usize;
+        let je = *cj.get_unchecked(k) as usize;
+        let (i, j) = (3 * ie, 3 * je);
+        let g = |a: &[f64], o: usize| *a.get_unchecked(o);
+        for c in 0..3 {
+            out.d[c][k] = g(x, j + c) - g(x, i + c);
+            out.u[c][k] = g(v, j + c) - g(v, i + c);
+            out.wi[c][k] = g(w, i + c);
+            out.wj[c][k] = g(w, j + c);
+        }
+        out.ri[k] = g(r, ie);
+        out.rj[k] = g(r, je);
+    }
+}
+
+/// Phase 1 with AVX-512, eight bonds at a time; the rest as [`geo_scalar`].
+///
+/// The bonds are sorted by `i` (after [`Bonds::renumber`]), so the eight `i` of a
+/// group are usually a few consecutive elements: when all eight lie in `i0..=i0+4`
+/// their data is read as one window of 16 values per array (two masked loads) and
+/// spread to the lanes with one two-source permute per component, instead of a
+/// gather per component. Other groups (bonds out of order, elements with few bonds)
+/// and every `j` end use gathers. Both give the same values.
+///
+/// # Safety
+/// As [`geo_scalar`], and the CPU supports AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn geo_avx512(
+    x: &[f64],
+    v: &[f64],
+    w: &[f64],
+    r: &[f64],
+    ci: &[u32],
+    cj: &[u32],
+    out: &mut Geo,
+) {
+    use std::arch::x86_64::*;
+    let n = ci.len();
+    let ne = r.len();
+    let full = n / 8 * 8;
+    let (xp, vp, wp, rp) = (x.as_ptr(), v.as_ptr(), w.as_ptr(), r.as_ptr());
+    // Mask of the first min(cnt, 8) lanes.
+    let first = |cnt: usize| -> __mmask8 {
+        if cnt >= 8 {
+            0xff
+        } else {
+            ((1u32 << cnt) - 1) as __mmask8
+        }
+    };
+    let mut k = 0;
+    while k < full {
+        let ie = _mm256_loadu_si256(ci.as_ptr().add(k) as *const __m256i);
+        let je = _mm256_loadu_si256(cj.as_ptr().add(k) as *const __m256i);
+        let i0 = *ci.get_unchecked(k) as usize;
+        // δ_l = i_l − i0 for every lane (unsigned: an i below i0 wraps to a large δ).
+        let d32 = _mm256_sub_epi32(ie, _mm256_set1_epi32(i0 as i32));
+        let in_window = _mm256_cmpeq_epi32(_mm256_min_epu32(d32, _mm256_set1_epi32(4)), d32);
+        let mut side_i = [[_mm512_setzero_pd(); 3]; 3];
+        let ri;
+        if _mm256_movemask_epi8(in_window) == -1 {
+            // Every lane's i is one of i0..=i0+4: value c of element i0 + δ_l is window
+            // entry 3δ_l + c.
+            let di = _mm512_cvtepu32_epi64(d32);
+            let d3 = _mm512_add_epi64(_mm512_add_epi64(di, di), di);
+            let base = 3 * i0;
+            let rem = 3 * ne - base;
+            let (mlo, mhi) = (first(rem), first(rem.saturating_sub(8)));
+            for (a, p) in [xp, vp, wp].into_iter().enumerate() {
+                let lo = _mm512_maskz_loadu_pd(mlo, p.add(base));
+                let hi = _mm512_maskz_loadu_pd(mhi, p.add(base + 8));
+                for c in 0..3 {
+                    let idx = _mm512_add_epi64(d3, _mm512_set1_epi64(c as i64));
+                    side_i[a][c] = _mm512_permutex2var_pd(lo, idx, hi);
+                }
+            }
+            ri = _mm512_permutexvar_pd(di, _mm512_maskz_loadu_pd(first(ne - i0), rp.add(i0)));
+        } else {
+            let i3 = _mm256_add_epi32(_mm256_add_epi32(ie, ie), ie);
+            for (a, p) in [xp, vp, wp].into_iter().enumerate() {
+                for c in 0..3 {
+                    side_i[a][c] = _mm512_i32gather_pd::<8>(i3, p.add(c));
+                }
+            }
+            ri = _mm512_i32gather_pd::<8>(ie, rp);
+        }
+        let j3 = _mm256_add_epi32(_mm256_add_epi32(je, je), je);
+        for c in 0..3 {
+            let xj = _mm512_i32gather_pd::<8>(j3, xp.add(c));
+            _mm512_storeu_pd(
+                out.d[c].as_mut_ptr().add(k),
+                _mm512_sub_pd(xj, side_i[0][c]),
+            );
+            let vj = _mm512_i32gather_pd::<8>(j3, vp.add(c));
+            _mm512_storeu_pd(
+                out.u[c].as_mut_ptr().add(k),
+                _mm512_sub_pd(vj, side_i[1][c]),
+            );
+            _mm512_storeu_pd(out.wi[c].as_mut_ptr().add(k), side_i[2][c]);
+            _mm512_storeu_pd(
+                out.wj[c].as_mut_ptr().add(k),
+                _mm512_i32gather_pd::<8>(j3, wp.add(c)),
+            );
+        }
+        _mm512_storeu_pd(out.ri.as_mut_ptr().add(k), ri);
+        _mm512_storeu_pd(out.rj.as_mut_ptr().add(k), _mm512_i32gather_pd::<8>(je, rp));
+        k += 8;
+    }
+    geo_scalar(x, v, w, r, ci, cj, full, out);
+}
+
+#[inline(always)]
+fn scalar_chunk_generic(
+    e: &Elements,
+    c: &Cols<'_>,
+    dt: f64,
+    st: &mut [f64],
+    oi: &mut [EndLoad],
+    oj: &mut [EndLoad],
+) {
+    // SAFETY: as the body's contract (indices checked there before phase 1 runs).
+    scalar_chunk_body(e, c, dt, st, oi, oj, |x, v, w, r, ci, cj, g| unsafe {
+        geo_scalar(x, v, w, r, ci, cj, 0, g)
+    })
+}
+
+/// The kernel over one chunk in blocks of [`KB`] bonds: phase 1 (`geo`) gathers the
+/// elements' data into a [`Geo`], phase 2 updates the bonds from it.
+#[inline(always)]
+fn scalar_chunk_body(
+    e: &Elements,
+    c: &Cols<'_>,
+    dt: f64,
+    st: &mut [f64],
+    oi: &mut [EndLoad],
+    oj: &mut [EndLoad],
+    geo: impl Fn(&[f64], &[f64], &[f64], &[f64], &[u32], &[u32], &mut Geo),
+) {
     let n = oi.len();
     let ne = e.len();
-    assert!(oj.len() == n && n <= par::CHUNK && st.len() >= bond_state::BLOCK, "one state block and load record per bond end");
+    assert!(
+        oj.len() == n && n <= par::CHUNK && st.len() >= bond_state::BLOCK,
+        "one state block and load record per bond end"
+    );
     let (ci, cj) = (&c.i[..n], &c.j[..n]);
     // One vectorised pass over the indices (a `chain().all()` runs element by element).
     let top = ci.iter().zip(cj).fold(0u32, |m, (&a, &b)| m.max(a).max(b));
-    assert!(n == 0 || (top as usize) < ne, "bond joins an element that does not exist");
+    assert!(
+        n == 0 || (top as usize) < ne,
+        "bond joins an element that does not exist"
+    );
     let (x, v, w, r) = (flat(&e.x), flat(&e.v), flat(&e.w), &e.radius[..ne]);
     let (crb, cl0, ckn, cks) = (&c.rad[..n], &c.l0[..n], &c.kn[..n], &c.ks[..n]);
     let sf = &mut st[..bond_state::BLOCK];
     let (ti, tj) = (flat_ends(oi), flat_ends(oj));
     let h = 0.5 * dt;
+    let mut gb = Geo::new();
+    let mut lo = 0;
+    while lo < n {
+        let hi = (lo + KB).min(n);
+        geo(x, v, w, r, &ci[lo..hi], &cj[lo..hi], &mut gb);
+        phase2(&gb, lo, hi, crb, cl0, ckn, cks, sf, ti, tj, h, dt);
+        lo = hi;
+    }
+}
+
+/// Phase 2 of the kernel: bonds `lo..hi` of the chunk from their [`Geo`].
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn phase2(
+    gb: &Geo,
+    lo: usize,
+    hi: usize,
+    crb: &[f64],
+    cl0: &[f64],
+    ckn: &[f64],
+    cks: &[f64],
+    sf: &mut [f64],
+    ti: &mut [f64],
+    tj: &mut [f64],
+    h: f64,
+    dt: f64,
+) {
     const C: usize = par::CHUNK;
-    for k in 0..n {
-        // SAFETY: i, j < ne (checked above); k < n ≤ CHUNK; the flat element arrays
-        // hold 3·ne values, the state block 6·CHUNK and the load arrays 6·n.
+    assert!(
+        hi - lo <= KB && hi <= crb.len() && hi <= cl0.len() && hi <= ckn.len() && hi <= cks.len()
+    );
+    assert!(sf.len() >= bond_state::BLOCK && ti.len() >= 6 * hi && tj.len() >= 6 * hi);
+    for k in lo..hi {
+        let q = k - lo;
+        // SAFETY: q < KB; k < hi (checked above against every column); the state
+        // block holds 6·CHUNK values and k < CHUNK.
         unsafe {
-            let ie = *ci.get_unchecked(k) as usize;
-            let je = *cj.get_unchecked(k) as usize;
-            let (i, j) = (3 * ie, 3 * je);
-            let g = |a: &[f64], o: usize| *a.get_unchecked(o);
-            let (dx, dy, dz) = (g(x, j) - g(x, i), g(x, j + 1) - g(x, i + 1), g(x, j + 2) - g(x, i + 2));
-            let (ux, uy, uz) = (g(v, j) - g(v, i), g(v, j + 1) - g(v, i + 1), g(v, j + 2) - g(v, i + 2));
-            let (pix, piy, piz) = (g(w, i), g(w, i + 1), g(w, i + 2));
-            let (pjx, pjy, pjz) = (g(w, j), g(w, j + 1), g(w, j + 2));
-            let (ri, rj) = (*r.get_unchecked(ie), *r.get_unchecked(je));
+            let gq = |a: &[f64; KB]| *a.get_unchecked(q);
+            let (dx, dy, dz) = (gq(&gb.d[0]), gq(&gb.d[1]), gq(&gb.d[2]));
+            let (ux, uy, uz) = (gq(&gb.u[0]), gq(&gb.u[1]), gq(&gb.u[2]));
+            let (pix, piy, piz) = (gq(&gb.wi[0]), gq(&gb.wi[1]), gq(&gb.wi[2]));
+            let (pjx, pjy, pjz) = (gq(&gb.wj[0]), gq(&gb.wj[1]), gq(&gb.wj[2]));
+            let (ri, rj) = (gq(&gb.ri), gq(&gb.rj));
             let s6 = 6 * k;
             // Component c of bond k at c·CHUNK + k (`bond_state`).
             let sv = |c: usize| *sf.get_unchecked(c * C + k);
@@ -605,8 +945,22 @@ fn scalar_chunk_generic(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [f64], oi:
             *sf.get_unchecked_mut(4 * C + k) = qy;
             *sf.get_unchecked_mut(5 * C + k) = qz;
             let (cx, cy, cz) = cross3((nx, ny, nz), (fx, fy, fz));
-            let li = [-fx, -fy, -fz, -fma(cx, ai, qx), -fma(cy, ai, qy), -fma(cz, ai, qz)];
-            let lj = [fx, fy, fz, fma(-cx, aj, qx), fma(-cy, aj, qy), fma(-cz, aj, qz)];
+            let li = [
+                -fx,
+                -fy,
+                -fz,
+                -fma(cx, ai, qx),
+                -fma(cy, ai, qy),
+                -fma(cz, ai, qz),
+            ];
+            let lj = [
+                fx,
+                fy,
+                fz,
+                fma(-cx, aj, qx),
+                fma(-cy, aj, qy),
+                fma(-cz, aj, qz),
+            ];
             for o in 0..6 {
                 *ti.get_unchecked_mut(s6 + o) = li[o];
                 *tj.get_unchecked_mut(s6 + o) = lj[o];
@@ -631,7 +985,11 @@ fn dot3(a: (f64, f64, f64), b: (f64, f64, f64)) -> f64 {
 /// `a × b` of component triples.
 #[inline(always)]
 fn cross3(a: (f64, f64, f64), b: (f64, f64, f64)) -> (f64, f64, f64) {
-    (fma(a.1, b.2, -(a.2 * b.1)), fma(a.2, b.0, -(a.0 * b.2)), fma(a.0, b.1, -(a.1 * b.0)))
+    (
+        fma(a.1, b.2, -(a.2 * b.1)),
+        fma(a.2, b.0, -(a.0 * b.2)),
+        fma(a.0, b.1, -(a.1 * b.0)),
+    )
 }
 
 /// [`cayley`] on component triples.
@@ -639,7 +997,11 @@ fn cross3(a: (f64, f64, f64), b: (f64, f64, f64)) -> (f64, f64, f64) {
 fn cayley3(x: (f64, f64, f64), t: (f64, f64, f64), sc: f64) -> (f64, f64, f64) {
     let a = cross3(t, x);
     let b = cross3(t, a);
-    (fma(a.0 + b.0, sc, x.0), fma(a.1 + b.1, sc, x.1), fma(a.2 + b.2, sc, x.2))
+    (
+        fma(a.0 + b.0, sc, x.0),
+        fma(a.1 + b.1, sc, x.1),
+        fma(a.2 + b.2, sc, x.2),
+    )
 }
 
 #[derive(Clone, Copy)]
@@ -691,7 +1053,11 @@ fn kernel<const MAT: bool>(
     let tv = (d.cross(&dv) * (inv * inv) + dm * (0.5 * (wi + wj).dot(&dm))) * (0.5 * dt);
     let t2 = tv.norm_squared();
     // 2/(1 + t²) = 2·(1 − t²) + O(t⁴): below rounding for the angles of a stable step.
-    let sc = if t2 < 1e-8 { 2.0 - 2.0 * t2 } else { 2.0 / (1.0 + t2) };
+    let sc = if t2 < 1e-8 {
+        2.0 - 2.0 * t2
+    } else {
+        2.0 / (1.0 + t2)
+    };
     let mut f = cayley(s.force, &tv, sc);
     let mut m = cayley(s.moment, &tv, sc);
     let gap = len - ri - rj;
@@ -755,7 +1121,15 @@ mod tests {
         use rand::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         let n = 150;
-        let x: Vec<Vector3<f64>> = (0..n).map(|k| Vector3::new(k as f64 * 1.9, rng.gen::<f64>() * 0.1, rng.gen::<f64>() * 0.1)).collect();
+        let x: Vec<Vector3<f64>> = (0..n)
+            .map(|k| {
+                Vector3::new(
+                    k as f64 * 1.9,
+                    rng.gen::<f64>() * 0.1,
+                    rng.gen::<f64>() * 0.1,
+                )
+            })
+            .collect();
         let mut e = Elements::new(x, vec![1.0; n], 1.0, 1.0);
         for k in 0..n {
             e.v[k] = Vector3::from_fn(|_, _| rng.gen::<f64>() - 0.5);
@@ -776,8 +1150,21 @@ mod tests {
         let mut reference: Vec<BondState> = b.state.iter().collect();
         let mut torques = vec![];
         for k in 0..b.len() {
-            let p = Pair { i: b.i[k] as usize, j: b.j[k] as usize };
-            torques.push(kernel::<false>(&e, p, b.radius[k], b.len0[k], b.kn[k], b.ks[k], dt, &mut reference[k], None));
+            let p = Pair {
+                i: b.i[k] as usize,
+                j: b.j[k] as usize,
+            };
+            torques.push(kernel::<false>(
+                &e,
+                p,
+                b.radius[k],
+                b.len0[k],
+                b.kn[k],
+                b.ks[k],
+                dt,
+                &mut reference[k],
+                None,
+            ));
         }
         b.compute(&e, dt);
         let close = |a: &Vector3<f64>, c: &Vector3<f64>| (a - c).norm() <= 1e-12 * (1.0 + c.norm());
@@ -786,18 +1173,28 @@ mod tests {
             assert!(close(&s.force, &reference[k].force), "force of bond {k}");
             assert!(close(&s.moment, &reference[k].moment), "moment of bond {k}");
             let l = b.end_loads();
-            let (li, lj) = (&l[Bonds::end_code(k, 0) as usize], &l[Bonds::end_code(k, 1) as usize]);
-            assert!(close(&li[1], &torques[k][0]) && close(&lj[1], &torques[k][1]), "torques of bond {k}");
+            let (li, lj) = (
+                &l[Bonds::end_code(k, 0) as usize],
+                &l[Bonds::end_code(k, 1) as usize],
+            );
+            assert!(
+                close(&li[1], &torques[k][0]) && close(&lj[1], &torques[k][1]),
+                "torques of bond {k}"
+            );
             assert!(li[0] == -s.force && lj[0] == s.force);
         }
     }
 
-    /// The SIMD variants picked at run time and the portable code give the same bits.
+    /// Every SIMD variant gives the bits of the portable code: for bonds sorted by `i`
+    /// (the AVX-512 window loads), in random order (its gathers), for a chunk that
+    /// ends inside a group of eight and for the last bonds of the element array
+    /// (the window's masked loads at the end).
     #[test]
     fn simd_and_portable_kernels_agree_bitwise() {
+        use rand::seq::SliceRandom;
+        use rand::{Rng, SeedableRng};
         let (sim, _) = crate::dem::bench::lattice(3000, 5).unwrap();
         let mut e = sim.elements.clone();
-        use rand::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
         for k in 0..e.len() {
             e.v[k] = Vector3::from_fn(|_, _| rng.gen::<f64>() - 0.5);
@@ -805,44 +1202,88 @@ mod tests {
             e.x[k] += Vector3::from_fn(|_, _| 1e-5 * (rng.gen::<f64>() - 0.5));
         }
         let b = &sim.bonds;
-        let n = b.len().min(par::CHUNK);
-        let cols = Cols { i: &b.i, j: &b.j, rad: &b.radius, l0: &b.len0, kn: &b.kn, ks: &b.ks };
-        // 0: picked at run time, 1: portable, 2: AVX2 + FMA forced (where the CPU has it).
-        let run = |variant: u8| {
-            let mut st = vec![0.0; bond_state::BLOCK];
-            let mut oi = vec![[Vector3::zeros(); 2]; n];
-            let mut oj = oi.clone();
-            for _ in 0..3 {
-                match variant {
-                    0 => scalar_chunk(&e, &cols, 1e-6, &mut st, &mut oi, &mut oj),
-                    1 => scalar_chunk_generic(&e, &cols, 1e-6, &mut st, &mut oi, &mut oj),
-                    _ => {
+        assert!(b.len() > 2 * par::CHUNK);
+        let mut shuffled: Vec<usize> = (0..b.len()).collect();
+        shuffled.shuffle(&mut rng);
+        let cases: [(&str, Vec<usize>); 4] = [
+            ("sorted", (0..par::CHUNK).collect()),
+            ("random order", shuffled[..par::CHUNK].to_vec()),
+            ("partial group", (0..1021).collect()),
+            (
+                "end of the element array",
+                (b.len() - 1021..b.len()).collect(),
+            ),
+        ];
+        let mut variants: Vec<(&str, Level)> = vec![("portable", Level::Portable)];
+        if Level::detected() >= Level::Avx2 {
+            variants.push(("AVX2", Level::Avx2));
+        }
+        if Level::detected() >= Level::Avx512 {
+            variants.push(("AVX-512", Level::Avx512));
+        }
+        for (name, idx) in &cases {
+            let col = |v: &[f64]| idx.iter().map(|&k| v[k]).collect::<Vec<f64>>();
+            let (ci, cj): (Vec<u32>, Vec<u32>) = idx.iter().map(|&k| (b.i[k], b.j[k])).unzip();
+            let (rad, l0, kn, ks) = (col(&b.radius), col(&b.len0), col(&b.kn), col(&b.ks));
+            let cols = Cols {
+                i: &ci,
+                j: &cj,
+                rad: &rad,
+                l0: &l0,
+                kn: &kn,
+                ks: &ks,
+            };
+            let n = idx.len();
+            let run = |level: Level| {
+                let mut st = vec![0.0; bond_state::BLOCK];
+                let mut oi = vec![[Vector3::zeros(); 2]; n];
+                let mut oj = oi.clone();
+                for _ in 0..3 {
+                    match level {
                         #[cfg(target_arch = "x86_64")]
-                        // SAFETY: only called when the CPU has AVX2 and FMA (checked below).
-                        unsafe {
+                        // SAFETY: only levels the CPU has are listed (checked above).
+                        Level::Avx512 => unsafe {
+                            scalar_chunk_avx512(&e, &cols, 1e-6, &mut st, &mut oi, &mut oj)
+                        },
+                        #[cfg(target_arch = "x86_64")]
+                        // SAFETY: as above.
+                        Level::Avx2 => unsafe {
                             scalar_chunk_avx2(&e, &cols, 1e-6, &mut st, &mut oi, &mut oj)
-                        }
+                        },
+                        _ => scalar_chunk_generic(&e, &cols, 1e-6, &mut st, &mut oi, &mut oj),
                     }
                 }
+                (st, (oi, oj))
+            };
+            let reference = run(Level::Portable);
+            assert!(
+                reference.0.iter().any(|&v| v != 0.0),
+                "{name}: the case loads the bonds"
+            );
+            for &(vname, level) in &variants[1..] {
+                assert!(
+                    run(level) == reference,
+                    "{name}: {vname} and portable kernels differ"
+                );
             }
-            (st, (oi, oj))
-        };
-        let (s1, o1) = run(0);
-        let (s2, o2) = run(1);
-        assert!(s1.iter().any(|&v| v != 0.0));
-        assert!(s1 == s2 && o1 == o2, "SIMD and portable kernels differ");
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
-            let (s3, o3) = run(2);
-            assert!(s3 == s2 && o3 == o2, "AVX2 and portable kernels differ");
         }
     }
 
     #[test]
     fn indefinite_matrix_is_refused() {
-        let e = Elements::new(vec![Vector3::zeros(), Vector3::new(2.0, 0.0, 0.0)], vec![1.0, 1.0], 1.0, 1.0);
+        let e = Elements::new(
+            vec![Vector3::zeros(), Vector3::new(2.0, 0.0, 0.0)],
+            vec![1.0, 1.0],
+            1.0,
+            1.0,
+        );
         let mut b = Bonds::from_pairs(&e, &[(0, 1)], 1.0, 1.0, 1.0).unwrap();
-        let r = b.set_matrix_with(|_| (Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, 1.0)), (1.0, 1.0)));
+        let r = b.set_matrix_with(|_| {
+            (
+                Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, 1.0)),
+                (1.0, 1.0),
+            )
+        });
         assert!(r.is_err());
     }
 }

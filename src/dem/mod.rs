@@ -90,6 +90,7 @@ pub mod neighbor;
 pub mod output;
 pub mod par;
 pub mod sim;
+pub mod simd;
 mod stage;
 pub mod timestep;
 
