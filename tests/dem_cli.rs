@@ -79,6 +79,63 @@ fn bench_json_reports_its_timing_keys() {
     assert!((2.0 * b / v["elements"].as_f64().unwrap() - 7.7).abs() < 0.01);
 }
 
+/// `MATPIPE_SIMD` picks the kernels' instruction set, and every level gives the same
+/// bits: the bench's final stress is identical for the portable code and the best
+/// level of this CPU (AVX-512 or AVX2 where it has them), and the JSON says which ran.
+#[test]
+fn bench_gives_the_same_bits_at_every_simd_level() {
+    let run = |level: Option<&str>| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_matpipe"));
+        c.args([
+            "dem",
+            "bench",
+            "--elements",
+            "3000",
+            "--steps",
+            "30",
+            "--threads",
+            "2",
+            "--json",
+        ]);
+        match level {
+            Some(l) => c.env("MATPIPE_SIMD", l),
+            None => c.env_remove("MATPIPE_SIMD"),
+        };
+        let out = c.output().unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        (
+            v["simd"].as_str().unwrap().to_string(),
+            v["stress_zz_Pa"].as_f64().unwrap(),
+        )
+    };
+    let (best, s_best) = run(None);
+    let (portable, s_portable) = run(Some("portable"));
+    assert_eq!(portable, "portable");
+    assert!(
+        ["portable", "avx2", "avx512"].contains(&best.as_str()),
+        "{best}"
+    );
+    assert!(s_best != 0.0, "the bench loads the assembly");
+    assert_eq!(
+        s_best.to_bits(),
+        s_portable.to_bits(),
+        "{best}: {s_best:e} against portable {s_portable:e}"
+    );
+    if best == "avx512" {
+        let (avx2, s_avx2) = run(Some("avx2"));
+        assert_eq!(avx2, "avx2");
+        assert_eq!(s_avx2.to_bits(), s_portable.to_bits());
+    }
+    // An unknown level is refused with a warning and the detected one used.
+    let (fallback, _) = run(Some("sse9"));
+    assert_eq!(fallback, best);
+}
+
 #[test]
 fn bench_refuses_a_malformed_assembly_naming_file_and_line() {
     let d = tempfile::tempdir().unwrap();

@@ -85,9 +85,18 @@ pub struct BenchArgs {
     /// after the run (used by scripts/bench_vs_lammps.sh).
     #[arg(long)]
     pub lammps_data: Option<PathBuf>,
-    /// Print JSON (keys elements, bonds, threads, ns_per_bond_step, steps_per_s, wall_s).
+    /// Print JSON (keys elements, bonds, threads, ns_per_bond_step, steps_per_s, wall_s, simd).
     #[arg(long)]
     pub json: bool,
+}
+
+/// The kernels' instruction set, as `MATPIPE_SIMD` spells it.
+fn simd_name() -> &'static str {
+    match matpipe::dem::simd::level() {
+        matpipe::dem::simd::Level::Portable => "portable",
+        matpipe::dem::simd::Level::Avx2 => "avx2",
+        matpipe::dem::simd::Level::Avx512 => "avx512",
+    }
 }
 
 fn pool(threads: usize) -> anyhow::Result<rayon::ThreadPool> {
@@ -170,13 +179,15 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
                     "wall_s": r.wall_s,
                     "dt_s": r.dt_s,
                     "stress_zz_Pa": r.stress_zz_pa,
+                    "simd": simd_name(),
                 }))?;
             } else {
                 println!(
-                    "{} elements, {} bonds, {} threads: {:.3} ms/step, {:.1} ns per bond-step ({} steps, {:.3} s)",
+                    "{} elements, {} bonds, {} threads, {} kernels: {:.3} ms/step, {:.1} ns per bond-step ({} steps, {:.3} s)",
                     r.elements,
                     r.bonds,
                     r.threads,
+                    simd_name(),
                     1e3 / r.steps_per_s,
                     r.ns_per_bond_step,
                     r.steps,
