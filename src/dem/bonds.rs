@@ -56,6 +56,8 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::bond_state::{self, BondStates};
+#[cfg(target_arch = "x86_64")]
+use super::bonds_avx512;
 use super::elements::Elements;
 use super::par;
 use super::simd::{self, Level};
@@ -558,6 +560,21 @@ impl Bonds {
     }
 }
 
+/// What a vector kernel reads for one chunk: the element arrays (flat: three values
+/// per element for x, v, ω; one radius) and the chunk's bond columns.
+pub(crate) struct KernelInputs<'a> {
+    pub x: &'a [f64],
+    pub v: &'a [f64],
+    pub w: &'a [f64],
+    pub r: &'a [f64],
+    pub ci: &'a [u32],
+    pub cj: &'a [u32],
+    pub rad: &'a [f64],
+    pub l0: &'a [f64],
+    pub kn: &'a [f64],
+    pub ks: &'a [f64],
+}
+
 /// Per-bond parameter columns of one chunk.
 struct Cols<'a> {
     i: &'a [u32],
@@ -568,10 +585,12 @@ struct Cols<'a> {
     ks: &'a [f64],
 }
 
-/// Scalar-law kernel over one chunk; compiled for AVX-512 and AVX2 + FMA as well and
-/// picked at run time. Vector lanes do exactly the IEEE operations of the scalar code
-/// (fused multiply-adds included, [`fma`]), so every variant gives bitwise the same
-/// result.
+/// Scalar-law kernel over one chunk, at the instruction-set level of [`simd::level`]:
+/// the portable code (below), the same compiled for AVX2 + FMA, or the hand-written
+/// AVX-512 kernel (`bonds_avx512`: window loads for the `i` ends, software pipelined)
+/// for the chunk's whole groups of eight bonds and the portable code for the rest.
+/// Vector lanes do exactly the IEEE operations of the scalar code (fused multiply-adds
+/// included, [`fma`]), so every variant gives bitwise the same result.
 fn scalar_chunk(
     e: &Elements,
     c: &Cols<'_>,
@@ -601,10 +620,10 @@ unsafe fn scalar_chunk_avx512(
     oi: &mut [EndLoad],
     oj: &mut [EndLoad],
 ) {
-    // SAFETY: the CPU supports AVX-512F (this function's contract); indices are checked
-    // by the body before phase 1 runs.
-    scalar_chunk_body(e, c, dt, st, oi, oj, |x, v, w, r, ci, cj, g| unsafe {
-        geo_avx512(x, v, w, r, ci, cj, g)
+    // SAFETY: the CPU supports AVX-512F (this function's contract); the body has checked
+    // the indices and the lengths `bonds_avx512::groups` needs.
+    scalar_chunk_body(e, c, dt, st, oi, oj, |p, sf, ti, tj, h, dt| unsafe {
+        bonds_avx512::groups(p, sf, ti, tj, h, dt)
     })
 }
 
@@ -697,102 +716,6 @@ unsafe fn geo_scalar(
     }
 }
 
-/// Phase 1 with AVX-512, eight bonds at a time; the rest as [`geo_scalar`].
-///
-/// The bonds are sorted by `i` (after [`Bonds::renumber`]), so the eight `i` of a
-/// group are usually a few consecutive elements: when all eight lie in `i0..=i0+4`
-/// their data is read as one window of 16 values per array (two masked loads) and
-/// spread to the lanes with one two-source permute per component, instead of a
-/// gather per component. Other groups (bonds out of order, elements with few bonds)
-/// and every `j` end use gathers. Both give the same values.
-///
-/// # Safety
-/// As [`geo_scalar`], and the CPU supports AVX-512F.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn geo_avx512(
-    x: &[f64],
-    v: &[f64],
-    w: &[f64],
-    r: &[f64],
-    ci: &[u32],
-    cj: &[u32],
-    out: &mut Geo,
-) {
-    use std::arch::x86_64::*;
-    let n = ci.len();
-    let ne = r.len();
-    let full = n / 8 * 8;
-    let (xp, vp, wp, rp) = (x.as_ptr(), v.as_ptr(), w.as_ptr(), r.as_ptr());
-    // Mask of the first min(cnt, 8) lanes.
-    let first = |cnt: usize| -> __mmask8 {
-        if cnt >= 8 {
-            0xff
-        } else {
-            ((1u32 << cnt) - 1) as __mmask8
-        }
-    };
-    let mut k = 0;
-    while k < full {
-        let ie = _mm256_loadu_si256(ci.as_ptr().add(k) as *const __m256i);
-        let je = _mm256_loadu_si256(cj.as_ptr().add(k) as *const __m256i);
-        let i0 = *ci.get_unchecked(k) as usize;
-        // δ_l = i_l − i0 for every lane (unsigned: an i below i0 wraps to a large δ).
-        let d32 = _mm256_sub_epi32(ie, _mm256_set1_epi32(i0 as i32));
-        let in_window = _mm256_cmpeq_epi32(_mm256_min_epu32(d32, _mm256_set1_epi32(4)), d32);
-        let mut side_i = [[_mm512_setzero_pd(); 3]; 3];
-        let ri;
-        if _mm256_movemask_epi8(in_window) == -1 {
-            // Every lane's i is one of i0..=i0+4: value c of element i0 + δ_l is window
-            // entry 3δ_l + c.
-            let di = _mm512_cvtepu32_epi64(d32);
-            let d3 = _mm512_add_epi64(_mm512_add_epi64(di, di), di);
-            let base = 3 * i0;
-            let rem = 3 * ne - base;
-            let (mlo, mhi) = (first(rem), first(rem.saturating_sub(8)));
-            for (a, p) in [xp, vp, wp].into_iter().enumerate() {
-                let lo = _mm512_maskz_loadu_pd(mlo, p.add(base));
-                let hi = _mm512_maskz_loadu_pd(mhi, p.add(base + 8));
-                for c in 0..3 {
-                    let idx = _mm512_add_epi64(d3, _mm512_set1_epi64(c as i64));
-                    side_i[a][c] = _mm512_permutex2var_pd(lo, idx, hi);
-                }
-            }
-            ri = _mm512_permutexvar_pd(di, _mm512_maskz_loadu_pd(first(ne - i0), rp.add(i0)));
-        } else {
-            let i3 = _mm256_add_epi32(_mm256_add_epi32(ie, ie), ie);
-            for (a, p) in [xp, vp, wp].into_iter().enumerate() {
-                for c in 0..3 {
-                    side_i[a][c] = _mm512_i32gather_pd::<8>(i3, p.add(c));
-                }
-            }
-            ri = _mm512_i32gather_pd::<8>(ie, rp);
-        }
-        let j3 = _mm256_add_epi32(_mm256_add_epi32(je, je), je);
-        for c in 0..3 {
-            let xj = _mm512_i32gather_pd::<8>(j3, xp.add(c));
-            _mm512_storeu_pd(
-                out.d[c].as_mut_ptr().add(k),
-                _mm512_sub_pd(xj, side_i[0][c]),
-            );
-            let vj = _mm512_i32gather_pd::<8>(j3, vp.add(c));
-            _mm512_storeu_pd(
-                out.u[c].as_mut_ptr().add(k),
-                _mm512_sub_pd(vj, side_i[1][c]),
-            );
-            _mm512_storeu_pd(out.wi[c].as_mut_ptr().add(k), side_i[2][c]);
-            _mm512_storeu_pd(
-                out.wj[c].as_mut_ptr().add(k),
-                _mm512_i32gather_pd::<8>(j3, wp.add(c)),
-            );
-        }
-        _mm512_storeu_pd(out.ri.as_mut_ptr().add(k), ri);
-        _mm512_storeu_pd(out.rj.as_mut_ptr().add(k), _mm512_i32gather_pd::<8>(je, rp));
-        k += 8;
-    }
-    geo_scalar(x, v, w, r, ci, cj, full, out);
-}
-
 #[inline(always)]
 fn scalar_chunk_generic(
     e: &Elements,
@@ -802,14 +725,13 @@ fn scalar_chunk_generic(
     oi: &mut [EndLoad],
     oj: &mut [EndLoad],
 ) {
-    // SAFETY: as the body's contract (indices checked there before phase 1 runs).
-    scalar_chunk_body(e, c, dt, st, oi, oj, |x, v, w, r, ci, cj, g| unsafe {
-        geo_scalar(x, v, w, r, ci, cj, 0, g)
-    })
+    scalar_chunk_body(e, c, dt, st, oi, oj, |_, _, _, _, _, _| 0)
 }
 
-/// The kernel over one chunk in blocks of [`KB`] bonds: phase 1 (`geo`) gathers the
-/// elements' data into a [`Geo`], phase 2 updates the bonds from it.
+/// The kernel over one chunk: first `fast` (a vector kernel that does the chunk's
+/// leading bonds and says how many), then the rest in blocks of [`KB`] bonds, phase 1
+/// ([`geo_scalar`]) gathering the elements' data into a [`Geo`] and phase 2 updating
+/// the bonds from it.
 #[inline(always)]
 fn scalar_chunk_body(
     e: &Elements,
@@ -818,7 +740,7 @@ fn scalar_chunk_body(
     st: &mut [f64],
     oi: &mut [EndLoad],
     oj: &mut [EndLoad],
-    geo: impl Fn(&[f64], &[f64], &[f64], &[f64], &[u32], &[u32], &mut Geo),
+    fast: impl FnOnce(&KernelInputs<'_>, &mut [f64], &mut [f64], &mut [f64], f64, f64) -> usize,
 ) {
     let n = oi.len();
     let ne = e.len();
@@ -838,11 +760,25 @@ fn scalar_chunk_body(
     let sf = &mut st[..bond_state::BLOCK];
     let (ti, tj) = (flat_ends(oi), flat_ends(oj));
     let h = 0.5 * dt;
+    let inputs = KernelInputs {
+        x,
+        v,
+        w,
+        r,
+        ci,
+        cj,
+        rad: crb,
+        l0: cl0,
+        kn: ckn,
+        ks: cks,
+    };
+    let mut lo = fast(&inputs, sf, ti, tj, h, dt);
+    assert!(lo <= n);
     let mut gb = Geo::new();
-    let mut lo = 0;
     while lo < n {
         let hi = (lo + KB).min(n);
-        geo(x, v, w, r, &ci[lo..hi], &cj[lo..hi], &mut gb);
+        // SAFETY: every index is below the element count (checked above).
+        unsafe { geo_scalar(x, v, w, r, &ci[lo..hi], &cj[lo..hi], 0, &mut gb) };
         phase2(&gb, lo, hi, crb, cl0, ckn, cks, sf, ti, tj, h, dt);
         lo = hi;
     }
