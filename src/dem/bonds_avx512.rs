@@ -1,7 +1,9 @@
-//! The scalar-law bond kernel written for AVX-512, eight bonds per group, software
-//! pipelined: each iteration loads the element data of group `g + 1` (phase 1, bound
-//! by loads and gathers) while it updates group `g` (phase 2, bound by arithmetic), so
-//! that the two overlap in the out-of-order window instead of following each other.
+//! The scalar-law bond kernel written for AVX-512, eight bonds per group: load the
+//! group's element data (phase 1), then rotate and update its bonds and write their
+//! end loads (phase 2), all in registers. Against the same two phases compiled from the
+//! portable code through a buffer in L1, the kernel takes about 10 % less time.
+//! (Software pipelining — loading group `g + 1` while updating group `g` — was
+//! measured too and made no difference.)
 //!
 //! Every operation is the one the portable kernel performs ([`super::bonds`], phase 2),
 //! in the same order, with the same fused multiply-adds: the result is bitwise the
@@ -290,8 +292,8 @@ unsafe fn update_group(
     store_records(tj.add(6 * k), lj);
 }
 
-/// The whole groups of eight bonds of a chunk, pipelined; returns how many bonds it
-/// did (the rest is left to the portable code).
+/// The whole groups of eight bonds of a chunk; returns how many bonds it did (the rest
+/// is left to the portable code).
 ///
 /// # Safety
 /// The CPU supports AVX-512F; every index in `p.ci`, `p.cj` is below `p.r.len()`;
@@ -315,12 +317,8 @@ pub(super) unsafe fn groups(
         return 0;
     }
     let (sfp, tip, tjp) = (sf.as_mut_ptr(), ti.as_mut_ptr(), tj.as_mut_ptr());
-    let mut next = load_group(p, 0);
     for g in 0..full {
-        let cur = next;
-        if g + 1 < full {
-            next = load_group(p, 8 * (g + 1));
-        }
+        let cur = load_group(p, 8 * g);
         update_group(p, 8 * g, &cur, sfp, tip, tjp, h, dt);
     }
     8 * full
