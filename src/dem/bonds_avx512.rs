@@ -200,7 +200,6 @@ unsafe fn update_group(
     let pj = [g.v[9], g.v[10], g.v[11]];
     let (ri, rj) = (g.v[12], g.v[13]);
     let sv = |c: usize| _mm512_loadu_pd(sf.add(c * C + k));
-    let (f0, m0) = ([sv(0), sv(1), sv(2)], [sv(3), sv(4), sv(5)]);
     let hv = s(h);
     let len2 = dot3(d, d);
     let len = _mm512_sqrt_pd(len2);
@@ -220,8 +219,6 @@ unsafe fn update_group(
     let sc = _mm512_mul_pd(_mm512_mul_pd(s(2.0), l4), _mm512_mul_pd(len, q));
     let n: [V; 3] = std::array::from_fn(|c| _mm512_mul_pd(d[c], inv));
     let m: [V; 3] = std::array::from_fn(|c| _mm512_mul_pd(r[c], inv));
-    let f = cayley3(f0, t, sc);
-    let qv = cayley3(m0, t, sc);
     let gap = _mm512_sub_pd(_mm512_sub_pd(len, ri), rj);
     let ai = _mm512_fmadd_pd(s(0.5), gap, ri);
     let aj = _mm512_fmadd_pd(s(0.5), gap, rj);
@@ -233,6 +230,10 @@ unsafe fn update_group(
     let du: [V; 3] = std::array::from_fn(|c| {
         _mm512_mul_pd(_mm512_sub_pd(_mm512_sub_pd(u[c], wb[c]), wa[c]), dtv)
     });
+    let hh: [V; 3] = std::array::from_fn(|c| _mm512_mul_pd(_mm512_sub_pd(pj[c], pi[c]), dtv));
+    // The state is loaded only here, where it is rotated (fewer values live at once).
+    let f = cayley3([sv(0), sv(1), sv(2)], t, sc);
+    let qv = cayley3([sv(3), sv(4), sv(5)], t, sc);
     let rb = ld(p.rad);
     let area = _mm512_mul_pd(_mm512_mul_pd(s(std::f64::consts::PI), rb), rb);
     let ib = _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(s(0.25), area), rb), rb);
@@ -252,7 +253,6 @@ unsafe fn update_group(
         );
         _mm512_fnmadd_pd(n[c], kna, inner)
     });
-    let hh: [V; 3] = std::array::from_fn(|c| _mm512_mul_pd(_mm512_sub_pd(pj[c], pi[c]), dtv));
     let htn = dot3(hh, n);
     let ksj = _mm512_mul_pd(_mm512_mul_pd(ks, jb), htn);
     let kni = _mm512_mul_pd(kn, ib);
