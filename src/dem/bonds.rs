@@ -690,6 +690,7 @@ impl Geo {
 /// Every index in `ci`, `cj` is below the element count; `x`, `v`, `w` hold three and
 /// `r` one value per element.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 unsafe fn geo_scalar(
     x: &[f64],
     v: &[f64],

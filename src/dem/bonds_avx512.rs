@@ -47,6 +47,7 @@ fn first(cnt: usize) -> __mmask8 {
 /// The CPU supports AVX-512F; `k + 8 ≤ ci.len()`; every index in `ci`, `cj` is below
 /// the element count `r.len()`; `x`, `v`, `w` hold three values per element.
 #[inline(always)]
+#[allow(clippy::needless_range_loop)]
 unsafe fn load_group(p: &Inputs<'_>, k: usize) -> Group {
     let ne = p.r.len();
     let (xp, vp, wp, rp) = (p.x.as_ptr(), p.v.as_ptr(), p.w.as_ptr(), p.r.as_ptr());
