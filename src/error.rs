@@ -15,21 +15,12 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 pub enum Error {
     /// A scene file is malformed: unknown key, wrong type, missing file, value out of range.
     #[error("{file}: key `{key}`: {msg}")]
-    Scene {
-        file: PathBuf,
-        key: String,
-        msg: String,
-    },
+    Scene { file: PathBuf, key: String, msg: String },
 
     /// An input data file is malformed. `line` is 1-based (physical line in the file),
     /// `field` names the column, key or record.
     #[error("{}", fmt_input(file, *line, field.as_deref(), msg))]
-    Input {
-        file: PathBuf,
-        line: Option<usize>,
-        field: Option<String>,
-        msg: String,
-    },
+    Input { file: PathBuf, line: Option<usize>, field: Option<String>, msg: String },
 
     /// Numerical trouble detected in a computation (singular fit, non-finite value,
     /// unstable time step, non-positive-definite stiffness, ...).
@@ -42,11 +33,7 @@ pub enum Error {
 
     /// A file-system operation failed.
     #[error("{}: {source}", path.display())]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    Io { path: PathBuf, #[source] source: std::io::Error },
 
     /// An external tool (LAMMPS, PySCF, ...) is missing or failed.
     #[error("{tool}: {msg}")]
@@ -73,11 +60,7 @@ fn fmt_input(file: &Path, line: Option<usize>, field: Option<&str>, msg: &str) -
 impl Error {
     /// Scene error helper.
     pub fn scene(file: impl Into<PathBuf>, key: impl Into<String>, msg: impl Into<String>) -> Self {
-        Error::Scene {
-            file: file.into(),
-            key: key.into(),
-            msg: msg.into(),
-        }
+        Error::Scene { file: file.into(), key: key.into(), msg: msg.into() }
     }
     /// Input-file error helper.
     pub fn input(
@@ -86,47 +69,27 @@ impl Error {
         field: Option<&str>,
         msg: impl Into<String>,
     ) -> Self {
-        Error::Input {
-            file: file.into(),
-            line,
-            field: field.map(str::to_owned),
-            msg: msg.into(),
-        }
+        Error::Input { file: file.into(), line, field: field.map(str::to_owned), msg: msg.into() }
     }
     /// Numerical-trouble helper.
     pub fn numerical(context: impl Into<String>, msg: impl Into<String>) -> Self {
-        Error::Numerical {
-            context: context.into(),
-            msg: msg.into(),
-        }
+        Error::Numerical { context: context.into(), msg: msg.into() }
     }
     /// Invalid-argument helper.
     pub fn invalid(name: impl Into<String>, msg: impl Into<String>) -> Self {
-        Error::Invalid {
-            name: name.into(),
-            msg: msg.into(),
-        }
+        Error::Invalid { name: name.into(), msg: msg.into() }
     }
     /// I/O error helper.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        Error::Io {
-            path: path.into(),
-            source,
-        }
+        Error::Io { path: path.into(), source }
     }
     /// External-tool helper.
     pub fn external(tool: impl Into<String>, msg: impl Into<String>) -> Self {
-        Error::External {
-            tool: tool.into(),
-            msg: msg.into(),
-        }
+        Error::External { tool: tool.into(), msg: msg.into() }
     }
     /// Stage-failure helper.
     pub fn stage(stage: impl Into<String>, msg: impl Into<String>) -> Self {
-        Error::Stage {
-            stage: stage.into(),
-            msg: msg.into(),
-        }
+        Error::Stage { stage: stage.into(), msg: msg.into() }
     }
 }
 
@@ -135,9 +98,6 @@ pub fn ensure_finite(context: &str, what: &str, x: f64) -> Result<f64> {
     if x.is_finite() {
         Ok(x)
     } else {
-        Err(Error::numerical(
-            context,
-            format!("{what} is not finite ({x})"),
-        ))
+        Err(Error::numerical(context, format!("{what} is not finite ({x})")))
     }
 }

@@ -25,10 +25,7 @@ pub fn ensure_font() -> Result<()> {
     if ok {
         Ok(())
     } else {
-        Err(Error::invalid(
-            "font",
-            "embedded DejaVuSans.ttf could not be registered",
-        ))
+        Err(Error::invalid("font", "embedded DejaVuSans.ttf could not be registered"))
     }
 }
 
@@ -59,30 +56,15 @@ pub struct Series {
 impl Series {
     /// A line series.
     pub fn line(label: &str, x: Vec<f64>, y: Vec<f64>) -> Self {
-        Self {
-            label: label.into(),
-            x,
-            y,
-            style: Style::Line,
-        }
+        Self { label: label.into(), x, y, style: Style::Line }
     }
     /// A marker series.
     pub fn points(label: &str, x: Vec<f64>, y: Vec<f64>) -> Self {
-        Self {
-            label: label.into(),
-            x,
-            y,
-            style: Style::Points,
-        }
+        Self { label: label.into(), x, y, style: Style::Points }
     }
     /// A thin line (fits, references).
     pub fn thin(label: &str, x: Vec<f64>, y: Vec<f64>) -> Self {
-        Self {
-            label: label.into(),
-            x,
-            y,
-            style: Style::Thin,
-        }
+        Self { label: label.into(), x, y, style: Style::Thin }
     }
 }
 
@@ -127,12 +109,7 @@ const PALETTE: [RGBColor; 16] = [
 impl Plot {
     /// New plot with title and axis labels.
     pub fn new(title: &str, x_label: &str, y_label: &str) -> Self {
-        Self {
-            title: title.into(),
-            x_label: x_label.into(),
-            y_label: y_label.into(),
-            ..Default::default()
-        }
+        Self { title: title.into(), x_label: x_label.into(), y_label: y_label.into(), ..Default::default() }
     }
     /// Add a series.
     pub fn with(mut self, s: Series) -> Self {
@@ -151,12 +128,7 @@ impl Plot {
                 (lo - d, hi + d)
             }
         };
-        let fin = |v: &[f64]| {
-            v.iter()
-                .copied()
-                .filter(|x| x.is_finite())
-                .collect::<Vec<_>>()
-        };
+        let fin = |v: &[f64]| v.iter().copied().filter(|x| x.is_finite()).collect::<Vec<_>>();
         let mut xs = Vec::new();
         let mut ys = Vec::new();
         for s in &self.series {
@@ -164,10 +136,7 @@ impl Plot {
             ys.extend(fin(&s.y));
         }
         let mm = |v: &[f64]| {
-            v.iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-                    (a.min(x), b.max(x))
-                })
+            v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)))
         };
         let xr = self.x_range.unwrap_or_else(|| {
             let (a, b) = mm(&xs);
@@ -184,8 +153,7 @@ impl Plot {
     where
         DB::ErrorType: 'static,
     {
-        let err =
-            |e: &dyn std::fmt::Display| Error::invalid("plot", format!("{}: {e}", self.title));
+        let err = |e: &dyn std::fmt::Display| Error::invalid("plot", format!("{}: {e}", self.title));
         root.fill(&WHITE).map_err(|e| err(&e))?;
         let ((x0, x1), (y0, y1)) = self.ranges();
         let mut chart = ChartBuilder::on(&root)
@@ -204,12 +172,13 @@ impl Plot {
             .map_err(|e| err(&e))?;
         for (i, s) in self.series.iter().enumerate() {
             let c = PALETTE[i % PALETTE.len()];
-            let pts: Vec<(f64, f64)> =
-                s.x.iter()
-                    .zip(&s.y)
-                    .filter(|(x, y)| x.is_finite() && y.is_finite())
-                    .map(|(&x, &y)| (x, y))
-                    .collect();
+            let pts: Vec<(f64, f64)> = s
+                .x
+                .iter()
+                .zip(&s.y)
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
+                .map(|(&x, &y)| (x, y))
+                .collect();
             let anno = match s.style {
                 Style::Line => chart
                     .draw_series(LineSeries::new(pts, c.stroke_width(2)))
@@ -262,21 +231,15 @@ impl Plot {
 /// Encode an 8-bit RGB buffer (row-major, `w*h*3` bytes) as PNG and write it atomically.
 pub fn write_rgb_png(path: &Path, w: u32, h: u32, rgb: &[u8]) -> Result<()> {
     if rgb.len() != (w as usize) * (h as usize) * 3 {
-        return Err(Error::invalid(
-            "png",
-            format!("{}: buffer size does not match {w}×{h}", path.display()),
-        ));
+        return Err(Error::invalid("png", format!("{}: buffer size does not match {w}×{h}", path.display())));
     }
     let mut buf = Vec::new();
     {
         let mut enc = png::Encoder::new(&mut buf, w, h);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
-        let mut wr = enc
-            .write_header()
-            .map_err(|e| Error::invalid("png", e.to_string()))?;
-        wr.write_image_data(rgb)
-            .map_err(|e| Error::invalid("png", e.to_string()))?;
+        let mut wr = enc.write_header().map_err(|e| Error::invalid("png", e.to_string()))?;
+        wr.write_image_data(rgb).map_err(|e| Error::invalid("png", e.to_string()))?;
     }
     atomic_write(path, &buf)
 }
@@ -306,9 +269,7 @@ mod tests {
         // Colours that differ by less than this (sum of channel differences) read as one.
         for (a, ca) in PALETTE.iter().enumerate() {
             for cb in &PALETTE[a + 1..] {
-                let d = (ca.0 as i32 - cb.0 as i32).abs()
-                    + (ca.1 as i32 - cb.1 as i32).abs()
-                    + (ca.2 as i32 - cb.2 as i32).abs();
+                let d = (ca.0 as i32 - cb.0 as i32).abs() + (ca.1 as i32 - cb.1 as i32).abs() + (ca.2 as i32 - cb.2 as i32).abs();
                 assert!(d >= 60, "{ca:?} and {cb:?} are too close");
             }
         }

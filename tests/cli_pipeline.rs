@@ -30,10 +30,7 @@ fn run_all_then_again_does_no_work_and_says_so() {
     let d = project("[scene]\nname = \"mini\"\nstages = [\"report\"]\n");
     let (code, out, err) = matpipe(d.path(), &["run", "all"]);
     assert_eq!(code, 0, "{out}\n{err}");
-    assert!(
-        out.contains("report") && out.contains("no previous outputs"),
-        "{out}"
-    );
+    assert!(out.contains("report") && out.contains("no previous outputs"), "{out}");
     assert!(d.path().join("reports/mini/index.html").exists());
     assert!(d.path().join("runs/mini/report/manifest.json").exists());
     let (code, out, _) = matpipe(d.path(), &["run", "all"]);
@@ -58,12 +55,7 @@ fn bad_scene_exits_nonzero_naming_file_and_key() {
     let d = project("[scene]\nstages = [\"report\"]\nthreads = \"many\"\n");
     let (code, _, err) = matpipe(d.path(), &["run", "all"]);
     assert_ne!(code, 0);
-    assert!(
-        err.contains("nimonic75.toml")
-            && err.contains("scene.threads")
-            && err.contains("expected usize"),
-        "{err}"
-    );
+    assert!(err.contains("nimonic75.toml") && err.contains("scene.threads") && err.contains("expected usize"), "{err}");
     let d = project("[scene]\nstages = [\"reprot\"]\n");
     let (code, _, err) = matpipe(d.path(), &["dag"]);
     assert_ne!(code, 0);
@@ -75,10 +67,7 @@ fn unknown_target_stage_is_an_error() {
     let d = project("[scene]\nname = \"mini\"\nstages = [\"report\"]\n");
     let (code, _, err) = matpipe(d.path(), &["run", "elastic"]);
     assert_ne!(code, 0);
-    assert!(
-        err.contains("elastic") && err.contains("not in scene"),
-        "{err}"
-    );
+    assert!(err.contains("elastic") && err.contains("not in scene"), "{err}");
 }
 
 #[test]

@@ -11,20 +11,12 @@ use matpipe::dem::anisotropy::tensor::Path;
 use matpipe::dem::anisotropy::{Cubic, Family, StiffnessModel};
 
 fn cfg(seed: u64) -> RunConfig {
-    RunConfig {
-        steps: 600,
-        spheres: 60,
-        seed,
-        ..RunConfig::default()
-    }
+    RunConfig { steps: 600, spheres: 60, seed, ..RunConfig::default() }
 }
 
 /// Whole-assembly measurement (less noisy than spheres on a few hundred elements).
 fn whole(seed: u64) -> RunConfig {
-    RunConfig {
-        use_spheres: false,
-        ..cfg(seed)
-    }
+    RunConfig { use_spheres: false, ..cfg(seed) }
 }
 
 fn mrv_model() -> StiffnessModel {
@@ -61,67 +53,33 @@ fn six_path_tensor_is_cubic_and_rotation_invariant() {
     // (not of their ratios) underestimates the packing scatter of some assemblies.
     let mut asm = generate(700, 13).unwrap();
     let m = mrv_model();
-    let r0 = measure(
-        &mut asm,
-        &BondModel::Spheroid(m.clone()),
-        &six_paths(),
-        &whole(1),
-    )
-    .unwrap();
+    let r0 = measure(&mut asm, &BondModel::Spheroid(m.clone()), &six_paths(), &whole(1)).unwrap();
     let c11 = r0.cubic.c11;
     let (u, se) = (r0.uncertainty, r0.standard_error);
     let se_max = se.c11.max(se.c12).max(se.c44);
     // cubic symmetry within the statistical error: equivalent constants agree and the
     // vanishing terms are of the size of the standard errors
-    assert!(
-        u.c11 <= K_GROUP * se.c11 && u.c12 <= K_GROUP * se.c12 && u.c44 <= K_GROUP * se.c44,
-        "{u:?} vs se {se:?}"
-    );
-    assert!(
-        u.zero_terms <= 3.0 * se_max,
-        "mean vanishing term {:.3e} vs se {se:?}",
-        u.zero_terms
-    );
+    assert!(u.c11 <= K_GROUP * se.c11 && u.c12 <= K_GROUP * se.c12 && u.c44 <= K_GROUP * se.c44, "{u:?} vs se {se:?}");
+    assert!(u.zero_terms <= 3.0 * se_max, "mean vanishing term {:.3e} vs se {se:?}", u.zero_terms);
     assert!(se_max < 0.05 * c11, "se {se:?} of C11 = {c11:.3e}");
     assert!(r0.residual_rel < 0.1, "residual {}", r0.residual_rel);
     // the Z > 1 family gives Z > 1 (seed Eq. 50: Z = 1.26)
-    assert!(
-        r0.cubic.zener() - 1.0 > K_SE * r0.ratio_se[2],
-        "Z = {} ± {}",
-        r0.cubic.zener(),
-        r0.ratio_se[2]
-    );
+    assert!(r0.cubic.zener() - 1.0 > K_SE * r0.ratio_se[2], "Z = {} ± {}", r0.cubic.zener(), r0.ratio_se[2]);
     // Eq. 51: stiffness functions rotated by R⁻¹ on the same assembly
     let q = seed_rotation_eq51().transpose();
-    let r1 = measure(
-        &mut asm,
-        &BondModel::Spheroid(m.with_orientation(q).unwrap()),
-        &six_paths(),
-        &whole(1),
-    )
-    .unwrap();
+    let r1 = measure(&mut asm, &BondModel::Spheroid(m.with_orientation(q).unwrap()), &six_paths(), &whole(1)).unwrap();
     let inv = compare(&r0.c, &r1.c, &q);
     let s = inv.summary;
     // Eq. 52 vs 53: the rotated tensor is far from cubic in the assembly axes, yet the
     // measured and predicted tensors agree within the statistical error of two runs
-    assert!(
-        matpipe::dem::anisotropy::Uncertainty::of(&inv.measured).zero_terms_max
-            > 2.0 * u.zero_terms
-    );
+    assert!(matpipe::dem::anisotropy::Uncertainty::of(&inv.measured).zero_terms_max > 2.0 * u.zero_terms);
     let se1 = r1.standard_error;
     let pair = |a: f64, b: f64| K_SE * (a * a + b * b).sqrt();
     // (rotating back mixes all constants, so each delta is measured against the largest se)
     let se1_max = se1.c11.max(se1.c12).max(se1.c44);
     let d = s.delta();
-    assert!(
-        d.iter().all(|x| *x <= pair(se_max, se1_max)),
-        "Eq. 54 deltas {d:?} vs se {se:?} / {se1:?}"
-    );
-    assert!(
-        s.max_abs_diff <= K_GROUP * pair(se_max, se1_max) / K_SE,
-        "max diff {:.3e} vs se {se:?}",
-        s.max_abs_diff
-    );
+    assert!(d.iter().all(|x| *x <= pair(se_max, se1_max)), "Eq. 54 deltas {d:?} vs se {se:?} / {se1:?}");
+    assert!(s.max_abs_diff <= K_GROUP * pair(se_max, se1_max) / K_SE, "max diff {:.3e} vs se {se:?}", s.max_abs_diff);
 }
 
 #[test]
@@ -134,35 +92,20 @@ fn table9_constants_reproducible_over_assembly_seeds() {
     let mut r = Vec::new();
     for seed in [23, 31, 51] {
         let mut asm = generate(700, seed).unwrap();
-        let x = measure(
-            &mut asm,
-            &BondModel::Spheroid(m.clone()),
-            &[Path::Combined],
-            &whole(seed),
-        )
-        .unwrap();
-        r.push((
-            [x.cubic.c12 / x.cubic.c11, x.cubic.c44 / x.cubic.c11],
-            x.ratio_se,
-        ));
+        let x = measure(&mut asm, &BondModel::Spheroid(m.clone()), &[Path::Combined], &whole(seed)).unwrap();
+        r.push(([x.cubic.c12 / x.cubic.c11, x.cubic.c44 / x.cubic.c11], x.ratio_se));
     }
     for a in 0..3 {
         for b in (a + 1)..3 {
             for k in 0..2 {
                 let (xa, xb) = (r[a].0[k], r[b].0[k]);
                 let bound = K_SE * (r[a].1[k].powi(2) + r[b].1[k].powi(2)).sqrt();
-                assert!(
-                    (xa - xb).abs() <= bound,
-                    "ratio {k}: {xa} vs {xb}, bound {bound}: {r:?}"
-                );
+                assert!((xa - xb).abs() <= bound, "ratio {k}: {xa} vs {xb}, bound {bound}: {r:?}");
             }
         }
     }
     for (_, se) in &r {
-        assert!(
-            se[0] > 0.002 && se[0] < 0.06 && se[1] > 0.002 && se[1] < 0.05,
-            "{se:?}"
-        );
+        assert!(se[0] > 0.002 && se[0] < 0.06 && se[1] > 0.002 && se[1] < 0.05, "{se:?}");
     }
 }
 
@@ -179,36 +122,14 @@ fn table10_set_i_lands_on_the_seed_contour() {
     let m = StiffnessModel::new(Family::ZLt1, 1.30, 0.03, 0.33, 1e14).unwrap();
     // (1,000 elements: 0.194, 0.359 measured)
     let mut asm = generate(1000, 1).unwrap();
-    let r = measure(
-        &mut asm,
-        &BondModel::Spheroid(m),
-        &[Path::Combined],
-        &RunConfig {
-            spheres: 80,
-            ..whole(1)
-        },
-    )
-    .unwrap();
+    let r = measure(&mut asm, &BondModel::Spheroid(m), &[Path::Combined], &RunConfig { spheres: 80, ..whole(1) }).unwrap();
     let (c12, c44) = (r.cubic.c12 / r.cubic.c11, r.cubic.c44 / r.cubic.c11);
     let se = r.ratio_se;
-    assert!(
-        (c12 - 0.20).abs() <= 0.03 + K_SE * se[0] && (c44 - 0.35).abs() <= 0.02 + K_SE * se[1],
-        "DEM {c12:.3} ± {:.3}, {c44:.3} ± {:.3}",
-        se[0],
-        se[1]
-    );
+    assert!((c12 - 0.20).abs() <= 0.03 + K_SE * se[0] && (c44 - 0.35).abs() <= 0.02 + K_SE * se[1], "DEM {c12:.3} ± {:.3}, {c44:.3} ± {:.3}", se[0], se[1]);
     let aff = Cubic::symmetrise(&r.affine);
-    assert!(
-        aff.c12 / aff.c11 < c12 + K_ONE * se[0] && aff.c44 / aff.c11 > c44 - 0.01,
-        "affine {:?}",
-        aff
-    );
+    assert!(aff.c12 / aff.c11 < c12 + K_ONE * se[0] && aff.c44 / aff.c11 > c44 - 0.01, "affine {:?}", aff);
     // the measurement-sphere strain noise is a few per cent (Table 10: 5–6 %; larger here for small spheres)
-    assert!(
-        r.strain_noise[0] > 0.0 && r.strain_noise[0] < 0.5,
-        "{:?}",
-        r.strain_noise
-    );
+    assert!(r.strain_noise[0] > 0.0 && r.strain_noise[0] < 0.5, "{:?}", r.strain_noise);
 }
 
 #[test]
@@ -225,49 +146,21 @@ fn table10_all_eight_sets_land_on_the_seed_contour() {
     let mut got = vec![];
     for (an, as_, ak, _, _) in matpipe::dem::anisotropy::analytic::TABLE10 {
         let m = StiffnessModel::new(Family::ZLt1, an, as_, ak, 1e14).unwrap();
-        let r = measure(
-            &mut asm,
-            &BondModel::Spheroid(m),
-            &[Path::Combined],
-            &whole(1),
-        )
-        .unwrap();
-        got.push((
-            r.cubic.c12 / r.cubic.c11,
-            r.cubic.c44 / r.cubic.c11,
-            r.ratio_se,
-        ));
+        let r = measure(&mut asm, &BondModel::Spheroid(m), &[Path::Combined], &whole(1)).unwrap();
+        got.push((r.cubic.c12 / r.cubic.c11, r.cubic.c44 / r.cubic.c11, r.ratio_se));
     }
     let n = got.len() as f64;
-    let mean = |k: usize| {
-        got.iter()
-            .map(|g| if k == 0 { g.0 } else { g.1 })
-            .sum::<f64>()
-            / n
-    };
+    let mean = |k: usize| got.iter().map(|g| if k == 0 { g.0 } else { g.1 }).sum::<f64>() / n;
     let spread = |k: usize| {
         let v: Vec<f64> = got.iter().map(|g| if k == 0 { g.0 } else { g.1 }).collect();
         v.iter().cloned().fold(f64::MIN, f64::max) - v.iter().cloned().fold(f64::MAX, f64::min)
     };
-    let se = got
-        .iter()
-        .fold([0.0f64; 2], |a, g| [a[0].max(g.2[0]), a[1].max(g.2[1])]);
+    let se = got.iter().fold([0.0f64; 2], |a, g| [a[0].max(g.2[0]), a[1].max(g.2[1])]);
     // (one assembly for all eight: its packing scatter is common to them, so the sets
     // differ by far less than the standard errors; stated bounds, 1.7× the spread seen)
-    assert!(
-        spread(0) <= 0.05 && spread(1) <= 0.035,
-        "sets disagree: {got:?}"
-    );
-    assert!(
-        (mean(0) - 0.20).abs() <= 0.03 + K_SE * se[0],
-        "mean C12/C11 {:.3}: {got:?}",
-        mean(0)
-    );
-    assert!(
-        (mean(1) - 0.35).abs() <= 0.02 + 0.025 + K_SE * se[1],
-        "mean C44/C11 {:.3}: {got:?}",
-        mean(1)
-    );
+    assert!(spread(0) <= 0.05 && spread(1) <= 0.035, "sets disagree: {got:?}");
+    assert!((mean(0) - 0.20).abs() <= 0.03 + K_SE * se[0], "mean C12/C11 {:.3}: {got:?}", mean(0));
+    assert!((mean(1) - 0.35).abs() <= 0.02 + 0.025 + K_SE * se[1], "mean C44/C11 {:.3}: {got:?}", mean(1));
 }
 
 #[test]
@@ -277,63 +170,21 @@ fn isotropic_bond_stiffness_gives_an_isotropic_assembly() {
     // faces gripped (Z = 0.93–0.98 on the seeds tried; allowance 0.05)
     let m = StiffnessModel::new(Family::ZGt1, 1.0, 1.0, 0.3, 1e14).unwrap();
     let mut asm = generate(700, 41).unwrap();
-    let r = measure(
-        &mut asm,
-        &BondModel::Spheroid(m),
-        &[Path::Combined],
-        &whole(4),
-    )
-    .unwrap();
-    assert!(
-        (r.cubic.zener() - 1.0).abs() <= 0.05 + K_SE * r.ratio_se[2],
-        "Z = {} ± {}",
-        r.cubic.zener(),
-        r.ratio_se[2]
-    );
+    let r = measure(&mut asm, &BondModel::Spheroid(m), &[Path::Combined], &whole(4)).unwrap();
+    assert!((r.cubic.zener() - 1.0).abs() <= 0.05 + K_SE * r.ratio_se[2], "Z = {} ± {}", r.cubic.zener(), r.ratio_se[2]);
     assert!(r.ratio_se[2] < 0.1, "se(Z) = {}", r.ratio_se[2]);
 }
 
 #[test]
 fn imposed_three_by_three_bonds_run_and_give_z_above_one_for_nickel() {
     let mut asm = generate(700, 51).unwrap();
-    let c = Cubic {
-        c11: 246.5e9,
-        c12: 147.3e9,
-        c44: 124.7e9,
-    }
-    .scaled(2e-1);
-    let r = measure(
-        &mut asm,
-        &BondModel::Imposed(c, nalgebra::Matrix3::identity()),
-        &[Path::Combined],
-        &whole(5),
-    )
-    .unwrap();
+    let c = Cubic { c11: 246.5e9, c12: 147.3e9, c44: 124.7e9 }.scaled(2e-1);
+    let r = measure(&mut asm, &BondModel::Imposed(c, nalgebra::Matrix3::identity()), &[Path::Combined], &whole(5)).unwrap();
     // (Z = 1.21–1.28 on the seeds tried: the bonds' Z* = 2.5 is not reached, seed §2.2.5.2)
-    assert!(
-        r.cubic.zener() - 1.0 > K_ONE * r.ratio_se[2],
-        "Z = {} ± {}",
-        r.cubic.zener(),
-        r.ratio_se[2]
-    );
-    let iso = Cubic {
-        c11: 3.0e10,
-        c12: 1.0e10,
-        c44: 1.0e10,
-    };
-    let r = measure(
-        &mut asm,
-        &BondModel::Imposed(iso, nalgebra::Matrix3::identity()),
-        &[Path::Combined],
-        &whole(5),
-    )
-    .unwrap();
-    assert!(
-        (r.cubic.zener() - 1.0).abs() <= 0.05 + K_SE * r.ratio_se[2],
-        "Z = {} ± {}",
-        r.cubic.zener(),
-        r.ratio_se[2]
-    );
+    assert!(r.cubic.zener() - 1.0 > K_ONE * r.ratio_se[2], "Z = {} ± {}", r.cubic.zener(), r.ratio_se[2]);
+    let iso = Cubic { c11: 3.0e10, c12: 1.0e10, c44: 1.0e10 };
+    let r = measure(&mut asm, &BondModel::Imposed(iso, nalgebra::Matrix3::identity()), &[Path::Combined], &whole(5)).unwrap();
+    assert!((r.cubic.zener() - 1.0).abs() <= 0.05 + K_SE * r.ratio_se[2], "Z = {} ± {}", r.cubic.zener(), r.ratio_se[2]);
 }
 
 #[test]
@@ -343,46 +194,22 @@ fn extreme_parameters_run_with_a_safe_step_or_are_refused() {
     // refusal that says why; never NaN
     for (an, as_, ak) in [(100.0, 1.0, 1e-4), (0.01, 100.0, 1.0), (1.0, 1.0, 1e-4)] {
         let m = StiffnessModel::new(Family::ZGt1, an, as_, ak, 1e15).unwrap();
-        match measure(
-            &mut asm,
-            &BondModel::Spheroid(m),
-            &[Path::Combined],
-            &RunConfig {
-                max_steps: 8000,
-                ..cfg(6)
-            },
-        ) {
+        match measure(&mut asm, &BondModel::Spheroid(m), &[Path::Combined], &RunConfig { max_steps: 8000, ..cfg(6) }) {
             Ok(r) => {
-                assert!(
-                    r.cubic.c11.is_finite() && r.cubic.c11 > 0.0 && r.cubic.c44 > 0.0,
-                    "{:?}",
-                    r.cubic
-                );
+                assert!(r.cubic.c11.is_finite() && r.cubic.c11 > 0.0 && r.cubic.c44 > 0.0, "{:?}", r.cubic);
                 if an == 100.0 {
                     assert!(!r.flags.is_empty(), "needle-like distribution not flagged");
                 }
             }
             Err(e) => {
                 let s = e.to_string();
-                assert!(
-                    s.contains("too extreme") || s.contains("not positive definite"),
-                    "{s}"
-                );
+                assert!(s.contains("too extreme") || s.contains("not positive definite"), "{s}");
             }
         }
     }
     // an impossible step budget is refused with the reason
     let m = StiffnessModel::new(Family::ZGt1, 100.0, 1.0, 0.3, 1e14).unwrap();
-    let e = measure(
-        &mut asm,
-        &BondModel::Spheroid(m),
-        &[Path::Combined],
-        &RunConfig {
-            max_steps: 700,
-            ..cfg(6)
-        },
-    )
-    .unwrap_err();
+    let e = measure(&mut asm, &BondModel::Spheroid(m), &[Path::Combined], &RunConfig { max_steps: 700, ..cfg(6) }).unwrap_err();
     assert!(e.to_string().contains("contrast"), "{e}");
 }
 
@@ -395,15 +222,7 @@ fn packings_that_trip_the_runaway_guard_are_repacked_gently() {
         let again = generate(n, seed).unwrap();
         assert_eq!(a.sim.elements.x, again.sim.elements.x, "deterministic");
         let r = &a.report;
-        assert!(
-            (r.void_fraction - 0.40).abs() < 0.02,
-            "void fraction {}",
-            r.void_fraction
-        );
-        assert!(
-            r.coordination > 5.5 && r.coordination < 8.5,
-            "coordination {}",
-            r.coordination
-        );
+        assert!((r.void_fraction - 0.40).abs() < 0.02, "void fraction {}", r.void_fraction);
+        assert!(r.coordination > 5.5 && r.coordination < 8.5, "coordination {}", r.coordination);
     }
 }

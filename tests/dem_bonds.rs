@@ -11,12 +11,7 @@ const KS: f64 = 7e12;
 
 /// Two touching elements along x, bonded.
 fn pair() -> (Elements, Bonds) {
-    let e = Elements::new(
-        vec![Vector3::zeros(), Vector3::new(2.0 * R, 0.0, 0.0)],
-        vec![R, R],
-        8000.0,
-        1.0,
-    );
+    let e = Elements::new(vec![Vector3::zeros(), Vector3::new(2.0 * R, 0.0, 0.0)], vec![R, R], 8000.0, 1.0);
     let b = Bonds::from_pairs(&e, &[(0, 1)], 1.0, KN, KS).unwrap();
     (e, b)
 }
@@ -43,34 +38,16 @@ fn axial_mode_gives_kn_a_delta() {
     let (mut e, mut b) = pair();
     let (a, _, _) = disc(R);
     let delta = 1e-9;
-    drive(
-        &mut e,
-        &mut b,
-        Vector3::new(delta / 100.0, 0.0, 0.0),
-        Vector3::zeros(),
-        100,
-        1.0,
-    );
+    drive(&mut e, &mut b, Vector3::new(delta / 100.0, 0.0, 0.0), Vector3::zeros(), 100, 1.0);
     let (fnn, fs, mt, mb) = b.components(&e, 0);
     // Rounding of the 2 mm positions limits the relative accuracy of a 1 nm stretch to ~1e-7.
-    assert!(
-        close(fnn, KN * a * delta, 1e-6),
-        "tension {fnn} vs {}",
-        KN * a * delta
-    );
+    assert!(close(fnn, KN * a * delta, 1e-6), "tension {fnn} vs {}", KN * a * delta);
     assert!(fs.norm() < 1e-12 * fnn && mt == 0.0 && mb.norm() == 0.0);
     // Force on j points back to i.
     assert!(b.state.get(0).force.x < 0.0);
     assert!(close(b.energy(&e, 0), 0.5 * KN * a * delta * delta, 1e-6));
     // Compression is the mirror image (zero element stiffness: symmetric, Fig. 40–41).
-    drive(
-        &mut e,
-        &mut b,
-        Vector3::new(-2.0 * delta / 100.0, 0.0, 0.0),
-        Vector3::zeros(),
-        100,
-        1.0,
-    );
+    drive(&mut e, &mut b, Vector3::new(-2.0 * delta / 100.0, 0.0, 0.0), Vector3::zeros(), 100, 1.0);
     let (fc, _, _, _) = b.components(&e, 0);
     assert!(close(fc, -KN * a * delta, 1e-6), "compression {fc}");
 }
@@ -80,25 +57,10 @@ fn shear_mode_gives_ks_a_delta() {
     let (mut e, mut b) = pair();
     let (a, _, _) = disc(R);
     let delta = 1e-9; // δ/ℓ = 5e-7: the bond turns by a negligible angle
-    drive(
-        &mut e,
-        &mut b,
-        Vector3::new(0.0, delta / 100.0, 0.0),
-        Vector3::zeros(),
-        100,
-        1.0,
-    );
+    drive(&mut e, &mut b, Vector3::new(0.0, delta / 100.0, 0.0), Vector3::zeros(), 100, 1.0);
     let (fnn, fs, mt, mb) = b.components(&e, 0);
-    assert!(
-        close(fs.norm(), KS * a * delta, 1e-6),
-        "shear {} vs {}",
-        fs.norm(),
-        KS * a * delta
-    );
-    assert!(
-        b.state.get(0).force.y < 0.0,
-        "shear force on j opposes its motion"
-    );
+    assert!(close(fs.norm(), KS * a * delta, 1e-6), "shear {} vs {}", fs.norm(), KS * a * delta);
+    assert!(b.state.get(0).force.y < 0.0, "shear force on j opposes its motion");
     assert!(fnn.abs() < 1e-6 * fs.norm() && mt == 0.0 && mb.norm() < 1e-20);
 }
 
@@ -107,20 +69,9 @@ fn twist_mode_gives_ks_j_theta() {
     let (mut e, mut b) = pair();
     let (_, _, j) = disc(R);
     let theta = 1e-6;
-    drive(
-        &mut e,
-        &mut b,
-        Vector3::zeros(),
-        Vector3::new(theta / 100.0, 0.0, 0.0),
-        100,
-        1.0,
-    );
+    drive(&mut e, &mut b, Vector3::zeros(), Vector3::new(theta / 100.0, 0.0, 0.0), 100, 1.0);
     let (fnn, fs, mt, mb) = b.components(&e, 0);
-    assert!(
-        close(mt, -KS * j * theta, 1e-6),
-        "twist {mt} vs {}",
-        -KS * j * theta
-    );
+    assert!(close(mt, -KS * j * theta, 1e-6), "twist {mt} vs {}", -KS * j * theta);
     assert!(fnn == 0.0 && fs.norm() == 0.0 && mb.norm() < 1e-12 * mt.abs());
 }
 
@@ -129,44 +80,20 @@ fn bending_mode_gives_kn_i_theta_and_contact_point_shear() {
     let (mut e, mut b) = pair();
     let (a, i, _) = disc(R);
     let theta = 1e-6;
-    drive(
-        &mut e,
-        &mut b,
-        Vector3::zeros(),
-        Vector3::new(0.0, 0.0, theta / 100.0),
-        100,
-        1.0,
-    );
+    drive(&mut e, &mut b, Vector3::zeros(), Vector3::new(0.0, 0.0, theta / 100.0), 100, 1.0);
     let (_, fs, mt, mb) = b.components(&e, 0);
     // Bending moment of a beam: M = kₙ·I·θ (kₙ = E/ℓ: M = E·I·θ/ℓ).
-    assert!(
-        close(mb.z, -KN * i * theta, 1e-6),
-        "bending {} vs {}",
-        mb.z,
-        -KN * i * theta
-    );
+    assert!(close(mb.z, -KN * i * theta, 1e-6), "bending {} vs {}", mb.z, -KN * i * theta);
     assert!(mt.abs() < 1e-12 * mb.norm());
     // Turning j about z moves its contact point (arm R) by −R·θ along y.
-    assert!(
-        close(fs.y, KS * a * R * theta, 1e-6),
-        "shear {} vs {}",
-        fs.y,
-        KS * a * R * theta
-    );
+    assert!(close(fs.y, KS * a * R * theta, 1e-6), "shear {} vs {}", fs.y, KS * a * R * theta);
 }
 
 #[test]
 fn large_rigid_rotation_carries_bond_forces_without_drift() {
     let (mut e, mut b) = pair();
     // Preload in every mode (strains ~1e-4).
-    drive(
-        &mut e,
-        &mut b,
-        Vector3::new(1e-7, 2e-7, -1e-7) / 10.0,
-        Vector3::new(3e-5, -2e-5, 4e-5) / 10.0,
-        10,
-        1.0,
-    );
+    drive(&mut e, &mut b, Vector3::new(1e-7, 2e-7, -1e-7) / 10.0, Vector3::new(3e-5, -2e-5, 4e-5) / 10.0, 10, 1.0);
     let (f0, fs0, mt0, mb0) = b.components(&e, 0);
     let state0 = b.state.get(0);
     let c = (e.x[0] + e.x[1]) * 0.5;
@@ -191,16 +118,8 @@ fn large_rigid_rotation_carries_bond_forces_without_drift() {
     // displacement of order θ·φ²·ℓ/6 ≈ 3e-11 m is real, about 1e-4 of the preload.
     let rel = (fs1.norm() - fs0.norm()).abs() / fs0.norm();
     assert!(rel < 1e-3, "shear magnitude changed by {rel:e}");
-    assert!(
-        (fs1 - total * fs0).norm() < 1e-3 * fs0.norm(),
-        "shear force turned with the bond"
-    );
-    assert!(
-        close(mt1, mt0, 1e-6) && close(mb1.norm(), mb0.norm(), 1e-6),
-        "moments {mt1} {mt0} {} {}",
-        mb1.norm(),
-        mb0.norm()
-    );
+    assert!((fs1 - total * fs0).norm() < 1e-3 * fs0.norm(), "shear force turned with the bond");
+    assert!(close(mt1, mt0, 1e-6) && close(mb1.norm(), mb0.norm(), 1e-6), "moments {mt1} {mt0} {} {}", mb1.norm(), mb0.norm());
     assert!((b.state.get(0).moment - total * state0.moment).norm() < 1e-3 * state0.moment.norm());
 }
 
@@ -230,11 +149,7 @@ fn swapping_the_two_elements_gives_identical_forces() {
     let mut e2 = Elements::new(vec![xb, xa], vec![rb, ra], 8000.0, 1.0);
     let mut b1 = Bonds::from_pairs(&e1, &[(0, 1)], 1.0, KN, KS).unwrap();
     let mut b2 = Bonds::from_pairs(&e2, &[(1, 0)], 1.0, KN, KS).unwrap();
-    let (vb, wb, wa) = (
-        Vector3::new(1e-3, 4e-4, -2e-3),
-        Vector3::new(0.3, -0.1, 0.2),
-        Vector3::new(-0.2, 0.5, 0.1),
-    );
+    let (vb, wb, wa) = (Vector3::new(1e-3, 4e-4, -2e-3), Vector3::new(0.3, -0.1, 0.2), Vector3::new(-0.2, 0.5, 0.1));
     for _ in 0..200 {
         e1.v[1] = vb;
         e1.w[1] = wb;
@@ -258,13 +173,7 @@ fn swapping_the_two_elements_gives_identical_forces() {
 fn matrix_law_with_diagonal_k_equals_scalar_law_and_couples_when_asked() {
     let (mut e1, mut b1) = pair();
     let (mut e2, mut b2) = pair();
-    b2.set_matrix_with(|n0| {
-        (
-            Matrix3::from_diagonal_element(KS) + n0 * n0.transpose() * (KN - KS),
-            (KN, KS),
-        )
-    })
-    .unwrap();
+    b2.set_matrix_with(|n0| (Matrix3::from_diagonal_element(KS) + n0 * n0.transpose() * (KN - KS), (KN, KS))).unwrap();
     let v = Vector3::new(1e-11, 2e-11, -1.5e-11);
     let w = Vector3::new(1e-9, -2e-9, 3e-9);
     drive(&mut e1, &mut b1, v, w, 100, 1.0);
@@ -283,14 +192,7 @@ fn matrix_law_with_diagonal_k_equals_scalar_law_and_couples_when_asked() {
     })
     .unwrap();
     let delta = 1e-10;
-    drive(
-        &mut e3,
-        &mut b3,
-        Vector3::new(delta / 10.0, 0.0, 0.0),
-        Vector3::zeros(),
-        10,
-        1.0,
-    );
+    drive(&mut e3, &mut b3, Vector3::new(delta / 10.0, 0.0, 0.0), Vector3::zeros(), 10, 1.0);
     let t1 = b3.matrices.as_ref().unwrap().frame[0].t1;
     let (a, _, _) = disc(R);
     assert!(close(b3.state.get(0).force.dot(&t1), -a * kc * delta, 1e-6));
@@ -308,43 +210,17 @@ fn undamped_vibration_conserves_energy_over_1e5_steps() {
         Vector3::new(0.5 * s, 0.289 * s, -0.816 * s),
     ];
     let e = Elements::new(x, vec![R, 0.95 * R, 1.05 * R, R, 0.98 * R], 8000.0, 1.0);
-    let pairs = [
-        (0, 1),
-        (0, 2),
-        (1, 2),
-        (0, 3),
-        (1, 3),
-        (2, 3),
-        (0, 4),
-        (1, 4),
-        (2, 4),
-    ];
+    let pairs = [(0, 1), (0, 2), (1, 2), (0, 3), (1, 3), (2, 3), (0, 4), (1, 4), (2, 4)];
     let b = Bonds::from_pairs(&e, &pairs, 1.0, KN, KS).unwrap();
-    let mut sim = Simulation::new(
-        e,
-        b,
-        SimParams {
-            local_damping: 0.0,
-            dt_safety: 0.2,
-            ..SimParams::default()
-        },
-    );
-    let vs = [
-        [1.0, -0.5, 0.2],
-        [-0.3, 0.4, 0.1],
-        [0.2, 0.1, -0.6],
-        [-0.4, 0.2, 0.3],
-        [0.5, -0.2, 0.0],
-    ];
+    let mut sim = Simulation::new(e, b, SimParams { local_damping: 0.0, dt_safety: 0.2, ..SimParams::default() });
+    let vs = [[1.0, -0.5, 0.2], [-0.3, 0.4, 0.1], [0.2, 0.1, -0.6], [-0.4, 0.2, 0.3], [0.5, -0.2, 0.0]];
     for k in 0..5 {
         sim.elements.v[k] = Vector3::from(vs[k]) * 1e-3;
         sim.elements.w[k] = Vector3::new(vs[k][2], vs[k][0], vs[k][1]) * 0.5;
     }
     // Remove net momentum so that the energy stays in the vibration.
     let mtot: f64 = sim.elements.mass.iter().sum();
-    let p: Vector3<f64> = (0..5)
-        .map(|k| sim.elements.v[k] * sim.elements.mass[k])
-        .sum();
+    let p: Vector3<f64> = (0..5).map(|k| sim.elements.v[k] * sim.elements.mass[k]).sum();
     for k in 0..5 {
         sim.elements.v[k] -= p / mtot;
     }
@@ -354,16 +230,10 @@ fn undamped_vibration_conserves_energy_over_1e5_steps() {
     let mut xprev = sim.elements.x.clone();
     let mut vprev = sim.elements.v.clone();
     let mut wprev = sim.elements.w.clone();
-    let energy_after_step = |sim: &mut Simulation,
-                             xprev: &mut Vec<Vector3<f64>>,
-                             vprev: &[Vector3<f64>],
-                             wprev: &[Vector3<f64>]|
-     -> f64 {
+    let energy_after_step = |sim: &mut Simulation, xprev: &mut Vec<Vector3<f64>>, vprev: &[Vector3<f64>], wprev: &[Vector3<f64>]| -> f64 {
         let e = &sim.elements;
         let ke: f64 = (0..e.len())
-            .map(|k| {
-                0.5 * e.mass[k] * vprev[k].dot(&e.v[k]) + 0.5 * e.inertia[k] * wprev[k].dot(&e.w[k])
-            })
+            .map(|k| 0.5 * e.mass[k] * vprev[k].dot(&e.v[k]) + 0.5 * e.inertia[k] * wprev[k].dot(&e.w[k]))
             .sum();
         std::mem::swap(&mut sim.elements.x, xprev);
         let pe = sim.bond_energy();
@@ -388,14 +258,8 @@ fn undamped_vibration_conserves_energy_over_1e5_steps() {
         }
     }
     let drift = (hi - lo) / e0;
-    assert!(
-        drift < 2e-3,
-        "energy varies by {drift:e} of {e0:e} J over 1e5 steps"
-    );
-    assert!(
-        sim.bond_energy() > 0.05 * e0,
-        "energy is exchanged with the bonds"
-    );
+    assert!(drift < 2e-3, "energy varies by {drift:e} of {e0:e} J over 1e5 steps");
+    assert!(sim.bond_energy() > 0.05 * e0, "energy is exchanged with the bonds");
 }
 
 #[test]
@@ -403,29 +267,14 @@ fn p_wave_speed_in_a_bonded_bar_is_sqrt_e_over_rho() {
     // A straight chain: E = kₙ·ℓ (bond law per unit area over the spacing ℓ = 2R) and
     // ρ = m/(A·ℓ) on the bond section A = πR².
     let n = 300;
-    let x: Vec<Vector3<f64>> = (0..n)
-        .map(|k| Vector3::new(2.0 * R * k as f64, 0.0, 0.0))
-        .collect();
+    let x: Vec<Vector3<f64>> = (0..n).map(|k| Vector3::new(2.0 * R * k as f64, 0.0, 0.0)).collect();
     let e = Elements::new(x, vec![R; n], 8000.0, 1.0);
     let pairs: Vec<(u32, u32)> = (0..n as u32 - 1).map(|k| (k, k + 1)).collect();
     let b = Bonds::from_pairs(&e, &pairs, 1.0, KN, KS).unwrap();
-    let mut sim = Simulation::new(
-        e,
-        b,
-        SimParams {
-            local_damping: 0.0,
-            dt_safety: 0.3,
-            ..SimParams::default()
-        },
-    );
+    let mut sim = Simulation::new(e, b, SimParams { local_damping: 0.0, dt_safety: 0.3, ..SimParams::default() });
     let u0 = 1e-9;
     let v0 = 0.05;
-    sim.set_loading(
-        Matrix3::zeros(),
-        Vector3::zeros(),
-        vec![Grip::moving(vec![0], Vector3::new(v0, 0.0, 0.0))],
-    )
-    .unwrap();
+    sim.set_loading(Matrix3::zeros(), Vector3::zeros(), vec![Grip::moving(vec![0], Vector3::new(v0, 0.0, 0.0))]).unwrap();
     sim.update_dt().unwrap();
     let (a, _, _) = disc(R);
     let e_mod = KN * 2.0 * R;
@@ -446,10 +295,7 @@ fn p_wave_speed_in_a_bonded_bar_is_sqrt_e_over_rho() {
     let t = t_arr.expect("front arrives");
     let dist = sim.elements.x[probe].x - sim.elements.x[0].x;
     let speed = dist / t;
-    assert!(
-        (speed - c).abs() < 0.03 * c,
-        "front speed {speed} vs sqrt(E/rho) = {c}"
-    );
+    assert!((speed - c).abs() < 0.03 * c, "front speed {speed} vs sqrt(E/rho) = {c}");
 }
 
 #[test]
@@ -489,43 +335,17 @@ fn element_stiffness_breaks_tension_compression_symmetry() {
     let (e, b) = pair();
     let (a, _, _) = disc(R);
     let kc = KN * a; // contact as stiff as the bond
-    let mut sim = Simulation::new(
-        e,
-        b,
-        SimParams {
-            local_damping: 0.0,
-            ..SimParams::default()
-        },
-    );
-    sim.contacts = Some(Contacts::new(
-        ContactModel {
-            kn: kc,
-            ks: 0.0,
-            friction: 0.0,
-        },
-        0.1 * R,
-    ));
+    let mut sim = Simulation::new(e, b, SimParams { local_damping: 0.0, ..SimParams::default() });
+    sim.contacts = Some(Contacts::new(ContactModel { kn: kc, ks: 0.0, friction: 0.0 }, 0.1 * R));
     let probe = |dx: f64| {
         let mut s = sim.clone();
         s.elements.x[1].x += 0.0;
         s.elements.v[1] = Vector3::new(dx / 1e-6 / 100.0, 0.0, 0.0);
         s.params.dt = Some(1e-6 * 1e-3);
-        s.set_loading(
-            Matrix3::zeros(),
-            Vector3::zeros(),
-            vec![
-                Grip::moving(vec![1], Vector3::new(dx / 1e-7, 0.0, 0.0)),
-                Grip::moving(vec![0], Vector3::zeros()),
-            ],
-        )
-        .unwrap();
+        s.set_loading(Matrix3::zeros(), Vector3::zeros(), vec![Grip::moving(vec![1], Vector3::new(dx / 1e-7, 0.0, 0.0)), Grip::moving(vec![0], Vector3::zeros())]).unwrap();
         s.params.dt = Some(1e-9);
         s.run(100).unwrap();
-        let f = s.bonds.state.get(0).force.x
-            + s.contacts
-                .as_ref()
-                .map(|c| c.force.first().map(|f| f.x).unwrap_or(0.0))
-                .unwrap_or(0.0);
+        let f = s.bonds.state.get(0).force.x + s.contacts.as_ref().map(|c| c.force.first().map(|f| f.x).unwrap_or(0.0)).unwrap_or(0.0);
         // The forces of the last step were computed from the positions before it: 99 of
         // the 100 displacement increments.
         -f / (0.99 * dx)
@@ -533,8 +353,5 @@ fn element_stiffness_breaks_tension_compression_symmetry() {
     let kt = probe(1e-10);
     let kcmp = probe(-1e-10);
     assert!(close(kt, KN * a, 1e-3), "tension stiffness {kt}");
-    assert!(
-        close(kcmp, KN * a + kc, 1e-3),
-        "compression stiffness {kcmp}"
-    );
+    assert!(close(kcmp, KN * a + kc, 1e-3), "compression stiffness {kcmp}");
 }

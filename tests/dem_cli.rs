@@ -3,78 +3,34 @@
 use std::process::Command;
 
 fn matpipe(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_matpipe"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+    let out = Command::new(env!("CARGO_BIN_EXE_matpipe")).args(args).output().unwrap();
+    (out.status.success(), String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
 }
 
 #[test]
 fn generate_json_reports_the_assembly() {
-    let (ok, out, err) = matpipe(&[
-        "dem",
-        "generate",
-        "--elements",
-        "300",
-        "--seed",
-        "4",
-        "--json",
-    ]);
+    let (ok, out, err) = matpipe(&["dem", "generate", "--elements", "300", "--seed", "4", "--json"]);
     assert!(ok, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
-    for k in [
-        "elements",
-        "bonds",
-        "coordination",
-        "void_fraction",
-        "wall_s",
-    ] {
+    for k in ["elements", "bonds", "coordination", "void_fraction", "wall_s"] {
         assert!(v[k].is_number(), "key {k} in {out}");
     }
-    let (n, b, z) = (
-        v["elements"].as_f64().unwrap(),
-        v["bonds"].as_f64().unwrap(),
-        v["coordination"].as_f64().unwrap(),
-    );
+    let (n, b, z) = (v["elements"].as_f64().unwrap(), v["bonds"].as_f64().unwrap(), v["coordination"].as_f64().unwrap());
     assert!((z - 2.0 * b / n).abs() < 1e-9);
     assert!((v["void_fraction"].as_f64().unwrap() - 0.40).abs() < 0.01);
 }
 
 #[test]
 fn bench_json_reports_its_timing_keys() {
-    let (ok, out, err) = matpipe(&[
-        "dem",
-        "bench",
-        "--elements",
-        "2000",
-        "--steps",
-        "20",
-        "--threads",
-        "1",
-        "--json",
-    ]);
+    let (ok, out, err) = matpipe(&["dem", "bench", "--elements", "2000", "--steps", "20", "--threads", "1", "--json"]);
     assert!(ok, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
-    for k in [
-        "elements",
-        "bonds",
-        "threads",
-        "ns_per_bond_step",
-        "steps_per_s",
-        "wall_s",
-    ] {
+    for k in ["elements", "bonds", "threads", "ns_per_bond_step", "steps_per_s", "wall_s"] {
         assert!(v[k].is_number(), "key {k} in {out}");
     }
     assert_eq!(v["threads"].as_u64(), Some(1));
     let (b, w) = (v["bonds"].as_f64().unwrap(), v["wall_s"].as_f64().unwrap());
-    assert!(
-        (v["ns_per_bond_step"].as_f64().unwrap() - w * 1e9 / (b * 20.0)).abs() < 1e-6 * w * 1e9 / b
-    );
+    assert!((v["ns_per_bond_step"].as_f64().unwrap() - w * 1e9 / (b * 20.0)).abs() < 1e-6 * w * 1e9 / b);
     // Coordination 7.7 by construction.
     assert!((2.0 * b / v["elements"].as_f64().unwrap() - 7.7).abs() < 0.01);
 }
@@ -139,24 +95,10 @@ fn bench_gives_the_same_bits_at_every_simd_level() {
 #[test]
 fn bench_refuses_a_malformed_assembly_naming_file_and_line() {
     let d = tempfile::tempdir().unwrap();
-    std::fs::write(
-        d.path().join("spheres.txt"),
-        "# x y z r\n0 0 0 1e-3\n2e-3 0 0 abc\n",
-    )
-    .unwrap();
+    std::fs::write(d.path().join("spheres.txt"), "# x y z r\n0 0 0 1e-3\n2e-3 0 0 abc\n").unwrap();
     std::fs::write(d.path().join("bonds.txt"), "0 1\n").unwrap();
     std::fs::write(d.path().join("bench_params.json"), "{}").unwrap();
-    let (ok, _, err) = matpipe(&[
-        "dem",
-        "bench",
-        "--assembly",
-        d.path().to_str().unwrap(),
-        "--steps",
-        "1",
-    ]);
+    let (ok, _, err) = matpipe(&["dem", "bench", "--assembly", d.path().to_str().unwrap(), "--steps", "1"]);
     assert!(!ok);
-    assert!(
-        err.contains("spheres.txt") && err.contains("line 3") && err.contains("column 4"),
-        "{err}"
-    );
+    assert!(err.contains("spheres.txt") && err.contains("line 3") && err.contains("column 4"), "{err}");
 }

@@ -17,32 +17,12 @@ fn table7_bulk_and_zener_moduli_follow_from_c11_and_c12() {
         let b = r.b_pa.unwrap();
         let cp = r.cprime_pa.unwrap();
         // Table 7 prints one decimal: agreement to its rounding (0.05 GPa + 0.05 GPa).
-        assert!(
-            (r.c.bulk() - b).abs() < 0.1e9,
-            "{}: B {} vs {}",
-            r.material,
-            r.c.bulk(),
-            b
-        );
-        assert!(
-            (r.c.cprime() - cp).abs() < 0.1e9,
-            "{}: C' {} vs {}",
-            r.material,
-            r.c.cprime(),
-            cp
-        );
+        assert!((r.c.bulk() - b).abs() < 0.1e9, "{}: B {} vs {}", r.material, r.c.bulk(), b);
+        assert!((r.c.cprime() - cp).abs() < 0.1e9, "{}: C' {} vs {}", r.material, r.c.cprime(), cp);
     }
     // Zener ratios quoted in §2.2.3.2: 2.31 (Ni), 2.20 (Ni-20Cr; 2.195 from the rounded table).
-    assert!(
-        (rows[0].c.zener() - 2.31).abs() < 0.005,
-        "{}",
-        rows[0].c.zener()
-    );
-    assert!(
-        (rows[1].c.zener() - 2.20).abs() < 0.006,
-        "{}",
-        rows[1].c.zener()
-    );
+    assert!((rows[0].c.zener() - 2.31).abs() < 0.005, "{}", rows[0].c.zener());
+    assert!((rows[1].c.zener() - 2.20).abs() < 0.006, "{}", rows[1].c.zener());
 }
 
 #[test]
@@ -63,10 +43,7 @@ fn voigt_bounds_hill_bounds_reuss_for_random_stable_crystals() {
         assert!(ev >= eh - 1e-3 && eh >= er - 1e-3, "{c:?}");
         // Directional extremes bracket the Reuss and Voigt moduli.
         let x = c.young_min_max().unwrap();
-        assert!(
-            x.e_min <= er * (1.0 + 1e-9) && x.e_max >= ev * (1.0 - 1e-9),
-            "{c:?}"
-        );
+        assert!(x.e_min <= er * (1.0 + 1e-9) && x.e_max >= ev * (1.0 - 1e-9), "{c:?}");
     }
 }
 
@@ -80,10 +57,7 @@ fn born_criteria_reject_unstable_tensors_and_agree_with_mandel_eigenvalues() {
     for (c, bad) in cases {
         assert!(!c.born_stable(), "{c:?}");
         let crit = c.born_criteria();
-        assert!(
-            !crit[bad].ok && crit.iter().filter(|k| !k.ok).count() == 1,
-            "{crit:?}"
-        );
+        assert!(!crit[bad].ok && crit.iter().filter(|k| !k.ok).count() == 1, "{crit:?}");
         assert!(c.eigenvalues_mandel()[0] < 0.0);
     }
     let ni = Cubic::from_gpa(274.3, 163.0, 128.8).unwrap();

@@ -6,9 +6,7 @@ use std::fs;
 use std::path::Path;
 use std::process::Command;
 
-use matpipe::elastic::energy_strain::{
-    fit_cubic, fit_cubic_located, EnergyPoint, FitOptions, StrainMode,
-};
+use matpipe::elastic::energy_strain::{fit_cubic, fit_cubic_located, EnergyPoint, FitOptions, StrainMode};
 use matpipe::elastic::io::{read_energies, EV};
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
@@ -49,8 +47,7 @@ impl Crystal {
             + self.c112 / 2.0 * (e1 * e1 * (e2 + e3) + e2 * e2 * (e1 + e3) + e3 * e3 * (e1 + e2))
             + self.c123 * e1 * e2 * e3
             + self.c144 / 2.0 * (e1 * e4 * e4 + e2 * e5 * e5 + e3 * e6 * e6)
-            + self.c155 / 2.0
-                * (e1 * (e5 * e5 + e6 * e6) + e2 * (e4 * e4 + e6 * e6) + e3 * (e4 * e4 + e5 * e5))
+            + self.c155 / 2.0 * (e1 * (e5 * e5 + e6 * e6) + e2 * (e4 * e4 + e6 * e6) + e3 * (e4 * e4 + e5 * e5))
             + self.c456 * e4 * e5 * e6;
         w2 + w3
     }
@@ -69,16 +66,8 @@ impl Crystal {
             }
         }
         let eta = |i: usize, j: usize| 0.5 * (c[i][j] - if i == j { 1.0 } else { 0.0 });
-        let voigt = [
-            eta(0, 0),
-            eta(1, 1),
-            eta(2, 2),
-            2.0 * eta(1, 2),
-            2.0 * eta(0, 2),
-            2.0 * eta(0, 1),
-        ];
-        let det = f[0][0] * (f[1][1] * f[2][2] - f[1][2] * f[2][1])
-            - f[0][1] * (f[1][0] * f[2][2] - f[1][2] * f[2][0])
+        let voigt = [eta(0, 0), eta(1, 1), eta(2, 2), 2.0 * eta(1, 2), 2.0 * eta(0, 2), 2.0 * eta(0, 1)];
+        let det = f[0][0] * (f[1][1] * f[2][2] - f[1][2] * f[2][1]) - f[0][1] * (f[1][0] * f[2][2] - f[1][2] * f[2][0])
             + f[0][2] * (f[1][0] * f[2][1] - f[1][1] * f[2][0]);
         (v0 * det, v0 * self.w(voigt))
     }
@@ -100,13 +89,7 @@ fn along(eps: [[f64; 3]; 3], axis: usize) -> [[f64; 3]; 3] {
 /// `noise_j`; `axes` strain directions for the strain modes. `soft[a]` scales
 /// C′ of axis a (broken cubic symmetry, SQS-like) through an added δ² term, and an
 /// odd δ³ term of the same size tests the polynomial's odd coefficients.
-fn generate(
-    cr: &Crystal,
-    axes: &[usize],
-    soft: [f64; 3],
-    noise_j: f64,
-    seed: u64,
-) -> Vec<EnergyPoint> {
+fn generate(cr: &Crystal, axes: &[usize], soft: [f64; 3], noise_j: f64, seed: u64) -> Vec<EnergyPoint> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let nd = Normal::new(0.0, noise_j).unwrap();
     let v0 = 32.0 * 10.93e-30; // 32-atom SQS
@@ -115,54 +98,16 @@ fn generate(
     for i in -5..=5 {
         let s = 0.004 * i as f64;
         let (v, e) = cr.energy(v0, [[s, 0.0, 0.0], [0.0, s, 0.0], [0.0, 0.0, s]]);
-        pts.push(EnergyPoint {
-            mode: StrainMode::Volume,
-            axis: 0,
-            strain: s,
-            volume_m3: v,
-            energy_j: e0 + e + nd.sample(&mut rng),
-        });
+        pts.push(EnergyPoint { mode: StrainMode::Volume, axis: 0, strain: s, volume_m3: v, energy_j: e0 + e + nd.sample(&mut rng) });
     }
     for &a in axes {
         for i in -6..=6 {
             let d = 0.005 * i as f64;
-            let (v, e) = cr.energy(
-                v0,
-                along(
-                    [
-                        [d, 0.0, 0.0],
-                        [0.0, -d, 0.0],
-                        [0.0, 0.0, d * d / (1.0 - d * d)],
-                    ],
-                    a,
-                ),
-            );
+            let (v, e) = cr.energy(v0, along([[d, 0.0, 0.0], [0.0, -d, 0.0], [0.0, 0.0, d * d / (1.0 - d * d)]], a));
             let extra = 2.0 * v0 * soft[a] * d * d + 0.3 * v0 * soft[a].abs() * d.powi(3) * 10.0;
-            pts.push(EnergyPoint {
-                mode: StrainMode::Tetragonal,
-                axis: a,
-                strain: d,
-                volume_m3: v,
-                energy_j: e0 + e + extra + nd.sample(&mut rng),
-            });
-            let (v, e) = cr.energy(
-                v0,
-                along(
-                    [
-                        [0.0, d, 0.0],
-                        [d, 0.0, 0.0],
-                        [0.0, 0.0, d * d / (1.0 - d * d)],
-                    ],
-                    a,
-                ),
-            );
-            pts.push(EnergyPoint {
-                mode: StrainMode::Orthorhombic,
-                axis: a,
-                strain: d,
-                volume_m3: v,
-                energy_j: e0 + e + nd.sample(&mut rng),
-            });
+            pts.push(EnergyPoint { mode: StrainMode::Tetragonal, axis: a, strain: d, volume_m3: v, energy_j: e0 + e + extra + nd.sample(&mut rng) });
+            let (v, e) = cr.energy(v0, along([[0.0, d, 0.0], [d, 0.0, 0.0], [0.0, 0.0, d * d / (1.0 - d * d)]], a));
+            pts.push(EnergyPoint { mode: StrainMode::Orthorhombic, axis: a, strain: d, volume_m3: v, energy_j: e0 + e + nd.sample(&mut rng) });
         }
     }
     pts
@@ -170,13 +115,7 @@ fn generate(
 
 fn within(name: &str, got: f64, se: f64, want: f64, k: f64) {
     assert!(se > 0.0, "{name}: no error estimate");
-    assert!(
-        (got - want).abs() < k * se,
-        "{name}: {:.3} ± {:.3} GPa, true {:.3} GPa",
-        got * 1e-9,
-        se * 1e-9,
-        want * 1e-9
-    );
+    assert!((got - want).abs() < k * se, "{name}: {:.3} ± {:.3} GPa, true {:.3} GPa", got * 1e-9, se * 1e-9, want * 1e-9);
 }
 
 #[test]
@@ -189,14 +128,7 @@ fn cubic_stiffness_with_third_order_terms_and_noise_is_recovered_within_errors()
     let n = 40;
     for seed in 1..=n {
         let pts = generate(cr, &[0], [0.0; 3], 0.2e-3 * EV, seed);
-        let f = fit_cubic(
-            &pts,
-            &FitOptions {
-                convergence: false,
-                ..FitOptions::default()
-            },
-        )
-        .unwrap();
+        let f = fit_cubic(&pts, &FitOptions { convergence: false, ..FitOptions::default() }).unwrap();
         let got = [f.b, f.cprime, f.c44, f.c11, f.c12];
         for k in 0..5 {
             // 6–8 degrees of freedom: z follows Student's t, so 5σ is a 99.9 %+ bound.
@@ -219,37 +151,17 @@ fn cubic_stiffness_with_third_order_terms_and_noise_is_recovered_within_errors()
 #[test]
 fn quadratic_fit_over_a_wide_range_is_biased_and_the_convergence_table_shows_it() {
     let pts = generate(&NI20CR, &[0], [0.0; 3], 0.0, 1);
-    let q = fit_cubic(
-        &pts,
-        &FitOptions {
-            poly_order: 2,
-            ..FitOptions::default()
-        },
-    )
-    .unwrap();
+    let q = fit_cubic(&pts, &FitOptions { poly_order: 2, ..FitOptions::default() }).unwrap();
     let f = fit_cubic(&pts, &FitOptions::default()).unwrap();
     let c44 = NI20CR.c44;
     assert!((f.c44.value / c44 - 1.0).abs() < 1e-4, "{}", f.c44.value);
     assert!((q.c44.value / c44 - 1.0).abs() > 10.0 * (f.c44.value / c44 - 1.0).abs());
     // Rows exist for several orders and strain ranges, and order 2 moves the most.
-    let rows: Vec<_> = f
-        .convergence
-        .iter()
-        .filter(|r| r.quantity == "C44")
-        .collect();
+    let rows: Vec<_> = f.convergence.iter().filter(|r| r.quantity == "C44").collect();
     assert!(rows.iter().any(|r| r.order == 2) && rows.iter().any(|r| r.order == 6));
-    let dev = |o: usize| {
-        rows.iter()
-            .filter(|r| r.order == o)
-            .map(|r| (r.value / c44 - 1.0).abs())
-            .fold(0.0, f64::max)
-    };
+    let dev = |o: usize| rows.iter().filter(|r| r.order == o).map(|r| (r.value / c44 - 1.0).abs()).fold(0.0, f64::max);
     assert!(dev(2) > dev(4));
-    assert!(
-        f.convergence_summary.iter().all(|c| c.converged),
-        "{:?}",
-        f.convergence_summary
-    );
+    assert!(f.convergence_summary.iter().all(|c| c.converged), "{:?}", f.convergence_summary);
 }
 
 #[test]
@@ -257,57 +169,26 @@ fn sqs_like_data_is_averaged_over_the_three_100_axes() {
     let soft = [-2e9, 0.0, 2e9]; // C′ of the three axes: 58, 60, 62 GPa
     let pts = generate(&NI20CR, &[0, 1, 2], soft, 0.1e-3 * EV, 5);
     let f = fit_cubic(&pts, &FitOptions::default()).unwrap();
-    assert_eq!(
-        f.modes
-            .iter()
-            .filter(|m| m.mode == StrainMode::Tetragonal)
-            .count(),
-        3
-    );
+    assert_eq!(f.modes.iter().filter(|m| m.mode == StrainMode::Tetragonal).count(), 3);
     let cp = 0.5 * (NI20CR.c11 - NI20CR.c12);
     within("C' mean", f.cprime.value, f.cprime.stderr, cp, 3.0);
-    assert!(
-        (f.cprime_axis_spread - 4e9).abs() < 0.2e9,
-        "{}",
-        f.cprime_axis_spread
-    );
+    assert!((f.cprime_axis_spread - 4e9).abs() < 0.2e9, "{}", f.cprime_axis_spread);
     for m in f.modes.iter().filter(|m| m.mode == StrainMode::Tetragonal) {
-        within(
-            "C' axis",
-            m.modulus.value,
-            m.modulus.stderr,
-            cp + soft[m.axis],
-            3.0,
-        );
+        within("C' axis", m.modulus.value, m.modulus.stderr, cp + soft[m.axis], 3.0);
     }
 }
 
 fn write_csv(path: &Path, pts: &[EnergyPoint]) {
-    let mut s =
-        String::from("# generated from known constants\nmode,axis,strain,volume_A3,energy_eV\n");
+    let mut s = String::from("# generated from known constants\nmode,axis,strain,volume_A3,energy_eV\n");
     for p in pts {
-        s.push_str(&format!(
-            "{},{},{},{:.10},{:.10}\n",
-            p.mode.name(),
-            p.axis,
-            p.strain,
-            p.volume_m3 * 1e30,
-            p.energy_j / EV
-        ));
+        s.push_str(&format!("{},{},{},{:.10},{:.10}\n", p.mode.name(), p.axis, p.strain, p.volume_m3 * 1e30, p.energy_j / EV));
     }
     fs::write(path, s).unwrap();
 }
 
 fn matpipe(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_matpipe"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
+    let out = Command::new(env!("CARGO_BIN_EXE_matpipe")).args(args).output().unwrap();
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
 }
 
 #[test]
@@ -315,13 +196,7 @@ fn cli_fit_prints_the_contract_keys_with_errors() {
     let d = tempfile::tempdir().unwrap();
     let p = d.path().join("e.csv");
     write_csv(&p, &generate(&NI20CR, &[0], [0.0; 3], 0.2e-3 * EV, 9));
-    let (code, out, err) = matpipe(&[
-        "elastic",
-        "fit",
-        "--energies",
-        p.to_str().unwrap(),
-        "--json",
-    ]);
+    let (code, out, err) = matpipe(&["elastic", "fit", "--energies", p.to_str().unwrap(), "--json"]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     for k in ["B_GPa", "Cprime_GPa", "C44_GPa", "C11_GPa", "C12_GPa"] {
@@ -329,14 +204,8 @@ fn cli_fit_prints_the_contract_keys_with_errors() {
         let s = v["stderr"][k].as_f64().unwrap();
         assert!(x.is_finite() && s > 0.0 && s < 0.02 * x, "{k}: {x} ± {s}");
     }
-    assert!(
-        (v["C11_GPa"].as_f64().unwrap() - 284.1).abs()
-            < 3.0 * v["stderr"]["C11_GPa"].as_f64().unwrap()
-    );
-    assert!(
-        (v["C44_GPa"].as_f64().unwrap() - 131.7).abs()
-            < 3.0 * v["stderr"]["C44_GPa"].as_f64().unwrap()
-    );
+    assert!((v["C11_GPa"].as_f64().unwrap() - 284.1).abs() < 3.0 * v["stderr"]["C11_GPa"].as_f64().unwrap());
+    assert!((v["C44_GPa"].as_f64().unwrap() - 131.7).abs() < 3.0 * v["stderr"]["C44_GPa"].as_f64().unwrap());
 }
 
 #[test]
@@ -345,20 +214,14 @@ fn bad_energy_files_are_refused_naming_file_and_row() {
     let good = generate(&NI20CR, &[0], [0.0; 3], 0.0, 1);
     // All-equal strains in the orthorhombic series.
     let mut pts = good.clone();
-    for p in pts
-        .iter_mut()
-        .filter(|p| p.mode == StrainMode::Orthorhombic)
-    {
+    for p in pts.iter_mut().filter(|p| p.mode == StrainMode::Orthorhombic) {
         p.strain = 0.01;
     }
     let f = d.path().join("equal.csv");
     write_csv(&f, &pts);
     let (code, _, err) = matpipe(&["elastic", "fit", "--energies", f.to_str().unwrap()]);
     assert_ne!(code, 0);
-    assert!(
-        err.contains("equal.csv") && err.contains("line") && err.contains("all strains are equal"),
-        "{err}"
-    );
+    assert!(err.contains("equal.csv") && err.contains("line") && err.contains("all strains are equal"), "{err}");
     // Unstable lattice: energy falls with tetragonal strain.
     let mut pts = good.clone();
     for p in pts.iter_mut().filter(|p| p.mode == StrainMode::Tetragonal) {
@@ -367,52 +230,26 @@ fn bad_energy_files_are_refused_naming_file_and_row() {
     let f = d.path().join("unstable.csv");
     write_csv(&f, &pts);
     let data = read_energies(&f).unwrap();
-    let e = fit_cubic_located(&data.points, &FitOptions::default(), Some(&data.origin))
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("unstable.csv") && e.contains("line") && e.contains("negative curvature"),
-        "{e}"
-    );
+    let e = fit_cubic_located(&data.points, &FitOptions::default(), Some(&data.origin)).unwrap_err().to_string();
+    assert!(e.contains("unstable.csv") && e.contains("line") && e.contains("negative curvature"), "{e}");
     // Fewer points than parameters.
-    let pts: Vec<EnergyPoint> = good
-        .iter()
-        .copied()
-        .filter(|p| p.mode == StrainMode::Volume || p.strain.abs() < 0.006)
-        .collect();
+    let pts: Vec<EnergyPoint> = good.iter().copied().filter(|p| p.mode == StrainMode::Volume || p.strain.abs() < 0.006).collect();
     let f = d.path().join("few.csv");
     write_csv(&f, &pts);
     let (code, _, err) = matpipe(&["elastic", "fit", "--energies", f.to_str().unwrap()]);
     assert_ne!(code, 0);
-    assert!(
-        err.contains("few.csv") && err.contains("need at least"),
-        "{err}"
-    );
+    assert!(err.contains("few.csv") && err.contains("need at least"), "{err}");
     // Non-finite value and mixed units.
     let f = d.path().join("nan.csv");
-    fs::write(
-        &f,
-        "mode,strain,volume_A3,energy_eV\nvolume,0,349.7,-190\nvolume,0,350.1,inf\n",
-    )
-    .unwrap();
+    fs::write(&f, "mode,strain,volume_A3,energy_eV\nvolume,0,349.7,-190\nvolume,0,350.1,inf\n").unwrap();
     let (code, _, err) = matpipe(&["elastic", "fit", "--energies", f.to_str().unwrap()]);
     assert_ne!(code, 0);
-    assert!(
-        err.contains("nan.csv, line 3") && err.contains("energy_eV"),
-        "{err}"
-    );
+    assert!(err.contains("nan.csv, line 3") && err.contains("energy_eV"), "{err}");
     let f = d.path().join("mixed.csv");
-    fs::write(
-        &f,
-        "mode,strain,volume_A3,energy_eV,energy_J\nvolume,0,349.7,-190,-3e-17\n",
-    )
-    .unwrap();
+    fs::write(&f, "mode,strain,volume_A3,energy_eV,energy_J\nvolume,0,349.7,-190,-3e-17\n").unwrap();
     let (code, _, err) = matpipe(&["elastic", "fit", "--energies", f.to_str().unwrap()]);
     assert_ne!(code, 0);
-    assert!(
-        err.contains("mixed.csv") && err.contains("mixed units"),
-        "{err}"
-    );
+    assert!(err.contains("mixed.csv") && err.contains("mixed units"), "{err}");
 }
 
 /// A minimal but well-formed vasprun.xml of a finished run (format of VASP 5/6).
@@ -489,27 +326,18 @@ fn a_folder_of_vasp_runs_is_fitted_like_the_csv() {
         } else {
             fs::write(dir.join("OUTCAR"), outcar(e, v)).unwrap();
         }
-        index.push_str(&format!(
-            "{name},{},{},{}\n",
-            p.mode.name(),
-            p.axis,
-            p.strain
-        ));
+        index.push_str(&format!("{name},{},{},{}\n", p.mode.name(), p.axis, p.strain));
     }
     fs::write(d.path().join("runs.csv"), index).unwrap();
     let data = read_energies(d.path()).unwrap();
     assert_eq!(data.points.len(), pts.len());
     let f = fit_cubic_located(&data.points, &FitOptions::default(), Some(&data.origin)).unwrap();
     let g = fit_cubic(&pts, &FitOptions::default()).unwrap();
-    assert!(
-        (f.c11.value / g.c11.value - 1.0).abs() < 1e-3,
-        "{} {}",
-        f.c11.value,
-        g.c11.value
-    );
+    assert!((f.c11.value / g.c11.value - 1.0).abs() < 1e-3, "{} {}", f.c11.value, g.c11.value);
     assert!((f.c44.value / NI20CR.c44 - 1.0).abs() < 1e-3);
     // A missing run folder is named with the index line.
     fs::remove_dir_all(d.path().join("run03")).unwrap();
     let e = read_energies(d.path()).unwrap_err().to_string();
     assert!(e.contains("runs.csv, line 6") && e.contains("run03"), "{e}");
 }
+

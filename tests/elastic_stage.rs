@@ -7,16 +7,8 @@ use std::path::Path;
 use std::process::Command;
 
 fn matpipe(root: &Path, args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_matpipe"))
-        .args(args)
-        .current_dir(root)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
+    let out = Command::new(env!("CARGO_BIN_EXE_matpipe")).args(args).current_dir(root).output().unwrap();
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
 }
 
 fn project(elastic: &str, temperature: f64) -> tempfile::TempDir {
@@ -24,11 +16,7 @@ fn project(elastic: &str, temperature: f64) -> tempfile::TempDir {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/elastic");
     fs::create_dir_all(d.path().join("data/elastic")).unwrap();
     fs::create_dir_all(d.path().join("pipeline")).unwrap();
-    for f in [
-        "table7_dft.csv",
-        "ni_alers1960.csv",
-        "polycrystal_E_reference.csv",
-    ] {
+    for f in ["table7_dft.csv", "ni_alers1960.csv", "polycrystal_E_reference.csv"] {
         fs::copy(src.join(f), d.path().join("data/elastic").join(f)).unwrap();
     }
     fs::write(
@@ -40,8 +28,7 @@ fn project(elastic: &str, temperature: f64) -> tempfile::TempDir {
 }
 
 fn results(d: &Path) -> serde_json::Value {
-    serde_json::from_str(&fs::read_to_string(d.join("runs/t/elastic/results.json")).unwrap())
-        .unwrap()
+    serde_json::from_str(&fs::read_to_string(d.join("runs/t/elastic/results.json")).unwrap()).unwrap()
 }
 
 fn num(v: &serde_json::Value) -> f64 {
@@ -74,28 +61,16 @@ fn default_scene_gives_nimonic75_at_873_k_with_the_target_contract() {
     assert!(num(&t["C11_GPa"]) < 284.1 && num(&t["C44_GPa"]) < 131.7);
     let a = &r["at_temperature"]["alloy_difference"];
     assert_eq!(a["born_stable"], true);
-    assert!(
-        num(&a["voigt"]["E_GPa"]) > num(&a["hill"]["E_GPa"])
-            && num(&a["hill"]["E_GPa"]) > num(&a["reuss"]["E_GPa"])
-    );
+    assert!(num(&a["voigt"]["E_GPa"]) > num(&a["hill"]["E_GPa"]) && num(&a["hill"]["E_GPa"]) > num(&a["reuss"]["E_GPa"]));
     // The polycrystal E lies in the range of the measurements of Tables 2 and 14 (151–200 GPa).
     let eh = num(&t["E_hill_GPa"]);
     assert!((150.0..205.0).contains(&eh), "{eh}");
     // 873 K is beyond the Ni data (760 K): flagged in results and report.
     assert_eq!(t["extrapolated"], true);
     let md = fs::read_to_string(d.path().join("reports/t/report.md")).unwrap();
-    assert!(
-        md.contains("xtrapolation") && md.contains("Table 7") && md.contains("Table 14"),
-        "{md}"
-    );
+    assert!(md.contains("xtrapolation") && md.contains("Table 7") && md.contains("Table 14"), "{md}");
     assert!(md.contains("replace") && md.contains("difference"));
-    for img in [
-        "wachtman_C11.png",
-        "wachtman_residuals.png",
-        "polycrystal_E.png",
-        "zener_T.png",
-        "poisson100_T.png",
-    ] {
+    for img in ["wachtman_C11.png", "wachtman_residuals.png", "polycrystal_E.png", "zener_T.png", "poisson100_T.png"] {
         assert!(d.path().join("runs/t/elastic").join(img).exists(), "{img}");
     }
 }
@@ -108,10 +83,7 @@ fn replace_reading_can_be_chosen_and_far_extrapolation_is_flagged() {
     let r = results(d.path());
     assert_eq!(r["target"]["reading"], "replace");
     assert_eq!(r["target"]["far_extrapolation"], true);
-    assert_eq!(
-        num(&r["target"]["C11_GPa"]),
-        num(&r["at_temperature"]["alloy_replace"]["C11_GPa"])
-    );
+    assert_eq!(num(&r["target"]["C11_GPa"]), num(&r["at_temperature"]["alloy_replace"]["C11_GPa"]));
     let md = fs::read_to_string(d.path().join("reports/t/report.md")).unwrap();
     assert!(md.contains("Far extrapolation"), "{md}");
 }
@@ -129,14 +101,8 @@ fn scene_errors_name_the_key() {
     let d = project("series = \"data/elastic/missing.csv\"\n", 873.15);
     let (code, _, err) = matpipe(d.path(), &["run", "all"]);
     assert_ne!(code, 0);
-    assert!(
-        err.contains("elastic.series") && err.contains("file not found"),
-        "{err}"
-    );
-    let d = project(
-        "energies = [{ material = \"Cu\", path = \"data/elastic/table7_dft.csv\" }]\n",
-        873.15,
-    );
+    assert!(err.contains("elastic.series") && err.contains("file not found"), "{err}");
+    let d = project("energies = [{ material = \"Cu\", path = \"data/elastic/table7_dft.csv\" }]\n", 873.15);
     let (code, _, err) = matpipe(d.path(), &["run", "all"]);
     assert_ne!(code, 0);
     assert!(err.contains("elastic.energies[0].material"), "{err}");
@@ -144,10 +110,7 @@ fn scene_errors_name_the_key() {
 
 #[test]
 fn energy_strain_data_in_the_scene_replaces_the_table_row() {
-    let d = project(
-        "energies = [{ material = \"Ni-20Cr\", path = \"data/elastic/sqs.csv\" }]\n",
-        873.15,
-    );
+    let d = project("energies = [{ material = \"Ni-20Cr\", path = \"data/elastic/sqs.csv\" }]\n", 873.15);
     // Harmonic energies of C11 = 280, C12 = 160, C44 = 130 GPa, tiny deterministic noise.
     let (c11, c12, c44) = (280e9, 160e9, 130e9);
     let v0 = 349.8e-30;
@@ -158,21 +121,9 @@ fn energy_strain_data_in_the_scene_replaces_the_table_row() {
         let noise = 1e-5 * ((i * 7 % 5) as f64 - 2.0);
         let v = v0 * (1.0 + x).powi(3);
         let b = (c11 + 2.0 * c12) / 3.0;
-        s.push_str(&format!(
-            "volume,0,{x},{},{}\n",
-            v * 1e30,
-            0.5 * b / v0 * (v - v0).powi(2) / ev - 190.0 + noise
-        ));
-        s.push_str(&format!(
-            "tetragonal,0,{x},{},{}\n",
-            v0 * 1e30,
-            (c11 - c12) * v0 * x * x / ev - 190.0 + noise
-        ));
-        s.push_str(&format!(
-            "orthorhombic,0,{x},{},{}\n",
-            v0 * 1e30,
-            2.0 * c44 * v0 * x * x / ev - 190.0 + noise
-        ));
+        s.push_str(&format!("volume,0,{x},{},{}\n", v * 1e30, 0.5 * b / v0 * (v - v0).powi(2) / ev - 190.0 + noise));
+        s.push_str(&format!("tetragonal,0,{x},{},{}\n", v0 * 1e30, (c11 - c12) * v0 * x * x / ev - 190.0 + noise));
+        s.push_str(&format!("orthorhombic,0,{x},{},{}\n", v0 * 1e30, 2.0 * c44 * v0 * x * x / ev - 190.0 + noise));
     }
     fs::write(d.path().join("data/elastic/sqs.csv"), s).unwrap();
     let (code, out, err) = matpipe(d.path(), &["run", "all", "--quiet"]);
@@ -180,21 +131,12 @@ fn energy_strain_data_in_the_scene_replaces_the_table_row() {
     let r = results(d.path());
     let z = &r["zero_K"]["alloy"];
     assert_eq!(z["fitted"], true);
-    assert!(
-        (num(&z["C11_GPa"]) - 280.0).abs() < 0.5 && (num(&z["C44_GPa"]) - 130.0).abs() < 0.5,
-        "{z}"
-    );
+    assert!((num(&z["C11_GPa"]) - 280.0).abs() < 0.5 && (num(&z["C44_GPa"]) - 130.0).abs() < 0.5, "{z}");
     assert!(num(&z["stderr_GPa"][0]) > 0.0);
     let f = &r["energy_fits"][0];
     assert!((num(&f["B_GPa"]) - 200.0).abs() < 0.5 && num(&f["B_bm3_GPa"]).is_finite());
     assert!(d.path().join("runs/t/elastic/eos_Ni_20Cr.png").exists());
-    assert!(d
-        .path()
-        .join("runs/t/elastic/convergence_Ni_20Cr.csv")
-        .exists());
+    assert!(d.path().join("runs/t/elastic/convergence_Ni_20Cr.csv").exists());
     let md = fs::read_to_string(d.path().join("reports/t/report.md")).unwrap();
-    assert!(
-        md.contains("Energy–strain fits") && md.contains("Birch–Murnaghan"),
-        "{md}"
-    );
+    assert!(md.contains("Energy–strain fits") && md.contains("Birch–Murnaghan"), "{md}");
 }

@@ -145,27 +145,13 @@ fn both_formats_agree_and_a_run_folder_prefers_vasprun() {
 #[test]
 fn unfinished_or_foreign_files_are_refused_naming_the_file() {
     let cut = &VASPRUN[..VASPRUN.rfind("</calculation>").unwrap()];
-    let e = parse_vasprun(cut, Path::new("run1/vasprun.xml"))
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("run1/vasprun.xml") && e.contains("not closed"),
-        "{e}"
-    );
+    let e = parse_vasprun(cut, Path::new("run1/vasprun.xml")).unwrap_err().to_string();
+    assert!(e.contains("run1/vasprun.xml") && e.contains("not closed"), "{e}");
     let bad = VASPRUN.replace("-21.83456789", "*************");
-    let e = parse_vasprun(&bad, Path::new("run2/vasprun.xml"))
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("run2/vasprun.xml") && e.contains("line") && e.contains("e_fr_energy"),
-        "{e}"
-    );
-    let e = parse_outcar("  running on    4 total cores\n", Path::new("run3/OUTCAR"))
-        .unwrap_err()
-        .to_string();
+    let e = parse_vasprun(&bad, Path::new("run2/vasprun.xml")).unwrap_err().to_string();
+    assert!(e.contains("run2/vasprun.xml") && e.contains("line") && e.contains("e_fr_energy"), "{e}");
+    let e = parse_outcar("  running on    4 total cores\n", Path::new("run3/OUTCAR")).unwrap_err().to_string();
     assert!(e.contains("run3/OUTCAR") && e.contains("TOTEN"), "{e}");
-    let e = read_run(&tempfile::tempdir().unwrap().path().join("nothing"))
-        .unwrap_err()
-        .to_string();
+    let e = read_run(&tempfile::tempdir().unwrap().path().join("nothing")).unwrap_err().to_string();
     assert!(e.contains("nothing"), "{e}");
 }

@@ -12,15 +12,8 @@ use rand_distr::{Distribution, Normal};
 const ALERS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/elastic/ni_alers1960.csv");
 
 fn matpipe(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_matpipe"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
+    let out = Command::new(env!("CARGO_BIN_EXE_matpipe")).args(args).output().unwrap();
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
 }
 
 #[test]
@@ -32,10 +25,7 @@ fn series_generated_from_known_parameters_is_recovered_with_calibrated_intervals
     for seed in 0..n {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let t: Vec<f64> = (0..39).map(|i| 20.0 * i as f64).collect();
-        let c: Vec<f64> = t
-            .iter()
-            .map(|&x| c0 - b * shape(x, tm) + nd.sample(&mut rng))
-            .collect();
+        let c: Vec<f64> = t.iter().map(|&x| c0 - b * shape(x, tm) + nd.sample(&mut rng)).collect();
         let f = fit_wachtman(&t, &c).unwrap();
         let se = f.stderr();
         assert!((f.c0 - c0).abs() < 4.0 * se[0], "C0 {} ± {}", f.c0, se[0]);
@@ -95,9 +85,7 @@ fn zero_temperature_and_t_much_below_tm_give_finite_values() {
 
 #[test]
 fn cli_wachtman_json_has_the_contract_keys_and_flags_far_extrapolation() {
-    let (code, out, err) = matpipe(&[
-        "elastic", "wachtman", "--input", ALERS, "--at", "873.15", "--json",
-    ]);
+    let (code, out, err) = matpipe(&["elastic", "wachtman", "--input", ALERS, "--at", "873.15", "--json"]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     for c in ["C11", "C12", "C44"] {
@@ -123,18 +111,12 @@ fn bad_series_are_refused_naming_file_row_and_column() {
     fs::write(&f, "T_K,C11_GPa\n0,261\n300,250\n600,232\n").unwrap();
     let (code, _, err) = matpipe(&["elastic", "wachtman", "--input", f.to_str().unwrap()]);
     assert_ne!(code, 0);
-    assert!(
-        err.contains("few.csv") && err.contains("C11_GPa") && err.contains("at least 4"),
-        "{err}"
-    );
+    assert!(err.contains("few.csv") && err.contains("C11_GPa") && err.contains("at least 4"), "{err}");
     let f = d.path().join("nan.csv");
     fs::write(&f, "T_K,C11_GPa\n0,261\n300,NaN\n600,232\n700,228\n").unwrap();
     let (code, _, err) = matpipe(&["elastic", "wachtman", "--input", f.to_str().unwrap()]);
     assert_ne!(code, 0);
-    assert!(
-        err.contains("nan.csv, line 3") && err.contains("C11_GPa"),
-        "{err}"
-    );
+    assert!(err.contains("nan.csv, line 3") && err.contains("C11_GPa"), "{err}");
     let f = d.path().join("mixed.csv");
     fs::write(&f, "T_K,C11_GPa,C11_Pa\n0,261,2.61e11\n").unwrap();
     let (code, _, err) = matpipe(&["elastic", "wachtman", "--input", f.to_str().unwrap()]);
@@ -144,16 +126,10 @@ fn bad_series_are_refused_naming_file_row_and_column() {
     fs::write(&f, "T_K,C11_GPa\n0,261\n100,259\n200,2.55e11\n300,250\n").unwrap();
     let (code, _, err) = matpipe(&["elastic", "wachtman", "--input", f.to_str().unwrap()]);
     assert_ne!(code, 0);
-    assert!(
-        err.contains("line 4") && err.contains("mixed units"),
-        "{err}"
-    );
+    assert!(err.contains("line 4") && err.contains("mixed units"), "{err}");
     let f = d.path().join("equal.csv");
     fs::write(&f, "T_K,C11_GPa\n300,250\n300,250.1\n300,249.9\n300,250\n").unwrap();
     let (code, _, err) = matpipe(&["elastic", "wachtman", "--input", f.to_str().unwrap()]);
     assert_ne!(code, 0);
-    assert!(
-        err.contains("equal.csv") && err.contains("distinct temperatures"),
-        "{err}"
-    );
+    assert!(err.contains("equal.csv") && err.contains("distinct temperatures"), "{err}");
 }

@@ -26,18 +26,9 @@ struct Synth {
 
 /// Voronoi map of `nseed` regions on `rows` (point coordinates), with `ntwin` disjoint
 /// adjacent Σ3 pairs.
-fn synth(
-    rows: Vec<Vec<(f64, f64)>>,
-    w: f64,
-    h: f64,
-    nseed: usize,
-    ntwin: usize,
-    seed: u64,
-) -> Synth {
+fn synth(rows: Vec<Vec<(f64, f64)>>, w: f64, h: f64, nseed: usize, ntwin: usize, seed: u64) -> Synth {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let seeds: Vec<(f64, f64)> = (0..nseed)
-        .map(|_| (rng.gen::<f64>() * w, rng.gen::<f64>() * h))
-        .collect();
+    let seeds: Vec<(f64, f64)> = (0..nseed).map(|_| (rng.gen::<f64>() * w, rng.gen::<f64>() * h)).collect();
     let mut region = Vec::new();
     for r in &rows {
         for &(x, y) in r {
@@ -55,14 +46,7 @@ fn synth(
     // adjacent pairs (same row and next row by nearest x)
     let mut adj = BTreeSet::new();
     let mut start = 0;
-    let starts: Vec<usize> = rows
-        .iter()
-        .map(|r| {
-            let s = start;
-            start += r.len();
-            s
-        })
-        .collect();
+    let starts: Vec<usize> = rows.iter().map(|r| { let s = start; start += r.len(); s }).collect();
     for (ri, r) in rows.iter().enumerate() {
         for c in 0..r.len() {
             let i = starts[ri] + c;
@@ -94,13 +78,10 @@ fn synth(
     assert_eq!(twins.len(), ntwin);
     // re-draw orientations until every non-twin neighbour pair is a general high-angle
     // boundary (random pairs fall within the Brandon limit of Σ3/Σ9 about 2 % of the time)
-    let twin_of: BTreeMap<usize, usize> =
-        twins.iter().flat_map(|&(a, b)| [(a, b), (b, a)]).collect();
+    let twin_of: BTreeMap<usize, usize> = twins.iter().flat_map(|&(a, b)| [(a, b), (b, a)]).collect();
     for _ in 0..10_000 {
         let bad = adj.iter().find(|&&(a, b)| {
-            !twins.contains(&(a, b))
-                && (classify(&ori[a], &ori[b]).is_some()
-                    || disorientation_angle(&ori[a], &ori[b]) < 20f64.to_radians())
+            !twins.contains(&(a, b)) && (classify(&ori[a], &ori[b]).is_some() || disorientation_angle(&ori[a], &ori[b]) < 20f64.to_radians())
         });
         let Some(&(_, b)) = bad else { break };
         ori[b] = Quat::random(&mut rng);
@@ -113,32 +94,14 @@ fn synth(
             assert!(classify(&ori[a], &ori[b]).is_none());
         }
     }
-    Synth {
-        region,
-        ori,
-        twins,
-        rows,
-    }
+    Synth { region, ori, twins, rows }
 }
 
 fn square_rows(nx: usize, ny: usize, step: f64) -> Vec<Vec<(f64, f64)>> {
-    (0..ny)
-        .map(|r| {
-            (0..nx)
-                .map(|c| (c as f64 * step, r as f64 * step))
-                .collect()
-        })
-        .collect()
+    (0..ny).map(|r| (0..nx).map(|c| (c as f64 * step, r as f64 * step)).collect()).collect()
 }
 
-fn write_ang(
-    path: &Path,
-    s: &Synth,
-    grid: &str,
-    step: f64,
-    ystep: f64,
-    unindexed_every: Option<usize>,
-) {
+fn write_ang(path: &Path, s: &Synth, grid: &str, step: f64, ystep: f64, unindexed_every: Option<usize>) {
     let mut t = String::new();
     t.push_str("# TEM_PIXperUM          1.000000\n# Phase 1\n# MaterialName  \tNickel\n# Formula     \tNi\n# Symmetry              43\n");
     t.push_str("# LatticeConstants      3.520 3.520 3.520  90.000  90.000  90.000\n");
@@ -151,12 +114,7 @@ fn write_ang(
             let e = to_bunge(&s.ori[s.region[i]]);
             let bad = unindexed_every.map_or(false, |k| i % k == 0);
             let ci = if bad { -1.0 } else { 0.9 };
-            writeln!(
-                t,
-                "{:.5} {:.5} {:.5} {:.5} {:.5} 100.0 {ci:.3} 1 0 1.0",
-                e[0], e[1], e[2], x, y
-            )
-            .unwrap();
+            writeln!(t, "{:.5} {:.5} {:.5} {:.5} {:.5} 100.0 {ci:.3} 1 0 1.0", e[0], e[1], e[2], x, y).unwrap();
             i += 1;
         }
     }
@@ -165,26 +123,15 @@ fn write_ang(
 
 fn write_ctf(path: &Path, s: &Synth, nx: usize, ny: usize, step: f64) {
     let mut t = String::from("Channel Text File\nPrj\tsynthetic\nAuthor\ttest\nJobMode\tGrid\n");
-    writeln!(
-        t,
-        "XCells\t{nx}\nYCells\t{ny}\nXStep\t{step}\nYStep\t{step}\nAcqE1\t0\nAcqE2\t0\nAcqE3\t0"
-    )
-    .unwrap();
+    writeln!(t, "XCells\t{nx}\nYCells\t{ny}\nXStep\t{step}\nYStep\t{step}\nAcqE1\t0\nAcqE2\t0\nAcqE3\t0").unwrap();
     t.push_str("Euler angles refer to Sample Coordinate system (CS0)!\tMag\t100\tCoverage\t100\tDevice\t0\tKV\t20\tTiltAngle\t70\tTiltAxis\t0\n");
-    t.push_str(
-        "Phases\t1\n3.524;3.524;3.524\t90.000;90.000;90.000\tNickel\t11\t225\t\t\tCryogenic\n",
-    );
+    t.push_str("Phases\t1\n3.524;3.524;3.524\t90.000;90.000;90.000\tNickel\t11\t225\t\t\tCryogenic\n");
     t.push_str("Phase\tX\tY\tBands\tError\tEuler1\tEuler2\tEuler3\tMAD\tBC\tBS\n");
     let mut i = 0;
     for r in &s.rows {
         for &(x, y) in r {
             let e = to_bunge(&s.ori[s.region[i]]).map(f64::to_degrees);
-            writeln!(
-                t,
-                "1\t{x:.4}\t{y:.4}\t8\t0\t{:.4}\t{:.4}\t{:.4}\t0.5\t150\t120",
-                e[0], e[1], e[2]
-            )
-            .unwrap();
+            writeln!(t, "1\t{x:.4}\t{y:.4}\t8\t0\t{:.4}\t{:.4}\t{:.4}\t0.5\t150\t120", e[0], e[1], e[2]).unwrap();
             i += 1;
         }
     }
@@ -227,14 +174,7 @@ fn params() -> AnalysisParams {
 fn voronoi_square_map_recovers_grains_areas_and_twin_fraction() {
     let d = tempfile::tempdir().unwrap();
     let (nx, ny, step) = (120, 100, 0.5);
-    let s = synth(
-        square_rows(nx, ny, step),
-        nx as f64 * step,
-        ny as f64 * step,
-        25,
-        4,
-        5,
-    );
+    let s = synth(square_rows(nx, ny, step), nx as f64 * step, ny as f64 * step, 25, 4, 5);
     let f = d.path().join("m.ang");
     write_ang(&f, &s, "SqrGrid", step, step, None);
     let map = ebsd::read(&f).unwrap();
@@ -251,11 +191,7 @@ fn voronoi_square_map_recovers_grains_areas_and_twin_fraction() {
     assert_eq!(a.twins_merged.grains, expect_areas.len() - s.twins.len());
     let e3 = expected_sigma3(&map, &s);
     assert!(e3 > 0.05);
-    assert!(
-        (a.boundaries.sigma3_length_fraction - e3).abs() < 1e-9,
-        "{} vs {e3}",
-        a.boundaries.sigma3_length_fraction
-    );
+    assert!((a.boundaries.sigma3_length_fraction - e3).abs() < 1e-9, "{} vs {e3}", a.boundaries.sigma3_length_fraction);
     assert_eq!(a.boundaries.sigma9_length_fraction, 0.0);
     // each grain's mean orientation is the one written (up to the frame rotation of the reader)
     assert!(a.seg.grains.iter().all(|g| g.pixels > 0));
@@ -265,14 +201,7 @@ fn voronoi_square_map_recovers_grains_areas_and_twin_fraction() {
 fn ctf_and_ang_of_the_same_map_give_the_same_statistics() {
     let d = tempfile::tempdir().unwrap();
     let (nx, ny, step) = (80, 60, 1.0);
-    let s = synth(
-        square_rows(nx, ny, step),
-        nx as f64 * step,
-        ny as f64 * step,
-        15,
-        2,
-        9,
-    );
+    let s = synth(square_rows(nx, ny, step), nx as f64 * step, ny as f64 * step, 15, 2, 9);
     let fa = d.path().join("m.ang");
     let fc = d.path().join("m.ctf");
     write_ang(&fa, &s, "SqrGrid", step, step, None);
@@ -282,9 +211,7 @@ fn ctf_and_ang_of_the_same_map_give_the_same_statistics() {
     assert_eq!(a.with_twins.grains, c.with_twins.grains);
     assert_eq!(a.twins_merged.grains, c.twins_merged.grains);
     assert!((a.with_twins.mean_ecd_um - c.with_twins.mean_ecd_um).abs() < 1e-9);
-    assert!(
-        (a.boundaries.sigma3_length_fraction - c.boundaries.sigma3_length_fraction).abs() < 1e-9
-    );
+    assert!((a.boundaries.sigma3_length_fraction - c.boundaries.sigma3_length_fraction).abs() < 1e-9);
 }
 
 #[test]
@@ -295,14 +222,8 @@ fn hexagonal_grid_map_recovers_grains_and_areas() {
     let (odd, even, nrows) = (100, 99, 90);
     let rows: Vec<Vec<(f64, f64)>> = (0..nrows)
         .map(|r| {
-            let (n, off) = if r % 2 == 0 {
-                (odd, 0.0)
-            } else {
-                (even, 0.5 * step)
-            };
-            (0..n)
-                .map(|c| (off + c as f64 * step, r as f64 * ystep))
-                .collect()
+            let (n, off) = if r % 2 == 0 { (odd, 0.0) } else { (even, 0.5 * step) };
+            (0..n).map(|c| (off + c as f64 * step, r as f64 * ystep)).collect()
         })
         .collect();
     let s = synth(rows, odd as f64 * step, nrows as f64 * ystep, 20, 3, 21);

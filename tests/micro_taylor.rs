@@ -37,10 +37,7 @@ fn taylor_factor_is_bounded_and_weighting_works() {
         let m = taylor_factor(q, [0.3, -0.2, 0.9]).unwrap();
         assert!(m > 2.2 && m <= 1.5 * 6f64.sqrt() + 1e-9, "{m}");
     }
-    let two = [
-        Quat::IDENTITY,
-        from_bunge(0.0, (1.0f64 / 3f64.sqrt()).acos(), 0.0),
-    ];
+    let two = [Quat::IDENTITY, from_bunge(0.0, (1.0f64 / 3f64.sqrt()).acos(), 0.0)];
     let m = mean_taylor_factor(&two, Some(&[1.0, 0.0]), [0.0, 0.0, 1.0]).unwrap();
     assert!((m - 6f64.sqrt()).abs() < 1e-9);
     assert!(mean_taylor_factor(&[], None, [0.0, 0.0, 1.0]).is_err());

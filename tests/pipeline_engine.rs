@@ -5,8 +5,7 @@ use std::fs;
 use std::path::Path;
 
 use matpipe::pipeline::{
-    normalise, Configured, Dep, Engine, Outcome, Reason, ReportContext, RunContext, RunOptions,
-    Scene, Stage,
+    normalise, Configured, Dep, Engine, Outcome, Reason, ReportContext, RunContext, RunOptions, Scene, Stage,
 };
 use matpipe::report::Block;
 use matpipe::Result;
@@ -42,10 +41,7 @@ impl Stage for Src {
         if p.factor == 0 || p.factor > 100 {
             return Err(scene.error("src.factor", "expected 1 ≤ factor ≤ 100"));
         }
-        Ok(Configured {
-            params: normalise(&p),
-            inputs: vec![f],
-        })
+        Ok(Configured { params: normalise(&p), inputs: vec![f] })
     }
     fn run(&self, cfg: &Configured, ctx: &mut RunContext<'_>) -> Result<()> {
         let p: SrcP = serde_json::from_value(cfg.params.clone()).unwrap();
@@ -54,9 +50,7 @@ impl Stage for Src {
         Ok(())
     }
     fn report(&self, ctx: &ReportContext<'_>) -> Result<Vec<Block>> {
-        Ok(vec![Block::Text(
-            fs::read_to_string(ctx.out_dir.join("out.txt")).unwrap(),
-        )])
+        Ok(vec![Block::Text(fs::read_to_string(ctx.out_dir.join("out.txt")).unwrap())])
     }
 }
 
@@ -78,17 +72,11 @@ impl Stage for Mid {
         "middle"
     }
     fn deps(&self) -> &'static [Dep] {
-        &[Dep {
-            stage: "src",
-            required: true,
-        }]
+        &[Dep { stage: "src", required: true }]
     }
     fn configure(&self, scene: &Scene) -> Result<Configured> {
         let p: MidP = scene.section("mid")?;
-        Ok(Configured {
-            params: normalise(&p),
-            inputs: vec![],
-        })
+        Ok(Configured { params: normalise(&p), inputs: vec![] })
     }
     fn run(&self, cfg: &Configured, ctx: &mut RunContext<'_>) -> Result<()> {
         let p: MidP = serde_json::from_value(cfg.params.clone()).unwrap();
@@ -119,16 +107,10 @@ impl Stage for Leaf {
         "leaf"
     }
     fn deps(&self) -> &'static [Dep] {
-        &[Dep {
-            stage: "mid",
-            required: true,
-        }]
+        &[Dep { stage: "mid", required: true }]
     }
     fn configure(&self, _scene: &Scene) -> Result<Configured> {
-        Ok(Configured {
-            params: serde_json::json!({}),
-            inputs: vec![],
-        })
+        Ok(Configured { params: serde_json::json!({}), inputs: vec![] })
     }
     fn run(&self, _cfg: &Configured, ctx: &mut RunContext<'_>) -> Result<()> {
         let s = fs::read_to_string(ctx.upstream_dir("mid").unwrap().join("out.txt")).unwrap();
@@ -160,10 +142,7 @@ impl Stage for Side {
     }
     fn configure(&self, scene: &Scene) -> Result<Configured> {
         let p: SideP = scene.section("side")?;
-        Ok(Configured {
-            params: normalise(&p),
-            inputs: vec![],
-        })
+        Ok(Configured { params: normalise(&p), inputs: vec![] })
     }
     fn run(&self, cfg: &Configured, ctx: &mut RunContext<'_>) -> Result<()> {
         fs::write(ctx.out_dir.join("v.json"), cfg.params.to_string()).unwrap();
@@ -255,15 +234,11 @@ fn changing_an_input_file_reruns_exactly_the_affected_stages() {
     let s = f.run();
     assert_eq!(s.ran(), vec!["src", "mid", "leaf", "report"]);
     match s.outcome("src").unwrap() {
-        Outcome::Ran { reasons, .. } => {
-            assert_eq!(reasons, &vec![Reason::InputChanged("data/in.txt".into())])
-        }
+        Outcome::Ran { reasons, .. } => assert_eq!(reasons, &vec![Reason::InputChanged("data/in.txt".into())]),
         o => panic!("{o:?}"),
     }
     match s.outcome("mid").unwrap() {
-        Outcome::Ran { reasons, .. } => {
-            assert_eq!(reasons, &vec![Reason::UpstreamChanged("src".into())])
-        }
+        Outcome::Ran { reasons, .. } => assert_eq!(reasons, &vec![Reason::UpstreamChanged("src".into())]),
         o => panic!("{o:?}"),
     }
     assert_eq!(f.read("runs/t/mid/out.txt"), "XYZXYZ");
@@ -277,9 +252,7 @@ fn changing_a_parameter_reruns_its_stage_and_names_the_key() {
     let s = f.run();
     assert_eq!(s.ran(), vec!["side", "report"]);
     match s.outcome("side").unwrap() {
-        Outcome::Ran { reasons, .. } => {
-            assert_eq!(reasons, &vec![Reason::ParamChanged(vec!["value".into()])])
-        }
+        Outcome::Ran { reasons, .. } => assert_eq!(reasons, &vec![Reason::ParamChanged(vec!["value".into()])]),
         o => panic!("{o:?}"),
     }
 }
@@ -326,28 +299,12 @@ fn failing_stage_keeps_old_outputs_and_blocks_only_its_dependants() {
     f.scene(&(SCENE.replace("value = 1.5", "value = 3.0") + "\n[mid]\nfail = true\n"));
     let s = f.run();
     assert!(matches!(s.outcome("mid"), Some(Outcome::Failed(m)) if m.contains("singular fit")));
-    assert!(
-        matches!(s.outcome("leaf"), Some(Outcome::Blocked(m)) if m.contains("mid")),
-        "{:?}",
-        s.outcome("leaf")
-    );
+    assert!(matches!(s.outcome("leaf"), Some(Outcome::Blocked(m)) if m.contains("mid")), "{:?}", s.outcome("leaf"));
     assert!(matches!(s.outcome("side"), Some(Outcome::Ran { .. })));
     assert!(s.failed());
-    assert_eq!(
-        f.read("runs/t/mid/out.txt"),
-        before,
-        "previous good output must survive"
-    );
-    assert!(fs::read_dir(f.root().join("runs/t")).unwrap().all(|e| !e
-        .unwrap()
-        .file_name()
-        .to_string_lossy()
-        .starts_with(".staging")));
-    assert_eq!(
-        f.read("runs/t/leaf/len.txt"),
-        "6",
-        "blocked stage keeps its outputs"
-    );
+    assert_eq!(f.read("runs/t/mid/out.txt"), before, "previous good output must survive");
+    assert!(fs::read_dir(f.root().join("runs/t")).unwrap().all(|e| !e.unwrap().file_name().to_string_lossy().starts_with(".staging")));
+    assert_eq!(f.read("runs/t/leaf/len.txt"), "6", "blocked stage keeps its outputs");
     fs::write(f.root().join("data/in.txt"), "new").unwrap();
     // The failed stage reruns next time once fixed.
     f.scene(&SCENE.replace("value = 1.5", "value = 3.0"));
@@ -371,11 +328,7 @@ fn killed_run_resumes_where_it_stopped() {
     f.run();
     fs::write(f.root().join("data/in.txt"), "q").unwrap();
     // The state a SIGKILL during `mid` leaves: src committed, mid half-written in staging.
-    let s = f.run_with(RunOptions {
-        targets: Some(vec!["src".into()]),
-        only_targets: true,
-        ..Default::default()
-    });
+    let s = f.run_with(RunOptions { targets: Some(vec!["src".into()]), only_targets: true, ..Default::default() });
     assert_eq!(s.ran(), vec!["src"]);
     let junk = f.root().join("runs/t/.staging-mid-999999");
     fs::create_dir_all(&junk).unwrap();
@@ -394,9 +347,7 @@ fn tampered_or_missing_outputs_rerun_their_stage() {
     fs::write(f.root().join("runs/t/side/v.json"), "{}").unwrap();
     let s = f.run();
     match s.outcome("side").unwrap() {
-        Outcome::Ran { reasons, .. } => {
-            assert_eq!(reasons, &vec![Reason::OutputModified("v.json".into())])
-        }
+        Outcome::Ran { reasons, .. } => assert_eq!(reasons, &vec![Reason::OutputModified("v.json".into())]),
         o => panic!("{o:?}"),
     }
     fs::remove_file(f.root().join("runs/t/leaf/len.txt")).unwrap();
@@ -410,41 +361,24 @@ fn named_stage_runs_with_its_stale_upstream_only() {
     f.run();
     fs::write(f.root().join("data/in.txt"), "k").unwrap();
     f.scene(&SCENE.replace("value = 1.5", "value = 9.0"));
-    let s = f.run_with(RunOptions {
-        targets: Some(vec!["mid".into()]),
-        ..Default::default()
-    });
+    let s = f.run_with(RunOptions { targets: Some(vec!["mid".into()]), ..Default::default() });
     assert_eq!(s.ran(), vec!["src", "mid"]);
     // --force on a fresh target reruns just it.
-    let s = f.run_with(RunOptions {
-        targets: Some(vec!["mid".into()]),
-        force: true,
-        ..Default::default()
-    });
+    let s = f.run_with(RunOptions { targets: Some(vec!["mid".into()]), force: true, ..Default::default() });
     assert_eq!(s.ran(), vec!["mid"]);
 }
 
 #[test]
 fn dry_run_plans_without_touching_anything() {
     let f = Fixture::new();
-    let s = f.run_with(RunOptions {
-        dry_run: true,
-        ..Default::default()
-    });
+    let s = f.run_with(RunOptions { dry_run: true, ..Default::default() });
     assert!(s.ran().is_empty());
-    assert!(
-        matches!(s.outcome("src"), Some(Outcome::WouldRun(r)) if r == &vec![Reason::NoPreviousRun])
-    );
+    assert!(matches!(s.outcome("src"), Some(Outcome::WouldRun(r)) if r == &vec![Reason::NoPreviousRun]));
     assert!(!f.root().join("runs/t/src").exists());
     f.run();
     fs::write(f.root().join("data/in.txt"), "changed").unwrap();
-    let s = f.run_with(RunOptions {
-        dry_run: true,
-        ..Default::default()
-    });
-    assert!(
-        matches!(s.outcome("mid"), Some(Outcome::WouldRun(r)) if r == &vec![Reason::UpstreamWillRun("src".into())])
-    );
+    let s = f.run_with(RunOptions { dry_run: true, ..Default::default() });
+    assert!(matches!(s.outcome("mid"), Some(Outcome::WouldRun(r)) if r == &vec![Reason::UpstreamWillRun("src".into())]));
     assert!(matches!(s.outcome("side"), Some(Outcome::Fresh)));
 }
 
@@ -459,38 +393,17 @@ fn scene_errors_name_file_key_and_expected_form() {
         let e = Engine::new(scene, &reg)?;
         e.configure_all().map(|_| ())
     };
-    let e = load(&SCENE.replace("data/in.txt", "data/nope.txt"))
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("t.toml") && e.contains("src.input") && e.contains("not found"),
-        "{e}"
-    );
-    let e = load(&SCENE.replace("factor = 2", "factor = \"two\""))
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("src.factor") && e.contains("expected usize"),
-        "{e}"
-    );
-    let e = load(&SCENE.replace("factor = 2", "factor = 1000"))
-        .unwrap_err()
-        .to_string();
+    let e = load(&SCENE.replace("data/in.txt", "data/nope.txt")).unwrap_err().to_string();
+    assert!(e.contains("t.toml") && e.contains("src.input") && e.contains("not found"), "{e}");
+    let e = load(&SCENE.replace("factor = 2", "factor = \"two\"")).unwrap_err().to_string();
+    assert!(e.contains("src.factor") && e.contains("expected usize"), "{e}");
+    let e = load(&SCENE.replace("factor = 2", "factor = 1000")).unwrap_err().to_string();
     assert!(e.contains("src.factor") && e.contains("≤ 100"), "{e}");
-    let e = load(&SCENE.replace("factor = 2", "factr = 2"))
+    let e = load(&SCENE.replace("factor = 2", "factr = 2")).unwrap_err().to_string();
+    assert!(e.contains("src.factr") && e.contains("unknown field"), "{e}");
+    let e = load(&SCENE.replace("\"src\", \"mid\"", "\"mid\"").replace("[src]\ninput = \"data/in.txt\"\nfactor = 2\n", ""))
         .unwrap_err()
         .to_string();
-    assert!(
-        e.contains("src.factr") && e.contains("unknown field"),
-        "{e}"
-    );
-    let e = load(
-        &SCENE
-            .replace("\"src\", \"mid\"", "\"mid\"")
-            .replace("[src]\ninput = \"data/in.txt\"\nfactor = 2\n", ""),
-    )
-    .unwrap_err()
-    .to_string();
     assert!(e.contains("needs stage `src`"), "{e}");
 }
 

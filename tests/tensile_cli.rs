@@ -11,22 +11,13 @@ fn bin() -> Command {
 }
 
 fn data(rel: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("data/tensile")
-        .join(rel)
-        .to_string_lossy()
-        .into_owned()
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("data/tensile").join(rel).to_string_lossy().into_owned()
 }
 
 #[test]
 fn analyze_json_on_load_and_strain_file() {
     let out = bin()
-        .args([
-            "tensile",
-            "analyze",
-            "--input",
-            &data("steel1045/Steel_1045_Normalized_1_Formatted.csv"),
-        ])
+        .args(["tensile", "analyze", "--input", &data("steel1045/Steel_1045_Normalized_1_Formatted.csv")])
         .args([
             "--strain-col",
             "Strain (mm/mm)",
@@ -37,20 +28,10 @@ fn analyze_json_on_load_and_strain_file() {
             "--load-unit",
             "kN",
         ])
-        .args([
-            "--diameter-col",
-            "Original Diameter (mm)",
-            "--geometry-unit",
-            "mm",
-            "--json",
-        ])
+        .args(["--diameter-col", "Original Diameter (mm)", "--geometry-unit", "mm", "--json"])
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     for k in [
         "E_GPa",
@@ -72,32 +53,12 @@ fn analyze_json_on_load_and_strain_file() {
 #[test]
 fn analyze_ksi_file_with_metadata_line() {
     let out = bin()
-        .args([
-            "tensile",
-            "analyze",
-            "--input",
-            &data("al6061_sandia/cleaned_CA-RD-01.csv"),
-        ])
-        .args([
-            "--strain-col",
-            "engineering_strain",
-            "--strain-unit",
-            "fraction",
-        ])
-        .args([
-            "--stress-col",
-            "engineering_stress",
-            "--stress-unit",
-            "ksi",
-            "--json",
-        ])
+        .args(["tensile", "analyze", "--input", &data("al6061_sandia/cleaned_CA-RD-01.csv")])
+        .args(["--strain-col", "engineering_strain", "--strain-unit", "fraction"])
+        .args(["--stress-col", "engineering_stress", "--stress-unit", "ksi", "--json"])
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     // 47.00 ksi stated in the README
     assert!((v["uts_MPa"].as_f64().unwrap() - 47.0 * 6.894757).abs() < 0.5);
@@ -106,37 +67,20 @@ fn analyze_ksi_file_with_metadata_line() {
 #[test]
 fn missing_unit_and_empty_file_fail_with_clear_messages() {
     let out = bin()
-        .args([
-            "tensile",
-            "analyze",
-            "--input",
-            &data("al6061_sandia/cleaned_CA-RD-01.csv"),
-        ])
-        .args([
-            "--strain-col",
-            "engineering_strain",
-            "--strain-unit",
-            "fraction",
-            "--stress-col",
-            "engineering_stress",
-        ])
+        .args(["tensile", "analyze", "--input", &data("al6061_sandia/cleaned_CA-RD-01.csv")])
+        .args(["--strain-col", "engineering_strain", "--strain-unit", "fraction", "--stress-col", "engineering_stress"])
         .output()
         .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        err.contains("cleaned_CA-RD-01.csv")
-            && err.contains("engineering_stress")
-            && err.contains("stress_unit"),
+        err.contains("cleaned_CA-RD-01.csv") && err.contains("engineering_stress") && err.contains("stress_unit"),
         "{err}"
     );
     let d = tempfile::tempdir().unwrap();
     let empty = d.path().join("empty.csv");
     std::fs::write(&empty, "").unwrap();
-    let out = bin()
-        .args(["tensile", "analyze", "--input", empty.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let out = bin().args(["tensile", "analyze", "--input", empty.to_str().unwrap()]).output().unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("empty"));
     let one = d.path().join("one.csv");
@@ -155,19 +99,12 @@ fn missing_unit_and_empty_file_fail_with_clear_messages() {
         .output()
         .unwrap();
     assert!(!out.status.success());
-    assert!(
-        String::from_utf8_lossy(&out.stderr).contains("usable row"),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("usable row"), "{}", String::from_utf8_lossy(&out.stderr));
 }
 
 #[test]
 fn help_documents_the_options() {
-    let out = bin()
-        .args(["tensile", "analyze", "--help"])
-        .output()
-        .unwrap();
+    let out = bin().args(["tensile", "analyze", "--help"]).output().unwrap();
     let h = String::from_utf8_lossy(&out.stdout);
     for o in [
         "--strain-col",
@@ -188,36 +125,12 @@ fn help_documents_the_options() {
 #[test]
 fn creep_json_reproduces_table5_from_table6() {
     let out = bin()
-        .args([
-            "tensile",
-            "creep",
-            "--input",
-            &data("table6_creep_samples.csv"),
-        ])
-        .args([
-            "--time-col",
-            "time_h",
-            "--time-unit",
-            "h",
-            "--strain-col",
-            "creep_strain",
-            "--strain-unit",
-            "fraction",
-        ])
-        .args([
-            "--rate-at-h",
-            "400",
-            "--time-to-strain",
-            "0.02,0.04",
-            "--json",
-        ])
+        .args(["tensile", "creep", "--input", &data("table6_creep_samples.csv")])
+        .args(["--time-col", "time_h", "--time-unit", "h", "--strain-col", "creep_strain", "--strain-unit", "fraction"])
+        .args(["--rate-at-h", "400", "--time-to-strain", "0.02,0.04", "--json"])
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!((v["rate_at"][0]["rate_per_h"].as_f64().unwrap() - 6.225e-5).abs() < 1e-9);
     assert!((v["time_to_strain"][1]["time_h"].as_f64().unwrap() - 645.0).abs() < 1.0);

@@ -25,26 +25,11 @@ fn voce(e: f64) -> f64 {
     }
 }
 
-fn sample(
-    n: usize,
-    de: f64,
-    noise_pa: f64,
-    seed: u64,
-    f: impl Fn(f64) -> f64,
-) -> (Vec<f64>, Vec<f64>) {
+fn sample(n: usize, de: f64, noise_pa: f64, seed: u64, f: impl Fn(f64) -> f64) -> (Vec<f64>, Vec<f64>) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let nd = Normal::new(0.0, noise_pa.max(1e-300)).unwrap();
     let e: Vec<f64> = (0..n).map(|i| i as f64 * de).collect();
-    let s: Vec<f64> = e
-        .iter()
-        .map(|&x| {
-            f(x) + if noise_pa > 0.0 {
-                nd.sample(&mut rng)
-            } else {
-                0.0
-            }
-        })
-        .collect();
+    let s: Vec<f64> = e.iter().map(|&x| f(x) + if noise_pa > 0.0 { nd.sample(&mut rng) } else { 0.0 }).collect();
     (e, s)
 }
 
@@ -56,19 +41,11 @@ fn r2_procedure_recovers_modulus_within_1pct_and_proportional_limit_within_noise
     for seed in 0..10 {
         let (e, s) = sample(12_000, de, noise, seed, voce);
         let f = fit_modulus(&e, &s, &ModulusOptions::default()).unwrap();
-        assert!(
-            (f.e_pa / E - 1.0).abs() < 0.01,
-            "seed {seed}: E = {} GPa",
-            f.e_pa / 1e9
-        );
+        assert!((f.e_pa / E - 1.0).abs() < 0.01, "seed {seed}: E = {} GPa", f.e_pa / 1e9);
         // within the noise: 3σ, plus one sample step of the elastic line (a sampled
         // curve cannot place the bound closer than its last point on the line).
         let tol = 3.0 * noise + E * de;
-        assert!(
-            (f.proportional_limit_pa - SP).abs() < tol,
-            "seed {seed}: PL = {} MPa",
-            f.proportional_limit_pa / 1e6
-        );
+        assert!((f.proportional_limit_pa - SP).abs() < tol, "seed {seed}: PL = {} MPa", f.proportional_limit_pa / 1e6);
         assert!(f.r2_max > 0.999);
         // R² curve rises to the maximum and falls after it (Figure 12's shape)
         let last = f.r2_curve.last().unwrap();
@@ -89,38 +66,17 @@ fn toe_region_is_excluded_and_strain_origin_compensated() {
         }
     };
     let (e, s) = sample(3000, 2e-5, 0.3e6, 7, toe);
-    let none = fit_modulus(
-        &e,
-        &s,
-        &ModulusOptions {
-            toe: "none".into(),
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let none = fit_modulus(&e, &s, &ModulusOptions { toe: "none".into(), ..Default::default() }).unwrap();
     let auto = fit_modulus(&e, &s, &ModulusOptions::default()).unwrap();
     assert!(auto.start > 0 && auto.r2_max > none.r2_max);
-    assert!(
-        (auto.e_pa / E - 1.0).abs() < 0.01,
-        "E = {}",
-        auto.e_pa / 1e9
-    );
-    assert!(
-        (auto.strain_shift - et / 2.0).abs() < 1e-5,
-        "shift {}",
-        auto.strain_shift
-    );
+    assert!((auto.e_pa / E - 1.0).abs() < 0.01, "E = {}", auto.e_pa / 1e9);
+    assert!((auto.strain_shift - et / 2.0).abs() < 1e-5, "shift {}", auto.strain_shift);
     // after compensation the offset yield is the toe-free one
     let c = Curve::loading_envelope(&e, &s, None).unwrap();
     let a = analyse_curve(&c, &AnalysisOptions::default()).unwrap();
     let (e0, s0) = sample(3000, 2e-5, 0.0, 0, voce);
     let y0 = offset_yield(&e0, &s0, E, 0.002).unwrap().0;
-    assert!(
-        (a.yield_pa.unwrap() - y0).abs() < 3e6,
-        "{} vs {}",
-        a.yield_pa.unwrap() / 1e6,
-        y0 / 1e6
-    );
+    assert!((a.yield_pa.unwrap() - y0).abs() < 3e6, "{} vs {}", a.yield_pa.unwrap() / 1e6, y0 / 1e6);
 }
 
 #[test]
@@ -177,10 +133,7 @@ fn offset_yield_on_smooth_voce_matches_bisection() {
         }
     }
     let (sy, ey) = offset_yield(&e, &s, E, 0.002).unwrap();
-    assert!(
-        (ey - lo).abs() < 1e-8 && (sy - voce(lo)).abs() < 1e3,
-        "{ey} vs {lo}"
-    );
+    assert!((ey - lo).abs() < 1e-8 && (sy - voce(lo)).abs() < 1e3, "{ey} vs {lo}");
 }
 
 #[test]
@@ -205,32 +158,12 @@ fn voce_hardening_is_recovered_by_kocks_mecking() {
         s.push(sig / (1.0 + eng_e));
     }
     let c = Curve::loading_envelope(&e, &s, None).unwrap();
-    let a = analyse_curve(
-        &c,
-        &AnalysisOptions {
-            plateau_theta_MPa: 0.0,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let a = analyse_curve(&c, &AnalysisOptions { plateau_theta_MPa: 0.0, ..Default::default() }).unwrap();
     let km = a.kocks_mecking.as_ref().unwrap();
-    assert!(
-        (km.theta0_pa / th0 - 1.0).abs() < 0.03,
-        "θ0 = {}",
-        km.theta0_pa / 1e6
-    );
-    assert!(
-        (km.saturation_pa / ss - 1.0).abs() < 0.01,
-        "σs = {}",
-        km.saturation_pa / 1e6
-    );
+    assert!((km.theta0_pa / th0 - 1.0).abs() < 0.03, "θ0 = {}", km.theta0_pa / 1e6);
+    assert!((km.saturation_pa / ss - 1.0).abs() < 0.01, "σs = {}", km.saturation_pa / 1e6);
     let ro = a.ramberg_osgood.as_ref().unwrap();
-    assert!(
-        km.rms_pa < ro.rms_pa,
-        "KM {} vs RO {}",
-        km.rms_pa,
-        ro.rms_pa
-    );
+    assert!(km.rms_pa < ro.rms_pa, "KM {} vs RO {}", km.rms_pa, ro.rms_pa);
     assert!(a.plateau.is_none());
 }
 
@@ -273,11 +206,7 @@ fn stage_one_plateau_then_stage_two_like_table3() {
     let a = analyse_curve(&c, &AnalysisOptions::default()).unwrap();
     let p = a.plateau.expect("plateau found");
     assert!((p.range() - dp).abs() < 0.0008, "Δε = {}", p.range());
-    assert!(
-        (p.stress_pa - (sp + thp * dp / 2.0)).abs() < 3e6,
-        "σ = {}",
-        p.stress_pa / 1e6
-    );
+    assert!((p.stress_pa - (sp + thp * dp / 2.0)).abs() < 3e6, "σ = {}", p.stress_pa / 1e6);
 }
 
 #[test]
@@ -289,11 +218,7 @@ fn bad_curves_give_clear_errors_not_nan() {
     let err = analyse_curve(
         &c,
         &AnalysisOptions {
-            modulus: ModulusOptions {
-                r2_min: 0.9999,
-                toe: "none".into(),
-                ..Default::default()
-            },
+            modulus: ModulusOptions { r2_min: 0.9999, toe: "none".into(), ..Default::default() },
             ..Default::default()
         },
     )
@@ -303,17 +228,12 @@ fn bad_curves_give_clear_errors_not_nan() {
     // all-zero stress
     let z = vec![0.0; 300];
     let c = Curve::loading_envelope(&e, &z, None).unwrap();
-    assert!(analyse_curve(&c, &AnalysisOptions::default())
-        .unwrap_err()
-        .to_string()
-        .contains("no positive stress"));
+    assert!(analyse_curve(&c, &AnalysisOptions::default()).unwrap_err().to_string().contains("no positive stress"));
     // unloading segment in the middle of a measured curve: handled, same E as without
     let (mut e2, mut s2) = sample(1500, 2e-5, 0.0, 0, voce);
     let k = 900;
     let (ek, sk) = (e2[k], s2[k]);
-    let unload: Vec<(f64, f64)> = (1..40)
-        .map(|j| (ek - j as f64 * 1e-5, sk - E * j as f64 * 1e-5))
-        .collect();
+    let unload: Vec<(f64, f64)> = (1..40).map(|j| (ek - j as f64 * 1e-5, sk - E * j as f64 * 1e-5)).collect();
     let reload: Vec<(f64, f64)> = unload.iter().rev().copied().collect();
     let tail_e = e2.split_off(k + 1);
     let tail_s = s2.split_off(k + 1);
@@ -328,14 +248,7 @@ fn bad_curves_give_clear_errors_not_nan() {
     let a = analyse_curve(&c, &AnalysisOptions::default()).unwrap();
     assert!((a.modulus.e_pa / E - 1.0).abs() < 1e-9);
     let sm = a.summary();
-    for v in [
-        sm.E_GPa,
-        sm.proportional_limit_MPa,
-        sm.r2_max,
-        sm.uts_MPa,
-        sm.uniform_elongation,
-        sm.noise_MPa,
-    ] {
+    for v in [sm.E_GPa, sm.proportional_limit_MPa, sm.r2_max, sm.uts_MPa, sm.uniform_elongation, sm.noise_MPa] {
         assert!(v.is_finite());
     }
 }

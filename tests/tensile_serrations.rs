@@ -49,9 +49,7 @@ fn curve(f: impl Fn(f64) -> f64, seed: u64) -> (Vec<f64>, Vec<f64>) {
     let e: Vec<f64> = (0..n).map(|i| 0.002 + i as f64 * 8e-6).collect();
     let s: Vec<f64> = e
         .iter()
-        .map(|&x| {
-            300e6 + 2e9 * x + if x >= ONSET { f(x - ONSET) } else { 0.0 } + nd.sample(&mut rng)
-        })
+        .map(|&x| 300e6 + 2e9 * x + if x >= ONSET { f(x - ONSET) } else { 0.0 } + nd.sample(&mut rng))
         .collect();
     (e, s)
 }
@@ -81,11 +79,7 @@ fn type_b_is_classified_b() {
     assert_eq!(r.kind, "B", "{:?}", r.segments);
     // peak to following minimum: the 3 MPa amplitude less the hardening over half a period
     let expect = 3e6 - 2e9 * 0.00025;
-    assert!(
-        (r.median_drop_pa.unwrap() / expect - 1.0).abs() < 0.1,
-        "{}",
-        r.median_drop_pa.unwrap()
-    );
+    assert!((r.median_drop_pa.unwrap() / expect - 1.0).abs() < 0.1, "{}", r.median_drop_pa.unwrap());
     assert!(r.drops.iter().all(|d| d.primary));
 }
 
@@ -99,27 +93,18 @@ fn type_c_is_classified_c() {
 
 #[test]
 fn mixed_a_plus_b_has_primary_and_secondary_drops() {
-    let (e, s) = curve(
-        |x| tooth_a(phase(x, 0.002), 8e6) + tooth_b(phase(x, 0.0002), 1e6),
-        4,
-    );
+    let (e, s) = curve(|x| tooth_a(phase(x, 0.002), 8e6) + tooth_b(phase(x, 0.0002), 1e6), 4);
     let r = run(&e, &s);
     assert_eq!(r.kind, "A+B", "{:?}", r.segments);
     let p = r.median_primary_pa.unwrap();
     let q = r.median_secondary_pa.unwrap();
-    assert!(
-        p > 6e6 && q < 1.5e6 && q > 0.5e6,
-        "primary {p}, secondary {q}"
-    );
+    assert!(p > 6e6 && q < 1.5e6 && q > 0.5e6, "primary {p}, secondary {q}");
     assert!(!r.trend_primary.is_empty() && !r.trend_secondary.is_empty());
 }
 
 #[test]
 fn mixed_c_plus_b_has_primary_and_secondary_drops() {
-    let (e, s) = curve(
-        |x| tooth_c(phase(x, 0.002), 8e6) + tooth_b(phase(x, 0.0002), 1e6),
-        5,
-    );
+    let (e, s) = curve(|x| tooth_c(phase(x, 0.002), 8e6) + tooth_b(phase(x, 0.0002), 1e6), 5);
     let r = run(&e, &s);
     assert_eq!(r.kind, "C+B", "{:?}", r.segments);
 }
@@ -149,20 +134,13 @@ fn noise_alone_and_smooth_hardening_give_no_serrations() {
     let (e, s) = curve(|_| 0.0, 7);
     let r = run(&e, &s);
     assert_eq!(r.kind, "none");
-    assert!(
-        r.drops.len() < SerrationOptions::default().min_drops,
-        "{} drops in pure noise",
-        r.drops.len()
-    );
+    assert!(r.drops.len() < SerrationOptions::default().min_drops, "{} drops in pure noise", r.drops.len());
 }
 
 #[test]
 fn drop_trend_follows_growing_drops() {
     // Primary drop growing from 6 to 11 MPa with strain (seed, Figure 18b).
-    let (e, s) = curve(
-        |x| tooth_a(phase(x, 0.002), 6e6 + 5e6 * (x / 0.046).min(1.0)),
-        8,
-    );
+    let (e, s) = curve(|x| tooth_a(phase(x, 0.002), 6e6 + 5e6 * (x / 0.046).min(1.0)), 8);
     let r = run(&e, &s);
     let t = &r.trend_primary;
     assert!(t.len() > 5);

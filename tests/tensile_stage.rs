@@ -5,9 +5,7 @@
 use std::fs;
 use std::path::Path;
 
-use matpipe::pipeline::{
-    normalise, Configured, Dep, Engine, ReportContext, RunContext, RunOptions, Scene, Stage,
-};
+use matpipe::pipeline::{normalise, Configured, Dep, Engine, ReportContext, RunContext, RunOptions, Scene, Stage};
 use matpipe::report::Block;
 use matpipe::tensile::TensileStage;
 use matpipe::Result;
@@ -25,16 +23,10 @@ impl Stage for FakeMicro {
         &[]
     }
     fn configure(&self, _scene: &Scene) -> Result<Configured> {
-        Ok(Configured {
-            params: normalise(&serde_json::json!({})),
-            inputs: vec![],
-        })
+        Ok(Configured { params: normalise(&serde_json::json!({})), inputs: vec![] })
     }
     fn run(&self, _cfg: &Configured, ctx: &mut RunContext<'_>) -> Result<()> {
-        matpipe::io::write_json(
-            &ctx.out_dir.join("results.json"),
-            &serde_json::json!({"taylor_factor": 2.9}),
-        )
+        matpipe::io::write_json(&ctx.out_dir.join("results.json"), &serde_json::json!({"taylor_factor": 2.9}))
     }
     fn report(&self, _ctx: &ReportContext<'_>) -> Result<Vec<Block>> {
         Ok(vec![])
@@ -42,11 +34,7 @@ impl Stage for FakeMicro {
 }
 
 fn registry() -> Vec<Box<dyn Stage>> {
-    vec![
-        Box::new(FakeMicro),
-        Box::new(TensileStage),
-        Box::new(matpipe::report::ReportStage),
-    ]
+    vec![Box::new(FakeMicro), Box::new(TensileStage), Box::new(matpipe::report::ReportStage)]
 }
 
 const E: f64 = 150e9;
@@ -55,23 +43,13 @@ const E: f64 = 150e9;
 /// unloading segment: E = 150 GPa, proportional limit 200 MPa, Voce to 400 MPa, fracture.
 fn write_curve(path: &Path) {
     let mut s = String::from("# specimen K1, synthetic\nstrain_pct\tstress_MPa\n");
-    let f = |e: f64| {
-        if e <= 200e6 / E {
-            E * e
-        } else {
-            200e6 + 200e6 * (1.0 - (-(e - 200e6 / E) / 0.01).exp())
-        }
-    };
+    let f = |e: f64| if e <= 200e6 / E { E * e } else { 200e6 + 200e6 * (1.0 - (-(e - 200e6 / E) / 0.01).exp()) };
     for i in 0..4000 {
         let e = i as f64 * 2.5e-5;
         s.push_str(&format!("{}\t{}\n", 100.0 * e, f(e) / 1e6));
         if i == 2000 {
             for j in 1..20 {
-                s.push_str(&format!(
-                    "{}\t{}\n",
-                    100.0 * (e - j as f64 * 1e-5),
-                    (f(e) - E * j as f64 * 1e-5) / 1e6
-                ));
+                s.push_str(&format!("{}\t{}\n", 100.0 * (e - j as f64 * 1e-5), (f(e) - E * j as f64 * 1e-5) / 1e6));
             }
             s.push_str(&format!("{}\tNaN\n", 100.0 * e));
         }
@@ -86,11 +64,7 @@ fn write_serrated(path: &Path) {
     let mut s = String::from("e,s\n");
     for i in 0..6000 {
         let e = i as f64 * 1e-5;
-        let base = if e <= 200e6 / E {
-            E * e
-        } else {
-            200e6 + 2e9 * (e - 200e6 / E)
-        };
+        let base = if e <= 200e6 / E { E * e } else { 200e6 + 2e9 * (e - 200e6 / E) };
         let ser = if e > 0.005 {
             let phi = ((e - 0.005) / 0.002).fract();
             if phi < 0.03 {
@@ -125,11 +99,7 @@ fn fixture(with_micro: bool, extra: &str) -> tempfile::TempDir {
     }
     write_curve(&root.join("data/tensile/k1.tsv"));
     write_serrated(&root.join("data/tensile/k2.csv"));
-    let stages = if with_micro {
-        r#"["micro", "tensile", "report"]"#
-    } else {
-        r#"["tensile", "report"]"#
-    };
+    let stages = if with_micro { r#"["micro", "tensile", "report"]"# } else { r#"["tensile", "report"]"# };
     let scene = format!(
         r#"[scene]
 name = "t"
@@ -168,8 +138,7 @@ columns = {{ time_col = "time_h", time_unit = "h", strain_col = "creep_strain", 
 fn run(root: &Path) -> std::result::Result<serde_json::Value, String> {
     let reg = registry();
     let names: Vec<&str> = reg.iter().map(|s| s.name()).collect();
-    let scene =
-        Scene::load(&root.join("pipeline/t.toml"), root, &names).map_err(|e| e.to_string())?;
+    let scene = Scene::load(&root.join("pipeline/t.toml"), root, &names).map_err(|e| e.to_string())?;
     let mut e = Engine::new(scene, &reg).map_err(|e| e.to_string())?;
     e.quiet = true;
     let s = e.run(&RunOptions::default()).map_err(|e| e.to_string())?;
@@ -185,13 +154,8 @@ fn targets_from_seed_tables_at_the_target_rate() {
     let d = fixture(false, "");
     let v = run(d.path()).unwrap();
     let t = &v["targets"];
-    let close = |k: &str, x: f64| {
-        assert!(
-            (t[k].as_f64().unwrap() - x).abs() < 1e-9 * x.abs().max(1.0),
-            "{k}: {}",
-            t[k]
-        )
-    };
+    let close =
+        |k: &str, x: f64| assert!((t[k].as_f64().unwrap() - x).abs() < 1e-9 * x.abs().max(1.0), "{k}: {}", t[k]);
     close("E_GPa", 175.62);
     close("proportional_limit_MPa", 212.18);
     close("crss_MPa", 212.18 / (208.84 / 23.1));
@@ -211,10 +175,7 @@ fn table2_crss_column_reproduced_by_eq4_with_seed_numbers() {
     let rows = v["seed_table2_check"].as_array().unwrap();
     assert_eq!(rows.len(), 4);
     for r in rows {
-        let (eq4, tab) = (
-            r["crss_eq4_MPa"].as_f64().unwrap(),
-            r["crss_table_MPa"].as_f64().unwrap(),
-        );
+        let (eq4, tab) = (r["crss_eq4_MPa"].as_f64().unwrap(), r["crss_table_MPa"].as_f64().unwrap());
         let rate = r["strain_rate_per_s"].as_f64().unwrap();
         if (rate - 1.43e-2).abs() < 1e-9 {
             // the seed prints 23.40; 216.92/9.04 = 23.99 (misprint, flagged)
@@ -223,11 +184,7 @@ fn table2_crss_column_reproduced_by_eq4_with_seed_numbers() {
             assert!((eq4 - tab).abs() < 0.006, "{rate}: {eq4} vs {tab}");
         }
     }
-    assert!(v["warnings"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .any(|w| w.as_str().unwrap().contains("misprint")));
+    assert!(v["warnings"].as_array().unwrap().iter().any(|w| w.as_str().unwrap().contains("misprint")));
 }
 
 #[test]
@@ -236,12 +193,8 @@ fn micro_taylor_factor_changes_f_not_crss() {
     let b = run(fixture(true, "").path()).unwrap();
     assert_eq!(b["taylor_factor"].as_f64().unwrap(), 2.9);
     assert!(b["taylor_source"].as_str().unwrap().contains("micro"));
-    let fa = a["crss_calibration"]["strengthening_factor"]
-        .as_f64()
-        .unwrap();
-    let fb = b["crss_calibration"]["strengthening_factor"]
-        .as_f64()
-        .unwrap();
+    let fa = a["crss_calibration"]["strengthening_factor"].as_f64().unwrap();
+    let fb = b["crss_calibration"]["strengthening_factor"].as_f64().unwrap();
     assert!((fa * 3.06 - fb * 2.9).abs() < 1e-9);
     assert_eq!(a["curves"][0]["crss_MPa"], b["curves"][0]["crss_MPa"]);
     assert_eq!(a["groups"].as_array().unwrap().len(), 2);
@@ -258,19 +211,13 @@ fn known_answer_curve_through_the_scene_and_report() {
     assert_eq!(c["dropped_rows"].as_u64().unwrap(), 1);
     assert_eq!(p["unloading_segments"].as_u64().unwrap(), 1);
     assert!(p["fracture_strain"].as_f64().is_some());
-    assert_eq!(
-        c["metadata"][0].as_str().unwrap(),
-        "# specimen K1, synthetic"
-    );
+    assert_eq!(c["metadata"][0].as_str().unwrap(), "# specimen K1, synthetic");
     let crss = c["crss_MPa"].as_f64().unwrap();
     assert!((crss - p["proportional_limit_MPa"].as_f64().unwrap() / (208.84 / 23.1)).abs() < 1e-9);
     // serrated curve: Type C from 0.5 % strain, in the serration map
     let k2 = &v["curves"][1]["properties"]["serrations"];
     assert_eq!(k2["type"].as_str().unwrap(), "C");
-    assert!(
-        (k2["onset_strain"].as_f64().unwrap() - 0.005).abs() < 1e-4,
-        "{k2}"
-    );
+    assert!((k2["onset_strain"].as_f64().unwrap() - 0.005).abs() < 1e-4, "{k2}");
     assert!((k2["median_drop_MPa"].as_f64().unwrap() - 8.0).abs() < 0.5);
     let map = v["serration_map"].as_array().unwrap();
     assert!(map.iter().any(|m| m["curve"] == "k2" && m["type"] == "C"));
@@ -295,39 +242,27 @@ fn known_answer_curve_through_the_scene_and_report() {
         assert!(out.join(f).exists(), "{f} missing");
     }
     let md = fs::read_to_string(d.path().join("reports/t/report.md")).unwrap();
-    assert!(
-        md.contains("DEM targets")
-            && md.contains("seed Table 2")
-            && md.contains("time to 2.00% creep strain")
-    );
+    assert!(md.contains("DEM targets") && md.contains("seed Table 2") && md.contains("time to 2.00% creep strain"));
 }
 
 #[test]
 fn scene_errors_name_the_key() {
     let d = fixture(false, "target_rate_per_s = -1.0");
     let e = run(d.path()).unwrap_err();
-    assert!(
-        e.contains("tensile.target_rate_per_s") && e.contains("out of range"),
-        "{e}"
-    );
+    assert!(e.contains("tensile.target_rate_per_s") && e.contains("out of range"), "{e}");
     let d = fixture(false, "colour = 3");
     let e = run(d.path()).unwrap_err();
     assert!(e.contains("colour"), "{e}");
     let d = fixture(false, "target_rate_per_s = 1e-1");
     let e = run(d.path()).unwrap_err();
-    assert!(
-        e.contains("target_rate_per_s") && e.contains("Table 2"),
-        "{e}"
-    );
+    assert!(e.contains("target_rate_per_s") && e.contains("Table 2"), "{e}");
 }
 
 #[test]
 fn missing_unit_is_an_error_naming_the_column() {
     let d = fixture(false, "");
     let p = d.path().join("pipeline/t.toml");
-    let s = fs::read_to_string(&p)
-        .unwrap()
-        .replace(", stress_unit = \"MPa\"", "");
+    let s = fs::read_to_string(&p).unwrap().replace(", stress_unit = \"MPa\"", "");
     fs::write(&p, s).unwrap();
     let e = run(d.path()).unwrap_err();
     assert!(e.contains("stress_MPa") && e.contains("stress_unit"), "{e}");

@@ -8,9 +8,7 @@ use matpipe::xcheck::fits::line;
 use matpipe::xcheck::lammps::{field, Log};
 
 fn log(name: &str) -> (PathBuf, String) {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("data/xcheck/logs")
-        .join(name);
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/xcheck/logs").join(name);
     let t = std::fs::read_to_string(&p).unwrap();
     (p, t)
 }
@@ -20,14 +18,8 @@ fn missing_potential_error_is_reported_with_line_and_context() {
     let (p, t) = log("log.error_missing_potential");
     let e = Log::parse(&t, &p).unwrap_err().to_string();
     assert!(e.contains("line 20"), "{e}");
-    assert!(
-        e.contains("cannot open eam/alloy potential file Ni_missing.eam.alloy"),
-        "{e}"
-    );
-    assert!(
-        e.contains("pair_coeff * * Ni_missing.eam.alloy Ni"),
-        "context lines: {e}"
-    );
+    assert!(e.contains("cannot open eam/alloy potential file Ni_missing.eam.alloy"), "{e}");
+    assert!(e.contains("pair_coeff * * Ni_missing.eam.alloy Ni"), "context lines: {e}");
 }
 
 /// Relaxed Ni99 FCC: E = −4.45 eV/atom and a0 = 3.52 Å (Mishin et al. 1999).
@@ -55,14 +47,8 @@ fn stress_states_give_ni99_c11_and_c12() {
     assert_eq!(l.thermo.len(), 24);
     let eps = [-0.002, -0.001, 0.001, 0.002];
     let ids = [0usize, 2, 4, 6];
-    let sxx: Vec<f64> = ids
-        .iter()
-        .map(|&i| -field(recs[i], "pxx", &p).unwrap() * 1e5)
-        .collect();
-    let syy: Vec<f64> = ids
-        .iter()
-        .map(|&i| -field(recs[i], "pyy", &p).unwrap() * 1e5)
-        .collect();
+    let sxx: Vec<f64> = ids.iter().map(|&i| -field(recs[i], "pxx", &p).unwrap() * 1e5).collect();
+    let syy: Vec<f64> = ids.iter().map(|&i| -field(recs[i], "pyy", &p).unwrap() * 1e5).collect();
     let c11 = line(&eps, &sxx, "t").unwrap().b;
     let c12 = line(&eps, &syy, "t").unwrap().b;
     assert!((c11 / 247e9 - 1.0).abs() < 0.01, "C11 = {c11:e}");

@@ -34,43 +34,22 @@ fn tiny_scene_runs_and_reports_every_part() {
     let scene = Scene::parse(SCENE, Path::new("pipeline/test.toml"), &root, &["xcheck"]).unwrap();
     let cfg = XcheckStage.configure(&scene).unwrap();
     let d = tempfile::tempdir().unwrap();
-    let mut ctx = RunContext {
-        stage: "xcheck",
-        out_dir: d.path().to_path_buf(),
-        upstream: BTreeMap::new(),
-        previous: None,
-        scene: &scene,
-        threads: 1,
-        seed: 5,
-        quiet: true,
-    };
+    let mut ctx = RunContext { stage: "xcheck", out_dir: d.path().to_path_buf(), upstream: BTreeMap::new(), previous: None, scene: &scene, threads: 1, seed: 5, quiet: true };
     XcheckStage.run(&cfg, &mut ctx).unwrap();
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(d.path().join("results.json")).unwrap())
-            .unwrap();
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(d.path().join("results.json")).unwrap()).unwrap();
     // Symmetry: ideal FCC cubic; SQS lower.
     let sym = v["symmetry"].as_array().unwrap();
     assert_eq!(sym[0]["number"], 225);
-    assert!(sym
-        .iter()
-        .any(|r| r["cell"].as_str().unwrap().starts_with("SQS")
-            && r["number"].as_i64().unwrap() < 195));
+    assert!(sym.iter().any(|r| r["cell"].as_str().unwrap().starts_with("SQS") && r["number"].as_i64().unwrap() < 195));
     // SQS closer to random than random draws.
     let s = &v["sqs"][0];
     assert_eq!(s["atoms"], 108);
     assert_eq!(s["n_cr"], 24);
     assert!(s["q_sqs"].as_f64().unwrap() < s["q_random_min"].as_f64().unwrap());
-    let blocks = XcheckStage
-        .report(&ReportContext {
-            out_dir: d.path(),
-            scene: &scene,
-        })
-        .unwrap();
+    let blocks = XcheckStage.report(&ReportContext { out_dir: d.path(), scene: &scene }).unwrap();
     if v["lammps"]["available"].as_bool() != Some(true) {
         eprintln!("SKIPPED (LAMMPS part): {}", v["lammps"]["message"]);
-        assert!(blocks
-            .iter()
-            .any(|b| matches!(b, Block::Warning(w) if w.contains("scripts/setup.sh"))));
+        assert!(blocks.iter().any(|b| matches!(b, Block::Warning(w) if w.contains("scripts/setup.sh"))));
         return;
     }
     let zk = &v["zero_k"][0];
@@ -81,57 +60,25 @@ fn tiny_scene_runs_and_reports_every_part() {
         let c11 = r["C11_GPa"].as_f64().unwrap();
         assert!(c11 > 100.0 && c11 < 400.0, "{r}");
         // The NPT box the constants are measured in: expanded, by less than 3 %.
-        let (a0, a) = (
-            r["a0_angstrom"].as_f64().unwrap(),
-            r["a_npt_angstrom"].as_f64().unwrap(),
-        );
+        let (a0, a) = (r["a0_angstrom"].as_f64().unwrap(), r["a_npt_angstrom"].as_f64().unwrap());
         assert!(a > a0 && a < 1.03 * a0, "{r}");
     }
     // Foiles' Ni_u3 softens from 300 to 900 K (Alers, experiment: −60 MPa/K in C11): the
     // least-squares slope of the (noisy, 32-atom, one-replica) series is negative.
-    let u3: Vec<f64> = series
-        .iter()
-        .filter(|r| r["group"].as_str().unwrap().contains("ni_u3"))
-        .map(|r| r["C11_GPa"].as_f64().unwrap())
-        .collect();
+    let u3: Vec<f64> = series.iter().filter(|r| r["group"].as_str().unwrap().contains("ni_u3")).map(|r| r["C11_GPa"].as_f64().unwrap()).collect();
     let ym = u3.iter().sum::<f64>() / 4.0;
-    let slope: f64 = [-1.5, -0.5, 0.5, 1.5]
-        .iter()
-        .zip(&u3)
-        .map(|(x, y)| x * (y - ym))
-        .sum();
+    let slope: f64 = [-1.5, -0.5, 0.5, 1.5].iter().zip(&u3).map(|(x, y)| x * (y - ym)).sum();
     assert!(slope < 0.0, "ni_u3 C11(T): {u3:?}");
-    assert!(v["md"]["wachtman"]
-        .as_object()
-        .unwrap()
-        .values()
-        .next()
-        .unwrap()
-        .get("C11")
-        .is_some());
-    for f in [
-        "fig36_cij_T.png",
-        "fig37_anisotropy_T.png",
-        "fig37_poisson_T.png",
-        "fig38_young_T.png",
-        "zero_k.csv",
-        "md_series.csv",
-    ] {
+    assert!(v["md"]["wachtman"].as_object().unwrap().values().next().unwrap().get("C11").is_some());
+    for f in ["fig36_cij_T.png", "fig37_anisotropy_T.png", "fig37_poisson_T.png", "fig38_young_T.png", "zero_k.csv", "md_series.csv"] {
         assert!(d.path().join(f).is_file(), "{f}");
     }
     assert!(d.path().join("lammps/zero_k_ni99/log.ni.energy").is_file());
-    let n_img = blocks
-        .iter()
-        .filter(|b| matches!(b, Block::Image { .. }))
-        .count();
+    let n_img = blocks.iter().filter(|b| matches!(b, Block::Image { .. })).count();
     assert_eq!(n_img, 4);
     assert!(blocks.iter().any(|b| matches!(b, Block::Comparisons { rows, .. } if rows.iter().any(|r| r.source.contains("Mishin")))));
-    assert!(blocks.iter().any(
-        |b| matches!(b, Block::Table { caption, .. } if caption.contains("Error against run time"))
-    ));
+    assert!(blocks.iter().any(|b| matches!(b, Block::Table { caption, .. } if caption.contains("Error against run time"))));
     assert!(blocks.iter().any(|b| matches!(b, Block::Table { caption, rows, .. } if caption.starts_with("Softening") && rows.len() == 6)));
     assert!(blocks.iter().any(|b| matches!(b, Block::Table { caption, .. } if caption.starts_with("Lattice parameter of the NPT"))));
-    assert!(blocks
-        .iter()
-        .any(|b| matches!(b, Block::Text(t) if t.contains("Ni99 stiffens"))));
+    assert!(blocks.iter().any(|b| matches!(b, Block::Text(t) if t.contains("Ni99 stiffens"))));
 }

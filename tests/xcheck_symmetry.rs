@@ -18,18 +18,9 @@ fn cells() -> Vec<(&'static str, Cell)> {
     let s = sqs(3, 3.52, atomic_fraction_cr(0.2), 4, 30, &mut rng).unwrap();
     vec![
         ("ideal", c.clone()),
-        (
-            "tetragonal",
-            c.deformed(&deformation(StrainMode::Tetragonal, 0.01, 0)),
-        ),
-        (
-            "orthorhombic",
-            c.deformed(&deformation(StrainMode::Orthorhombic, 0.01, 0)),
-        ),
-        (
-            "orthorhombic axis 1",
-            c.deformed(&deformation(StrainMode::Orthorhombic, 0.01, 1)),
-        ),
+        ("tetragonal", c.deformed(&deformation(StrainMode::Tetragonal, 0.01, 0))),
+        ("orthorhombic", c.deformed(&deformation(StrainMode::Orthorhombic, 0.01, 0))),
+        ("orthorhombic axis 1", c.deformed(&deformation(StrainMode::Orthorhombic, 0.01, 1))),
         ("sqs", s.cell),
     ]
 }
@@ -55,11 +46,7 @@ fn ideal_fcc_is_fm3m_and_sqs_is_lower() {
 fn moyo_agrees_with_spglib() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let py = root.join(".venv/bin/python");
-    let ok = Command::new(&py)
-        .args(["-c", "import spglib"])
-        .status()
-        .map(|s| s.success())
-        .unwrap_or(false);
+    let ok = Command::new(&py).args(["-c", "import spglib"]).status().map(|s| s.success()).unwrap_or(false);
     if !ok {
         eprintln!("SKIPPED: spglib not found in .venv; run scripts/setup.sh to enable");
         return;
@@ -83,12 +70,7 @@ fn moyo_agrees_with_spglib() {
         .stdout(Stdio::piped())
         .spawn()
         .unwrap();
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(serde_json::to_string(&input).unwrap().as_bytes())
-        .unwrap();
+    child.stdin.take().unwrap().write_all(serde_json::to_string(&input).unwrap().as_bytes()).unwrap();
     let out = child.wait_with_output().unwrap();
     assert!(out.status.success());
     let nums: Vec<i32> = serde_json::from_slice(&out.stdout).unwrap();

@@ -31,22 +31,14 @@ use nalgebra::Matrix6;
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
 
-use crate::dem::anisotropy::analytic::{
-    mean_field, OctantQuadrature, SphereQuadrature, ACCURATE_N, OCTANT_N,
-};
-use crate::dem::anisotropy::calibration::{
-    analytic_solution, calibrate, Calibration, Criterion, Options, Space,
-};
-use crate::dem::anisotropy::dem_run::{
-    generate, measure, six_paths, BondModel, DemOracle, RunConfig,
-};
-use crate::dem::anisotropy::domain::{
-    contour_points, domain_plot, read_crystals, sample_analytic, sample_dem, DemSample,
-};
+use crate::dem::anisotropy::analytic::{mean_field, OctantQuadrature, SphereQuadrature, ACCURATE_N, OCTANT_N};
+use crate::dem::anisotropy::calibration::{analytic_solution, calibrate, Calibration, Criterion, Options, Space};
+use crate::dem::anisotropy::dem_run::{generate, measure, six_paths, BondModel, DemOracle, RunConfig};
+use crate::dem::anisotropy::domain::{contour_points, domain_plot, read_crystals, sample_analytic, sample_dem, DemSample};
+use crate::dem::anisotropy::slices::{save_png as save_slices, slices, Surrogate};
 use crate::dem::anisotropy::imposed;
 use crate::dem::anisotropy::invariance::compare;
 use crate::dem::anisotropy::mrv;
-use crate::dem::anisotropy::slices::{save_png as save_slices, slices, Surrogate};
 use crate::dem::anisotropy::stiffness::seed_rotation_eq51;
 use crate::dem::anisotropy::surrogate::Gp;
 use crate::dem::anisotropy::tensor::Path as StrainPath;
@@ -159,62 +151,33 @@ fn cell(x: &str) -> String {
     if x.parse::<i64>().is_ok() {
         x.to_string()
     } else {
-        x.parse::<f64>()
-            .map(|v| fmt_sig(v, 4))
-            .unwrap_or_else(|_| x.to_string())
+        x.parse::<f64>().map(|v| fmt_sig(v, 4)).unwrap_or_else(|_| x.to_string())
     }
 }
 
 /// Read the target constants (Pa) and temperature from `elastic/results.json`.
 pub fn read_target(path: &Path) -> Result<(Cubic, Option<f64>)> {
     let v: Value = read_json(path)?;
-    let t = v.get("target").ok_or_else(|| {
-        Error::input(
-            path,
-            None,
-            Some("target"),
-            "missing object `target` with C11_GPa, C12_GPa, C44_GPa",
-        )
-    })?;
+    let t = v.get("target").ok_or_else(|| Error::input(path, None, Some("target"), "missing object `target` with C11_GPa, C12_GPa, C44_GPa"))?;
     let get = |k: &str| -> Result<f64> {
         t.get(k)
             .and_then(Value::as_f64)
             .filter(|x| x.is_finite())
-            .ok_or_else(|| {
-                Error::input(
-                    path,
-                    None,
-                    Some(&format!("target.{k}")),
-                    "missing or not a finite number (GPa)",
-                )
-            })
+            .ok_or_else(|| Error::input(path, None, Some(&format!("target.{k}")), "missing or not a finite number (GPa)"))
     };
-    let c = Cubic {
-        c11: get("C11_GPa")? * 1e9,
-        c12: get("C12_GPa")? * 1e9,
-        c44: get("C44_GPa")? * 1e9,
-    };
+    let c = Cubic { c11: get("C11_GPa")? * 1e9, c12: get("C12_GPa")? * 1e9, c44: get("C44_GPa")? * 1e9 };
     c.check_stable(&format!("{}: target", path.display()))?;
     Ok((c, t.get("T_K").and_then(Value::as_f64)))
 }
 
 fn run_cfg(p: &Params, seed: u64) -> RunConfig {
-    RunConfig {
-        steps: p.steps,
-        spheres: p.spheres,
-        seed,
-        use_spheres: p.use_spheres,
-        ..RunConfig::default()
-    }
+    RunConfig { steps: p.steps, spheres: p.spheres, seed, use_spheres: p.use_spheres, ..RunConfig::default() }
 }
 
 /// Mean-field ratios of the imposed approach for constants `c`.
 fn imposed_ratios(c: &Cubic, q: &SphereQuadrature) -> Result<[f64; 2]> {
     imposed::k_local_shape(0.3, 0.2, c)?;
-    let t = mean_field(
-        |n| imposed::k_global_per_area(n, 1.0, c).unwrap_or_else(|_| nalgebra::Matrix3::zeros()),
-        q,
-    );
+    let t = mean_field(|n| imposed::k_global_per_area(n, 1.0, c).unwrap_or_else(|_| nalgebra::Matrix3::zeros()), q);
     let cub = Cubic::symmetrise(&t);
     Ok([cub.c12 / cub.c11, cub.c44 / cub.c11])
 }
@@ -227,85 +190,34 @@ impl Stage for CalibrateStage {
         "target cubic constants → DEM bond-stiffness parameters (mean-field guess, surrogate-corrected DEM runs, tensor, MRV)"
     }
     fn deps(&self) -> &'static [Dep] {
-        &[Dep {
-            stage: "elastic",
-            required: true,
-        }]
+        &[Dep { stage: "elastic", required: true }]
     }
     fn configure(&self, scene: &Scene) -> Result<Configured> {
         let p: Params = scene.section("calibrate")?;
         let crystals = scene.input_path("calibrate.crystals", &p.crystals)?;
-        scene.check_range(
-            "calibrate.elements",
-            p.elements as f64,
-            100.0,
-            1e6,
-            "elements",
-        )?;
+        scene.check_range("calibrate.elements", p.elements as f64, 100.0, 1e6, "elements")?;
         scene.check_range("calibrate.max_runs", p.max_runs as f64, 1.0, 50.0, "runs")?;
         scene.check_range("calibrate.tol", p.tol, 1e-4, 0.5, "")?;
         scene.check_range("calibrate.steps", p.steps as f64, 100.0, 1e6, "steps")?;
         scene.check_range("calibrate.spheres", p.spheres as f64, 1.0, 1e5, "spheres")?;
         scene.check_range("calibrate.k0_Pa_per_m", p.k0_Pa_per_m, 1e6, 1e20, "Pa/m")?;
-        scene.check_range(
-            "calibrate.reproducibility_seeds",
-            p.reproducibility_seeds as f64,
-            0.0,
-            20.0,
-            "seeds",
-        )?;
-        scene.check_range(
-            "calibrate.domain_samples",
-            p.domain_samples as f64,
-            0.0,
-            1e6,
-            "samples",
-        )?;
+        scene.check_range("calibrate.reproducibility_seeds", p.reproducibility_seeds as f64, 0.0, 20.0, "seeds")?;
+        scene.check_range("calibrate.domain_samples", p.domain_samples as f64, 0.0, 1e6, "samples")?;
         scene.check_range("calibrate.mrv_tol", p.mrv_tol, 1e-4, 0.5, "")?;
-        scene.check_range(
-            "calibrate.domain_dem_samples",
-            p.domain_dem_samples as f64,
-            0.0,
-            1e5,
-            "samples",
-        )?;
+        scene.check_range("calibrate.domain_dem_samples", p.domain_dem_samples as f64, 0.0, 1e5, "samples")?;
         if p.domain_dem_samples > 0 {
-            scene.check_range(
-                "calibrate.domain_dem_elements",
-                p.domain_dem_elements as f64,
-                100.0,
-                1e6,
-                "elements",
-            )?;
+            scene.check_range("calibrate.domain_dem_elements", p.domain_dem_elements as f64, 100.0, 1e6, "elements")?;
         }
         if p.tensor_elements != 0 {
-            scene.check_range(
-                "calibrate.tensor_elements",
-                p.tensor_elements as f64,
-                100.0,
-                1e6,
-                "elements",
-            )?;
+            scene.check_range("calibrate.tensor_elements", p.tensor_elements as f64, 100.0, 1e6, "elements")?;
         }
-        scene.check_each(
-            "calibrate.mrv_elements",
-            p.mrv_elements.iter().map(|&n| n as f64),
-            100.0,
-            1e6,
-            "elements",
-        )?;
-        Ok(Configured {
-            params: normalise(&p),
-            inputs: vec![crystals],
-        })
+        scene.check_each("calibrate.mrv_elements", p.mrv_elements.iter().map(|&n| n as f64), 100.0, 1e6, "elements")?;
+        Ok(Configured { params: normalise(&p), inputs: vec![crystals] })
     }
 
     fn run(&self, cfg: &Configured, ctx: &mut RunContext<'_>) -> Result<()> {
-        let p: Params = serde_json::from_value(cfg.params.clone())
-            .map_err(|e| Error::stage("calibrate", e.to_string()))?;
-        let up = ctx
-            .upstream_dir("elastic")
-            .ok_or_else(|| Error::stage("calibrate", "needs the `elastic` stage's outputs"))?;
+        let p: Params = serde_json::from_value(cfg.params.clone()).map_err(|e| Error::stage("calibrate", e.to_string()))?;
+        let up = ctx.upstream_dir("elastic").ok_or_else(|| Error::stage("calibrate", "needs the `elastic` stage's outputs"))?;
         let (target, t_k) = read_target(&up.join("results.json"))?;
         let tr = [target.c12 / target.c11, target.c44 / target.c11];
         let crystals = read_crystals(&cfg.inputs[0])?;
@@ -318,26 +230,10 @@ impl Stage for CalibrateStage {
 
         // 2. mean-field reach of every family
         let spaces = [
-            Space {
-                family: Family::ZGt1,
-                w110: 0.0,
-                bx,
-            },
-            Space {
-                family: Family::ZLt1,
-                w110: 0.0,
-                bx,
-            },
-            Space {
-                family: Family::ZGt1,
-                w110: 0.5,
-                bx,
-            },
-            Space {
-                family: Family::ZLt1,
-                w110: 0.5,
-                bx,
-            },
+            Space { family: Family::ZGt1, w110: 0.0, bx },
+            Space { family: Family::ZLt1, w110: 0.0, bx },
+            Space { family: Family::ZGt1, w110: 0.5, bx },
+            Space { family: Family::ZLt1, w110: 0.5, bx },
         ];
         let pb = ctx.progress(4, "mean-field reach");
         let mut fam_rows = Vec::new();
@@ -349,14 +245,8 @@ impl Stage for CalibrateStage {
         pb.finish_and_clear();
         // imposed approach: mean-field C* that best matches (2-D search over C12*/C11*, C44*/C11*)
         let imp_f = |v: &[f64]| -> f64 {
-            let c = Cubic {
-                c11: 1.0,
-                c12: -0.5 + 1.45 * v[0],
-                c44: 0.02 + 2.0 * v[1],
-            };
-            imposed_ratios(&c, &sq)
-                .map(|r| (r[0] - tr[0]).powi(2) + (r[1] - tr[1]).powi(2))
-                .unwrap_or(1e6)
+            let c = Cubic { c11: 1.0, c12: -0.5 + 1.45 * v[0], c44: 0.02 + 2.0 * v[1] };
+            imposed_ratios(&c, &sq).map(|r| (r[0] - tr[0]).powi(2) + (r[1] - tr[1]).powi(2)).unwrap_or(1e6)
         };
         let mut imp_best = (vec![0.5, 0.5], f64::INFINITY);
         for s0 in [[0.3, 0.3], [0.7, 0.3], [0.5, 0.7], [0.8, 0.6]] {
@@ -365,50 +255,20 @@ impl Stage for CalibrateStage {
                 imp_best = r;
             }
         }
-        let imp_c = Cubic {
-            c11: 1.0,
-            c12: -0.5 + 1.45 * imp_best.0[0],
-            c44: 0.02 + 2.0 * imp_best.0[1],
-        };
+        let imp_c = Cubic { c11: 1.0, c12: -0.5 + 1.45 * imp_best.0[0], c44: 0.02 + 2.0 * imp_best.0[1] };
         let imp_r = imposed_ratios(&imp_c, &sq)?;
         let imp_target_r = imposed_ratios(&target.scaled(1.0 / target.c11), &sq)?;
-        fam_rows.push((
-            "imposed".into(),
-            [imp_c.c12, imp_c.c44, f64::NAN],
-            imp_r,
-            imp_best.1.sqrt(),
-        ));
+        fam_rows.push(("imposed".into(), [imp_c.c12, imp_c.c44, f64::NAN], imp_r, imp_best.1.sqrt()));
 
         // 3. DEM calibration of the best basic family
-        let best_space = if fam_rows[0].3 <= fam_rows[1].3 {
-            spaces[0]
-        } else {
-            spaces[1]
-        };
+        let best_space = if fam_rows[0].3 <= fam_rows[1].3 { spaces[0] } else { spaces[1] };
         let pb = ctx.progress(1, "generating assembly");
         let asm = generate(p.elements, seed)?;
         pb.finish_and_clear();
         let gen_report = asm.report.clone();
-        let mut oracle = DemOracle {
-            asm,
-            cfg: run_cfg(&p, seed),
-            six: false,
-            log: Vec::new(),
-        };
+        let mut oracle = DemOracle { asm, cfg: run_cfg(&p, seed), six: false, log: Vec::new() };
         let pb = ctx.progress(p.max_runs as u64, "DEM calibration");
-        let cal: Calibration = calibrate(
-            &best_space,
-            p.criterion,
-            &target,
-            &mut oracle,
-            &oq,
-            Options {
-                tol: p.tol,
-                max_runs: p.max_runs,
-                k0_pa_per_m: p.k0_Pa_per_m,
-            },
-            |_| pb.inc(1),
-        )?;
+        let cal: Calibration = calibrate(&best_space, p.criterion, &target, &mut oracle, &oq, Options { tol: p.tol, max_runs: p.max_runs, k0_pa_per_m: p.k0_Pa_per_m }, |_| pb.inc(1))?;
         pb.finish_and_clear();
         let best_dem = &oracle.log[cal.best].1;
         let scale = cal.k0_pa_per_m / p.k0_Pa_per_m;
@@ -418,62 +278,28 @@ impl Stage for CalibrateStage {
         let mut ext_rows: Vec<(String, [f64; 2], f64, f64)> = Vec::new();
         if p.extensions {
             let pb = ctx.progress(3, "⟨110⟩ and imposed DEM runs");
-            let ext_space = if best_space.family == Family::ZGt1 {
-                spaces[2]
-            } else {
-                spaces[3]
-            };
+            let ext_space = if best_space.family == Family::ZGt1 { spaces[2] } else { spaces[3] };
             let (al, _, _) = analytic_solution(&ext_space, p.criterion, tr, &oq);
             let m = ext_space.model(al, p.k0_Pa_per_m)?;
-            let r = measure(
-                &mut oracle.asm,
-                &BondModel::Spheroid(m),
-                &[StrainPath::Combined],
-                &oracle.cfg,
-            )?;
+            let r = measure(&mut oracle.asm, &BondModel::Spheroid(m), &[StrainPath::Combined], &oracle.cfg)?;
             let rr = [r.cubic.c12 / r.cubic.c11, r.cubic.c44 / r.cubic.c11];
-            ext_rows.push((
-                ext_space.name(),
-                rr,
-                ((rr[0] - tr[0]).powi(2) + (rr[1] - tr[1]).powi(2)).sqrt(),
-                r.wall_s,
-            ));
+            ext_rows.push((ext_space.name(), rr, ((rr[0] - tr[0]).powi(2) + (rr[1] - tr[1]).powi(2)).sqrt(), r.wall_s));
             pb.inc(1);
             // imposed: C* equal to the target (scaled down to a moderate bond stiffness)
             let cstar = target.scaled(p.k0_Pa_per_m * 2e-3 / target.c11);
-            match measure(
-                &mut oracle.asm,
-                &BondModel::Imposed(cstar, nalgebra::Matrix3::identity()),
-                &[StrainPath::Combined],
-                &oracle.cfg,
-            ) {
+            match measure(&mut oracle.asm, &BondModel::Imposed(cstar, nalgebra::Matrix3::identity()), &[StrainPath::Combined], &oracle.cfg) {
                 Ok(r) => {
                     let rr = [r.cubic.c12 / r.cubic.c11, r.cubic.c44 / r.cubic.c11];
-                    ext_rows.push((
-                        "imposed (C* = target)".into(),
-                        rr,
-                        ((rr[0] - tr[0]).powi(2) + (rr[1] - tr[1]).powi(2)).sqrt(),
-                        r.wall_s,
-                    ));
+                    ext_rows.push(("imposed (C* = target)".into(), rr, ((rr[0] - tr[0]).powi(2) + (rr[1] - tr[1]).powi(2)).sqrt(), r.wall_s));
                 }
                 Err(e) => ctx.note(&format!("imposed-approach DEM run failed: {e}")),
             }
             // imposed: C* fitted in the mean field so that the assembly's ratios match the target
             let cfit = imp_c.scaled(p.k0_Pa_per_m * 2e-3 / imp_c.c11);
-            match measure(
-                &mut oracle.asm,
-                &BondModel::Imposed(cfit, nalgebra::Matrix3::identity()),
-                &[StrainPath::Combined],
-                &oracle.cfg,
-            ) {
+            match measure(&mut oracle.asm, &BondModel::Imposed(cfit, nalgebra::Matrix3::identity()), &[StrainPath::Combined], &oracle.cfg) {
                 Ok(r) => {
                     let rr = [r.cubic.c12 / r.cubic.c11, r.cubic.c44 / r.cubic.c11];
-                    ext_rows.push((
-                        "imposed (C* fitted in the mean field)".into(),
-                        rr,
-                        ((rr[0] - tr[0]).powi(2) + (rr[1] - tr[1]).powi(2)).sqrt(),
-                        r.wall_s,
-                    ));
+                    ext_rows.push(("imposed (C* fitted in the mean field)".into(), rr, ((rr[0] - tr[0]).powi(2) + (rr[1] - tr[1]).powi(2)).sqrt(), r.wall_s));
                 }
                 Err(e) => ctx.note(&format!("imposed-approach DEM run (fitted C*) failed: {e}")),
             }
@@ -486,37 +312,16 @@ impl Stage for CalibrateStage {
             let pb = ctx.progress(2, "six-path tensor + invariance");
             let mut asm_t = generate(p.tensor_elements, seed ^ 0x7e)?;
             let m0 = StiffnessModel::new(Family::ZGt1, 4.31, 10.0, 0.355, p.k0_Pa_per_m)?;
-            let r0 = measure(
-                &mut asm_t,
-                &BondModel::Spheroid(m0.clone()),
-                &six_paths(),
-                &run_cfg(&p, seed),
-            )?;
+            let r0 = measure(&mut asm_t, &BondModel::Spheroid(m0.clone()), &six_paths(), &run_cfg(&p, seed))?;
             pb.inc(1);
             let q = seed_rotation_eq51().transpose();
-            let r1 = measure(
-                &mut asm_t,
-                &BondModel::Spheroid(m0.clone().with_orientation(q)?),
-                &six_paths(),
-                &run_cfg(&p, seed),
-            )?;
+            let r1 = measure(&mut asm_t, &BondModel::Spheroid(m0.clone().with_orientation(q)?), &six_paths(), &run_cfg(&p, seed))?;
             pb.finish_and_clear();
             let inv = compare(&r0.c, &r1.c, &q);
-            let mf = crate::dem::anisotropy::analytic::analytic(
-                &m0,
-                &SphereQuadrature::new(ACCURATE_N),
-            )?;
-            let tab = |c: &Matrix6<f64>| {
-                (0..6)
-                    .map(|i| (0..6).map(|j| c[(i, j)] * 1e-9).collect::<Vec<_>>())
-                    .collect::<Vec<_>>()
-            };
+            let mf = crate::dem::anisotropy::analytic::analytic(&m0, &SphereQuadrature::new(ACCURATE_N))?;
+            let tab = |c: &Matrix6<f64>| (0..6).map(|i| (0..6).map(|j| c[(i, j)] * 1e-9).collect::<Vec<_>>()).collect::<Vec<_>>();
             let mut t = Table::new();
-            for (name, c) in [
-                ("C_Eq49", &r0.c),
-                ("C_rotated_predicted_Eq52", &inv.predicted),
-                ("C_rotated_measured_Eq53", &inv.measured),
-            ] {
+            for (name, c) in [("C_Eq49", &r0.c), ("C_rotated_predicted_Eq52", &inv.predicted), ("C_rotated_measured_Eq53", &inv.measured)] {
                 let rows = tab(c);
                 for i in 0..6 {
                     t = t.f64(&format!("{name}_row{}_GPa", i + 1), rows[i].clone());
@@ -524,20 +329,9 @@ impl Stage for CalibrateStage {
             }
             write_table(&out.join("tensor"), &t)?;
             let s = inv.summary;
-            let m0 = r0
-                .standard_error
-                .c11
-                .max(r0.standard_error.c12)
-                .max(r0.standard_error.c44);
-            let m1 = r1
-                .standard_error
-                .c11
-                .max(r1.standard_error.c12)
-                .max(r1.standard_error.c44);
-            let within_se = s
-                .delta()
-                .iter()
-                .all(|d| *d <= 5.0 * (m0 * m0 + m1 * m1).sqrt());
+            let m0 = r0.standard_error.c11.max(r0.standard_error.c12).max(r0.standard_error.c44);
+            let m1 = r1.standard_error.c11.max(r1.standard_error.c12).max(r1.standard_error.c44);
+            let within_se = s.delta().iter().all(|d| *d <= 5.0 * (m0 * m0 + m1 * m1).sqrt());
             tensor_json = json!({
                 "params": {"family": "z-gt-1", "a_n": 4.31, "a_s": 10.0, "a_k": 0.355, "k0_Pa_per_m": p.k0_Pa_per_m},
                 "elements": asm_t.report.elements, "bonds": asm_t.report.bonds, "coordination": asm_t.report.coordination,
@@ -584,13 +378,7 @@ impl Stage for CalibrateStage {
                 // the calibration assembly is the base-seed assembly of its size
                 let reuse = job.elements == p.elements && job.seed == seed;
                 let r = if reuse {
-                    mrv::run_job(
-                        job,
-                        Some(&mut oracle.asm),
-                        &mrv_model,
-                        &mrv_path,
-                        &oracle.cfg,
-                    )?
+                    mrv::run_job(job, Some(&mut oracle.asm), &mrv_model, &mrv_path, &oracle.cfg)?
                 } else {
                     mrv::run_job(job, None, &mrv_model, &mrv_path, &run_cfg(&p, job.seed))?
                 };
@@ -605,28 +393,16 @@ impl Stage for CalibrateStage {
         if !mrv_rows.is_empty() {
             let norm_of = |r: &mrv::Row, k: usize| {
                 if r.job.sweep {
-                    mrv_norm
-                        .iter()
-                        .find(|(n, _)| *n == r.job.elements)
-                        .map_or(f64::NAN, |x| x.1[k])
+                    mrv_norm.iter().find(|(n, _)| *n == r.job.elements).map_or(f64::NAN, |x| x.1[k])
                 } else {
                     f64::NAN
                 }
             };
             let rr = &mrv_rows;
             let t = Table::new()
-                .i64(
-                    "elements_requested",
-                    rr.iter().map(|r| r.job.elements as i64).collect(),
-                )
-                .i64(
-                    "assembly_seed",
-                    rr.iter().map(|r| r.job.seed as i64).collect(),
-                )
-                .i64(
-                    "size_sweep",
-                    rr.iter().map(|r| r.job.sweep as i64).collect(),
-                )
+                .i64("elements_requested", rr.iter().map(|r| r.job.elements as i64).collect())
+                .i64("assembly_seed", rr.iter().map(|r| r.job.seed as i64).collect())
+                .i64("size_sweep", rr.iter().map(|r| r.job.sweep as i64).collect())
                 .i64("elements", rr.iter().map(|r| r.elements as i64).collect())
                 .i64("bonds", rr.iter().map(|r| r.bonds as i64).collect())
                 .f64("coordination", rr.iter().map(|r| r.coordination).collect())
@@ -638,52 +414,26 @@ impl Stage for CalibrateStage {
                 .f64("se_C44_GPa", rr.iter().map(|r| r.se.c44 * 1e-9).collect())
                 .f64("C12_C11", rr.iter().map(|r| r.ratios()[0]).collect())
                 .f64("C44_C11", rr.iter().map(|r| r.ratios()[1]).collect())
-                .f64(
-                    "C11_over_largest",
-                    rr.iter().map(|r| norm_of(r, 0)).collect(),
-                )
-                .f64(
-                    "C12_over_largest",
-                    rr.iter().map(|r| norm_of(r, 1)).collect(),
-                )
-                .f64(
-                    "C44_over_largest",
-                    rr.iter().map(|r| norm_of(r, 2)).collect(),
-                )
+                .f64("C11_over_largest", rr.iter().map(|r| norm_of(r, 0)).collect())
+                .f64("C12_over_largest", rr.iter().map(|r| norm_of(r, 1)).collect())
+                .f64("C44_over_largest", rr.iter().map(|r| norm_of(r, 2)).collect())
                 .f64("generation_s", rr.iter().map(|r| r.generation_s).collect())
                 .f64("loading_s", rr.iter().map(|r| r.loading_s).collect());
             write_table(&out.join("mrv"), &t)?;
         }
         if mrv_norm.len() >= 2 {
             let xs: Vec<f64> = mrv_norm.iter().map(|x| x.0 as f64).collect();
-            let mut pl = Plot::new(
-                "Constants against assembly size (Figure 48a)",
-                "elements",
-                "C / C(largest assembly)",
-            );
+            let mut pl = Plot::new("Constants against assembly size (Figure 48a)", "elements", "C / C(largest assembly)");
             for (k, name) in ["C11", "C12", "C44"].iter().enumerate() {
-                pl = pl.with(Series::line(
-                    name,
-                    xs.clone(),
-                    mrv_norm.iter().map(|x| x.1[k]).collect(),
-                ));
+                pl = pl.with(Series::line(name, xs.clone(), mrv_norm.iter().map(|x| x.1[k]).collect()));
             }
             let (x0, x1) = (xs[0], xs[xs.len() - 1]);
             pl = pl
-                .with(Series::thin(
-                    &format!("±{} % (MRV tolerance)", p.mrv_tol * 100.0),
-                    vec![x0, x1],
-                    vec![1.0 + p.mrv_tol, 1.0 + p.mrv_tol],
-                ))
-                .with(Series::thin(
-                    "",
-                    vec![x0, x1],
-                    vec![1.0 - p.mrv_tol, 1.0 - p.mrv_tol],
-                ));
+                .with(Series::thin(&format!("±{} % (MRV tolerance)", p.mrv_tol * 100.0), vec![x0, x1], vec![1.0 + p.mrv_tol, 1.0 + p.mrv_tol]))
+                .with(Series::thin("", vec![x0, x1], vec![1.0 - p.mrv_tol, 1.0 - p.mrv_tol]));
             pl.save(&out.join("mrv"))?;
         }
-        let cub_json =
-            |c: &Cubic| json!({"C11": c.c11 * 1e-9, "C12": c.c12 * 1e-9, "C44": c.c44 * 1e-9});
+        let cub_json = |c: &Cubic| json!({"C11": c.c11 * 1e-9, "C12": c.c12 * 1e-9, "C44": c.c44 * 1e-9});
         let mrv_json = json!({
             "params": {"family": mrv_model.family.name(), "a_n": mrv_model.a_n, "a_s": mrv_model.a_s, "a_k": mrv_model.a_k, "source": p.mrv_params},
             "paths": p.mrv_paths, "tol": p.mrv_tol, "mrv_elements": mrv_n,
@@ -706,43 +456,19 @@ impl Stage for CalibrateStage {
                 .f64("a_n", st.iter().map(|s| s.params[0]).collect())
                 .f64("a_s", st.iter().map(|s| s.params[1]).collect())
                 .f64("a_k", st.iter().map(|s| s.params[2]).collect())
-                .f64(
-                    "predicted_C12_C11",
-                    st.iter().map(|s| s.predicted[0]).collect(),
-                )
-                .f64(
-                    "predicted_C44_C11",
-                    st.iter().map(|s| s.predicted[1]).collect(),
-                )
-                .f64(
-                    "predicted_sd_C12_C11",
-                    st.iter().map(|s| s.predicted_sd[0]).collect(),
-                )
-                .f64(
-                    "predicted_sd_C44_C11",
-                    st.iter().map(|s| s.predicted_sd[1]).collect(),
-                )
+                .f64("predicted_C12_C11", st.iter().map(|s| s.predicted[0]).collect())
+                .f64("predicted_C44_C11", st.iter().map(|s| s.predicted[1]).collect())
+                .f64("predicted_sd_C12_C11", st.iter().map(|s| s.predicted_sd[0]).collect())
+                .f64("predicted_sd_C44_C11", st.iter().map(|s| s.predicted_sd[1]).collect())
                 .f64("dem_C12_C11", st.iter().map(|s| s.measured[0]).collect())
                 .f64("dem_C44_C11", st.iter().map(|s| s.measured[1]).collect())
                 .f64("error", st.iter().map(|s| s.error).collect())
                 .f64("wall_s", st.iter().map(|s| s.wall_s).collect()),
         )?;
-        Plot::new(
-            "Calibration error against DEM runs",
-            "DEM runs",
-            "distance from target in (C12/C11, C44/C11)",
-        )
-        .with(Series::line(
-            "surrogate-corrected DEM",
-            st.iter().map(|s| (s.run + 1) as f64).collect(),
-            st.iter().map(|s| s.error).collect(),
-        ))
-        .with(Series::thin(
-            "tolerance",
-            vec![1.0, st.len().max(2) as f64],
-            vec![p.tol, p.tol],
-        ))
-        .save(&out.join("calibration_error"))?;
+        Plot::new("Calibration error against DEM runs", "DEM runs", "distance from target in (C12/C11, C44/C11)")
+            .with(Series::line("surrogate-corrected DEM", st.iter().map(|s| (s.run + 1) as f64).collect(), st.iter().map(|s| s.error).collect()))
+            .with(Series::thin("tolerance", vec![1.0, st.len().max(2) as f64], vec![p.tol, p.tol]))
+            .save(&out.join("calibration_error"))?;
 
         // 6. domain (Figure 51 / C.1): mean-field and DEM random sampling, the calibration runs
         let t_dom = Instant::now();
@@ -750,17 +476,8 @@ impl Stage for CalibrateStage {
         let mut clouds = Vec::new();
         if p.domain_samples > 0 {
             for s in &spaces[..2] {
-                let pts = sample_analytic(
-                    s,
-                    p.domain_samples,
-                    seed ^ 0xd0,
-                    &OctantQuadrature::new(32),
-                    true,
-                );
-                clouds.push((
-                    format!("mean field {}", s.name()),
-                    pts.iter().map(|x| x.1).collect::<Vec<_>>(),
-                ));
+                let pts = sample_analytic(s, p.domain_samples, seed ^ 0xd0, &OctantQuadrature::new(32), true);
+                clouds.push((format!("mean field {}", s.name()), pts.iter().map(|x| x.1).collect::<Vec<_>>()));
             }
         }
         let mut dem_samples: Vec<(Space, Vec<DemSample>)> = Vec::new();
@@ -768,51 +485,19 @@ impl Stage for CalibrateStage {
         if p.domain_dem_samples > 0 {
             let asm_d = generate(p.domain_dem_elements, seed ^ 0xd3)?;
             // whole-assembly measurement: measurement spheres are too noisy on a few hundred elements
-            let cfg_d = RunConfig {
-                steps: p.steps,
-                use_spheres: false,
-                spheres: 1,
-                seed,
-                ..RunConfig::default()
-            };
+            let cfg_d = RunConfig { steps: p.steps, use_spheres: false, spheres: 1, seed, ..RunConfig::default() };
             for (k, s) in spaces[..2].iter().enumerate() {
-                let (ok, refused) = sample_dem(
-                    s,
-                    p.domain_dem_samples,
-                    seed ^ (0xd4 + k as u64),
-                    &asm_d,
-                    &cfg_d,
-                    p.k0_Pa_per_m,
-                );
-                clouds.push((
-                    format!("DEM {} ({} elements)", s.name(), asm_d.report.elements),
-                    ok.iter().map(|x| x.ratios).collect(),
-                ));
+                let (ok, refused) = sample_dem(s, p.domain_dem_samples, seed ^ (0xd4 + k as u64), &asm_d, &cfg_d, p.k0_Pa_per_m);
+                clouds.push((format!("DEM {} ({} elements)", s.name(), asm_d.report.elements), ok.iter().map(|x| x.ratios).collect()));
                 dem_refused.extend(refused.into_iter().map(|e| format!("{}: {e}", s.name())));
                 dem_samples.push((*s, ok));
             }
         }
         pb.inc(1);
-        clouds.push((
-            "DEM calibration runs".into(),
-            oracle
-                .log
-                .iter()
-                .map(|(_, r)| [r.cubic.c12 / r.cubic.c11, r.cubic.c44 / r.cubic.c11])
-                .collect(),
-        ));
-        domain_plot(
-            &out.join("domain"),
-            "Accessible domain (Figure 51 / C.1)",
-            &clouds,
-            &crystals,
-            Some(("target".into(), tr)),
-        )?;
+        clouds.push(("DEM calibration runs".into(), oracle.log.iter().map(|(_, r)| [r.cubic.c12 / r.cubic.c11, r.cubic.c44 / r.cubic.c11]).collect()));
+        domain_plot(&out.join("domain"), "Accessible domain (Figure 51 / C.1)", &clouds, &crystals, Some(("target".into(), tr)))?;
         if !dem_samples.is_empty() {
-            let ds: Vec<(&Space, &DemSample)> = dem_samples
-                .iter()
-                .flat_map(|(s, v)| v.iter().map(move |x| (s, x)))
-                .collect();
+            let ds: Vec<(&Space, &DemSample)> = dem_samples.iter().flat_map(|(s, v)| v.iter().map(move |x| (s, x))).collect();
             write_table(
                 &out.join("domain_dem"),
                 &Table::new()
@@ -822,18 +507,9 @@ impl Stage for CalibrateStage {
                     .f64("alpha_k", ds.iter().map(|(_, x)| x.alpha[2]).collect())
                     .f64("C12_C11", ds.iter().map(|(_, x)| x.ratios[0]).collect())
                     .f64("C44_C11", ds.iter().map(|(_, x)| x.ratios[1]).collect())
-                    .f64(
-                        "se_C12_C11",
-                        ds.iter().map(|(_, x)| x.ratio_se[0]).collect(),
-                    )
-                    .f64(
-                        "se_C44_C11",
-                        ds.iter().map(|(_, x)| x.ratio_se[1]).collect(),
-                    )
-                    .i64(
-                        "flagged",
-                        ds.iter().map(|(_, x)| x.flagged as i64).collect(),
-                    )
+                    .f64("se_C12_C11", ds.iter().map(|(_, x)| x.ratio_se[0]).collect())
+                    .f64("se_C44_C11", ds.iter().map(|(_, x)| x.ratio_se[1]).collect())
+                    .i64("flagged", ds.iter().map(|(_, x)| x.flagged as i64).collect())
                     .f64("loading_wall_s", ds.iter().map(|(_, x)| x.wall_s).collect()),
             )?;
         }
@@ -852,11 +528,7 @@ impl Stage for CalibrateStage {
             if *s == best_space {
                 data.extend(cal.steps.iter().map(|st| (st.alpha, st.measured)));
             }
-            let noise = if se.is_empty() {
-                5e-3
-            } else {
-                (se.iter().sum::<f64>() / se.len() as f64).max(2e-3)
-            };
+            let noise = if se.is_empty() { 5e-3 } else { (se.iter().sum::<f64>() / se.len() as f64).max(2e-3) };
             let sur = Surrogate::fit(*s, &data, noise, OctantQuadrature::new(24))?;
             let sl = slices(&sur, &ak_slices, 30);
             let name = s.name();
@@ -865,22 +537,12 @@ impl Stage for CalibrateStage {
                 &format!("{name}: DEM surrogate (mean field + GP discrepancy from {} DEM runs) at fixed α_k", sur.samples),
                 &sl,
             )?;
-            let sd_max = sl
-                .iter()
-                .flat_map(|x| x.values.iter().map(|v| v[3].max(v[4])))
-                .filter(|v| v.is_finite())
-                .fold(0.0, f64::max);
+            let sd_max = sl.iter().flat_map(|x| x.values.iter().map(|v| v[3].max(v[4]))).filter(|v| v.is_finite()).fold(0.0, f64::max);
             slice_json.push(json!({"family": name, "dem_samples": sur.samples, "alpha_k": ak_slices, "noise_sd": noise, "max_sd": sd_max}));
             for x in &sl {
                 for i in 0..=x.n {
                     for j in 0..=x.n {
-                        slice_rows.push((
-                            name.to_string(),
-                            i as f64 / x.n as f64,
-                            j as f64 / x.n as f64,
-                            x.alpha_k,
-                            x.values[i * (x.n + 1) + j],
-                        ));
+                        slice_rows.push((name.to_string(), i as f64 / x.n as f64, j as f64 / x.n as f64, x.alpha_k, x.values[i * (x.n + 1) + j]));
                     }
                 }
             }
@@ -902,40 +564,14 @@ impl Stage for CalibrateStage {
         let domain_s = t_dom.elapsed().as_secs_f64();
         // surrogate on the a_n = a_s plane: mean field + GP discrepancy from the DEM runs
         let xs: Vec<[f64; 3]> = cal.steps.iter().map(|s| s.alpha).collect();
-        let d12: Vec<f64> = cal
-            .steps
-            .iter()
-            .map(|s| {
-                s.measured[0]
-                    - crate::dem::anisotropy::analytic::ratios_fast(
-                        &best_space
-                            .model(s.alpha, 1.0)
-                            .unwrap_or_else(|_| final_model.clone()),
-                        &oq,
-                    )[0]
-            })
-            .collect();
-        let d44: Vec<f64> = cal
-            .steps
-            .iter()
-            .map(|s| {
-                s.measured[1]
-                    - crate::dem::anisotropy::analytic::ratios_fast(
-                        &best_space
-                            .model(s.alpha, 1.0)
-                            .unwrap_or_else(|_| final_model.clone()),
-                        &oq,
-                    )[1]
-            })
-            .collect();
+        let d12: Vec<f64> = cal.steps.iter().map(|s| s.measured[0] - crate::dem::anisotropy::analytic::ratios_fast(&best_space.model(s.alpha, 1.0).unwrap_or_else(|_| final_model.clone()), &oq)[0]).collect();
+        let d44: Vec<f64> = cal.steps.iter().map(|s| s.measured[1] - crate::dem::anisotropy::analytic::ratios_fast(&best_space.model(s.alpha, 1.0).unwrap_or_else(|_| final_model.clone()), &oq)[1]).collect();
         let g12 = Gp::fit(&xs, &d12, 5e-3, 0.01)?;
         let g44 = Gp::fit(&xs, &d44, 5e-3, 0.01)?;
         let oq24 = OctantQuadrature::new(24);
         let sur = |u: f64, v: f64, which: usize| -> f64 {
             let al = [u, u, v];
-            let Ok(m) = best_space.model(al, 1.0) else {
-                return f64::NAN;
-            };
+            let Ok(m) = best_space.model(al, 1.0) else { return f64::NAN };
             let r = crate::dem::anisotropy::analytic::ratios_fast(&m, &oq24);
             if which == 0 {
                 r[0] + g12.predict(&al).0
@@ -950,10 +586,7 @@ impl Stage for CalibrateStage {
         );
         sp.x_range = Some((0.0, 1.0));
         sp.y_range = Some((0.0, 1.0));
-        for (which, name, levels) in [
-            (0usize, "C12/C11", [0.15, 0.25, 0.35, 0.45]),
-            (1, "C44/C11", [0.3, 0.4, 0.5, 0.6]),
-        ] {
+        for (which, name, levels) in [(0usize, "C12/C11", [0.15, 0.25, 0.35, 0.45]), (1, "C44/C11", [0.3, 0.4, 0.5, 0.6])] {
             for lv in levels {
                 let (x, y) = contour_points(&|u, v| sur(u, v, which), lv, 40);
                 if !x.is_empty() {
@@ -961,11 +594,7 @@ impl Stage for CalibrateStage {
                 }
             }
         }
-        sp = sp.with(Series::points(
-            "DEM runs",
-            xs.iter().map(|a| 0.5 * (a[0] + a[1])).collect(),
-            xs.iter().map(|a| a[2]).collect(),
-        ));
+        sp = sp.with(Series::points("DEM runs", xs.iter().map(|a| 0.5 * (a[0] + a[1])).collect(), xs.iter().map(|a| a[2]).collect()));
         sp.save(&out.join("slices_equal_anisotropy"))?;
         pb.finish_and_clear();
 
@@ -1050,63 +679,18 @@ impl Stage for CalibrateStage {
         b.push(Block::Comparisons {
             caption: "Calibrated DEM constants against the target".into(),
             rows: vec![
-                Comparison::new(
-                    "C11",
-                    "GPa",
-                    f(&c["C11_GPa"]),
-                    Some(f(&t["C11_GPa"])),
-                    "elastic stage target",
-                )
-                .pm(f(&c["uncertainty_GPa"])),
-                Comparison::new(
-                    "C12",
-                    "GPa",
-                    f(&c["C12_GPa"]),
-                    Some(f(&t["C12_GPa"])),
-                    "elastic stage target",
-                )
-                .pm(f(&c["uncertainty_GPa"])),
-                Comparison::new(
-                    "C44",
-                    "GPa",
-                    f(&c["C44_GPa"]),
-                    Some(f(&t["C44_GPa"])),
-                    "elastic stage target",
-                )
-                .pm(f(&c["uncertainty_GPa"])),
-                Comparison::new(
-                    "C12/C11",
-                    "",
-                    f(&c["dem_ratios"][0]),
-                    Some(f(&t["c12_c11"])),
-                    "elastic stage target",
-                )
-                .pm(f(&sd[0])),
-                Comparison::new(
-                    "C44/C11",
-                    "",
-                    f(&c["dem_ratios"][1]),
-                    Some(f(&t["c44_c11"])),
-                    "elastic stage target",
-                )
-                .pm(f(&sd[1])),
-                Comparison::new(
-                    "Zener ratio",
-                    "",
-                    f(&c["zener"]),
-                    Some(f(&t["zener"])),
-                    "elastic stage target",
-                ),
+                Comparison::new("C11", "GPa", f(&c["C11_GPa"]), Some(f(&t["C11_GPa"])), "elastic stage target").pm(f(&c["uncertainty_GPa"])),
+                Comparison::new("C12", "GPa", f(&c["C12_GPa"]), Some(f(&t["C12_GPa"])), "elastic stage target").pm(f(&c["uncertainty_GPa"])),
+                Comparison::new("C44", "GPa", f(&c["C44_GPa"]), Some(f(&t["C44_GPa"])), "elastic stage target").pm(f(&c["uncertainty_GPa"])),
+                Comparison::new("C12/C11", "", f(&c["dem_ratios"][0]), Some(f(&t["c12_c11"])), "elastic stage target").pm(f(&sd[0])),
+                Comparison::new("C44/C11", "", f(&c["dem_ratios"][1]), Some(f(&t["c44_c11"])), "elastic stage target").pm(f(&sd[1])),
+                Comparison::new("Zener ratio", "", f(&c["zener"]), Some(f(&t["zener"])), "elastic stage target"),
             ],
         });
         let mut rows = Vec::new();
         for fam in r["families"].as_array().into_iter().flatten() {
             let pr = fam["params"].as_array().cloned().unwrap_or_default();
-            let ps = pr
-                .iter()
-                .map(|v| v.as_f64().map(|x| fmt_sig(x, 3)).unwrap_or("—".into()))
-                .collect::<Vec<_>>()
-                .join(", ");
+            let ps = pr.iter().map(|v| v.as_f64().map(|x| fmt_sig(x, 3)).unwrap_or("—".into())).collect::<Vec<_>>().join(", ");
             rows.push(vec![
                 format!("{} (mean field)", fam["space"].as_str().unwrap_or("?")),
                 ps,
@@ -1126,12 +710,7 @@ impl Stage for CalibrateStage {
         }
         rows.push(vec![
             format!("{} (DEM, calibrated)", c["space"].as_str().unwrap_or("?")),
-            format!(
-                "{}, {}, {}",
-                fmt_sig(f(&c["a_n"]), 3),
-                fmt_sig(f(&c["a_s"]), 3),
-                fmt_sig(f(&c["a_k"]), 3)
-            ),
+            format!("{}, {}, {}", fmt_sig(f(&c["a_n"]), 3), fmt_sig(f(&c["a_s"]), 3), fmt_sig(f(&c["a_k"]), 3)),
             fmt_sig(f(&c["dem_ratios"][0]), 3),
             fmt_sig(f(&c["dem_ratios"][1]), 3),
             fmt_sig(f(&c["distance"]), 3),
@@ -1141,37 +720,17 @@ impl Stage for CalibrateStage {
             header: vec!["model".into(), "params".into(), "C12/C11".into(), "C44/C11".into(), "distance".into()],
             rows,
         });
-        b.push(Block::Image {
-            path: "calibration_error.png".into(),
-            caption: "Distance from the target against the number of DEM runs".into(),
-        });
+        b.push(Block::Image { path: "calibration_error.png".into(), caption: "Distance from the target against the number of DEM runs".into() });
         if let Ok(csv) = std::fs::read_to_string(dir.join("calibration_steps.csv")) {
             let mut lines = csv.lines();
-            let header: Vec<String> = lines
-                .next()
-                .unwrap_or("")
-                .split(',')
-                .map(String::from)
-                .collect();
+            let header: Vec<String> = lines.next().unwrap_or("").split(',').map(String::from).collect();
             let rows: Vec<Vec<String>> = lines.map(|l| l.split(',').map(cell).collect()).collect();
-            b.push(Block::Table {
-                caption: "Calibration: error against DEM runs and wall time".into(),
-                header,
-                rows,
-            });
+            b.push(Block::Table { caption: "Calibration: error against DEM runs and wall time".into(), header, rows });
         }
         let tj = &r["tensor"];
         if !tj.is_null() {
-            b.push(Block::Heading(
-                "Full stiffness tensor and rotational invariance".into(),
-            ));
-            let cm: Vec<f64> = tj["C_GPa"]
-                .as_array()
-                .into_iter()
-                .flatten()
-                .flat_map(|row| row.as_array().cloned().unwrap_or_default())
-                .map(|v| f(&v))
-                .collect();
+            b.push(Block::Heading("Full stiffness tensor and rotational invariance".into()));
+            let cm: Vec<f64> = tj["C_GPa"].as_array().into_iter().flatten().flat_map(|row| row.as_array().cloned().unwrap_or_default()).map(|v| f(&v)).collect();
             if cm.len() == 36 {
                 let m = Matrix6::from_row_slice(&cm);
                 b.push(Block::Table {
@@ -1222,16 +781,9 @@ impl Stage for CalibrateStage {
         }
         let mj = &r["mrv"];
         if let Ok(csv) = std::fs::read_to_string(dir.join("mrv.csv")) {
-            b.push(Block::Heading(
-                "Minimum representative volume and reproducibility".into(),
-            ));
+            b.push(Block::Heading("Minimum representative volume and reproducibility".into()));
             let mut lines = csv.lines();
-            let header: Vec<String> = lines
-                .next()
-                .unwrap_or("")
-                .split(',')
-                .map(String::from)
-                .collect();
+            let header: Vec<String> = lines.next().unwrap_or("").split(',').map(String::from).collect();
             let rows: Vec<Vec<String>> = lines.map(|l| l.split(',').map(cell).collect()).collect();
             let pr = &mj["params"];
             b.push(Block::Table {
@@ -1271,51 +823,21 @@ impl Stage for CalibrateStage {
             let ratios = rp["ratios"].as_array().cloned().unwrap_or_default();
             let mut header = vec!["value".to_string()];
             header.extend(seeds.iter().map(|s| format!("seed {s}")));
-            header.extend([
-                "mean".into(),
-                "sd".into(),
-                "spread".into(),
-                "block se of one run".into(),
-            ]);
+            header.extend(["mean".into(), "sd".into(), "spread".into(), "block se of one run".into()]);
             let mut rows = Vec::new();
             for (k, name) in ["C12/C11", "C44/C11"].iter().enumerate() {
                 let mut row = vec![name.to_string()];
                 row.extend(ratios.iter().map(|v| fmt_sig(f(&v[k]), 3)));
-                row.extend(
-                    [
-                        f(&rp["ratio_mean"][k]),
-                        f(&rp["ratio_sd"][k]),
-                        f(&rp["ratio_spread"][k]),
-                        f(&rp["mean_ratio_se"][k]),
-                    ]
-                    .iter()
-                    .map(|x| fmt_sig(*x, 2)),
-                );
+                row.extend([f(&rp["ratio_mean"][k]), f(&rp["ratio_sd"][k]), f(&rp["ratio_spread"][k]), f(&rp["mean_ratio_se"][k])].iter().map(|x| fmt_sig(*x, 2)));
                 rows.push(row);
             }
             for name in ["C11", "C12", "C44"] {
                 let mut row = vec![format!("{name} (GPa)")];
                 row.extend(seeds.iter().map(|_| "".to_string()));
-                row.extend(
-                    [
-                        f(&rp["mean_GPa"][name]),
-                        f(&rp["sd_GPa"][name]),
-                        f(&rp["spread_GPa"][name]),
-                        f(&rp["mean_se_GPa"][name]),
-                    ]
-                    .iter()
-                    .map(|x| fmt_sig(*x, 3)),
-                );
+                row.extend([f(&rp["mean_GPa"][name]), f(&rp["sd_GPa"][name]), f(&rp["spread_GPa"][name]), f(&rp["mean_se_GPa"][name])].iter().map(|x| fmt_sig(*x, 3)));
                 rows.push(row);
             }
-            b.push(Block::Table {
-                caption: format!(
-                    "Reproducibility over assembly seeds at {} elements (Table 9)",
-                    rp["elements"]
-                ),
-                header,
-                rows,
-            });
+            b.push(Block::Table { caption: format!("Reproducibility over assembly seeds at {} elements (Table 9)", rp["elements"]), header, rows });
             b.push(Block::Comparisons {
                 caption: "Seed-to-seed spread (max − min) of the ratios against the seed's Table 9 (30,700 elements, spread ≤ 0.01)".into(),
                 rows: vec![

@@ -34,25 +34,13 @@ pub enum Command {
 
 pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
     match cmd {
-        Command::Analytic {
-            c11,
-            c12,
-            c44,
-            criterion,
-            json,
-        } => {
-            let t = Cubic {
-                c11: *c11,
-                c12: *c12,
-                c44: *c44,
-            };
+        Command::Analytic { c11, c12, c44, criterion, json } => {
+            let t = Cubic { c11: *c11, c12: *c12, c44: *c44 };
             t.check_stable("target")?;
             let crit = match criterion.as_str() {
                 "least-heterogeneity" => Criterion::LeastHeterogeneity,
                 "equal-anisotropy" => Criterion::EqualAnisotropy,
-                o => anyhow::bail!(
-                    "--criterion `{o}`: expected `least-heterogeneity` or `equal-anisotropy`"
-                ),
+                o => anyhow::bail!("--criterion `{o}`: expected `least-heterogeneity` or `equal-anisotropy`"),
             };
             let tr = [t.c12 / t.c11, t.c44 / t.c11];
             let q = OctantQuadrature::new(OCTANT_N);
@@ -60,11 +48,7 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
             let mut rows = Vec::new();
             for fam in [Family::ZGt1, Family::ZLt1] {
                 for w in [0.0, 0.5] {
-                    let s = Space {
-                        family: fam,
-                        w110: w,
-                        bx,
-                    };
+                    let s = Space { family: fam, w110: w, bx };
                     let (al, r, d) = analytic_solution(&s, crit, tr, &q);
                     let a = bx.from_alpha(al);
                     rows.push(json!({"space": s.name(), "a_n": a[0], "a_s": a[1], "a_k": a[2], "alpha": al,
@@ -72,16 +56,9 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
                 }
             }
             if *json {
-                super::print_json(
-                    &json!({"target": {"c12_c11": tr[0], "c44_c11": tr[1], "zener": t.zener()}, "families": rows}),
-                )?;
+                super::print_json(&json!({"target": {"c12_c11": tr[0], "c44_c11": tr[1], "zener": t.zener()}, "families": rows}))?;
             } else {
-                println!(
-                    "target C12/C11 = {:.4}, C44/C11 = {:.4}, Z = {:.3}",
-                    tr[0],
-                    tr[1],
-                    t.zener()
-                );
+                println!("target C12/C11 = {:.4}, C44/C11 = {:.4}, Z = {:.3}", tr[0], tr[1], t.zener());
                 for r in rows {
                     println!(
                         "  {:12} a_n = {:7.4} a_s = {:7.4} a_k = {:7.4} → ({:.4}, {:.4}), distance {:.4}",

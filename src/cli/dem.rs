@@ -100,9 +100,7 @@ fn simd_name() -> &'static str {
 }
 
 fn pool(threads: usize) -> anyhow::Result<rayon::ThreadPool> {
-    Ok(rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()?)
+    Ok(rayon::ThreadPoolBuilder::new().num_threads(threads).build()?)
 }
 
 pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
@@ -121,12 +119,7 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
             let asm = pool(a.threads)?.install(|| Assembly::generate(&p, a.seed, |_| {}))?;
             if let Some(dir) = &a.out {
                 std::fs::create_dir_all(dir)?;
-                matpipe::dem::output::write_lammps_data(
-                    &dir.join("assembly.data"),
-                    &asm.sim,
-                    asm.lo,
-                    asm.hi,
-                )?;
+                matpipe::dem::output::write_lammps_data(&dir.join("assembly.data"), &asm.sim, asm.lo, asm.hi)?;
                 matpipe::dem::output::write_vtu(&dir.join("assembly.vtu"), &asm.sim)?;
             }
             let r = &asm.report;

@@ -35,18 +35,8 @@ pub struct ModelArgs {
 
 impl ModelArgs {
     fn model(&self, k0: f64) -> anyhow::Result<StiffnessModel> {
-        let m = StiffnessModel::new(
-            Family::parse(&self.family)?,
-            self.a_n,
-            self.a_s,
-            self.a_k,
-            k0,
-        )?;
-        Ok(if self.w110 > 0.0 {
-            m.with_110(self.w110)?
-        } else {
-            m
-        })
+        let m = StiffnessModel::new(Family::parse(&self.family)?, self.a_n, self.a_s, self.a_k, k0)?;
+        Ok(if self.w110 > 0.0 { m.with_110(self.w110)? } else { m })
     }
 }
 
@@ -70,13 +60,7 @@ pub struct RunArgs {
 
 impl RunArgs {
     fn config(&self, seed: u64) -> RunConfig {
-        RunConfig {
-            steps: self.steps,
-            spheres: self.spheres,
-            seed,
-            use_spheres: !self.whole,
-            ..RunConfig::default()
-        }
+        RunConfig { steps: self.steps, spheres: self.spheres, seed, use_spheres: !self.whole, ..RunConfig::default() }
     }
 }
 
@@ -153,11 +137,7 @@ pub enum Command {
 
 pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
     match cmd {
-        Command::Analytic {
-            model,
-            quadrature,
-            json,
-        } => {
+        Command::Analytic { model, quadrature, json } => {
             let m = model.model(1.0)?;
             let q = SphereQuadrature::new(*quadrature);
             let r = analytic(&m, &q)?;
@@ -171,41 +151,16 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
                     "C": to_nested(&r.c_norm, 1.0), "quadrature": quadrature,
                 }))?;
             } else {
-                println!(
-                    "mean-field model ({}, a_n = {}, a_s = {}, a_k = {}):",
-                    m.family.name(),
-                    m.a_n,
-                    m.a_s,
-                    m.a_k
-                );
-                println!(
-                    "  C12/C11 = {:.4}   C44/C11 = {:.4}   Z = {:.4}   ν⟨100⟩ = {:.4}",
-                    r.c12_c11,
-                    r.c44_c11,
-                    r.zener,
-                    r.cubic.poisson100()
-                );
+                println!("mean-field model ({}, a_n = {}, a_s = {}, a_k = {}):", m.family.name(), m.a_n, m.a_s, m.a_k);
+                println!("  C12/C11 = {:.4}   C44/C11 = {:.4}   Z = {:.4}   ν⟨100⟩ = {:.4}", r.c12_c11, r.c44_c11, r.zener, r.cubic.poisson100());
                 println!("  C/C11 =");
                 for i in 0..6 {
-                    println!(
-                        "    {}",
-                        (0..6)
-                            .map(|j| format!("{:8.4}", r.c_norm[(i, j)]))
-                            .collect::<Vec<_>>()
-                            .join(" ")
-                    );
+                    println!("    {}", (0..6).map(|j| format!("{:8.4}", r.c_norm[(i, j)])).collect::<Vec<_>>().join(" "));
                 }
             }
             Ok(ExitCode::SUCCESS)
         }
-        Command::Stiffness {
-            model,
-            elements,
-            seed,
-            paths,
-            run,
-            json,
-        } => {
+        Command::Stiffness { model, elements, seed, paths, run, json } => {
             let k0 = &run.k0;
             let m = model.model(*k0)?;
             let p = match paths.as_str() {
@@ -247,13 +202,7 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
                 );
                 println!("  C (GPa) =");
                 for i in 0..6 {
-                    println!(
-                        "    {}",
-                        (0..6)
-                            .map(|j| format!("{:8.2}", r.c[(i, j)] * 1e-9))
-                            .collect::<Vec<_>>()
-                            .join(" ")
-                    );
+                    println!("    {}", (0..6).map(|j| format!("{:8.2}", r.c[(i, j)] * 1e-9)).collect::<Vec<_>>().join(" "));
                 }
                 println!(
                     "  C12/C11 = {:.4} ± {:.4}   C44/C11 = {:.4} ± {:.4}   Z = {:.4} ± {:.4}   (± standard error; affine bond list: {:.4}, {:.4})",
@@ -281,23 +230,8 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
-        Command::Mrv {
-            model,
-            sizes,
-            repro_size,
-            repro_seeds,
-            seed,
-            paths,
-            run,
-            tol,
-            json,
-        } => {
-            let RunArgs {
-                k0,
-                steps,
-                spheres,
-                whole,
-            } = run;
+        Command::Mrv { model, sizes, repro_size, repro_seeds, seed, paths, run, tol, json } => {
+            let RunArgs { k0, steps, spheres, whole } = run;
             let m = model.model(*k0)?;
             let p = match paths.as_str() {
                 "six" => six_paths(),
@@ -335,28 +269,8 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
                     "reproducibility": rep.as_ref().map(repro_json),
                 }))?;
             } else {
-                println!(
-                    "MRV study ({}, a_n = {}, a_s = {}, a_k = {}; {} path(s)):",
-                    m.family.name(),
-                    m.a_n,
-                    m.a_s,
-                    m.a_k,
-                    paths
-                );
-                println!(
-                    "  {:>8} {:>6} {:>8} {:>6} {:>9} {:>9} {:>9} {:>8} {:>8} {:>8} {:>8}",
-                    "elements",
-                    "seed",
-                    "bonds",
-                    "coord",
-                    "C11/GPa",
-                    "C12/GPa",
-                    "C44/GPa",
-                    "C12/C11",
-                    "C44/C11",
-                    "gen/s",
-                    "load/s"
-                );
+                println!("MRV study ({}, a_n = {}, a_s = {}, a_k = {}; {} path(s)):", m.family.name(), m.a_n, m.a_s, m.a_k, paths);
+                println!("  {:>8} {:>6} {:>8} {:>6} {:>9} {:>9} {:>9} {:>8} {:>8} {:>8} {:>8}", "elements", "seed", "bonds", "coord", "C11/GPa", "C12/GPa", "C44/GPa", "C12/C11", "C44/C11", "gen/s", "load/s");
                 for r in &rows {
                     println!(
                         "  {:>8} {:>6} {:>8} {:>6.3} {:>9.3} {:>9.3} {:>9.3} {:>8.4} {:>8.4} {:>8.2} {:>8.2}",
@@ -365,10 +279,7 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
                     );
                 }
                 match n_star {
-                    Some(n) => println!(
-                        "  MRV (all larger sizes within {:.1} % of the largest): {n} elements",
-                        tol * 100.0
-                    ),
+                    Some(n) => println!("  MRV (all larger sizes within {:.1} % of the largest): {n} elements", tol * 100.0),
                     None => println!("  no MRV within {:.1} % among these sizes", tol * 100.0),
                 }
                 if let Some(r) = &rep {

@@ -83,13 +83,7 @@ pub enum Command {
 
 pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
     match cmd {
-        Command::Fit {
-            energies,
-            order,
-            max_strain,
-            bulk,
-            json,
-        } => {
+        Command::Fit { energies, order, max_strain, bulk, json } => {
             let data = read_energies(energies)?;
             let opts = FitOptions {
                 poly_order: *order,
@@ -119,11 +113,7 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
             if *json {
                 super::print_json(&out)?;
             } else {
-                println!(
-                    "{}: {} points, polynomial order {order}",
-                    energies.display(),
-                    data.points.len()
-                );
+                println!("{}: {} points, polynomial order {order}", energies.display(), data.points.len());
                 for (k, e, s) in [
                     ("B (Eq. 12)", f.b.value, f.b.stderr),
                     ("B (Birch–Murnaghan)", f.b_bm3.value, f.b_bm3.stderr),
@@ -139,11 +129,7 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
                         "  convergence {:7} {:6.2} % {}",
                         c.quantity,
                         100.0 * c.variation_rel,
-                        if c.converged {
-                            "converged"
-                        } else {
-                            "NOT converged"
-                        }
+                        if c.converged { "converged" } else { "NOT converged" }
                     );
                 }
             }
@@ -160,12 +146,7 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
             let mut text = Vec::new();
             for (name, v) in &s.columns {
                 let w = fit_wachtman(&s.t_k, v).map_err(|e| {
-                    Error::input(
-                        input,
-                        s.lines.first().copied(),
-                        Some(&format!("{name}_GPa")),
-                        e.to_string(),
-                    )
+                    Error::input(input, s.lines.first().copied(), Some(&format!("{name}_GPa")), e.to_string())
                 })?;
                 let se = w.stderr();
                 let mut o = json!({
@@ -226,12 +207,7 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
-        Command::Derive {
-            c11,
-            c12,
-            c44,
-            json,
-        } => {
+        Command::Derive { c11, c12, c44, json } => {
             let c = Cubic::from_gpa(*c11, *c12, *c44)?;
             let d = derived_json(&c)?;
             if *json {
@@ -239,11 +215,7 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
             } else {
                 println!("{}", serde_json::to_string_pretty(&d)?);
             }
-            Ok(if c.born_stable() {
-                ExitCode::SUCCESS
-            } else {
-                ExitCode::from(2)
-            })
+            Ok(if c.born_stable() { ExitCode::SUCCESS } else { ExitCode::from(2) })
         }
     }
 }

@@ -101,11 +101,7 @@ pub enum Command {
 }
 
 fn parse_vec3(s: &str) -> anyhow::Result<[f64; 3]> {
-    let v: Vec<f64> = s
-        .split(',')
-        .map(|t| t.trim().parse::<f64>())
-        .collect::<Result<_, _>>()
-        .with_context(|| format!("--axis `{s}`: expected x,y,z"))?;
+    let v: Vec<f64> = s.split(',').map(|t| t.trim().parse::<f64>()).collect::<Result<_, _>>().with_context(|| format!("--axis `{s}`: expected x,y,z"))?;
     if v.len() != 3 || v.iter().map(|x| x * x).sum::<f64>() == 0.0 {
         bail!("--axis `{s}`: expected three numbers x,y,z, not all zero");
     }
@@ -120,40 +116,17 @@ fn map_defaults() -> AnalysisParams {
 }
 
 fn is_map(p: &std::path::Path) -> bool {
-    matches!(
-        p.extension()
-            .map(|e| e.to_string_lossy().to_ascii_lowercase())
-            .as_deref(),
-        Some("ang" | "ctf" | "cpr" | "crc")
-    )
+    matches!(p.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).as_deref(), Some("ang" | "ctf" | "cpr" | "crc"))
 }
 
 pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
     match cmd {
-        Command::Ebsd {
-            input,
-            threshold_deg,
-            min_grain_px,
-            phase,
-            fill_passes,
-            exclude_twins,
-            min_ci,
-            max_mad_deg,
-            axis,
-            json,
-        } => {
+        Command::Ebsd { input, threshold_deg, min_grain_px, phase, fill_passes, exclude_twins, min_ci, max_mad_deg, axis, json } => {
             let axis = parse_vec3(axis)?;
             let map = ebsd::read(input)?;
             let phase = phase.as_deref().map(|n| phase_id(&map, n)).transpose()?;
             let prm = AnalysisParams {
-                segment: SegmentParams {
-                    threshold_deg: *threshold_deg,
-                    min_grain_px: *min_grain_px,
-                    phase,
-                    min_ci: *min_ci,
-                    max_mad: *max_mad_deg,
-                    fill_passes: *fill_passes,
-                },
+                segment: SegmentParams { threshold_deg: *threshold_deg, min_grain_px: *min_grain_px, phase, min_ci: *min_ci, max_mad: *max_mad_deg, fill_passes: *fill_passes },
                 exclude_border: false,
                 loading_axis: axis,
             };
@@ -163,49 +136,21 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
             if *json {
                 super::print_json(&v)?;
             } else {
-                let s = if *exclude_twins {
-                    &a.twins_merged
-                } else {
-                    &a.with_twins
-                };
-                println!(
-                    "{}: {} points, indexed fraction {:.3}",
-                    input.display(),
-                    map.len(),
-                    a.indexed_fraction
-                );
+                let s = if *exclude_twins { &a.twins_merged } else { &a.with_twins };
+                println!("{}: {} points, indexed fraction {:.3}", input.display(), map.len(), a.indexed_fraction);
                 println!("grains {} (twins {}), mean ECD {:.3} µm, median {:.3} µm, log-normal μ {:.3} σ {:.3}", s.grains, if *exclude_twins { "merged" } else { "separate" }, s.mean_ecd_um, s.median_ecd_um, s.ecd_lognormal.mu, s.ecd_lognormal.sigma);
                 println!("mean aspect ratio {:.3}; Σ3 length fraction {:.3}, Σ9 {:.3}; Taylor factor {:.3}", s.mean_aspect_ratio, a.boundaries.sigma3_length_fraction, a.boundaries.sigma9_length_fraction, a.taylor_factor);
                 println!("analysis wall time {:.3} s", a.wall_s);
             }
         }
-        Command::Taylor {
-            orientations,
-            random,
-            seed,
-            axis,
-            json,
-        } => {
+        Command::Taylor { orientations, random, seed, axis, json } => {
             let axis = parse_vec3(axis)?;
             let t0 = std::time::Instant::now();
             let (qs, w) = match (orientations, random) {
                 (Some(f), _) if is_map(f) => {
                     let map = ebsd::read(f)?;
                     let a = analyse(&map, &map_defaults())?;
-                    (
-                        a.seg
-                            .grains
-                            .iter()
-                            .map(|g| g.orientation)
-                            .collect::<Vec<Quat>>(),
-                        Some(
-                            a.seg
-                                .grains
-                                .iter()
-                                .map(|g| g.area_um2)
-                                .collect::<Vec<f64>>(),
-                        ),
-                    )
+                    (a.seg.grains.iter().map(|g| g.orientation).collect::<Vec<Quat>>(), Some(a.seg.grains.iter().map(|g| g.area_um2).collect::<Vec<f64>>()))
                 }
                 (Some(f), _) => inputs::read_orientations(f)?,
                 (None, Some(n)) => {
@@ -219,27 +164,12 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
             };
             let m = mean_taylor_factor(&qs, w.as_deref(), axis)?;
             if *json {
-                super::print_json(
-                    &serde_json::json!({"M": m, "orientations": qs.len(), "axis": axis, "wall_s": t0.elapsed().as_secs_f64()}),
-                )?;
+                super::print_json(&serde_json::json!({"M": m, "orientations": qs.len(), "axis": axis, "wall_s": t0.elapsed().as_secs_f64()}))?;
             } else {
-                println!(
-                    "Taylor factor M = {m:.4} ({} orientations, axis {axis:?})",
-                    qs.len()
-                );
+                println!("Taylor factor M = {m:.4} ({} orientations, axis {axis:?})", qs.len());
             }
         }
-        Command::Tessellate {
-            grains,
-            target,
-            ecd_lognormal,
-            seed,
-            closed,
-            iterations,
-            voxels_per_grain,
-            out,
-            json,
-        } => {
+        Command::Tessellate { grains, target, ecd_lognormal, seed, closed, iterations, voxels_per_grain, out, json } => {
             let tgt = match (target, ecd_lognormal) {
                 (Some(f), _) if is_map(f) => {
                     let map = ebsd::read(f)?;
@@ -247,39 +177,20 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
                 }
                 (Some(f), _) => Target::Sample(inputs::read_diameters(f)?),
                 (None, Some(s)) => {
-                    let v: Vec<f64> = s
-                        .split(',')
-                        .map(|t| t.trim().parse::<f64>())
-                        .collect::<Result<_, _>>()
-                        .with_context(|| format!("--ecd-lognormal `{s}`: expected MU,SIGMA"))?;
+                    let v: Vec<f64> = s.split(',').map(|t| t.trim().parse::<f64>()).collect::<Result<_, _>>().with_context(|| format!("--ecd-lognormal `{s}`: expected MU,SIGMA"))?;
                     if v.len() != 2 {
                         bail!("--ecd-lognormal `{s}`: expected MU,SIGMA");
                     }
-                    Target::LogNormal(LogNormal {
-                        mu: v[0],
-                        sigma: v[1],
-                    })
+                    Target::LogNormal(LogNormal { mu: v[0], sigma: v[1] })
                 }
                 (None, None) => bail!("give --target FILE or --ecd-lognormal MU,SIGMA"),
             };
-            let p = FitParams {
-                grains: *grains,
-                periodic: !*closed,
-                voxels_per_grain: *voxels_per_grain,
-                iterations: *iterations,
-                min_section_px: 5,
-                seed: *seed,
-            };
+            let p = FitParams { grains: *grains, periodic: !*closed, voxels_per_grain: *voxels_per_grain, iterations: *iterations, min_section_px: 5, seed: *seed };
             let f = fit(&p, &tgt, |_| {})?;
             if let Some(dir) = out {
                 let nbm = f.voxels.neighbours(f.tess.len());
                 let nb = nbm.iter().map(|m| m.keys().copied().collect()).collect();
-                let pc = matpipe::micro::tessellation::Polycrystal::new(
-                    f.tess.clone(),
-                    vec![Quat::IDENTITY; f.tess.len()],
-                    f.volumes_um3.clone(),
-                    nb,
-                )?;
+                let pc = matpipe::micro::tessellation::Polycrystal::new(f.tess.clone(), vec![Quat::IDENTITY; f.tess.len()], f.volumes_um3.clone(), nb)?;
                 pc.save(&dir.join("polycrystal.json"))?;
                 matpipe::io::write_table(&dir.join("grains3d"), &pc.table())?;
             }
@@ -289,14 +200,7 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
                     "box_um": f.tess.box_um[0], "sections": f.section_ecd_um.len(), "iterations": f.history.len(),
                 }))?;
             } else {
-                println!(
-                    "{grains} grains in a {:.3} µm box: KS {:.4}, L2 {:.4}, {} sections, {:.2} s",
-                    f.tess.box_um[0],
-                    f.ks_distance,
-                    f.l2_distance,
-                    f.section_ecd_um.len(),
-                    f.wall_s
-                );
+                println!("{grains} grains in a {:.3} µm box: KS {:.4}, L2 {:.4}, {} sections, {:.2} s", f.tess.box_um[0], f.ks_distance, f.l2_distance, f.section_ecd_um.len(), f.wall_s);
             }
         }
     }

@@ -91,13 +91,9 @@ pub fn print_json(v: &serde_json::Value) -> anyhow::Result<()> {
 
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
-    let filter = tracing_subscriber::EnvFilter::try_from_env("MATPIPE_LOG").unwrap_or_else(|_| {
-        tracing_subscriber::EnvFilter::new(if cli.quiet { "error" } else { "warn" })
-    });
-    let _ = tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr)
-        .try_init();
+    let filter = tracing_subscriber::EnvFilter::try_from_env("MATPIPE_LOG")
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(if cli.quiet { "error" } else { "warn" }));
+    let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).try_init();
     let r = match cli.cmd {
         Cmd::Run { .. } | Cmd::Status | Cmd::Dag { .. } | Cmd::Report => pipeline::dispatch(&cli),
         Cmd::Elastic(ref c) => elastic::run(c),

@@ -32,10 +32,7 @@ fn load(cli: &Cli, reg: &[Box<dyn matpipe::pipeline::Stage>]) -> anyhow::Result<
         None => root.join(DEFAULT_SCENE),
     };
     if !file.exists() {
-        bail!(
-            "scene file {} not found (give one with --scene FILE)",
-            file.display()
-        );
+        bail!("scene file {} not found (give one with --scene FILE)", file.display());
     }
     let names: Vec<&str> = reg.iter().map(|s| s.name()).collect();
     Ok(Scene::load(&file, &root, &names)?)
@@ -47,29 +44,14 @@ pub fn dispatch(cli: &Cli) -> anyhow::Result<ExitCode> {
     let mut engine = Engine::new(scene, &reg)?;
     engine.quiet = cli.quiet;
     match &cli.cmd {
-        Cmd::Run {
-            stages,
-            force,
-            dry_run,
-            threads,
-        } => {
+        Cmd::Run { stages, force, dry_run, threads } => {
             let targets = if stages.is_empty() || (stages.len() == 1 && stages[0] == "all") {
                 None
             } else {
                 Some(stages.clone())
             };
-            let opts = RunOptions {
-                targets,
-                force: *force,
-                dry_run: *dry_run,
-                threads: *threads,
-                only_targets: false,
-            };
-            println!(
-                "scene {} ({})",
-                engine.scene.name,
-                engine.scene.file.display()
-            );
+            let opts = RunOptions { targets, force: *force, dry_run: *dry_run, threads: *threads, only_targets: false };
+            println!("scene {} ({})", engine.scene.name, engine.scene.file.display());
             let s = engine.run(&opts)?;
             finish(&engine, &s, *dry_run)
         }
@@ -78,11 +60,7 @@ pub fn dispatch(cli: &Cli) -> anyhow::Result<ExitCode> {
                 if reasons.is_empty() {
                     println!("{name:10} fresh");
                 } else {
-                    let why = reasons
-                        .iter()
-                        .map(|r| r.to_string())
-                        .collect::<Vec<_>>()
-                        .join("; ");
+                    let why = reasons.iter().map(|r| r.to_string()).collect::<Vec<_>>().join("; ");
                     println!("{name:10} stale: {why}");
                 }
             }
@@ -100,18 +78,9 @@ pub fn dispatch(cli: &Cli) -> anyhow::Result<ExitCode> {
         }
         Cmd::Report => {
             if !engine.scene.has_stage("report") {
-                bail!(
-                    "scene {} has no `report` stage in scene.stages",
-                    engine.scene.file.display()
-                );
+                bail!("scene {} has no `report` stage in scene.stages", engine.scene.file.display());
             }
-            let opts = RunOptions {
-                targets: Some(vec!["report".into()]),
-                force: true,
-                dry_run: false,
-                threads: None,
-                only_targets: true,
-            };
+            let opts = RunOptions { targets: Some(vec!["report".into()]), force: true, dry_run: false, threads: None, only_targets: true };
             let s = engine.run_only(&opts).context("building the report")?;
             finish(&engine, &s, false)
         }
@@ -119,30 +88,15 @@ pub fn dispatch(cli: &Cli) -> anyhow::Result<ExitCode> {
     }
 }
 
-fn finish(
-    engine: &Engine<'_>,
-    s: &matpipe::pipeline::Summary,
-    dry: bool,
-) -> anyhow::Result<ExitCode> {
+fn finish(engine: &Engine<'_>, s: &matpipe::pipeline::Summary, dry: bool) -> anyhow::Result<ExitCode> {
     let ran = s.ran();
     if dry {
-        let n = s
-            .stages
-            .iter()
-            .filter(|(_, o)| matches!(o, Outcome::WouldRun(_)))
-            .count();
+        let n = s.stages.iter().filter(|(_, o)| matches!(o, Outcome::WouldRun(_))).count();
         println!("dry run: {n} stage(s) would run, nothing done");
     } else if ran.is_empty() && !s.failed() {
         println!("nothing to do: every stage is fresh");
     } else {
-        println!(
-            "ran: {}",
-            if ran.is_empty() {
-                "none".into()
-            } else {
-                ran.join(", ")
-            }
-        );
+        println!("ran: {}", if ran.is_empty() { "none".into() } else { ran.join(", ") });
     }
     let rep = engine.reports_dir.join("index.html");
     if !dry && rep.exists() {

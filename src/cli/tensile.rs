@@ -152,17 +152,12 @@ fn analyze(a: &AnalyzeArgs) -> anyhow::Result<ExitCode> {
         separator: a.separator.clone(),
     };
     let loaded = load_curve(&a.input, &spec)?;
-    let curve =
-        Curve::loading_envelope(&loaded.strain, &loaded.stress_pa, loaded.time_s.as_deref())
-            .map_err(|e| anyhow::anyhow!("{}: {e}", a.input.display()))?;
-    let mut opts = AnalysisOptions {
-        offset_strain: a.offset,
-        ..Default::default()
-    };
+    let curve = Curve::loading_envelope(&loaded.strain, &loaded.stress_pa, loaded.time_s.as_deref())
+        .map_err(|e| anyhow::anyhow!("{}: {e}", a.input.display()))?;
+    let mut opts = AnalysisOptions { offset_strain: a.offset, ..Default::default() };
     opts.modulus.toe = a.toe.clone();
     opts.serrations.threshold_sigma = a.serration_sigma;
-    let an =
-        analyse_curve(&curve, &opts).map_err(|e| anyhow::anyhow!("{}: {e}", a.input.display()))?;
+    let an = analyse_curve(&curve, &opts).map_err(|e| anyhow::anyhow!("{}: {e}", a.input.display()))?;
     let s = an.summary();
     if a.json {
         super::print_json(&serde_json::json!({
@@ -197,35 +192,17 @@ fn analyze(a: &AnalyzeArgs) -> anyhow::Result<ExitCode> {
             "  E                      {:.2} GPa   (R² max {:.5}, toe shift {:.2e})",
             s.E_GPa, s.r2_max, s.strain_shift
         );
-        println!(
-            "  proportional limit     {:.2} MPa",
-            s.proportional_limit_MPa
-        );
+        println!("  proportional limit     {:.2} MPa", s.proportional_limit_MPa);
         println!("  0.2 % offset yield     {} MPa", o(s.yield_0p2_MPa));
-        println!(
-            "  UTS                    {:.2} MPa at e = {:.4}",
-            s.uts_MPa, s.uniform_elongation
-        );
-        println!(
-            "  fracture               {} MPa at e = {}",
-            o(s.fracture_stress_MPa),
-            o(s.fracture_strain)
-        );
+        println!("  UTS                    {:.2} MPa at e = {:.4}", s.uts_MPa, s.uniform_elongation);
+        println!("  fracture               {} MPa at e = {}", o(s.fracture_stress_MPa), o(s.fracture_strain));
         println!(
             "  plateau                {} MPa over {} %",
             o(s.plateau_stress_MPa),
             o(s.plateau_strain_range_percent)
         );
-        println!(
-            "  Kocks–Mecking          θ0 = {} MPa, σs = {} MPa",
-            o(s.km_theta0_MPa),
-            o(s.km_saturation_MPa)
-        );
-        println!(
-            "  Ramberg–Osgood         n = {}, σ0 = {} MPa",
-            o(s.ro_n),
-            o(s.ro_sigma0_MPa)
-        );
+        println!("  Kocks–Mecking          θ0 = {} MPa, σs = {} MPa", o(s.km_theta0_MPa), o(s.km_saturation_MPa));
+        println!("  Ramberg–Osgood         n = {}, σ0 = {} MPa", o(s.ro_n), o(s.ro_sigma0_MPa));
         println!(
             "  serrations             {} drops, type {}, onset {}, median drop {} MPa",
             s.serrations.count,
@@ -241,16 +218,9 @@ fn creep(c: &CreepArgs) -> anyhow::Result<ExitCode> {
     let t = RawTable::read(&c.input, None)?;
     let tf = time_factor(&c.time_unit)
         .ok_or_else(|| anyhow::anyhow!("unknown --time-unit `{}` (s, min, h)", c.time_unit))?;
-    let ef = strain_factor(&c.strain_unit).ok_or_else(|| {
-        anyhow::anyhow!(
-            "unknown --strain-unit `{}` (fraction, percent)",
-            c.strain_unit
-        )
-    })?;
-    let (tv, ev) = (
-        t.values(t.column_index(&c.time_col)?)?,
-        t.values(t.column_index(&c.strain_col)?)?,
-    );
+    let ef = strain_factor(&c.strain_unit)
+        .ok_or_else(|| anyhow::anyhow!("unknown --strain-unit `{}` (fraction, percent)", c.strain_unit))?;
+    let (tv, ev) = (t.values(t.column_index(&c.time_col)?)?, t.values(t.column_index(&c.strain_col)?)?);
     let (mut ts, mut es) = (Vec::new(), Vec::new());
     for (a, b) in tv.iter().zip(&ev) {
         if let (Some(a), Some(b)) = (a, b) {
@@ -259,9 +229,7 @@ fn creep(c: &CreepArgs) -> anyhow::Result<ExitCode> {
         }
     }
     let cc = CreepCurve::new(ts, es).map_err(|e| anyhow::anyhow!("{}: {e}", c.input.display()))?;
-    let s = cc
-        .summary()
-        .map_err(|e| anyhow::anyhow!("{}: {e}", c.input.display()))?;
+    let s = cc.summary().map_err(|e| anyhow::anyhow!("{}: {e}", c.input.display()))?;
     let h = 3600.0;
     let rates: Vec<_> = c.rate_at_h.iter().map(|&x| cc.rate_at(x * h, &s)).collect();
     let mut times = Vec::new();
@@ -276,21 +244,13 @@ fn creep(c: &CreepArgs) -> anyhow::Result<ExitCode> {
             "time_to_strain": times.iter().map(|r| serde_json::json!({"strain": r.strain, "time_h": r.time_s / h, "extrapolated": r.extrapolated})).collect::<Vec<_>>(),
         }))?;
     } else {
-        println!(
-            "minimum creep rate {:.4e} /h, steady-state {:.4e} /h",
-            s.min_rate_per_s * h,
-            s.steady_rate_per_s * h
-        );
+        println!("minimum creep rate {:.4e} /h, steady-state {:.4e} /h", s.min_rate_per_s * h, s.steady_rate_per_s * h);
         for r in &rates {
             println!(
                 "  rate at {:.1} h: {:.4e} /h{}",
                 r.time_s / h,
                 r.rate_per_s * h,
-                if r.extrapolated {
-                    " (extrapolated)"
-                } else {
-                    ""
-                }
+                if r.extrapolated { " (extrapolated)" } else { "" }
             );
         }
         for r in &times {
@@ -298,11 +258,7 @@ fn creep(c: &CreepArgs) -> anyhow::Result<ExitCode> {
                 "  time to {:.4}: {:.1} h{}",
                 r.strain,
                 r.time_s / h,
-                if r.extrapolated {
-                    " (extrapolated)"
-                } else {
-                    ""
-                }
+                if r.extrapolated { " (extrapolated)" } else { "" }
             );
         }
     }

@@ -46,15 +46,7 @@ pub enum Command {
 
 pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
     match cmd {
-        Command::LammpsElastic {
-            potential,
-            temperature,
-            atoms,
-            replicas,
-            workdir,
-            root_dir,
-            json,
-        } => {
+        Command::LammpsElastic { potential, temperature, atoms, replicas, workdir, root_dir, json } => {
             let root = match root_dir {
                 Some(r) => r.clone(),
                 None => std::env::current_dir()?,
@@ -66,26 +58,18 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
             let dir = match workdir {
                 Some(d) => d.clone(),
                 None => {
-                    tmp =
-                        std::env::temp_dir().join(format!("matpipe-xcheck-{}", std::process::id()));
+                    tmp = std::env::temp_dir().join(format!("matpipe-xcheck-{}", std::process::id()));
                     tmp
                 }
             };
             let files = pot.resolve(&root, lmp.potentials_dir.as_deref())?;
-            let job = Job {
-                lmp: &lmp,
-                pot,
-                files,
-                dir: dir.clone(),
-                timeout: Duration::from_secs(3600),
-            };
+            let job = Job { lmp: &lmp, pot, files, dir: dir.clone(), timeout: Duration::from_secs(3600) };
             let t0 = Instant::now();
             let cell = Cell::fcc(n, pot.a0_ni)?;
             let mut a_npt: Option<(f64, f64)> = None;
             let (c, route) = match temperature {
                 None => {
-                    let z = zero_k(&job, &cell, "ni", &ZeroKOptions::default())
-                        .context("0 K energy and stress routes")?;
+                    let z = zero_k(&job, &cell, "ni", &ZeroKOptions::default()).context("0 K energy and stress routes")?;
                     (z.energy, "0 K energy–strain route")
                 }
                 Some(t) => {
@@ -94,8 +78,7 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
                     let mut v = [vec![], vec![], vec![]];
                     let mut a = vec![];
                     for r in 0..(*replicas).max(1) {
-                        let rep =
-                            replica(&job, &rel, *t, r, 1000 + r as u64, &o, &format!("md{r}"))?;
+                        let rep = replica(&job, &rel, *t, r, 1000 + r as u64, &o, &format!("md{r}"))?;
                         a.push(rep.a_npt_angstrom);
                         for (k, x) in rep.c.values().iter().enumerate() {
                             v[k].push(*x);
@@ -104,14 +87,7 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
                     a_npt = Some(mean_se(&a));
                     let m = |k: usize| mean_se(&v[k]);
                     (
-                        matpipe::xcheck::elastic_md::Cij {
-                            c11: m(0).0,
-                            c12: m(1).0,
-                            c44: m(2).0,
-                            se11: m(0).1,
-                            se12: m(1).1,
-                            se44: m(2).1,
-                        },
+                        matpipe::xcheck::elastic_md::Cij { c11: m(0).0, c12: m(1).0, c44: m(2).0, se11: m(0).1, se12: m(1).1, se44: m(2).1 },
                         "NPT + NVE deformation",
                     )
                 }
@@ -129,13 +105,7 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
                     "wall_s": wall,
                 }))?;
             } else {
-                println!(
-                    "{} ({}), {} atoms, {}:",
-                    pot.name,
-                    pot.source,
-                    cell.len(),
-                    route
-                );
+                println!("{} ({}), {} atoms, {}:", pot.name, pot.source, cell.len(), route);
                 println!("  C11 = {:.1} ± {:.1} GPa", c.c11 / 1e9, c.se11 / 1e9);
                 println!("  C12 = {:.1} ± {:.1} GPa", c.c12 / 1e9, c.se12 / 1e9);
                 println!("  C44 = {:.1} ± {:.1} GPa", c.c44 / 1e9, c.se44 / 1e9);

@@ -125,71 +125,37 @@ impl AssemblyParams {
     pub fn validate(&self) -> Result<()> {
         let bad = |k: &str, m: String| Err(Error::invalid(k, m));
         if self.elements < 10 {
-            return bad(
-                "elements",
-                format!("need at least 10 elements, got {}", self.elements),
-            );
+            return bad("elements", format!("need at least 10 elements, got {}", self.elements));
         }
         if !(self.mean_radius_m > 0.0 && self.mean_radius_m.is_finite()) {
-            return bad(
-                "mean_radius_m",
-                format!("must be positive, got {}", self.mean_radius_m),
-            );
+            return bad("mean_radius_m", format!("must be positive, got {}", self.mean_radius_m));
         }
         if !(0.0..1.0).contains(&self.radius_width_rel) {
-            return bad(
-                "radius_width_rel",
-                format!("must be in [0, 1), got {}", self.radius_width_rel),
-            );
+            return bad("radius_width_rel", format!("must be in [0, 1), got {}", self.radius_width_rel));
         }
         if !(0.26..0.9).contains(&self.void_fraction) {
-            return bad(
-                "void_fraction",
-                format!("must be in [0.26, 0.9), got {}", self.void_fraction),
-            );
+            return bad("void_fraction", format!("must be in [0.26, 0.9), got {}", self.void_fraction));
         }
         if self.aspect.iter().any(|a| !(*a > 0.0 && a.is_finite())) {
-            return bad(
-                "aspect",
-                format!("box proportions must be positive, got {:?}", self.aspect),
-            );
+            return bad("aspect", format!("box proportions must be positive, got {:?}", self.aspect));
         }
         if !(self.density_kg_m3 > 0.0 && self.mass_scale > 0.0) {
-            return bad(
-                "density_kg_m3",
-                "density and mass scaling must be positive".into(),
-            );
+            return bad("density_kg_m3", "density and mass scaling must be positive".into());
         }
         if !(0.0..=2.0).contains(&self.gap_max_rel) {
-            return bad(
-                "gap_max_rel",
-                format!("must be in [0, 2], got {}", self.gap_max_rel),
-            );
+            return bad("gap_max_rel", format!("must be in [0, 2], got {}", self.gap_max_rel));
         }
-        if !(self.bond_radius_factor > 0.0 && self.bond_modulus_Pa > 0.0 && self.ks_over_kn >= 0.0)
-        {
-            return bad(
-                "bond_modulus_Pa",
-                "bond radius factor, modulus must be positive and ks/kn ≥ 0".into(),
-            );
+        if !(self.bond_radius_factor > 0.0 && self.bond_modulus_Pa > 0.0 && self.ks_over_kn >= 0.0) {
+            return bad("bond_modulus_Pa", "bond radius factor, modulus must be positive and ks/kn ≥ 0".into());
         }
         if !(self.packing_friction >= 0.0 && self.packing_friction.is_finite()) {
-            return bad(
-                "packing_friction",
-                format!("must be finite and ≥ 0, got {}", self.packing_friction),
-            );
+            return bad("packing_friction", format!("must be finite and ≥ 0, got {}", self.packing_friction));
         }
         if !(self.floater_force_band >= 0.0 && self.floater_force_band.is_finite()) {
-            return bad(
-                "floater_force_band",
-                format!("must be ≥ 0, got {}", self.floater_force_band),
-            );
+            return bad("floater_force_band", format!("must be ≥ 0, got {}", self.floater_force_band));
         }
         if !(self.locked_in_force_rel >= 0.0 && self.locked_in_force_rel.is_finite()) {
-            return bad(
-                "locked_in_force_rel",
-                format!("must be ≥ 0 (0 = off), got {}", self.locked_in_force_rel),
-            );
+            return bad("locked_in_force_rel", format!("must be ≥ 0 (0 = off), got {}", self.locked_in_force_rel));
         }
         Ok(())
     }
@@ -245,11 +211,7 @@ fn contact_loads(sim: &Simulation) -> (Vec<u32>, Vec<f64>) {
             }
         }
     }
-    let mean = cnt
-        .iter()
-        .zip(&sum)
-        .map(|(&n, &s)| if n > 0 { s / n as f64 } else { 0.0 })
-        .collect();
+    let mean = cnt.iter().zip(&sum).map(|(&n, &s)| if n > 0 { s / n as f64 } else { 0.0 }).collect();
     (cnt, mean)
 }
 
@@ -306,9 +268,7 @@ pub struct Assembly {
 }
 
 /// g_max/R̄ values of the coordination curve.
-pub const GAP_CURVE: [f64; 12] = [
-    1.7e-4, 0.005, 0.01, 0.02, 0.05, 0.1, 0.17, 0.2, 0.3, 0.4, 0.6, 0.8,
-];
+pub const GAP_CURVE: [f64; 12] = [1.7e-4, 0.005, 0.01, 0.02, 0.05, 0.1, 0.17, 0.2, 0.3, 0.4, 0.6, 0.8];
 
 /// Coordination 2·pairs/N of the pairs with gap ≤ g·R̄ for each g of `gaps`.
 pub fn coordination_curve(e: &Elements, gaps: &[f64]) -> Vec<(f64, f64)> {
@@ -325,12 +285,7 @@ pub fn coordination_curve(e: &Elements, gaps: &[f64]) -> Vec<(f64, f64)> {
         })
         .collect();
     gaps.iter()
-        .map(|&gr| {
-            (
-                gr,
-                2.0 * g.iter().filter(|&&x| x <= gr * rbar).count() as f64 / e.len() as f64,
-            )
-        })
+        .map(|&gr| (gr, 2.0 * g.iter().filter(|&&x| x <= gr * rbar).count() as f64 / e.len() as f64))
         .collect()
 }
 
@@ -342,11 +297,7 @@ impl Assembly {
     /// that happens the packing is redone from the same placement with a gentle start
     /// (the first 200 steps at a tenth of the usual time step), so every seed gives an
     /// assembly and a given seed always gives the same one.
-    pub fn generate(
-        p: &AssemblyParams,
-        seed: u64,
-        mut progress: impl FnMut(f64),
-    ) -> Result<Assembly> {
+    pub fn generate(p: &AssemblyParams, seed: u64, mut progress: impl FnMut(f64)) -> Result<Assembly> {
         match Self::generate_with(p, seed, false, &mut progress) {
             Err(Error::Numerical { msg, .. }) if msg.contains("runaway") => {
                 tracing::info!("packing diverged ({msg}); repacking with a gentle start");
@@ -356,24 +307,14 @@ impl Assembly {
         }
     }
 
-    fn generate_with(
-        p: &AssemblyParams,
-        seed: u64,
-        gentle: bool,
-        progress: &mut impl FnMut(f64),
-    ) -> Result<Assembly> {
+    fn generate_with(p: &AssemblyParams, seed: u64, gentle: bool, progress: &mut impl FnMut(f64)) -> Result<Assembly> {
         p.validate()?;
         let t0 = Instant::now();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let rbar = p.mean_radius_m;
         let w = p.radius_width_rel * rbar;
-        let radius: Vec<f64> = (0..p.elements)
-            .map(|_| rbar - 0.5 * w + w * rng.gen::<f64>())
-            .collect();
-        let vs: f64 = radius
-            .iter()
-            .map(|r| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
-            .sum();
+        let radius: Vec<f64> = (0..p.elements).map(|_| rbar - 0.5 * w + w * rng.gen::<f64>()).collect();
+        let vs: f64 = radius.iter().map(|r| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3)).sum();
         let vbox = vs / (1.0 - p.void_fraction);
         let prod: f64 = p.aspect.iter().product();
         let s = (vbox / prod).cbrt();
@@ -383,11 +324,7 @@ impl Assembly {
         let s0 = 0.55;
         let x: Vec<Vector3<f64>> = radius
             .iter()
-            .map(|r| {
-                Vector3::from_fn(|a, _| {
-                    lo[a] + s0 * r + (side[a] - 2.0 * s0 * r) * rng.gen::<f64>()
-                })
-            })
+            .map(|r| Vector3::from_fn(|a, _| lo[a] + s0 * r + (side[a] - 2.0 * s0 * r) * rng.gen::<f64>()))
             .collect();
         let mut e = Elements::new(x, radius.clone(), p.density_kg_m3, p.mass_scale);
         for k in 0..e.len() {
@@ -396,19 +333,8 @@ impl Assembly {
         // Packing contacts: stiffness of a bond-like disc of the mean radius; the result
         // (geometry) does not depend on it.
         let kc = p.bond_modulus_Pa * std::f64::consts::PI * rbar / 2.0;
-        let model = ContactModel {
-            kn: kc,
-            ks: 0.5 * kc,
-            friction: 0.0,
-        };
-        let mut sim = Simulation::new(
-            e,
-            Bonds::default(),
-            SimParams {
-                local_damping: 0.7,
-                ..SimParams::default()
-            },
-        );
+        let model = ContactModel { kn: kc, ks: 0.5 * kc, friction: 0.0 };
+        let mut sim = Simulation::new(e, Bonds::default(), SimParams { local_damping: 0.7, ..SimParams::default() });
         sim.contacts = Some(Contacts::new(model, 0.3 * rbar));
         sim.walls = Wall::box_walls(&lo, &hi, kc);
         sim.sort_morton();
@@ -481,9 +407,7 @@ impl Assembly {
             deg[i as usize] += 1;
             deg[j as usize] += 1;
         }
-        let keep: Vec<u32> = (0..sim.elements.len() as u32)
-            .filter(|&k| deg[k as usize] > 0)
-            .collect();
+        let keep: Vec<u32> = (0..sim.elements.len() as u32).filter(|&k| deg[k as usize] > 0).collect();
         let floaters = sim.elements.len() - keep.len();
         let mut el = sim.elements.clone();
         el.permute(&keep);
@@ -493,10 +417,7 @@ impl Assembly {
         for (k, &o) in keep.iter().enumerate() {
             newidx[o as usize] = k as u32;
         }
-        let pairs: Vec<(u32, u32)> = pairs
-            .iter()
-            .map(|&(i, j)| (newidx[i as usize], newidx[j as usize]))
-            .collect();
+        let pairs: Vec<(u32, u32)> = pairs.iter().map(|&(i, j)| (newidx[i as usize], newidx[j as usize])).collect();
         let mut bonds = Bonds::from_pairs(&el, &pairs, p.bond_radius_factor, 1.0, 1.0)?;
         for b in 0..bonds.len() {
             let (i, j) = (bonds.i[b] as usize, bonds.j[b] as usize);
@@ -507,9 +428,7 @@ impl Assembly {
         let mut faces: [Vec<u32>; 6] = Default::default();
         let walls = Wall::box_walls(&lo, &hi, 1.0);
         for (f, wall) in walls.iter().enumerate() {
-            faces[f] = (0..el.len() as u32)
-                .filter(|&k| wall.overlap(&el.x[k as usize], el.radius[k as usize]) >= -gmax)
-                .collect();
+            faces[f] = (0..el.len() as u32).filter(|&k| wall.overlap(&el.x[k as usize], el.radius[k as usize]) >= -gmax).collect();
         }
         let nb = bonds.len();
         let ne = el.len();
@@ -530,13 +449,7 @@ impl Assembly {
             preprocessing: pre,
             wall_s: t0.elapsed().as_secs_f64(),
         };
-        Ok(Assembly {
-            sim: out,
-            lo,
-            hi,
-            faces,
-            report,
-        })
+        Ok(Assembly { sim: out, lo, hi, faces, report })
     }
 
     /// Grips for straining along `axis`: the two faces normal to it, that axis
@@ -574,12 +487,7 @@ fn preprocess(sim: &mut Simulation, p: &AssemblyParams, steps: &mut u64) -> Resu
     const RELAX: u64 = 50;
     let (cnt, mean) = contact_loads(sim);
     let packed = force_stats(&cnt, &mean);
-    let mut out = Preprocessing {
-        packed,
-        after_floaters: packed,
-        after_locked_in: packed,
-        ..Preprocessing::default()
-    };
+    let mut out = Preprocessing { packed, after_floaters: packed, after_locked_in: packed, ..Preprocessing::default() };
     if p.floater_min_contacts > 0 {
         let fbar = packed.mean_n;
         let limit = (1.0 + p.floater_force_band) * fbar;

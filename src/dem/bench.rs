@@ -91,12 +91,7 @@ fn find(dir: &Path, stem: &str) -> Result<PathBuf> {
             return Ok(p);
         }
     }
-    Err(Error::input(
-        dir.join(stem),
-        None,
-        None,
-        "not found (looked for .gz and plain text)",
-    ))
+    Err(Error::input(dir.join(stem), None, None, "not found (looked for .gz and plain text)"))
 }
 
 fn parse_rows(path: &Path, cols: usize) -> Result<Vec<Vec<f64>>> {
@@ -110,30 +105,15 @@ fn parse_rows(path: &Path, cols: usize) -> Result<Vec<Vec<f64>>> {
         }
         let v: Vec<&str> = t.split_whitespace().collect();
         if v.len() < cols {
-            return Err(Error::input(
-                path,
-                Some(ln + 1),
-                None,
-                format!("expected {cols} columns, found {}", v.len()),
-            ));
+            return Err(Error::input(path, Some(ln + 1), None, format!("expected {cols} columns, found {}", v.len())));
         }
         let mut row = Vec::with_capacity(cols);
         for (c, s) in v.iter().take(cols).enumerate() {
-            let x: f64 = s.parse().map_err(|_| {
-                Error::input(
-                    path,
-                    Some(ln + 1),
-                    Some(&format!("column {}", c + 1)),
-                    format!("`{s}` is not a number"),
-                )
-            })?;
+            let x: f64 = s
+                .parse()
+                .map_err(|_| Error::input(path, Some(ln + 1), Some(&format!("column {}", c + 1)), format!("`{s}` is not a number")))?;
             if !x.is_finite() {
-                return Err(Error::input(
-                    path,
-                    Some(ln + 1),
-                    Some(&format!("column {}", c + 1)),
-                    "not finite",
-                ));
+                return Err(Error::input(path, Some(ln + 1), Some(&format!("column {}", c + 1)), "not finite"));
             }
             row.push(x);
         }
@@ -149,63 +129,31 @@ pub fn load_dir(dir: &Path) -> Result<(Simulation, BenchCase)> {
     let bp = find(dir, "bonds.txt")?;
     let pp = dir.join("bench_params.json");
     let rows = parse_rows(&sp, 4)?;
-    let x: Vec<Vector3<f64>> = rows
-        .iter()
-        .map(|r| Vector3::new(r[0], r[1], r[2]))
-        .collect();
+    let x: Vec<Vector3<f64>> = rows.iter().map(|r| Vector3::new(r[0], r[1], r[2])).collect();
     let radius: Vec<f64> = rows.iter().map(|r| r[3]).collect();
     if let Some(k) = radius.iter().position(|r| !(*r > 0.0)) {
-        return Err(Error::input(
-            &sp,
-            None,
-            Some("r"),
-            format!("element {k} has a non-positive radius"),
-        ));
+        return Err(Error::input(&sp, None, Some("r"), format!("element {k} has a non-positive radius")));
     }
     let n = x.len();
     let brows = parse_rows(&bp, 2)?;
     let mut pairs = Vec::with_capacity(brows.len());
     for (k, r) in brows.iter().enumerate() {
         let (a, b) = (r[0], r[1]);
-        if a < 0.0
-            || b < 0.0
-            || a.fract() != 0.0
-            || b.fract() != 0.0
-            || a as usize >= n
-            || b as usize >= n
-            || a == b
-        {
-            return Err(Error::input(
-                &bp,
-                None,
-                Some(&format!("bond {k}")),
-                format!("({a}, {b}) are not two element ids in 0..{n}"),
-            ));
+        if a < 0.0 || b < 0.0 || a.fract() != 0.0 || b.fract() != 0.0 || a as usize >= n || b as usize >= n || a == b {
+            return Err(Error::input(&bp, None, Some(&format!("bond {k}")), format!("({a}, {b}) are not two element ids in 0..{n}")));
         }
         pairs.push((a as u32, b as u32));
     }
     let v: serde_json::Value = crate::io::read_json(&pp)?;
     let num = |k: &str| -> Result<f64> {
-        v.get(k)
-            .and_then(|x| x.as_f64())
-            .ok_or_else(|| Error::input(&pp, None, Some(k), "missing or not a number"))
+        v.get(k).and_then(|x| x.as_f64()).ok_or_else(|| Error::input(&pp, None, Some(k), "missing or not a number"))
     };
     let ids = |k: &str| -> Result<Vec<u32>> {
-        let a = v
-            .get(k)
-            .and_then(|x| x.as_array())
-            .ok_or_else(|| Error::input(&pp, None, Some(k), "missing list of ids"))?;
+        let a = v.get(k).and_then(|x| x.as_array()).ok_or_else(|| Error::input(&pp, None, Some(k), "missing list of ids"))?;
         a.iter()
             .map(|x| x.as_u64().filter(|&i| (i as usize) < n).map(|i| i as u32))
             .collect::<Option<Vec<u32>>>()
-            .ok_or_else(|| {
-                Error::input(
-                    &pp,
-                    None,
-                    Some(k),
-                    format!("ids must be integers in 0..{n}"),
-                )
-            })
+            .ok_or_else(|| Error::input(&pp, None, Some(k), format!("ids must be integers in 0..{n}")))
     };
     let case = BenchCase {
         dt: Some(num("dt")?),
@@ -231,15 +179,7 @@ fn build(e: Elements, pairs: &[(u32, u32)], case: &BenchCase) -> Result<Simulati
         bonds.ks[b] = case.ks_over_kn * kn;
     }
     let (lo, hi) = e.bounds();
-    let mut sim = Simulation::new(
-        e,
-        bonds,
-        SimParams {
-            dt: case.dt,
-            reduce_dt: true,
-            ..SimParams::default()
-        },
-    );
+    let mut sim = Simulation::new(e, bonds, SimParams { dt: case.dt, reduce_dt: true, ..SimParams::default() });
     sim.reference_volume = (hi - lo).product();
     let grips = vec![
         Grip::moving(case.bottom.clone(), Vector3::zeros()),
@@ -254,10 +194,7 @@ fn build(e: Elements, pairs: &[(u32, u32)], case: &BenchCase) -> Result<Simulati
 /// coordination 7.7 (the shortest gaps first), with the bench30k load case scaled to it.
 pub fn lattice(n: usize, seed: u64) -> Result<(Simulation, BenchCase)> {
     if n < 32 {
-        return Err(Error::invalid(
-            "elements",
-            format!("need at least 32 elements, got {n}"),
-        ));
+        return Err(Error::invalid("elements", format!("need at least 32 elements, got {n}")));
     }
     let rbar = 1e-3;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
@@ -265,12 +202,7 @@ pub fn lattice(n: usize, seed: u64) -> Result<(Simulation, BenchCase)> {
     // A 6 % larger spacing plus jitter gives void fraction ≈ 0.40.
     let a = 2.0 * 2f64.sqrt() * rbar * 1.06;
     let cells = ((n as f64 / 4.0).cbrt().ceil() as usize).max(2);
-    let basis = [
-        [0.0, 0.0, 0.0],
-        [0.5, 0.5, 0.0],
-        [0.5, 0.0, 0.5],
-        [0.0, 0.5, 0.5],
-    ];
+    let basis = [[0.0, 0.0, 0.0], [0.5, 0.5, 0.0], [0.5, 0.0, 0.5], [0.0, 0.5, 0.5]];
     let mut x = vec![];
     'outer: for k in 0..cells {
         for j in 0..cells {
@@ -280,44 +212,27 @@ pub fn lattice(n: usize, seed: u64) -> Result<(Simulation, BenchCase)> {
                         break 'outer;
                     }
                     let jit = Vector3::from_fn(|_, _| (rng.gen::<f64>() - 0.5) * 0.12 * rbar);
-                    x.push(
-                        Vector3::new(
-                            (i as f64 + b[0]) * a,
-                            (j as f64 + b[1]) * a,
-                            (k as f64 + b[2]) * a,
-                        ) + jit,
-                    );
+                    x.push(Vector3::new((i as f64 + b[0]) * a, (j as f64 + b[1]) * a, (k as f64 + b[2]) * a) + jit);
                 }
             }
         }
     }
     let w = rbar / 6.0;
-    let radius: Vec<f64> = (0..x.len())
-        .map(|_| rbar - 0.5 * w + w * rng.gen::<f64>())
-        .collect();
+    let radius: Vec<f64> = (0..x.len()).map(|_| rbar - 0.5 * w + w * rng.gen::<f64>()).collect();
     let rmax = rbar + 0.5 * w;
     let grid = CellGrid::build(&x, 2.0 * rmax + 0.6 * rbar);
     let cand = grid.pairs_within_gap(&x, &radius, 0.6 * rbar);
     let mut g: Vec<(f64, (u32, u32))> = cand
         .iter()
-        .map(|&(i, j)| {
-            (
-                (x[j as usize] - x[i as usize]).norm() - radius[i as usize] - radius[j as usize],
-                (i, j),
-            )
-        })
+        .map(|&(i, j)| ((x[j as usize] - x[i as usize]).norm() - radius[i as usize] - radius[j as usize], (i, j)))
         .collect();
     g.sort_by(|p, q| p.0.total_cmp(&q.0).then(p.1.cmp(&q.1)));
     let nb = ((7.7 * x.len() as f64 / 2.0).round() as usize).min(g.len());
     let pairs: Vec<(u32, u32)> = g[..nb].iter().map(|p| p.1).collect();
     let zmin = x.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
     let zmax = x.iter().map(|p| p.z).fold(f64::NEG_INFINITY, f64::max);
-    let bottom = (0..x.len() as u32)
-        .filter(|&k| x[k as usize].z < zmin + rbar)
-        .collect();
-    let top = (0..x.len() as u32)
-        .filter(|&k| x[k as usize].z > zmax - rbar)
-        .collect();
+    let bottom = (0..x.len() as u32).filter(|&k| x[k as usize].z < zmin + rbar).collect();
+    let top = (0..x.len() as u32).filter(|&k| x[k as usize].z > zmax - rbar).collect();
     // bench30k: 1e-3 strain in 1000 steps of 2.337 µs.
     let height = zmax - zmin;
     let case = BenchCase {

@@ -41,10 +41,7 @@ fn at(b: usize, k: usize) -> usize {
 impl BondStates {
     /// `n` bonds at rest (zero force and moment).
     pub fn zeros(n: usize) -> Self {
-        BondStates {
-            rows: vec![0.0; n.div_ceil(CHUNK) * BLOCK],
-            n,
-        }
+        BondStates { rows: vec![0.0; n.div_ceil(CHUNK) * BLOCK], n }
     }
 
     /// Number of bonds.
@@ -61,20 +58,13 @@ impl BondStates {
     pub fn get(&self, b: usize) -> BondState {
         assert!(b < self.n, "bond {b} of {}", self.n);
         let r = |k: usize| self.rows[at(b, k)];
-        BondState {
-            force: Vector3::new(r(0), r(1), r(2)),
-            moment: Vector3::new(r(3), r(4), r(5)),
-        }
+        BondState { force: Vector3::new(r(0), r(1), r(2)), moment: Vector3::new(r(3), r(4), r(5)) }
     }
 
     /// The force on `j` of bond `b`, N. Panics when `b` is out of range.
     pub fn force(&self, b: usize) -> Vector3<f64> {
         assert!(b < self.n, "bond {b} of {}", self.n);
-        Vector3::new(
-            self.rows[at(b, 0)],
-            self.rows[at(b, 1)],
-            self.rows[at(b, 2)],
-        )
+        Vector3::new(self.rows[at(b, 0)], self.rows[at(b, 1)], self.rows[at(b, 2)])
     }
 
     /// Set the force and moment of bond `b`. Panics when `b` is out of range.
@@ -121,10 +111,7 @@ impl BondStates {
 #[inline(always)]
 pub(crate) fn block_get(block: &[f64], k: usize) -> BondState {
     let r = |c: usize| block[c * CHUNK + k];
-    BondState {
-        force: Vector3::new(r(0), r(1), r(2)),
-        moment: Vector3::new(r(3), r(4), r(5)),
-    }
+    BondState { force: Vector3::new(r(0), r(1), r(2)), moment: Vector3::new(r(3), r(4), r(5)) }
 }
 
 /// Set bond `k`'s state in a block (kernel side).
@@ -156,10 +143,7 @@ mod tests {
         let st: BondStates = (0..n)
             .map(|b| {
                 let x = b as f64;
-                BondState {
-                    force: Vector3::new(x, x + 0.1, x + 0.2),
-                    moment: Vector3::new(-x, -x - 0.1, -x - 0.2),
-                }
+                BondState { force: Vector3::new(x, x + 0.1, x + 0.2), moment: Vector3::new(-x, -x - 0.1, -x - 0.2) }
             })
             .collect();
         assert_eq!(st.len(), n);
@@ -170,9 +154,7 @@ mod tests {
         let back: Vec<BondState> = st.iter().collect();
         assert_eq!(back[n - 1].force.z, (n - 1) as f64 + 0.2);
         // Padding past the last bond stays zero, so equal states compare equal.
-        assert!(st.rows[2 * BLOCK + 5..2 * BLOCK + CHUNK]
-            .iter()
-            .all(|&v| v == 0.0));
+        assert!(st.rows[2 * BLOCK + 5..2 * BLOCK + CHUNK].iter().all(|&v| v == 0.0));
         let picked = st.pick(&[n - 1, 0]);
         assert_eq!(picked.get(0), st.get(n - 1));
         assert_eq!(picked.get(1), st.get(0));

@@ -145,11 +145,7 @@ pub fn disc(r: f64) -> (f64, f64, f64) {
 
 /// A unit vector perpendicular to `n` (deterministic).
 pub fn perpendicular(n: &Vector3<f64>) -> Vector3<f64> {
-    let a = if n.x.abs() < 0.9 {
-        Vector3::x()
-    } else {
-        Vector3::y()
-    };
+    let a = if n.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
     let t = a - n * n.dot(&a);
     t / t.norm()
 }
@@ -176,29 +172,14 @@ impl Bonds {
 
     /// Bonds between the given pairs of `elements`, stress-free, radius multiplier `lambda`,
     /// stiffness per unit area `kn`, `ks` (Pa/m). Pairs are stored with `i < j`, sorted.
-    pub fn from_pairs(
-        elements: &Elements,
-        pairs: &[(u32, u32)],
-        lambda: f64,
-        kn: f64,
-        ks: f64,
-    ) -> Result<Self> {
-        let mut p: Vec<(u32, u32)> = pairs
-            .iter()
-            .map(|&(a, b)| if a < b { (a, b) } else { (b, a) })
-            .collect();
+    pub fn from_pairs(elements: &Elements, pairs: &[(u32, u32)], lambda: f64, kn: f64, ks: f64) -> Result<Self> {
+        let mut p: Vec<(u32, u32)> = pairs.iter().map(|&(a, b)| if a < b { (a, b) } else { (b, a) }).collect();
         p.sort_unstable();
         p.dedup();
         let mut b = Bonds::default();
         for &(i, j) in &p {
             if i == j || j as usize >= elements.len() {
-                return Err(Error::invalid(
-                    "bond",
-                    format!(
-                        "bond ({i}, {j}) does not join two elements of {}",
-                        elements.len()
-                    ),
-                ));
+                return Err(Error::invalid("bond", format!("bond ({i}, {j}) does not join two elements of {}", elements.len())));
             }
             b.push(elements, i, j, lambda, kn, ks)?;
         }
@@ -206,30 +187,18 @@ impl Bonds {
     }
 
     /// Add a stress-free bond between `i` and `j`.
-    pub fn push(
-        &mut self,
-        elements: &Elements,
-        i: u32,
-        j: u32,
-        lambda: f64,
-        kn: f64,
-        ks: f64,
-    ) -> Result<()> {
+    pub fn push(&mut self, elements: &Elements, i: u32, j: u32, lambda: f64, kn: f64, ks: f64) -> Result<()> {
         let (i, j) = if i < j { (i, j) } else { (j, i) };
         let d = elements.x[j as usize] - elements.x[i as usize];
         let len = d.norm();
         if !(len > 0.0) {
-            return Err(Error::invalid(
-                "bond",
-                format!("elements {i} and {j} are at the same place"),
-            ));
+            return Err(Error::invalid("bond", format!("elements {i} and {j} are at the same place")));
         }
         let n0 = d / len;
         self.i.push(i);
         self.j.push(j);
         self.n0.push(n0);
-        self.radius
-            .push(lambda * elements.radius[i as usize].min(elements.radius[j as usize]));
+        self.radius.push(lambda * elements.radius[i as usize].min(elements.radius[j as usize]));
         self.len0.push(len);
         self.kn.push(kn);
         self.ks.push(ks);
@@ -237,10 +206,7 @@ impl Bonds {
         if let Some(m) = &mut self.matrices {
             let k = Matrix3::from_diagonal(&Vector3::new(kn, ks, ks));
             m.k.push(k);
-            m.frame.push(BondFrame {
-                t1: perpendicular(&n0),
-                us: [0.0; 2],
-            });
+            m.frame.push(BondFrame { t1: perpendicular(&n0), us: [0.0; 2] });
         }
         Ok(())
     }
@@ -256,10 +222,7 @@ impl Bonds {
         for b in 0..self.len() {
             let (kn, ks) = f(&self.n0[b]);
             if !(kn.is_finite() && ks.is_finite() && kn >= 0.0 && ks >= 0.0) {
-                return Err(Error::invalid(
-                    "bond stiffness",
-                    format!("bond {b}: kn = {kn}, ks = {ks} (need finite, ≥ 0)"),
-                ));
+                return Err(Error::invalid("bond stiffness", format!("bond {b}: kn = {kn}, ks = {ks} (need finite, ≥ 0)")));
             }
             self.kn[b] = kn;
             self.ks[b] = ks;
@@ -277,35 +240,23 @@ impl Bonds {
         &mut self,
         f: impl Fn(&Vector3<f64>) -> (Matrix3<f64>, (f64, f64)),
     ) -> Result<()> {
-        let mut m = BondMatrices {
-            k: Vec::with_capacity(self.len()),
-            frame: Vec::with_capacity(self.len()),
-        };
+        let mut m = BondMatrices { k: Vec::with_capacity(self.len()), frame: Vec::with_capacity(self.len()) };
         for b in 0..self.len() {
             let n = self.n0[b];
             let (kg, (kn, ks)) = f(&n);
             let sym = (kg - kg.transpose()).norm() <= 1e-9 * kg.norm();
             if !sym || !kg.iter().all(|v| v.is_finite()) {
-                return Err(Error::invalid(
-                    "bond stiffness matrix",
-                    format!("bond {b}: K must be finite and symmetric"),
-                ));
+                return Err(Error::invalid("bond stiffness matrix", format!("bond {b}: K must be finite and symmetric")));
             }
             let ev = kg.symmetric_eigenvalues();
             if ev.min() < -1e-12 * ev.max().abs() {
                 return Err(Error::numerical(
                     "bond stiffness matrix",
-                    format!(
-                        "bond {b}: K is not positive semi-definite (eigenvalues {:?})",
-                        ev.as_slice()
-                    ),
+                    format!("bond {b}: K is not positive semi-definite (eigenvalues {:?})", ev.as_slice()),
                 ));
             }
             if !(kn.is_finite() && ks.is_finite() && kn >= 0.0 && ks >= 0.0) {
-                return Err(Error::invalid(
-                    "bond stiffness",
-                    format!("bond {b}: kn = {kn}, ks = {ks}"),
-                ));
+                return Err(Error::invalid("bond stiffness", format!("bond {b}: kn = {kn}, ks = {ks}")));
             }
             let t1 = perpendicular(&n);
             let t2 = n.cross(&t1);
@@ -318,10 +269,7 @@ impl Bonds {
             let (a, _, _) = disc(self.radius[b]);
             let kl = m.k[b];
             let u = if fs.norm() > 0.0 && kl[(1, 1)] > 0.0 && kl[(2, 2)] > 0.0 {
-                [
-                    -fs.dot(&t1) / (a * kl[(1, 1)]),
-                    -fs.dot(&t2) / (a * kl[(2, 2)]),
-                ]
+                [-fs.dot(&t1) / (a * kl[(1, 1)]), -fs.dot(&t2) / (a * kl[(2, 2)])]
             } else {
                 [0.0; 2]
             };
@@ -371,10 +319,7 @@ impl Bonds {
         let (fnn, fs, mt, mb) = self.components(e, b);
         let r = self.radius[b];
         let (a, i, j) = disc(r);
-        (
-            fnn.abs() / a + mb.norm() * r / i,
-            fs.norm() / a + mt.abs() * r / j,
-        )
+        (fnn.abs() / a + mb.norm() * r / i, fs.norm() / a + mt.abs() * r / j)
     }
 
     /// Elastic energy stored in bond `b`, J:
@@ -416,13 +361,7 @@ impl Bonds {
                 self.j[b] = a;
                 self.n0[b] = -self.n0[b];
                 let s = self.state.get(b);
-                self.state.set(
-                    b,
-                    BondState {
-                        force: -s.force,
-                        moment: -s.moment,
-                    },
-                );
+                self.state.set(b, BondState { force: -s.force, moment: -s.moment });
                 if let Some(m) = &mut self.matrices {
                     // Frame (n, t₁, t₂) → (−n, t₁, −t₂): coordinates change by
                     // S = diag(−1, 1, −1), K → S·K·S; u = x_j − x_i flips, so the shear
@@ -469,14 +408,7 @@ impl Bonds {
             self.ends.resize(nrec, [Vector3::zeros(); 2]);
         }
         assert_eq!(self.state.len(), n, "one force and moment per bond");
-        let (ii, jj, rad, kn, ks, l0) = (
-            &self.i,
-            &self.j,
-            &self.radius,
-            &self.kn,
-            &self.ks,
-            &self.len0,
-        );
+        let (ii, jj, rad, kn, ks, l0) = (&self.i, &self.j, &self.radius, &self.kn, &self.ks, &self.len0);
         let rows = self.state.rows_mut();
         // Chunk c's records: its bonds' `i` ends, then (from C on) their `j` ends.
         fn ends_of(n: usize, c: usize, piece: &mut [EndLoad]) -> (&mut [EndLoad], &mut [EndLoad]) {
@@ -485,61 +417,27 @@ impl Bonds {
             (&mut oi[..m], &mut oj[..m])
         }
         match &mut self.matrices {
-            None => par::for_pieces2(
-                &mut self.ends,
-                2 * C,
-                rows,
-                bond_state::BLOCK,
-                |c, piece, st| {
-                    let off = c * C;
-                    let cols = Cols {
-                        i: &ii[off..],
-                        j: &jj[off..],
-                        rad: &rad[off..],
-                        l0: &l0[off..],
-                        kn: &kn[off..],
-                        ks: &ks[off..],
-                    };
-                    let (oi, oj) = ends_of(n, c, piece);
-                    scalar_chunk(e, &cols, dt, st, oi, oj);
-                },
-            ),
+            None => par::for_pieces2(&mut self.ends, 2 * C, rows, bond_state::BLOCK, |c, piece, st| {
+                let off = c * C;
+                let cols = Cols { i: &ii[off..], j: &jj[off..], rad: &rad[off..], l0: &l0[off..], kn: &kn[off..], ks: &ks[off..] };
+                let (oi, oj) = ends_of(n, c, piece);
+                scalar_chunk(e, &cols, dt, st, oi, oj);
+            }),
             Some(m) => {
                 let kk = &m.k;
-                par::for_pieces3(
-                    &mut m.frame,
-                    C,
-                    rows,
-                    bond_state::BLOCK,
-                    &mut self.ends,
-                    2 * C,
-                    |c, fr, st, piece| {
-                        let off = c * C;
-                        let (oi, oj) = ends_of(n, c, piece);
-                        for k in 0..fr.len() {
-                            let b = off + k;
-                            let ctx = Pair {
-                                i: ii[b] as usize,
-                                j: jj[b] as usize,
-                            };
-                            let mut s = bond_state::block_get(st, k);
-                            let [ti, tj] = kernel::<true>(
-                                e,
-                                ctx,
-                                rad[b],
-                                l0[b],
-                                kn[b],
-                                ks[b],
-                                dt,
-                                &mut s,
-                                Some((&mut fr[k], &kk[b])),
-                            );
-                            bond_state::block_set(st, k, &s);
-                            oi[k] = [-s.force, ti];
-                            oj[k] = [s.force, tj];
-                        }
-                    },
-                );
+                par::for_pieces3(&mut m.frame, C, rows, bond_state::BLOCK, &mut self.ends, 2 * C, |c, fr, st, piece| {
+                    let off = c * C;
+                    let (oi, oj) = ends_of(n, c, piece);
+                    for k in 0..fr.len() {
+                        let b = off + k;
+                        let ctx = Pair { i: ii[b] as usize, j: jj[b] as usize };
+                        let mut s = bond_state::block_get(st, k);
+                        let [ti, tj] = kernel::<true>(e, ctx, rad[b], l0[b], kn[b], ks[b], dt, &mut s, Some((&mut fr[k], &kk[b])));
+                        bond_state::block_set(st, k, &s);
+                        oi[k] = [-s.force, ti];
+                        oj[k] = [s.force, tj];
+                    }
+                });
             }
         }
     }
@@ -587,18 +485,11 @@ struct Cols<'a> {
 
 /// Scalar-law kernel over one chunk, at the instruction-set level of [`simd::level`]:
 /// the portable code (below), the same compiled for AVX2 + FMA, or the hand-written
-/// AVX-512 kernel (`bonds_avx512`: window loads for the `i` ends, software pipelined)
+/// AVX-512 kernel (`bonds_avx512`: window loads for the `i` ends, all in registers)
 /// for the chunk's whole groups of eight bonds and the portable code for the rest.
 /// Vector lanes do exactly the IEEE operations of the scalar code (fused multiply-adds
 /// included, [`fma`]), so every variant gives bitwise the same result.
-fn scalar_chunk(
-    e: &Elements,
-    c: &Cols<'_>,
-    dt: f64,
-    st: &mut [f64],
-    oi: &mut [EndLoad],
-    oj: &mut [EndLoad],
-) {
+fn scalar_chunk(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [f64], oi: &mut [EndLoad], oj: &mut [EndLoad]) {
     match simd::level() {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: the level is never above what the CPU supports (`simd::level`).
@@ -612,14 +503,7 @@ fn scalar_chunk(
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn scalar_chunk_avx512(
-    e: &Elements,
-    c: &Cols<'_>,
-    dt: f64,
-    st: &mut [f64],
-    oi: &mut [EndLoad],
-    oj: &mut [EndLoad],
-) {
+unsafe fn scalar_chunk_avx512(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [f64], oi: &mut [EndLoad], oj: &mut [EndLoad]) {
     // SAFETY: the CPU supports AVX-512F (this function's contract); the body has checked
     // the indices and the lengths `bonds_avx512::groups` needs.
     scalar_chunk_body(e, c, dt, st, oi, oj, |p, sf, ti, tj, h, dt| unsafe {
@@ -629,14 +513,7 @@ unsafe fn scalar_chunk_avx512(
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn scalar_chunk_avx2(
-    e: &Elements,
-    c: &Cols<'_>,
-    dt: f64,
-    st: &mut [f64],
-    oi: &mut [EndLoad],
-    oj: &mut [EndLoad],
-) {
+unsafe fn scalar_chunk_avx2(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [f64], oi: &mut [EndLoad], oj: &mut [EndLoad]) {
     scalar_chunk_generic(e, c, dt, st, oi, oj)
 }
 
@@ -718,14 +595,7 @@ unsafe fn geo_scalar(
 }
 
 #[inline(always)]
-fn scalar_chunk_generic(
-    e: &Elements,
-    c: &Cols<'_>,
-    dt: f64,
-    st: &mut [f64],
-    oi: &mut [EndLoad],
-    oj: &mut [EndLoad],
-) {
+fn scalar_chunk_generic(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [f64], oi: &mut [EndLoad], oj: &mut [EndLoad]) {
     scalar_chunk_body(e, c, dt, st, oi, oj, |_, _, _, _, _, _| 0)
 }
 
@@ -922,11 +792,7 @@ fn dot3(a: (f64, f64, f64), b: (f64, f64, f64)) -> f64 {
 /// `a × b` of component triples.
 #[inline(always)]
 fn cross3(a: (f64, f64, f64), b: (f64, f64, f64)) -> (f64, f64, f64) {
-    (
-        fma(a.1, b.2, -(a.2 * b.1)),
-        fma(a.2, b.0, -(a.0 * b.2)),
-        fma(a.0, b.1, -(a.1 * b.0)),
-    )
+    (fma(a.1, b.2, -(a.2 * b.1)), fma(a.2, b.0, -(a.0 * b.2)), fma(a.0, b.1, -(a.1 * b.0)))
 }
 
 /// [`cayley`] on component triples.
@@ -934,11 +800,7 @@ fn cross3(a: (f64, f64, f64), b: (f64, f64, f64)) -> (f64, f64, f64) {
 fn cayley3(x: (f64, f64, f64), t: (f64, f64, f64), sc: f64) -> (f64, f64, f64) {
     let a = cross3(t, x);
     let b = cross3(t, a);
-    (
-        fma(a.0 + b.0, sc, x.0),
-        fma(a.1 + b.1, sc, x.1),
-        fma(a.2 + b.2, sc, x.2),
-    )
+    (fma(a.0 + b.0, sc, x.0), fma(a.1 + b.1, sc, x.1), fma(a.2 + b.2, sc, x.2))
 }
 
 #[derive(Clone, Copy)]
@@ -990,11 +852,7 @@ fn kernel<const MAT: bool>(
     let tv = (d.cross(&dv) * (inv * inv) + dm * (0.5 * (wi + wj).dot(&dm))) * (0.5 * dt);
     let t2 = tv.norm_squared();
     // 2/(1 + t²) = 2·(1 − t²) + O(t⁴): below rounding for the angles of a stable step.
-    let sc = if t2 < 1e-8 {
-        2.0 - 2.0 * t2
-    } else {
-        2.0 / (1.0 + t2)
-    };
+    let sc = if t2 < 1e-8 { 2.0 - 2.0 * t2 } else { 2.0 / (1.0 + t2) };
     let mut f = cayley(s.force, &tv, sc);
     let mut m = cayley(s.moment, &tv, sc);
     let gap = len - ri - rj;
@@ -1058,15 +916,7 @@ mod tests {
         use rand::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         let n = 150;
-        let x: Vec<Vector3<f64>> = (0..n)
-            .map(|k| {
-                Vector3::new(
-                    k as f64 * 1.9,
-                    rng.gen::<f64>() * 0.1,
-                    rng.gen::<f64>() * 0.1,
-                )
-            })
-            .collect();
+        let x: Vec<Vector3<f64>> = (0..n).map(|k| Vector3::new(k as f64 * 1.9, rng.gen::<f64>() * 0.1, rng.gen::<f64>() * 0.1)).collect();
         let mut e = Elements::new(x, vec![1.0; n], 1.0, 1.0);
         for k in 0..n {
             e.v[k] = Vector3::from_fn(|_, _| rng.gen::<f64>() - 0.5);
@@ -1087,21 +937,8 @@ mod tests {
         let mut reference: Vec<BondState> = b.state.iter().collect();
         let mut torques = vec![];
         for k in 0..b.len() {
-            let p = Pair {
-                i: b.i[k] as usize,
-                j: b.j[k] as usize,
-            };
-            torques.push(kernel::<false>(
-                &e,
-                p,
-                b.radius[k],
-                b.len0[k],
-                b.kn[k],
-                b.ks[k],
-                dt,
-                &mut reference[k],
-                None,
-            ));
+            let p = Pair { i: b.i[k] as usize, j: b.j[k] as usize };
+            torques.push(kernel::<false>(&e, p, b.radius[k], b.len0[k], b.kn[k], b.ks[k], dt, &mut reference[k], None));
         }
         b.compute(&e, dt);
         let close = |a: &Vector3<f64>, c: &Vector3<f64>| (a - c).norm() <= 1e-12 * (1.0 + c.norm());
@@ -1110,14 +947,8 @@ mod tests {
             assert!(close(&s.force, &reference[k].force), "force of bond {k}");
             assert!(close(&s.moment, &reference[k].moment), "moment of bond {k}");
             let l = b.end_loads();
-            let (li, lj) = (
-                &l[Bonds::end_code(k, 0) as usize],
-                &l[Bonds::end_code(k, 1) as usize],
-            );
-            assert!(
-                close(&li[1], &torques[k][0]) && close(&lj[1], &torques[k][1]),
-                "torques of bond {k}"
-            );
+            let (li, lj) = (&l[Bonds::end_code(k, 0) as usize], &l[Bonds::end_code(k, 1) as usize]);
+            assert!(close(&li[1], &torques[k][0]) && close(&lj[1], &torques[k][1]), "torques of bond {k}");
             assert!(li[0] == -s.force && lj[0] == s.force);
         }
     }
@@ -1208,19 +1039,9 @@ mod tests {
 
     #[test]
     fn indefinite_matrix_is_refused() {
-        let e = Elements::new(
-            vec![Vector3::zeros(), Vector3::new(2.0, 0.0, 0.0)],
-            vec![1.0, 1.0],
-            1.0,
-            1.0,
-        );
+        let e = Elements::new(vec![Vector3::zeros(), Vector3::new(2.0, 0.0, 0.0)], vec![1.0, 1.0], 1.0, 1.0);
         let mut b = Bonds::from_pairs(&e, &[(0, 1)], 1.0, 1.0, 1.0).unwrap();
-        let r = b.set_matrix_with(|_| {
-            (
-                Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, 1.0)),
-                (1.0, 1.0),
-            )
-        });
+        let r = b.set_matrix_with(|_| (Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, 1.0)), (1.0, 1.0)));
         assert!(r.is_err());
     }
 }

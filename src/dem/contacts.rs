@@ -130,52 +130,47 @@ impl Contacts {
     pub fn compute(&mut self, e: &Elements, dt: f64) {
         let m = self.model;
         let (ii, jj) = (&self.i, &self.j);
-        par::for_chunks3(
-            &mut self.shear,
-            &mut self.torque,
-            &mut self.force,
-            |c, sh, tq, fo| {
-                let off = c * par::CHUNK;
-                for k in 0..sh.len() {
-                    let b = off + k;
-                    let (i, j) = (ii[b] as usize, jj[b] as usize);
-                    let d = e.x[j] - e.x[i];
-                    let len = d.norm();
-                    let ov = e.radius[i] + e.radius[j] - len;
-                    if ov <= 0.0 || len <= 0.0 {
-                        sh[k] = Vector3::zeros();
-                        tq[k] = [Vector3::zeros(); 2];
-                        fo[k] = Vector3::zeros();
-                        continue;
-                    }
-                    let n = d / len;
-                    let s0 = sh[k];
-                    let mut s = s0 - n * n.dot(&s0);
-                    let ns = s.norm();
-                    if ns > 0.0 {
-                        s *= s0.norm() / ns;
-                    }
-                    let ai = e.radius[i] - 0.5 * ov;
-                    let aj = e.radius[j] - 0.5 * ov;
-                    let vci = e.v[i] + e.w[i].cross(&(n * ai));
-                    let vcj = e.v[j] - e.w[j].cross(&(n * aj));
-                    let du = (vcj - vci) * dt;
-                    let dus = du - n * du.dot(&n);
-                    s -= dus * m.ks;
-                    let fnn = m.kn * ov;
-                    let lim = m.friction * fnn;
-                    let sn = s.norm();
-                    if sn > lim && sn > 0.0 {
-                        s *= lim / sn;
-                    }
-                    sh[k] = s;
-                    let f = n * fnn + s;
-                    fo[k] = f;
-                    let nf = n.cross(&f);
-                    tq[k] = [-nf * ai, -nf * aj];
+        par::for_chunks3(&mut self.shear, &mut self.torque, &mut self.force, |c, sh, tq, fo| {
+            let off = c * par::CHUNK;
+            for k in 0..sh.len() {
+                let b = off + k;
+                let (i, j) = (ii[b] as usize, jj[b] as usize);
+                let d = e.x[j] - e.x[i];
+                let len = d.norm();
+                let ov = e.radius[i] + e.radius[j] - len;
+                if ov <= 0.0 || len <= 0.0 {
+                    sh[k] = Vector3::zeros();
+                    tq[k] = [Vector3::zeros(); 2];
+                    fo[k] = Vector3::zeros();
+                    continue;
                 }
-            },
-        );
+                let n = d / len;
+                let s0 = sh[k];
+                let mut s = s0 - n * n.dot(&s0);
+                let ns = s.norm();
+                if ns > 0.0 {
+                    s *= s0.norm() / ns;
+                }
+                let ai = e.radius[i] - 0.5 * ov;
+                let aj = e.radius[j] - 0.5 * ov;
+                let vci = e.v[i] + e.w[i].cross(&(n * ai));
+                let vcj = e.v[j] - e.w[j].cross(&(n * aj));
+                let du = (vcj - vci) * dt;
+                let dus = du - n * du.dot(&n);
+                s -= dus * m.ks;
+                let fnn = m.kn * ov;
+                let lim = m.friction * fnn;
+                let sn = s.norm();
+                if sn > lim && sn > 0.0 {
+                    s *= lim / sn;
+                }
+                sh[k] = s;
+                let f = n * fnn + s;
+                fo[k] = f;
+                let nf = n.cross(&f);
+                tq[k] = [-nf * ai, -nf * aj];
+            }
+        });
     }
 
     /// Number of touching pairs of each element.
@@ -216,16 +211,8 @@ impl Wall {
         for a in 0..3 {
             let mut n = Vector3::zeros();
             n[a] = 1.0;
-            w.push(Wall {
-                point: *lo,
-                normal: n,
-                kn,
-            });
-            w.push(Wall {
-                point: *hi,
-                normal: -n,
-                kn,
-            });
+            w.push(Wall { point: *lo, normal: n, kn });
+            w.push(Wall { point: *hi, normal: -n, kn });
         }
         w
     }

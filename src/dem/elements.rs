@@ -80,10 +80,7 @@ impl Elements {
 
     /// Solid volume Σ (4/3)πR³ (overlaps not removed), m³.
     pub fn solid_volume(&self) -> f64 {
-        self.radius
-            .iter()
-            .map(|r| 4.0 / 3.0 * std::f64::consts::PI * r * r * r)
-            .sum()
+        self.radius.iter().map(|r| 4.0 / 3.0 * std::f64::consts::PI * r * r * r).sum()
     }
 
     /// Mean radius R̄, m.
@@ -97,10 +94,7 @@ impl Elements {
     /// Kinetic energy Σ ½m|v|² + ½I|ω|² of the stored (half-step) velocities, J.
     pub fn kinetic_energy(&self) -> f64 {
         (0..self.len())
-            .map(|k| {
-                0.5 * self.mass[k] * self.v[k].norm_squared()
-                    + 0.5 * self.inertia[k] * self.w[k].norm_squared()
-            })
+            .map(|k| 0.5 * self.mass[k] * self.v[k].norm_squared() + 0.5 * self.inertia[k] * self.w[k].norm_squared())
             .sum()
     }
 

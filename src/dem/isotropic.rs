@@ -41,28 +41,15 @@ pub struct Uniaxial {
 }
 
 /// Run a uniaxial test on a copy of `asm` (see the module docs).
-pub fn uniaxial(
-    asm: &Assembly,
-    axis: usize,
-    strain: f64,
-    load_steps: u64,
-    hold_steps: u64,
-) -> Result<Uniaxial> {
+pub fn uniaxial(asm: &Assembly, axis: usize, strain: f64, load_steps: u64, hold_steps: u64) -> Result<Uniaxial> {
     if axis > 2 || strain == 0.0 || !strain.is_finite() || load_steps == 0 {
-        return Err(Error::invalid(
-            "uniaxial test",
-            format!("axis {axis}, strain {strain}, {load_steps} steps"),
-        ));
+        return Err(Error::invalid("uniaxial test", format!("axis {axis}, strain {strain}, {load_steps} steps")));
     }
     let mut sim = asm.sim.clone();
     let x0 = sim.elements.x.clone();
     sim.update_dt()?;
     let rate = strain / (load_steps as f64 * sim.dt());
-    sim.set_loading(
-        loading::uniaxial(axis, rate),
-        asm.centre(),
-        asm.axial_grips(axis, true),
-    )?;
+    sim.set_loading(loading::uniaxial(axis, rate), asm.centre(), asm.axial_grips(axis, true))?;
     let mut curve = vec![(0.0, 0.0)];
     let mut inertial: f64 = 0.0;
     let every = (load_steps / 20).max(1);
@@ -88,19 +75,10 @@ pub fn uniaxial(
         .filter(|&k| x0[k][axis] > lo && x0[k][axis] < hi)
         .map(|k| (x0[k], sim.elements.x[k] - x0[k]))
         .collect();
-    let h = displacement_gradient(&pts)
-        .ok_or_else(|| Error::numerical("uniaxial test", "interior elements do not span 3-D"))?;
+    let h = displacement_gradient(&pts).ok_or_else(|| Error::numerical("uniaxial test", "interior elements do not span 3-D"))?;
     let (b, c) = ((axis + 1) % 3, (axis + 2) % 3);
     let nu = -0.5 * (h[(b, b)] + h[(c, c)]) / eps;
     let e_pa = sig / eps;
     crate::error::ensure_finite("uniaxial test", "Young's modulus", e_pa)?;
-    Ok(Uniaxial {
-        strain: eps,
-        stress_pa: sig,
-        e_pa,
-        nu,
-        inertial_number: inertial,
-        steps: sim.steps(),
-        curve,
-    })
+    Ok(Uniaxial { strain: eps, stress_pa: sig, e_pa, nu, inertial_number: inertial, steps: sim.steps(), curve })
 }

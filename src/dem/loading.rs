@@ -37,35 +37,20 @@ pub struct Grip {
 impl Grip {
     /// Grip with all three translational axes and the rotation prescribed.
     pub fn fixed(elements: Vec<u32>) -> Self {
-        Grip {
-            elements,
-            fixed: [true; 3],
-            fix_rotation: true,
-            velocity: None,
-        }
+        Grip { elements, fixed: [true; 3], fix_rotation: true, velocity: None }
     }
 
     /// Grip moving with the constant velocity `v` (all axes and the rotation prescribed;
     /// the angular velocity is then zero).
     pub fn moving(elements: Vec<u32>, v: Vector3<f64>) -> Self {
-        Grip {
-            elements,
-            fixed: [true; 3],
-            fix_rotation: true,
-            velocity: Some(v),
-        }
+        Grip { elements, fixed: [true; 3], fix_rotation: true, velocity: Some(v) }
     }
 
     /// Grip with only `axis` prescribed (laterally free), rotation prescribed.
     pub fn axial(elements: Vec<u32>, axis: usize) -> Self {
         let mut fixed = [false; 3];
         fixed[axis] = true;
-        Grip {
-            elements,
-            fixed,
-            fix_rotation: true,
-            velocity: None,
-        }
+        Grip { elements, fixed, fix_rotation: true, velocity: None }
     }
 
     /// Bit mask of the prescribed components (bits 0–2 axes, bit 3 rotation).
@@ -106,9 +91,5 @@ pub fn shear(a: usize, b: usize, rate: f64) -> Matrix3<f64> {
 
 /// Spin vector of a velocity gradient, `axial((L − Lᵀ)/2)`.
 pub fn spin_of(l: &Matrix3<f64>) -> Vector3<f64> {
-    Vector3::new(
-        0.5 * (l[(2, 1)] - l[(1, 2)]),
-        0.5 * (l[(0, 2)] - l[(2, 0)]),
-        0.5 * (l[(1, 0)] - l[(0, 1)]),
-    )
+    Vector3::new(0.5 * (l[(2, 1)] - l[(1, 2)]), 0.5 * (l[(0, 2)] - l[(2, 0)]), 0.5 * (l[(1, 0)] - l[(0, 1)]))
 }

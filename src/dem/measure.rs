@@ -39,19 +39,9 @@ pub struct MeasurementSpheres {
 impl MeasurementSpheres {
     /// `count` spheres of radius `radius` (m) with centres drawn uniformly so that each
     /// sphere lies fully inside the box `[lo, hi]` (m), from `seed`.
-    pub fn random(
-        sim: &Simulation,
-        count: usize,
-        radius: f64,
-        lo: Vector3<f64>,
-        hi: Vector3<f64>,
-        seed: u64,
-    ) -> Result<Self> {
+    pub fn random(sim: &Simulation, count: usize, radius: f64, lo: Vector3<f64>, hi: Vector3<f64>, seed: u64) -> Result<Self> {
         if !(radius > 0.0) {
-            return Err(Error::invalid(
-                "measurement sphere radius",
-                format!("must be positive, got {radius}"),
-            ));
+            return Err(Error::invalid("measurement sphere radius", format!("must be positive, got {radius}")));
         }
         for a in 0..3 {
             if hi[a] - lo[a] <= 2.0 * radius {
@@ -83,22 +73,10 @@ impl MeasurementSpheres {
             })
             .collect();
         let cgrid = CellGrid::build(&cps, radius.max(2.0 * e.mean_radius()));
-        let elements: Vec<Vec<u32>> = centre
-            .par_iter()
-            .map(|c| grid.within(&e.x, c, radius))
-            .collect();
-        let bonds: Vec<Vec<u32>> = centre
-            .par_iter()
-            .map(|c| cgrid.within(&cps, c, radius))
-            .collect();
+        let elements: Vec<Vec<u32>> = centre.par_iter().map(|c| grid.within(&e.x, c, radius)).collect();
+        let bonds: Vec<Vec<u32>> = centre.par_iter().map(|c| cgrid.within(&cps, c, radius)).collect();
         let n = centre.len();
-        MeasurementSpheres {
-            centre,
-            radius,
-            elements,
-            bonds,
-            strain: vec![Matrix3::zeros(); n],
-        }
+        MeasurementSpheres { centre, radius, elements, bonds, strain: vec![Matrix3::zeros(); n] }
     }
 
     /// Number of spheres.
@@ -137,10 +115,8 @@ impl MeasurementSpheres {
         self.elements
             .par_iter()
             .map(|list| {
-                let pts: Vec<(Vector3<f64>, Vector3<f64>)> = list
-                    .iter()
-                    .map(|&k| (e.x[k as usize], e.v[k as usize]))
-                    .collect();
+                let pts: Vec<(Vector3<f64>, Vector3<f64>)> =
+                    list.iter().map(|&k| (e.x[k as usize], e.v[k as usize])).collect();
                 displacement_gradient(&pts).unwrap_or_else(Matrix3::zeros)
             })
             .collect()
@@ -168,8 +144,7 @@ pub fn tensor_stats(t: &[Matrix3<f64>]) -> (Matrix3<f64>, Matrix3<f64>) {
     }
     let n = t.len() as f64;
     let mean = t.iter().fold(Matrix3::zeros(), |a, x| a + x) / n;
-    let var = t.iter().fold(Matrix3::zeros(), |a, x| {
-        a + (x - mean).component_mul(&(x - mean))
-    }) / (n - 1.0).max(1.0);
+    let var = t.iter().fold(Matrix3::zeros(), |a, x| a + (x - mean).component_mul(&(x - mean)))
+        / (n - 1.0).max(1.0);
     (mean, var.map(f64::sqrt))
 }

@@ -37,17 +37,9 @@ pub fn morton_order(x: &[Vector3<f64>], cell: f64) -> Vec<u32> {
     }
     let key = |p: &Vector3<f64>| {
         let q = (p - lo) / cell;
-        morton3(
-            q.x.max(0.0) as u64,
-            q.y.max(0.0) as u64,
-            q.z.max(0.0) as u64,
-        )
+        morton3(q.x.max(0.0) as u64, q.y.max(0.0) as u64, q.z.max(0.0) as u64)
     };
-    let mut perm: Vec<(u64, u32)> = x
-        .iter()
-        .enumerate()
-        .map(|(k, p)| (key(p), k as u32))
-        .collect();
+    let mut perm: Vec<(u64, u32)> = x.iter().enumerate().map(|(k, p)| (key(p), k as u32)).collect();
     perm.sort_unstable();
     perm.into_iter().map(|(_, k)| k).collect()
 }
@@ -88,13 +80,7 @@ impl CellGrid {
             cell *= 1.25;
         }
         let ncell = dims[0] * dims[1] * dims[2];
-        let mut g = CellGrid {
-            lo,
-            cell,
-            dims,
-            start: vec![0; ncell + 1],
-            items: vec![0; x.len()],
-        };
+        let mut g = CellGrid { lo, cell, dims, start: vec![0; ncell + 1], items: vec![0; x.len()] };
         let cells: Vec<usize> = x.iter().map(|p| g.cell_of(p)).collect();
         for &c in &cells {
             g.start[c + 1] += 1;
@@ -127,12 +113,7 @@ impl CellGrid {
     /// Call `f(k)` for every point in the cells within `reach` cells of `p`.
     fn visit(&self, p: &Vector3<f64>, reach: usize, mut f: impl FnMut(u32)) {
         let c = self.coords(p);
-        let r = |a: usize| {
-            (
-                c[a].saturating_sub(reach),
-                (c[a] + reach).min(self.dims[a] - 1),
-            )
-        };
+        let r = |a: usize| (c[a].saturating_sub(reach), (c[a] + reach).min(self.dims[a] - 1));
         let (x0, x1) = r(0);
         let (y0, y1) = r(1);
         let (z0, z1) = r(2);
@@ -165,12 +146,7 @@ impl CellGrid {
     /// All pairs `(i, j)`, `i < j`, of spheres (centres `x`, radii `radius`) whose gap
     /// `|xⱼ − xᵢ| − Rᵢ − Rⱼ` is at most `gap` (seed Eq. 8), sorted. The cell side must be
     /// at least `2·R_max + gap`.
-    pub fn pairs_within_gap(
-        &self,
-        x: &[Vector3<f64>],
-        radius: &[f64],
-        gap: f64,
-    ) -> Vec<(u32, u32)> {
+    pub fn pairs_within_gap(&self, x: &[Vector3<f64>], radius: &[f64], gap: f64) -> Vec<(u32, u32)> {
         let rmax = radius.iter().cloned().fold(0.0, f64::max);
         let reach = ((2.0 * rmax + gap) / self.cell).ceil().max(1.0) as usize;
         let per: Vec<Vec<(u32, u32)>> = (0..x.len())
@@ -203,9 +179,7 @@ mod tests {
     #[test]
     fn cell_list_pairs_equal_brute_force() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-        let x: Vec<Vector3<f64>> = (0..400)
-            .map(|_| Vector3::new(rng.gen(), rng.gen(), rng.gen()))
-            .collect();
+        let x: Vec<Vector3<f64>> = (0..400).map(|_| Vector3::new(rng.gen(), rng.gen(), rng.gen())).collect();
         let r: Vec<f64> = (0..400).map(|_| rng.gen_range(0.03..0.05)).collect();
         let g = CellGrid::build(&x, 0.11);
         let got = g.pairs_within_gap(&x, &r, 0.01);
@@ -220,9 +194,7 @@ mod tests {
         assert_eq!(got, want);
         let p = Vector3::new(0.5, 0.5, 0.5);
         let w = g.within(&x, &p, 0.2);
-        let bw: Vec<u32> = (0..400u32)
-            .filter(|&k| (x[k as usize] - p).norm() <= 0.2)
-            .collect();
+        let bw: Vec<u32> = (0..400u32).filter(|&k| (x[k as usize] - p).norm() <= 0.2).collect();
         assert_eq!(w, bw);
     }
 

@@ -35,25 +35,12 @@ pub struct Series {
 
 /// Voigt components (xx, yy, zz, yz, xz, xy) of a symmetric tensor.
 pub fn voigt(m: &Matrix3<f64>) -> [f64; 6] {
-    [
-        m[(0, 0)],
-        m[(1, 1)],
-        m[(2, 2)],
-        m[(1, 2)],
-        m[(0, 2)],
-        m[(0, 1)],
-    ]
+    [m[(0, 0)], m[(1, 1)], m[(2, 2)], m[(1, 2)], m[(0, 2)], m[(0, 1)]]
 }
 
 impl Series {
     /// Record the state of `sim` with the given strain and stress tensors.
-    pub fn record(
-        &mut self,
-        sim: &Simulation,
-        strain: &Matrix3<f64>,
-        stress: &Matrix3<f64>,
-        broken: usize,
-    ) {
+    pub fn record(&mut self, sim: &Simulation, strain: &Matrix3<f64>, stress: &Matrix3<f64>, broken: usize) {
         self.time_s.push(sim.time());
         self.strain.push(voigt(strain));
         self.stress_pa.push(voigt(stress));
@@ -68,16 +55,10 @@ impl Series {
         let names = ["xx", "yy", "zz", "yz", "xz", "xy"];
         let mut t = Table::new().f64("time_s", self.time_s.clone());
         for (c, n) in names.iter().enumerate() {
-            t = t.f64(
-                &format!("strain_{n}"),
-                self.strain.iter().map(|r| r[c]).collect(),
-            );
+            t = t.f64(&format!("strain_{n}"), self.strain.iter().map(|r| r[c]).collect());
         }
         for (c, n) in names.iter().enumerate() {
-            t = t.f64(
-                &format!("stress_{n}_Pa"),
-                self.stress_pa.iter().map(|r| r[c]).collect(),
-            );
+            t = t.f64(&format!("stress_{n}_Pa"), self.stress_pa.iter().map(|r| r[c]).collect());
         }
         t.f64("kinetic_J", self.kinetic_j.clone())
             .f64("bond_energy_J", self.bond_energy_j.clone())
@@ -99,14 +80,8 @@ pub fn write_vtu(path: &Path, sim: &Simulation) -> Result<()> {
     let (n, nb) = (e.len(), b.len());
     let mut s = String::with_capacity(200 * (n + nb));
     s.push_str("<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">\n<UnstructuredGrid>\n");
-    let _ = writeln!(
-        s,
-        "<Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{}\">",
-        n + nb
-    );
-    s.push_str(
-        "<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n",
-    );
+    let _ = writeln!(s, "<Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{}\">", n + nb);
+    s.push_str("<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n");
     for x in &e.x {
         let _ = writeln!(s, "{:e} {:e} {:e}", x.x, x.y, x.z);
     }
@@ -134,15 +109,8 @@ pub fn write_vtu(path: &Path, sim: &Simulation) -> Result<()> {
         sig.push(sg);
         tau.push(ta);
     }
-    for (name, v) in [
-        ("bond_normal_force_N", &fnn),
-        ("bond_sigma_Pa", &sig),
-        ("bond_tau_Pa", &tau),
-    ] {
-        let _ = writeln!(
-            s,
-            "<DataArray type=\"Float64\" Name=\"{name}\" format=\"ascii\">"
-        );
+    for (name, v) in [("bond_normal_force_N", &fnn), ("bond_sigma_Pa", &sig), ("bond_tau_Pa", &tau)] {
+        let _ = writeln!(s, "<DataArray type=\"Float64\" Name=\"{name}\" format=\"ascii\">");
         for _ in 0..n {
             s.push_str("0\n");
         }
@@ -151,9 +119,7 @@ pub fn write_vtu(path: &Path, sim: &Simulation) -> Result<()> {
         }
         s.push_str("</DataArray>\n");
     }
-    s.push_str(
-        "</CellData>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n",
-    );
+    s.push_str("</CellData>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n");
     for k in 0..n {
         let _ = writeln!(s, "{k}");
     }
@@ -179,38 +145,17 @@ pub fn write_vtu(path: &Path, sim: &Simulation) -> Result<()> {
 }
 
 /// LAMMPS text dump (`id type x y z radius vx vy vz`, SI), readable by OVITO.
-pub fn write_lammps_dump(
-    path: &Path,
-    sim: &Simulation,
-    lo: Vector3<f64>,
-    hi: Vector3<f64>,
-) -> Result<()> {
+pub fn write_lammps_dump(path: &Path, sim: &Simulation, lo: Vector3<f64>, hi: Vector3<f64>) -> Result<()> {
     let e = &sim.elements;
     let mut s = String::with_capacity(120 * e.len());
-    let _ = writeln!(
-        s,
-        "ITEM: TIMESTEP\n{}\nITEM: NUMBER OF ATOMS\n{}\nITEM: BOX BOUNDS ff ff ff",
-        sim.steps(),
-        e.len()
-    );
+    let _ = writeln!(s, "ITEM: TIMESTEP\n{}\nITEM: NUMBER OF ATOMS\n{}\nITEM: BOX BOUNDS ff ff ff", sim.steps(), e.len());
     for a in 0..3 {
         let _ = writeln!(s, "{:e} {:e}", lo[a], hi[a]);
     }
     s.push_str("ITEM: ATOMS id type x y z radius vx vy vz\n");
     for k in 0..e.len() {
         let (x, v) = (e.x[k], e.v[k]);
-        let _ = writeln!(
-            s,
-            "{} 1 {:e} {:e} {:e} {:e} {:e} {:e} {:e}",
-            e.id[k] + 1,
-            x.x,
-            x.y,
-            x.z,
-            e.radius[k],
-            v.x,
-            v.y,
-            v.z
-        );
+        let _ = writeln!(s, "{} 1 {:e} {:e} {:e} {:e} {:e} {:e} {:e}", e.id[k] + 1, x.x, x.y, x.z, e.radius[k], v.x, v.y, v.z);
     }
     atomic_write(path, s.as_bytes())
 }
@@ -218,12 +163,7 @@ pub fn write_lammps_dump(
 /// LAMMPS data file, `atom_style bpm/sphere` (columns `atom-ID molecule-ID atom-type
 /// diameter density x y z`, SI units: `units si`), with the bond list (one bond type);
 /// atom ids are the elements' original ids + 1 ([`crate::dem::Elements::id`]).
-pub fn write_lammps_data(
-    path: &Path,
-    sim: &Simulation,
-    lo: Vector3<f64>,
-    hi: Vector3<f64>,
-) -> Result<()> {
+pub fn write_lammps_data(path: &Path, sim: &Simulation, lo: Vector3<f64>, hi: Vector3<f64>) -> Result<()> {
     let e = &sim.elements;
     let b = &sim.bonds;
     let mut s = String::with_capacity(100 * (e.len() + b.len()));
@@ -234,17 +174,8 @@ pub fn write_lammps_data(
     }
     let maxdeg = deg.iter().cloned().max().unwrap_or(0);
     let pad = 0.01 * (hi - lo).max();
-    let _ = writeln!(
-        s,
-        "matpipe bonded assembly (atom_style bpm/sphere, units si)\n"
-    );
-    let _ = writeln!(
-        s,
-        "{} atoms\n{} bonds\n1 atom types\n1 bond types\n{} extra bond per atom\n",
-        e.len(),
-        b.len(),
-        maxdeg
-    );
+    let _ = writeln!(s, "matpipe bonded assembly (atom_style bpm/sphere, units si)\n");
+    let _ = writeln!(s, "{} atoms\n{} bonds\n1 atom types\n1 bond types\n{} extra bond per atom\n", e.len(), b.len(), maxdeg);
     for (a, n) in ["x", "y", "z"].iter().enumerate() {
         let _ = writeln!(s, "{:e} {:e} {n}lo {n}hi", lo[a] - pad, hi[a] + pad);
     }
@@ -252,26 +183,11 @@ pub fn write_lammps_data(
     let dens = e.density * e.mass_scale;
     for k in 0..e.len() {
         let x = e.x[k];
-        let _ = writeln!(
-            s,
-            "{} 1 1 {:.12e} {:e} {:.12e} {:.12e} {:.12e}",
-            e.id[k] + 1,
-            2.0 * e.radius[k],
-            dens,
-            x.x,
-            x.y,
-            x.z
-        );
+        let _ = writeln!(s, "{} 1 1 {:.12e} {:e} {:.12e} {:.12e} {:.12e}", e.id[k] + 1, 2.0 * e.radius[k], dens, x.x, x.y, x.z);
     }
     s.push_str("\nBonds\n\n");
     for k in 0..b.len() {
-        let _ = writeln!(
-            s,
-            "{} 1 {} {}",
-            k + 1,
-            e.id[b.i[k] as usize] + 1,
-            e.id[b.j[k] as usize] + 1
-        );
+        let _ = writeln!(s, "{} 1 {} {}", k + 1, e.id[b.i[k] as usize] + 1, e.id[b.j[k] as usize] + 1);
     }
     atomic_write(path, s.as_bytes())
 }

@@ -26,9 +26,7 @@ where
     F: Fn(usize, &mut [A]) + Sync + Send,
 {
     if use_pool(a.len()) {
-        a.par_chunks_mut(CHUNK)
-            .enumerate()
-            .for_each(|(c, s)| f(c, s));
+        a.par_chunks_mut(CHUNK).enumerate().for_each(|(c, s)| f(c, s));
     } else {
         a.chunks_mut(CHUNK).enumerate().for_each(|(c, s)| f(c, s));
     }
@@ -41,15 +39,9 @@ where
 {
     debug_assert_eq!(a.len(), b.len());
     if use_pool(a.len()) {
-        a.par_chunks_mut(CHUNK)
-            .zip(b.par_chunks_mut(CHUNK))
-            .enumerate()
-            .for_each(|(c, (s, t))| f(c, s, t));
+        a.par_chunks_mut(CHUNK).zip(b.par_chunks_mut(CHUNK)).enumerate().for_each(|(c, (s, t))| f(c, s, t));
     } else {
-        a.chunks_mut(CHUNK)
-            .zip(b.chunks_mut(CHUNK))
-            .enumerate()
-            .for_each(|(c, (s, t))| f(c, s, t));
+        a.chunks_mut(CHUNK).zip(b.chunks_mut(CHUNK)).enumerate().for_each(|(c, (s, t))| f(c, s, t));
     }
 }
 
@@ -85,36 +77,20 @@ where
     let n = a.len().div_ceil(ka);
     assert_eq!(n, b.len().div_ceil(kb), "one piece of each array per chunk");
     if use_pool(n * CHUNK) {
-        a.par_chunks_mut(ka)
-            .zip(b.par_chunks_mut(kb))
-            .enumerate()
-            .for_each(|(c, (s, t))| f(c, s, t));
+        a.par_chunks_mut(ka).zip(b.par_chunks_mut(kb)).enumerate().for_each(|(c, (s, t))| f(c, s, t));
     } else {
-        a.chunks_mut(ka)
-            .zip(b.chunks_mut(kb))
-            .enumerate()
-            .for_each(|(c, (s, t))| f(c, s, t));
+        a.chunks_mut(ka).zip(b.chunks_mut(kb)).enumerate().for_each(|(c, (s, t))| f(c, s, t));
     }
 }
 
 /// As [`for_pieces2`] over three arrays.
 #[allow(clippy::too_many_arguments)]
-pub fn for_pieces3<A: Send, B: Send, C: Send, F>(
-    a: &mut [A],
-    ka: usize,
-    b: &mut [B],
-    kb: usize,
-    c: &mut [C],
-    kc: usize,
-    f: F,
-) where
+pub fn for_pieces3<A: Send, B: Send, C: Send, F>(a: &mut [A], ka: usize, b: &mut [B], kb: usize, c: &mut [C], kc: usize, f: F)
+where
     F: Fn(usize, &mut [A], &mut [B], &mut [C]) + Sync + Send,
 {
     let n = a.len().div_ceil(ka);
-    assert!(
-        n == b.len().div_ceil(kb) && n == c.len().div_ceil(kc),
-        "one piece of each array per chunk"
-    );
+    assert!(n == b.len().div_ceil(kb) && n == c.len().div_ceil(kc), "one piece of each array per chunk");
     if use_pool(n * CHUNK) {
         a.par_chunks_mut(ka)
             .zip(b.par_chunks_mut(kb))
@@ -122,11 +98,7 @@ pub fn for_pieces3<A: Send, B: Send, C: Send, F>(
             .enumerate()
             .for_each(|(k, ((s, t), u))| f(k, s, t, u));
     } else {
-        a.chunks_mut(ka)
-            .zip(b.chunks_mut(kb))
-            .zip(c.chunks_mut(kc))
-            .enumerate()
-            .for_each(|(k, ((s, t), u))| f(k, s, t, u));
+        a.chunks_mut(ka).zip(b.chunks_mut(kb)).zip(c.chunks_mut(kc)).enumerate().for_each(|(k, ((s, t), u))| f(k, s, t, u));
     }
 }
 

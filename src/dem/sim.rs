@@ -58,14 +58,7 @@ pub struct SimParams {
 
 impl Default for SimParams {
     fn default() -> Self {
-        SimParams {
-            local_damping: 0.7,
-            viscous_per_s: 0.0,
-            gravity: Vector3::zeros(),
-            dt_safety: 0.8,
-            dt: None,
-            reduce_dt: false,
-        }
+        SimParams { local_damping: 0.7, viscous_per_s: 0.0, gravity: Vector3::zeros(), dt_safety: 0.8, dt: None, reduce_dt: false }
     }
 }
 
@@ -110,11 +103,7 @@ impl Incidence {
             list[fill[b] as usize] = code(k, 1);
             fill[b] += 1;
         }
-        Incidence {
-            start,
-            list,
-            built_for: i.len(),
-        }
+        Incidence { start, list, built_for: i.len() }
     }
 }
 
@@ -164,11 +153,7 @@ impl Simulation {
     /// elements' bounding box until set.
     pub fn new(elements: Elements, bonds: Bonds, params: SimParams) -> Self {
         let (lo, hi) = elements.bounds();
-        let vol = if elements.is_empty() {
-            0.0
-        } else {
-            (hi - lo).product()
-        };
+        let vol = if elements.is_empty() { 0.0 } else { (hi - lo).product() };
         let n = elements.len();
         let mut s = Simulation {
             elements,
@@ -235,20 +220,12 @@ impl Simulation {
     /// Recompute the critical step and choose the step (refusing a requested step
     /// above the limit). Called by [`Simulation::run`].
     pub fn update_dt(&mut self) -> Result<f64> {
-        let crit = timestep::critical(
-            &self.elements,
-            &self.bonds,
-            self.contacts.as_ref(),
-            &self.walls,
-        );
+        let crit = timestep::critical(&self.elements, &self.bonds, self.contacts.as_ref(), &self.walls);
         self.dt_crit = crit.map(|c| c.0).unwrap_or(f64::INFINITY);
         let dt = match self.params.dt {
             Some(req) => {
                 if !(req > 0.0 && req.is_finite()) {
-                    return Err(Error::invalid(
-                        "dt",
-                        format!("time step must be positive and finite, got {req}"),
-                    ));
+                    return Err(Error::invalid("dt", format!("time step must be positive and finite, got {req}")));
                 }
                 if req > self.dt_crit {
                     let (_, el) = crit.expect("finite limit");
@@ -273,10 +250,7 @@ impl Simulation {
             }
             None => {
                 if !self.dt_crit.is_finite() {
-                    return Err(Error::numerical(
-                        "time step",
-                        "no stiffness acts on any element: give a time step",
-                    ));
+                    return Err(Error::numerical("time step", "no stiffness acts on any element: give a time step"));
                 }
                 self.params.dt_safety * self.dt_crit
             }
@@ -288,12 +262,7 @@ impl Simulation {
     /// Drive grips with the homogeneous velocity field `v = L·(x − centre)`. Replaces
     /// earlier grips; the grip elements' current positions become the reference of
     /// [`Simulation::grip_displacement_gradient`].
-    pub fn set_loading(
-        &mut self,
-        l: Matrix3<f64>,
-        centre: Vector3<f64>,
-        grips: Vec<Grip>,
-    ) -> Result<()> {
+    pub fn set_loading(&mut self, l: Matrix3<f64>, centre: Vector3<f64>, grips: Vec<Grip>) -> Result<()> {
         if !l.iter().all(|v| v.is_finite()) {
             return Err(Error::invalid("velocity gradient", "L must be finite"));
         }
@@ -309,10 +278,7 @@ impl Simulation {
             }
             for &e in &g.elements {
                 if e as usize >= n {
-                    return Err(Error::invalid(
-                        "grip",
-                        format!("element {e} does not exist ({n} elements)"),
-                    ));
+                    return Err(Error::invalid("grip", format!("element {e} does not exist ({n} elements)")));
                 }
                 self.grip_mask[e as usize] |= g.mask();
                 if let Some(v) = g.velocity {
@@ -340,11 +306,8 @@ impl Simulation {
     /// Least-squares displacement gradient `H` of the grip elements since
     /// [`Simulation::set_loading`]: minimises `Σ |u − ū − H·(X − X̄)|²`.
     pub fn grip_displacement_gradient(&self) -> Matrix3<f64> {
-        let pts: Vec<(Vector3<f64>, Vector3<f64>)> = self
-            .grip_ref
-            .iter()
-            .map(|&(e, x0)| (x0, self.elements.x[e as usize] - x0))
-            .collect();
+        let pts: Vec<(Vector3<f64>, Vector3<f64>)> =
+            self.grip_ref.iter().map(|&(e, x0)| (x0, self.elements.x[e as usize] - x0)).collect();
         displacement_gradient(&pts).unwrap_or_else(Matrix3::zeros)
     }
 
@@ -373,18 +336,14 @@ impl Simulation {
             }
             s
         };
-        let chunked = |n: usize,
-                       f: &(dyn Fn(usize) -> (Vector3<f64>, usize, usize) + Sync)|
-         -> Matrix3<f64> {
+        let chunked = |n: usize, f: &(dyn Fn(usize) -> (Vector3<f64>, usize, usize) + Sync)| -> Matrix3<f64> {
             let parts: Vec<Matrix3<f64>> = (0..par::chunks(n))
                 .into_par_iter()
                 .map(|c| part(c * par::CHUNK, ((c + 1) * par::CHUNK).min(n), f))
                 .collect();
             parts.into_iter().fold(Matrix3::zeros(), |a, x| a + x)
         };
-        let mut s = chunked(b.len(), &|k| {
-            (b.state.force(k), b.i[k] as usize, b.j[k] as usize)
-        });
+        let mut s = chunked(b.len(), &|k| (b.state.force(k), b.i[k] as usize, b.j[k] as usize));
         if let Some(c) = &self.contacts {
             s += chunked(c.len(), &|k| (c.force[k], c.i[k] as usize, c.j[k] as usize));
         }
@@ -414,10 +373,7 @@ impl Simulation {
     pub fn inertial_number(&self) -> Option<f64> {
         let l = self.velocity_gradient;
         let d = (l + l.transpose()) * 0.5;
-        let rate = d
-            .symmetric_eigenvalues()
-            .iter()
-            .fold(0.0f64, |a, v| a.max(v.abs()));
+        let rate = d.symmetric_eigenvalues().iter().fold(0.0f64, |a, v| a.max(v.abs()));
         let s = self.stress();
         let p = (s.trace() / 3.0).abs().max(s.norm() / 3f64.sqrt());
         let rho = self.elements.density * self.elements.mass_scale;
@@ -471,16 +427,9 @@ impl Simulation {
 
     /// Advance `steps` steps, calling `every_fn(self)` after every `every` steps
     /// (0 = never), e.g. to integrate measurement-sphere strains or record a series.
-    pub fn run_with(
-        &mut self,
-        steps: u64,
-        every: u64,
-        mut every_fn: impl FnMut(&Simulation) -> Result<()>,
-    ) -> Result<()> {
+    pub fn run_with(&mut self, steps: u64, every: u64, mut every_fn: impl FnMut(&Simulation) -> Result<()>) -> Result<()> {
         self.update_dt()?;
-        if self.bond_inc.built_for != self.bonds.len()
-            || self.bond_inc.start.len() != self.elements.len() + 1
-        {
+        if self.bond_inc.built_for != self.bonds.len() || self.bond_inc.start.len() != self.elements.len() + 1 {
             self.bonds_changed();
         }
         for s in 1..=steps {
@@ -533,15 +482,9 @@ impl Simulation {
 
     fn integrate(&mut self, dt: f64) {
         let e = &mut self.elements;
-        let (mut x, mut v, mut w) = (
-            std::mem::take(&mut e.x),
-            std::mem::take(&mut e.v),
-            std::mem::take(&mut e.w),
-        );
+        let (mut x, mut v, mut w) = (std::mem::take(&mut e.x), std::mem::take(&mut e.v), std::mem::take(&mut e.w));
         let cx = self.step_ctx(dt);
-        par::for_chunks3(&mut x, &mut v, &mut w, |c, xs, vs, ws| {
-            element_chunk(&cx, c * par::CHUNK, xs, vs, ws)
-        });
+        par::for_chunks3(&mut x, &mut v, &mut w, |c, xs, vs, ws| element_chunk(&cx, c * par::CHUNK, xs, vs, ws));
         let e = &mut self.elements;
         (e.x, e.v, e.w) = (x, v, w);
     }
@@ -583,12 +526,7 @@ impl Simulation {
         let mut worst = (0.0f64, 0usize);
         for k in 0..e.len() {
             let (x, v, w) = (e.x[k], e.v[k], e.w[k]);
-            if !(x
-                .iter()
-                .chain(v.iter())
-                .chain(w.iter())
-                .all(|c| c.is_finite()))
-            {
+            if !(x.iter().chain(v.iter()).chain(w.iter()).all(|c| c.is_finite())) {
                 return Err(Error::numerical(
                     "DEM run",
                     format!(
@@ -672,13 +610,7 @@ struct StepCtx<'a> {
 /// The element pass over one chunk (gather, damping, constraints, integration); also
 /// compiled for AVX-512 and AVX2 and picked at run time (same results: no fused
 /// multiply-add).
-fn element_chunk(
-    cx: &StepCtx<'_>,
-    off: usize,
-    xs: &mut [Vector3<f64>],
-    vs: &mut [Vector3<f64>],
-    ws: &mut [Vector3<f64>],
-) {
+fn element_chunk(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], vs: &mut [Vector3<f64>], ws: &mut [Vector3<f64>]) {
     match simd::level() {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: the level is never above what the CPU supports (`simd::level`).
@@ -692,25 +624,13 @@ fn element_chunk(
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn element_chunk_avx512(
-    cx: &StepCtx<'_>,
-    off: usize,
-    xs: &mut [Vector3<f64>],
-    vs: &mut [Vector3<f64>],
-    ws: &mut [Vector3<f64>],
-) {
+unsafe fn element_chunk_avx512(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], vs: &mut [Vector3<f64>], ws: &mut [Vector3<f64>]) {
     element_chunk_generic(cx, off, xs, vs, ws)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn element_chunk_avx2(
-    cx: &StepCtx<'_>,
-    off: usize,
-    xs: &mut [Vector3<f64>],
-    vs: &mut [Vector3<f64>],
-    ws: &mut [Vector3<f64>],
-) {
+unsafe fn element_chunk_avx2(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], vs: &mut [Vector3<f64>], ws: &mut [Vector3<f64>]) {
     element_chunk_generic(cx, off, xs, vs, ws)
 }
 
@@ -722,33 +642,8 @@ const EB: usize = 64;
 /// and the velocity update in a branch-free loop that vectorises; (C) grip
 /// constraints and the position update.
 #[inline(always)]
-fn element_chunk_generic(
-    cx: &StepCtx<'_>,
-    off: usize,
-    xs: &mut [Vector3<f64>],
-    vs: &mut [Vector3<f64>],
-    ws: &mut [Vector3<f64>],
-) {
-    let StepCtx {
-        radius,
-        mass,
-        inertia,
-        bi,
-        bends,
-        ci,
-        cforce,
-        ctq,
-        walls,
-        mask,
-        gvel,
-        l,
-        centre,
-        spin,
-        alpha,
-        visc,
-        g,
-        dt,
-    } = *cx;
+fn element_chunk_generic(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], vs: &mut [Vector3<f64>], ws: &mut [Vector3<f64>]) {
+    let StepCtx { radius, mass, inertia, bi, bends, ci, cforce, ctq, walls, mask, gvel, l, centre, spin, alpha, visc, g, dt } = *cx;
     let n = xs.len();
     let mut fb = [[0.0f64; EB]; 3];
     let mut tb = [[0.0f64; EB]; 3];
@@ -793,10 +688,7 @@ fn element_chunk_generic(
         }
         // (B) damping and velocity update, lane by lane. Local damping
         // F_a −= α·|F_a|·sign(v_a) with sign(0) = 0 (no damping of a component at rest).
-        let (ms, is) = (
-            &mass[off + lo..off + lo + cnt],
-            &inertia[off + lo..off + lo + cnt],
-        );
+        let (ms, is) = (&mass[off + lo..off + lo + cnt], &inertia[off + lo..off + lo + cnt]);
         // Δt/m and Δt/I once per element (the same quotients for the three axes).
         let (mut dtm, mut dti) = ([0.0f64; EB], [0.0f64; EB]);
         for k in 0..cnt {
@@ -804,12 +696,7 @@ fn element_chunk_generic(
             dti[k] = dt / is[k];
         }
         for a in 0..3 {
-            let (f, t, v, w) = (
-                &fb[a][..cnt],
-                &tb[a][..cnt],
-                &mut vb[a][..cnt],
-                &mut wb[a][..cnt],
-            );
+            let (f, t, v, w) = (&fb[a][..cnt], &tb[a][..cnt], &mut vb[a][..cnt], &mut wb[a][..cnt]);
             let (v, w) = (&mut v[..cnt], &mut w[..cnt]);
             let (dtm, dti) = (&dtm[..cnt], &dti[..cnt]);
             for k in 0..cnt {
@@ -835,11 +722,7 @@ fn element_chunk_generic(
             let mut om = Vector3::new(wb[0][k], wb[1][k], wb[2][k]);
             let gm = mask[el];
             if gm != 0 {
-                let (vp, sp) = if gm & OWN_VELOCITY != 0 {
-                    (gvel[el], Vector3::zeros())
-                } else {
-                    (l * (x - centre), spin)
-                };
+                let (vp, sp) = if gm & OWN_VELOCITY != 0 { (gvel[el], Vector3::zeros()) } else { (l * (x - centre), spin) };
                 for a in 0..3 {
                     if gm & (1 << a) != 0 {
                         v[a] = vp[a];
@@ -890,11 +773,7 @@ mod tests {
         assert!(sim.grip_mask.iter().any(|&m| m != 0), "the case has grips");
         let cx = sim.step_ctx(dt);
         let run = |variant: u8| {
-            let (mut x, mut v, mut w) = (
-                sim.elements.x.clone(),
-                sim.elements.v.clone(),
-                sim.elements.w.clone(),
-            );
+            let (mut x, mut v, mut w) = (sim.elements.x.clone(), sim.elements.v.clone(), sim.elements.w.clone());
             let n = x.len();
             for off in (0..n).step_by(par::CHUNK) {
                 let hi = (off + par::CHUNK).min(n);
@@ -913,14 +792,8 @@ mod tests {
             (x, v, w)
         };
         let reference = run(0);
-        assert!(
-            reference.1 != sim.elements.v,
-            "the pass changed the velocities"
-        );
-        assert!(
-            run(3) == reference,
-            "dispatched variant differs from the portable one"
-        );
+        assert!(reference.1 != sim.elements.v, "the pass changed the velocities");
+        assert!(run(3) == reference, "dispatched variant differs from the portable one");
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx2") {

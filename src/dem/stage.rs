@@ -107,12 +107,7 @@ fn tensile_target(dir: &Path) -> Result<Option<f64>> {
         None => Ok(None),
         Some(x) => match x.as_f64() {
             Some(e) if e > 0.0 && e.is_finite() => Ok(Some(e)),
-            _ => Err(Error::input(
-                &p,
-                None,
-                Some("targets.E_GPa"),
-                format!("expected a positive number, got {x}"),
-            )),
+            _ => Err(Error::input(&p, None, Some("targets.E_GPa"), format!("expected a positive number, got {x}"))),
         },
     }
 }
@@ -125,10 +120,7 @@ impl Stage for DemStage {
         "bonded-particle DEM: assembly generation, isotropic elastic checks, benchmark"
     }
     fn deps(&self) -> &'static [Dep] {
-        &[Dep {
-            stage: "tensile",
-            required: false,
-        }]
+        &[Dep { stage: "tensile", required: false }]
     }
     fn configure(&self, scene: &Scene) -> Result<Configured> {
         let p: Params = scene.section("dem")?;
@@ -141,32 +133,16 @@ impl Stage for DemStage {
         scene.check_range("dem.ks_over_kn", p.ks_over_kn, 0.0, 10.0, "")?;
         scene.check_range("dem.strain", p.strain, 1e-7, 1e-2, "")?;
         scene.check_range("dem.load_steps", p.load_steps as f64, 10.0, 1e8, "steps")?;
-        scene.check_range(
-            "dem.floater_min_contacts",
-            p.floater_min_contacts as f64,
-            0.0,
-            12.0,
-            "contacts",
-        )?;
-        scene.check_range(
-            "dem.locked_in_force_rel",
-            p.locked_in_force_rel,
-            0.0,
-            100.0,
-            "× mean contact force",
-        )?;
+        scene.check_range("dem.floater_min_contacts", p.floater_min_contacts as f64, 0.0, 12.0, "contacts")?;
+        scene.check_range("dem.locked_in_force_rel", p.locked_in_force_rel, 0.0, 100.0, "× mean contact force")?;
         for &n in &p.bench_elements {
             scene.check_range("dem.bench_elements", n as f64, 32.0, 1e7, "elements")?;
         }
-        Ok(Configured {
-            params: normalise(&p),
-            inputs: vec![],
-        })
+        Ok(Configured { params: normalise(&p), inputs: vec![] })
     }
 
     fn run(&self, cfg: &Configured, ctx: &mut RunContext<'_>) -> Result<()> {
-        let p: Params = serde_json::from_value(cfg.params.clone())
-            .map_err(|e| Error::stage("dem", e.to_string()))?;
+        let p: Params = serde_json::from_value(cfg.params.clone()).map_err(|e| Error::stage("dem", e.to_string()))?;
         let out = ctx.out_dir.clone();
         let mut warnings: Vec<String> = vec![];
         // 1. Generation.
@@ -185,30 +161,15 @@ impl Stage for DemStage {
             ..AssemblyParams::default()
         };
         let pb = ctx.progress(100, "generating assembly");
-        let mut asm = Assembly::generate(&ap, ctx.seed ^ 0xd3e0_0001, |f| {
-            pb.set_position((100.0 * f) as u64)
-        })?;
+        let mut asm = Assembly::generate(&ap, ctx.seed ^ 0xd3e0_0001, |f| pb.set_position((100.0 * f) as u64))?;
         pb.finish_and_clear();
         let r = asm.report.clone();
         let (gs, zs): (Vec<f64>, Vec<f64>) = r.coordination_curve.iter().cloned().unzip();
-        write_table(
-            &out.join("coordination"),
-            &Table::new()
-                .f64("gap_max_rel", gs.clone())
-                .f64("coordination", zs.clone()),
-        )?;
-        Plot::new(
-            "Coordination against the gap cutoff (Fig. 48b)",
-            "g_max / R̄",
-            "coordination number",
-        )
-        .with(Series::line("this assembly", gs, zs))
-        .with(Series::points(
-            "seed MRV (0.17 R̄, 7.7)",
-            vec![0.17],
-            vec![SEED_COORD],
-        ))
-        .save(&out.join("coordination"))?;
+        write_table(&out.join("coordination"), &Table::new().f64("gap_max_rel", gs.clone()).f64("coordination", zs.clone()))?;
+        Plot::new("Coordination against the gap cutoff (Fig. 48b)", "g_max / R̄", "coordination number")
+            .with(Series::line("this assembly", gs, zs))
+            .with(Series::points("seed MRV (0.17 R̄, 7.7)", vec![0.17], vec![SEED_COORD]))
+            .save(&out.join("coordination"))?;
         // 2. Bond modulus from the tensile target.
         let target = match ctx.upstream_dir("tensile") {
             Some(d) => tensile_target(d)?,
@@ -249,36 +210,22 @@ impl Stage for DemStage {
         }
         let nu_mean = (tension.nu + compression.nu) / 2.0;
         if nu_mean < SEED_NU.0 || nu_mean > SEED_NU.1 {
-            warnings.push(format!(
-                "Poisson ratio {nu_mean:.3} outside the seed's 0.18–0.25 band (§2.2.4.4)"
-            ));
+            warnings.push(format!("Poisson ratio {nu_mean:.3} outside the seed's 0.18–0.25 band (§2.2.4.4)"));
         }
-        let curve = |t: &isotropic::Uniaxial| -> (Vec<f64>, Vec<f64>) {
-            t.curve.iter().map(|&(e, s)| (e, s / 1e6)).unzip()
-        };
+        let curve = |t: &isotropic::Uniaxial| -> (Vec<f64>, Vec<f64>) { t.curve.iter().map(|&(e, s)| (e, s / 1e6)).unzip() };
         let (te, ts) = curve(&tension);
         let (ce, cs) = curve(&compression);
         write_table(
             &out.join("stress_strain"),
             &Table::new()
-                .str(
-                    "test",
-                    te.iter()
-                        .map(|_| "tension".to_string())
-                        .chain(ce.iter().map(|_| "compression".to_string()))
-                        .collect(),
-                )
+                .str("test", te.iter().map(|_| "tension".to_string()).chain(ce.iter().map(|_| "compression".to_string())).collect())
                 .f64("strain_zz", te.iter().chain(&ce).cloned().collect())
                 .f64("stress_zz_MPa", ts.iter().chain(&cs).cloned().collect()),
         )?;
-        Plot::new(
-            "Uniaxial tension and compression (Fig. 43)",
-            "strain ε_zz",
-            "stress σ_zz (MPa)",
-        )
-        .with(Series::line("tension", te, ts))
-        .with(Series::line("compression", ce, cs))
-        .save(&out.join("stress_strain"))?;
+        Plot::new("Uniaxial tension and compression (Fig. 43)", "strain ε_zz", "stress σ_zz (MPa)")
+            .with(Series::line("tension", te, ts))
+            .with(Series::line("compression", ce, cs))
+            .save(&out.join("stress_strain"))?;
         // Snapshot outputs.
         output::write_vtu(&out.join("assembly.vtu"), &asm.sim)?;
         output::write_lammps_data(&out.join("assembly.data"), &asm.sim, asm.lo, asm.hi)?;
@@ -288,11 +235,7 @@ impl Stage for DemStage {
             let mut sim = asm.sim.clone();
             sim.update_dt()?;
             let rate = p.strain / (p.load_steps as f64 * sim.dt());
-            sim.set_loading(
-                super::loading::uniaxial(2, rate),
-                asm.centre(),
-                asm.axial_grips(2, true),
-            )?;
+            sim.set_loading(super::loading::uniaxial(2, rate), asm.centre(), asm.axial_grips(2, true))?;
             let mut series = output::Series::default();
             let every = (p.load_steps / 50).max(1);
             sim.run_with(p.load_steps, every, |s| {
@@ -316,28 +259,15 @@ impl Stage for DemStage {
             write_table(
                 &out.join("bench"),
                 &Table::new()
-                    .i64(
-                        "elements",
-                        bench_rows.iter().map(|b| b.elements as i64).collect(),
-                    )
+                    .i64("elements", bench_rows.iter().map(|b| b.elements as i64).collect())
                     .i64("bonds", bench_rows.iter().map(|b| b.bonds as i64).collect())
-                    .i64(
-                        "threads",
-                        bench_rows.iter().map(|b| b.threads as i64).collect(),
-                    )
+                    .i64("threads", bench_rows.iter().map(|b| b.threads as i64).collect())
                     .f64("ms_per_step", ms.clone())
-                    .f64(
-                        "ns_per_bond_step",
-                        bench_rows.iter().map(|b| b.ns_per_bond_step).collect(),
-                    ),
+                    .f64("ns_per_bond_step", bench_rows.iter().map(|b| b.ns_per_bond_step).collect()),
             )?;
-            Plot::new(
-                &format!("Step time against size ({} threads)", ctx.threads),
-                "elements",
-                "ms per step",
-            )
-            .with(Series::line("matpipe dem bench", ns, ms))
-            .save(&out.join("bench"))?;
+            Plot::new(&format!("Step time against size ({} threads)", ctx.threads), "elements", "ms per step")
+                .with(Series::line("matpipe dem bench", ns, ms))
+                .save(&out.join("bench"))?;
         }
         let res = serde_json::json!({
             "assembly": {
@@ -386,55 +316,13 @@ impl Stage for DemStage {
             blocks.push(Block::Warning(w.as_str().unwrap_or_default().to_string()));
         }
         let mut rows = vec![
-            Comparison::new(
-                "void fraction",
-                "",
-                f(&["assembly", "void_fraction"]),
-                Some(0.40),
-                "seed §2.2.4.2",
-            ),
-            Comparison::new(
-                "coordination at g_max = 0.17 R̄",
-                "",
-                f(&["assembly", "coordination"]),
-                Some(SEED_COORD),
-                "seed Fig. 48b (MRV)",
-            ),
-            Comparison::new(
-                "Poisson ratio (tension)",
-                "",
-                f(&["tension", "nu"]),
-                Some(0.215),
-                "seed §2.2.4.4: 0.18–0.25",
-            ),
-            Comparison::new(
-                "Poisson ratio (compression)",
-                "",
-                f(&["compression", "nu"]),
-                Some(0.215),
-                "seed §2.2.4.4: 0.18–0.25",
-            ),
-            Comparison::new(
-                "E_compression / E_tension",
-                "",
-                f(&["compression", "E_GPa"]) / f(&["tension", "E_GPa"]),
-                Some(1.0),
-                "seed Fig. 40–41 (symmetry)",
-            ),
-            Comparison::new(
-                "E_x / E_z (isotropy)",
-                "",
-                f(&["lateral_x", "E_GPa"]) / f(&["tension", "E_GPa"]),
-                Some(1.0),
-                "isotropic assembly",
-            ),
-            Comparison::new(
-                "E(2·k_bond) / E(k_bond)",
-                "",
-                f(&["E_ratio_doubled"]),
-                Some(2.0),
-                "seed §2.2.4.4 (E adjustable by bond stiffness)",
-            ),
+            Comparison::new("void fraction", "", f(&["assembly", "void_fraction"]), Some(0.40), "seed §2.2.4.2"),
+            Comparison::new("coordination at g_max = 0.17 R̄", "", f(&["assembly", "coordination"]), Some(SEED_COORD), "seed Fig. 48b (MRV)"),
+            Comparison::new("Poisson ratio (tension)", "", f(&["tension", "nu"]), Some(0.215), "seed §2.2.4.4: 0.18–0.25"),
+            Comparison::new("Poisson ratio (compression)", "", f(&["compression", "nu"]), Some(0.215), "seed §2.2.4.4: 0.18–0.25"),
+            Comparison::new("E_compression / E_tension", "", f(&["compression", "E_GPa"]) / f(&["tension", "E_GPa"]), Some(1.0), "seed Fig. 40–41 (symmetry)"),
+            Comparison::new("E_x / E_z (isotropy)", "", f(&["lateral_x", "E_GPa"]) / f(&["tension", "E_GPa"]), Some(1.0), "isotropic assembly"),
+            Comparison::new("E(2·k_bond) / E(k_bond)", "", f(&["E_ratio_doubled"]), Some(2.0), "seed §2.2.4.4 (E adjustable by bond stiffness)"),
         ];
         let et = v["E_target_GPa"].as_f64();
         rows.push(Comparison::new(
@@ -442,20 +330,11 @@ impl Stage for DemStage {
             "GPa",
             f(&["tension", "E_GPa"]),
             et,
-            if et.is_some() {
-                "tensile stage target"
-            } else {
-                "no tensile target in the scene"
-            },
+            if et.is_some() { "tensile stage target" } else { "no tensile target in the scene" },
         ));
-        blocks.push(Block::Comparisons {
-            caption: "Isotropic elasticity of the bonded assembly".into(),
-            rows,
-        });
+        blocks.push(Block::Comparisons { caption: "Isotropic elasticity of the bonded assembly".into(), rows });
         let pre = &v["assembly"]["preprocessing"];
-        if pre["floaters_grown"].as_u64().unwrap_or(0) > 0
-            || pre["shrunk"].as_u64().unwrap_or(0) > 0
-        {
+        if pre["floaters_grown"].as_u64().unwrap_or(0) > 0 || pre["shrunk"].as_u64().unwrap_or(0) > 0 {
             let row = |name: &str, k: &str| {
                 let s = &pre[k];
                 vec![
@@ -475,14 +354,8 @@ impl Stage for DemStage {
                 rows: vec![row("packed", "packed"), row("after floater removal", "after_floaters"), row("after locked-in reduction", "after_locked_in")],
             });
         }
-        blocks.push(Block::Image {
-            path: "stress_strain.png".into(),
-            caption: "Stress–strain in tension and compression (cf. Fig. 43)".into(),
-        });
-        blocks.push(Block::Image {
-            path: "coordination.png".into(),
-            caption: "Coordination against the gap cutoff (cf. Fig. 48b)".into(),
-        });
+        blocks.push(Block::Image { path: "stress_strain.png".into(), caption: "Stress–strain in tension and compression (cf. Fig. 43)".into() });
+        blocks.push(Block::Image { path: "coordination.png".into(), caption: "Coordination against the gap cutoff (cf. Fig. 48b)".into() });
         if let Some(b) = v["bench"].as_array().filter(|b| !b.is_empty()) {
             let rows: Vec<Vec<String>> = b
                 .iter()
@@ -498,19 +371,10 @@ impl Stage for DemStage {
                 .collect();
             blocks.push(Block::Table {
                 caption: "Benchmark (cost): uniaxial strain, full parallel bonds".into(),
-                header: vec![
-                    "elements".into(),
-                    "bonds".into(),
-                    "threads".into(),
-                    "ms/step".into(),
-                    "ns/bond-step".into(),
-                ],
+                header: vec!["elements".into(), "bonds".into(), "threads".into(), "ms/step".into(), "ns/bond-step".into()],
                 rows,
             });
-            blocks.push(Block::Image {
-                path: "bench.png".into(),
-                caption: "Step time against the number of elements".into(),
-            });
+            blocks.push(Block::Image { path: "bench.png".into(), caption: "Step time against the number of elements".into() });
         }
         Ok(blocks)
     }

@@ -19,12 +19,7 @@ use super::contacts::{Contacts, Wall};
 use super::elements::Elements;
 
 /// Per-element stiffness sums (kₜ, k_r).
-pub fn element_stiffness(
-    e: &Elements,
-    bonds: &Bonds,
-    contacts: Option<&Contacts>,
-    walls: &[Wall],
-) -> Vec<(f64, f64)> {
+pub fn element_stiffness(e: &Elements, bonds: &Bonds, contacts: Option<&Contacts>, walls: &[Wall]) -> Vec<(f64, f64)> {
     let mut k = vec![(0.0, 0.0); e.len()];
     for b in 0..bonds.len() {
         let (i, j) = (bonds.i[b] as usize, bonds.j[b] as usize);
@@ -34,9 +29,7 @@ pub fn element_stiffness(
             None => kn.max(ks),
             Some(m) => {
                 let kk = &m.k[b];
-                (0..3)
-                    .map(|r| (0..3).map(|c| kk[(r, c)].abs()).sum::<f64>())
-                    .fold(0.0, f64::max)
+                (0..3).map(|r| (0..3).map(|c| kk[(r, c)].abs()).sum::<f64>()).fold(0.0, f64::max)
             }
         } * a;
         let d = (e.x[j] - e.x[i]).norm();
@@ -73,12 +66,7 @@ pub fn element_stiffness(
 
 /// Critical time step `Δt_crit` (s) and the element that sets it; `None` when nothing
 /// is connected (no stiffness: any step is stable).
-pub fn critical(
-    e: &Elements,
-    bonds: &Bonds,
-    contacts: Option<&Contacts>,
-    walls: &[Wall],
-) -> Option<(f64, usize)> {
+pub fn critical(e: &Elements, bonds: &Bonds, contacts: Option<&Contacts>, walls: &[Wall]) -> Option<(f64, usize)> {
     let k = element_stiffness(e, bonds, contacts, walls);
     let mut best: Option<(f64, usize)> = None;
     for (el, &(kt, kr)) in k.iter().enumerate() {

@@ -109,11 +109,7 @@ impl Cubic {
         ((self.c11 + self.c12) / d, -self.c12 / d, 1.0 / self.c44)
     }
     fn iso(b: f64, g: f64) -> (f64, f64, f64) {
-        (
-            9.0 * b * g / (3.0 * b + g),
-            g,
-            (3.0 * b - 2.0 * g) / (2.0 * (3.0 * b + g)),
-        )
+        (9.0 * b * g / (3.0 * b + g), g, (3.0 * b - 2.0 * g) / (2.0 * (3.0 * b + g)))
     }
     /// Voigt shear modulus, Pa.
     pub fn g_voigt(&self) -> f64 {
@@ -148,10 +144,7 @@ impl Cubic {
         let s0 = s11 - s12 - 0.5 * s44;
         let inv = s11 - 2.0 * s0 * j;
         if !(inv > 0.0) {
-            return Err(Error::numerical(
-                "directional Young's modulus",
-                format!("1/E = {inv:e} ≤ 0 along {dir:?}: unstable stiffness"),
-            ));
+            return Err(Error::numerical("directional Young's modulus", format!("1/E = {inv:e} ≤ 0 along {dir:?}: unstable stiffness")));
         }
         Ok(1.0 / inv)
     }
@@ -163,19 +156,9 @@ impl Cubic {
         let e100 = self.young_direction(d100)?;
         let e111 = self.young_direction(d111)?;
         Ok(if e100 <= e111 {
-            YoungExtremes {
-                e_min: e100,
-                dir_min: d100,
-                e_max: e111,
-                dir_max: d111,
-            }
+            YoungExtremes { e_min: e100, dir_min: d100, e_max: e111, dir_max: d111 }
         } else {
-            YoungExtremes {
-                e_min: e111,
-                dir_min: d111,
-                e_max: e100,
-                dir_max: d100,
-            }
+            YoungExtremes { e_min: e111, dir_min: d111, e_max: e100, dir_max: d100 }
         })
     }
     /// 6×6 stiffness in Mandel notation, Pa.
@@ -203,18 +186,10 @@ impl Cubic {
     }
     /// The three Born criteria.
     pub fn born_criteria(&self) -> Vec<BornCriterion> {
-        [
-            ("C11 − C12 > 0", self.c11 - self.c12),
-            ("C11 + 2C12 > 0", self.c11 + 2.0 * self.c12),
-            ("C44 > 0", self.c44),
-        ]
-        .iter()
-        .map(|(n, v)| BornCriterion {
-            name: n.to_string(),
-            value: *v,
-            ok: *v > 0.0,
-        })
-        .collect()
+        [("C11 − C12 > 0", self.c11 - self.c12), ("C11 + 2C12 > 0", self.c11 + 2.0 * self.c12), ("C44 > 0", self.c44)]
+            .iter()
+            .map(|(n, v)| BornCriterion { name: n.to_string(), value: *v, ok: *v > 0.0 })
+            .collect()
     }
     /// All Born criteria hold (mechanically stable).
     pub fn born_stable(&self) -> bool {
@@ -234,14 +209,7 @@ mod tests {
     fn mandel_eigenvalues_are_the_analytic_ones() {
         let c = ni();
         let e = c.eigenvalues_mandel();
-        let mut want = [
-            c.c11 - c.c12,
-            c.c11 - c.c12,
-            2.0 * c.c44,
-            2.0 * c.c44,
-            2.0 * c.c44,
-            c.c11 + 2.0 * c.c12,
-        ];
+        let mut want = [c.c11 - c.c12, c.c11 - c.c12, 2.0 * c.c44, 2.0 * c.c44, 2.0 * c.c44, c.c11 + 2.0 * c.c12];
         want.sort_by(f64::total_cmp);
         for (a, b) in e.iter().zip(want) {
             assert!((a - b).abs() < 1e-6 * b, "{a} {b}");

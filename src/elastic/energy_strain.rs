@@ -110,12 +110,7 @@ pub struct FitOptions {
 
 impl Default for FitOptions {
     fn default() -> Self {
-        Self {
-            poly_order: 4,
-            max_strain: None,
-            bulk: BulkModel::Polynomial,
-            convergence: true,
-        }
+        Self { poly_order: 4, max_strain: None, bulk: BulkModel::Polynomial, convergence: true }
     }
 }
 
@@ -239,28 +234,13 @@ fn locate(err: Error, origin: Option<&Origin>, idx: &[usize], field: &str) -> Er
         Error::Numerical { context, msg } => format!("{context}: {msg}"),
         e => e.to_string(),
     };
-    let lines: Vec<usize> = idx
-        .iter()
-        .filter_map(|&i| o.lines.get(i).copied())
-        .collect();
+    let lines: Vec<usize> = idx.iter().filter_map(|&i| o.lines.get(i).copied()).collect();
     let extra = if lines.len() > 1 {
-        format!(
-            " (rows on lines {})",
-            lines
-                .iter()
-                .map(|l| l.to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        )
+        format!(" (rows on lines {})", lines.iter().map(|l| l.to_string()).collect::<Vec<_>>().join(", "))
     } else {
         String::new()
     };
-    Error::input(
-        &o.file,
-        lines.first().copied(),
-        Some(field),
-        format!("{msg}{extra}"),
-    )
+    Error::input(&o.file, lines.first().copied(), Some(field), format!("{msg}{extra}"))
 }
 
 fn volume_strain(v: f64, vref: f64) -> f64 {
@@ -286,26 +266,13 @@ fn mode_fit(
         s.len()
     };
     if distinct < 2 {
-        return Err(locate(
-            Error::numerical(
-                &ctx,
-                "all strains are equal: the curvature is not determined",
-            ),
-            origin,
-            idx,
-            "strain",
-        ));
+        return Err(locate(Error::numerical(&ctx, "all strains are equal: the curvature is not determined"), origin, idx, "strain"));
     }
     if idx.len() < order + 2 {
         return Err(locate(
             Error::numerical(
                 &ctx,
-                format!(
-                    "{} points for a polynomial of order {order} ({} parameters): need at least {}",
-                    idx.len(),
-                    order + 1,
-                    order + 2
-                ),
+                format!("{} points for a polynomial of order {order} ({} parameters): need at least {}", idx.len(), order + 1, order + 2),
             ),
             origin,
             idx,
@@ -314,12 +281,7 @@ fn mode_fit(
     }
     if distinct < order + 1 {
         return Err(locate(
-            Error::numerical(
-                &ctx,
-                format!(
-                    "{distinct} distinct strains cannot determine a polynomial of order {order}"
-                ),
-            ),
+            Error::numerical(&ctx, format!("{distinct} distinct strains cannot determine a polynomial of order {order}")),
             origin,
             idx,
             "strain",
@@ -331,11 +293,7 @@ fn mode_fit(
     let a2 = f.coef[2];
     let m = a2 / (2.0 * vol);
     if !(m > 0.0) {
-        let name = if mode == StrainMode::Tetragonal {
-            "C′"
-        } else {
-            "C44"
-        };
+        let name = if mode == StrainMode::Tetragonal { "C′" } else { "C44" };
         return Err(locate(
             Error::numerical(
                 &ctx,
@@ -351,10 +309,7 @@ fn mode_fit(
     Ok(ModeFit {
         mode,
         axis,
-        modulus: Estimate {
-            value: m,
-            stderr: f.se(2) / (2.0 * vol),
-        },
+        modulus: Estimate { value: m, stderr: f.se(2) / (2.0 * vol) },
         coef,
         volume_m3: vol,
         strain: x,
@@ -367,24 +322,11 @@ fn mode_fit(
 fn average(fits: &[&ModeFit]) -> (Estimate, f64) {
     let n = fits.len() as f64;
     let v = fits.iter().map(|f| f.modulus.value).sum::<f64>() / n;
-    let se = fits
-        .iter()
-        .map(|f| f.modulus.stderr.powi(2))
-        .sum::<f64>()
-        .sqrt()
-        / n;
+    let se = fits.iter().map(|f| f.modulus.stderr.powi(2)).sum::<f64>().sqrt() / n;
     let (lo, hi) = fits
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), f| {
-            (a.min(f.modulus.value), b.max(f.modulus.value))
-        });
-    (
-        Estimate {
-            value: v,
-            stderr: se,
-        },
-        hi - lo,
-    )
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), f| (a.min(f.modulus.value), b.max(f.modulus.value)));
+    (Estimate { value: v, stderr: se }, hi - lo)
 }
 
 struct Core {
@@ -396,42 +338,19 @@ struct Core {
     c44: (Estimate, f64),
 }
 
-fn core(
-    points: &[EnergyPoint],
-    order: usize,
-    max_strain: Option<f64>,
-    origin: Option<&Origin>,
-    need_bm3: bool,
-) -> Result<Core> {
+fn core(points: &[EnergyPoint], order: usize, max_strain: Option<f64>, origin: Option<&Origin>, need_bm3: bool) -> Result<Core> {
     // Volume points.
-    let vol_all: Vec<usize> = (0..points.len())
-        .filter(|&i| points[i].mode == StrainMode::Volume)
-        .collect();
+    let vol_all: Vec<usize> = (0..points.len()).filter(|&i| points[i].mode == StrainMode::Volume).collect();
     if vol_all.is_empty() {
-        return Err(locate(
-            Error::numerical(
-                "energy–strain fit",
-                "no `volume` points: the bulk modulus needs an E(V) series",
-            ),
-            origin,
-            &[],
-            "mode",
-        ));
+        return Err(locate(Error::numerical("energy–strain fit", "no `volume` points: the bulk modulus needs an E(V) series"), origin, &[], "mode"));
     }
-    let vmin_i = *vol_all
-        .iter()
-        .min_by(|&&a, &&b| points[a].energy_j.total_cmp(&points[b].energy_j))
-        .unwrap_or(&vol_all[0]);
+    let vmin_i = *vol_all.iter().min_by(|&&a, &&b| points[a].energy_j.total_cmp(&points[b].energy_j)).unwrap_or(&vol_all[0]);
     let vref = points[vmin_i].volume_m3;
     let vol_idx: Vec<usize> = vol_all
         .iter()
         .copied()
         .filter(|&i| {
-            let s = if points[i].strain != 0.0 {
-                points[i].strain
-            } else {
-                volume_strain(points[i].volume_m3, vref)
-            };
+            let s = if points[i].strain != 0.0 { points[i].strain } else { volume_strain(points[i].volume_m3, vref) };
             max_strain.is_none_or(|m| s.abs() <= m * (1.0 + 1e-9))
         })
         .collect();
@@ -442,28 +361,19 @@ fn core(
         s.sort_by(f64::total_cmp);
         s.dedup();
         if s.len() < 2 {
-            return Err(locate(
-                Error::numerical("E(V) fit", "all volumes are equal: B is not determined"),
-                origin,
-                &vol_idx,
-                "volume",
-            ));
+            return Err(locate(Error::numerical("E(V) fit", "all volumes are equal: B is not determined"), origin, &vol_idx, "volume"));
         }
     }
-    let eos_poly = fit_eos(&vv, &ve, EosKind::Polynomial, order)
-        .map_err(|e| locate(e, origin, &vol_idx, "energy"))?;
+    let eos_poly = fit_eos(&vv, &ve, EosKind::Polynomial, order).map_err(|e| locate(e, origin, &vol_idx, "energy"))?;
     let eos_bm3 = if need_bm3 {
-        fit_eos(&vv, &ve, EosKind::BirchMurnaghan3, 3)
-            .map_err(|e| locate(e, origin, &vol_idx, "energy"))?
+        fit_eos(&vv, &ve, EosKind::BirchMurnaghan3, 3).map_err(|e| locate(e, origin, &vol_idx, "energy"))?
     } else {
         eos_poly.clone()
     };
     // Strain modes, grouped by (mode, axis).
     let mut groups: BTreeMap<(StrainMode, usize), Vec<usize>> = BTreeMap::new();
     for (i, p) in points.iter().enumerate() {
-        if p.mode != StrainMode::Volume
-            && max_strain.is_none_or(|m| p.strain.abs() <= m * (1.0 + 1e-9))
-        {
+        if p.mode != StrainMode::Volume && max_strain.is_none_or(|m| p.strain.abs() <= m * (1.0 + 1e-9)) {
             groups.entry((p.mode, p.axis)).or_default().push(i);
         }
     }
@@ -475,37 +385,14 @@ fn core(
     let tet = pick(StrainMode::Tetragonal);
     let ort = pick(StrainMode::Orthorhombic);
     if tet.is_empty() {
-        return Err(locate(
-            Error::numerical(
-                "energy–strain fit",
-                "no `tetragonal` points: C′ needs the tetragonal series (Eq. 13)",
-            ),
-            origin,
-            &[],
-            "mode",
-        ));
+        return Err(locate(Error::numerical("energy–strain fit", "no `tetragonal` points: C′ needs the tetragonal series (Eq. 13)"), origin, &[], "mode"));
     }
     if ort.is_empty() {
-        return Err(locate(
-            Error::numerical(
-                "energy–strain fit",
-                "no `orthorhombic` points: C44 needs the orthorhombic series (Eq. 16)",
-            ),
-            origin,
-            &[],
-            "mode",
-        ));
+        return Err(locate(Error::numerical("energy–strain fit", "no `orthorhombic` points: C44 needs the orthorhombic series (Eq. 16)"), origin, &[], "mode"));
     }
     let cprime = average(&tet);
     let c44 = average(&ort);
-    Ok(Core {
-        eos_poly,
-        eos_bm3,
-        vol_idx,
-        modes,
-        cprime,
-        c44,
-    })
+    Ok(Core { eos_poly, eos_bm3, vol_idx, modes, cprime, c44 })
 }
 
 fn check_points(points: &[EnergyPoint], origin: Option<&Origin>) -> Result<()> {
@@ -520,24 +407,11 @@ fn check_points(points: &[EnergyPoint], origin: Option<&Origin>) -> Result<()> {
             None
         };
         if let Some((field, v)) = bad {
-            let e = Error::numerical(
-                "energy–strain data",
-                format!(
-                    "{field} of point {i} is {v}: expected a finite (positive for volume) number"
-                ),
-            );
+            let e = Error::numerical("energy–strain data", format!("{field} of point {i} is {v}: expected a finite (positive for volume) number"));
             return Err(locate(e, origin, &[i], field));
         }
         if p.axis > 2 {
-            return Err(locate(
-                Error::numerical(
-                    "energy–strain data",
-                    format!("axis {} of point {i}: expected 0, 1 or 2", p.axis),
-                ),
-                origin,
-                &[i],
-                "axis",
-            ));
+            return Err(locate(Error::numerical("energy–strain data", format!("axis {} of point {i}: expected 0, 1 or 2", p.axis)), origin, &[i], "axis"));
         }
     }
     Ok(())
@@ -549,23 +423,13 @@ pub fn fit_cubic(points: &[EnergyPoint], opts: &FitOptions) -> Result<CubicFit> 
 }
 
 /// As [`fit_cubic`], with errors naming the data file and line of the offending rows.
-pub fn fit_cubic_located(
-    points: &[EnergyPoint],
-    opts: &FitOptions,
-    origin: Option<&Origin>,
-) -> Result<CubicFit> {
+pub fn fit_cubic_located(points: &[EnergyPoint], opts: &FitOptions, origin: Option<&Origin>) -> Result<CubicFit> {
     if opts.poly_order < 2 || opts.poly_order > 8 {
-        return Err(Error::invalid(
-            "poly_order",
-            format!("{}: expected 2 ≤ order ≤ 8", opts.poly_order),
-        ));
+        return Err(Error::invalid("poly_order", format!("{}: expected 2 ≤ order ≤ 8", opts.poly_order)));
     }
     if let Some(m) = opts.max_strain {
         if !(m > 0.0 && m < 0.5) {
-            return Err(Error::invalid(
-                "max_strain",
-                format!("{m}: expected 0 < max_strain < 0.5"),
-            ));
+            return Err(Error::invalid("max_strain", format!("{m}: expected 0 < max_strain < 0.5")));
         }
     }
     check_points(points, origin)?;
@@ -610,11 +474,7 @@ pub fn fit_cubic_located(
 }
 
 /// Refit over polynomial orders 2..=6 and the distinct strain ranges of the data.
-fn convergence_table(
-    points: &[EnergyPoint],
-    opts: &FitOptions,
-    chosen: &Core,
-) -> (Vec<ConvergenceRow>, Vec<Convergence>) {
+fn convergence_table(points: &[EnergyPoint], opts: &FitOptions, chosen: &Core) -> (Vec<ConvergenceRow>, Vec<Convergence>) {
     // Strain ranges: distinct |δ| of the strain modes, the largest five.
     let mut ranges: Vec<f64> = points
         .iter()
@@ -630,71 +490,29 @@ fn convergence_table(
         for &r in &ranges {
             // Volume points: same relative range in linear strain; keep all when fewer.
             if let Ok(c) = core(points, order, Some(r), None, false) {
-                let n_tet: usize = c
-                    .modes
-                    .iter()
-                    .filter(|m| m.mode == StrainMode::Tetragonal)
-                    .map(|m| m.index.len())
-                    .sum();
-                let n_ort: usize = c
-                    .modes
-                    .iter()
-                    .filter(|m| m.mode == StrainMode::Orthorhombic)
-                    .map(|m| m.index.len())
-                    .sum();
-                rows.push(ConvergenceRow {
-                    quantity: "B".into(),
-                    order,
-                    max_strain: r,
-                    n: c.vol_idx.len(),
-                    value: c.eos_poly.b.value,
-                    stderr: c.eos_poly.b.stderr,
-                });
-                rows.push(ConvergenceRow {
-                    quantity: "Cprime".into(),
-                    order,
-                    max_strain: r,
-                    n: n_tet,
-                    value: c.cprime.0.value,
-                    stderr: c.cprime.0.stderr,
-                });
-                rows.push(ConvergenceRow {
-                    quantity: "C44".into(),
-                    order,
-                    max_strain: r,
-                    n: n_ort,
-                    value: c.c44.0.value,
-                    stderr: c.c44.0.stderr,
-                });
+                let n_tet: usize = c.modes.iter().filter(|m| m.mode == StrainMode::Tetragonal).map(|m| m.index.len()).sum();
+                let n_ort: usize = c.modes.iter().filter(|m| m.mode == StrainMode::Orthorhombic).map(|m| m.index.len()).sum();
+                rows.push(ConvergenceRow { quantity: "B".into(), order, max_strain: r, n: c.vol_idx.len(), value: c.eos_poly.b.value, stderr: c.eos_poly.b.stderr });
+                rows.push(ConvergenceRow { quantity: "Cprime".into(), order, max_strain: r, n: n_tet, value: c.cprime.0.value, stderr: c.cprime.0.stderr });
+                rows.push(ConvergenceRow { quantity: "C44".into(), order, max_strain: r, n: n_ort, value: c.c44.0.value, stderr: c.c44.0.stderr });
             }
         }
     }
-    let summary = [
-        ("B", chosen.eos_poly.b),
-        ("Cprime", chosen.cprime.0),
-        ("C44", chosen.c44.0),
-    ]
-    .iter()
-    .map(|(q, est)| {
-        let mut var: f64 = 0.0;
-        let mut within = true;
-        for r in rows
-            .iter()
-            .filter(|r| r.quantity == *q && r.order >= opts.poly_order && r.n >= r.order + 3)
-        {
-            let d = (r.value - est.value).abs();
-            var = var.max(d / est.value.abs());
-            if d > 2.0 * (r.stderr.powi(2) + est.stderr.powi(2)).sqrt() {
-                within = false;
+    let summary = [("B", chosen.eos_poly.b), ("Cprime", chosen.cprime.0), ("C44", chosen.c44.0)]
+        .iter()
+        .map(|(q, est)| {
+            let mut var: f64 = 0.0;
+            let mut within = true;
+            for r in rows.iter().filter(|r| r.quantity == *q && r.order >= opts.poly_order && r.n >= r.order + 3) {
+                let d = (r.value - est.value).abs();
+                var = var.max(d / est.value.abs());
+                if d > 2.0 * (r.stderr.powi(2) + est.stderr.powi(2)).sqrt() {
+                    within = false;
+                }
             }
-        }
-        Convergence {
-            quantity: q.to_string(),
-            variation_rel: var,
-            converged: var < 0.01 || within,
-        }
-    })
-    .collect();
+            Convergence { quantity: q.to_string(), variation_rel: var, converged: var < 0.01 || within }
+        })
+        .collect();
     (rows, summary)
 }
 
@@ -712,27 +530,9 @@ mod tests {
             let d = 0.005 * i as f64;
             let v = v0 * (1.0 + d).powi(3);
             // E = V0 * B/2 * (ΔV/V0)² is V0 E'' = B at V0.
-            pts.push(EnergyPoint {
-                mode: StrainMode::Volume,
-                axis: 0,
-                strain: 0.0,
-                volume_m3: v,
-                energy_j: 0.5 * b / v0 * (v - v0).powi(2),
-            });
-            pts.push(EnergyPoint {
-                mode: StrainMode::Tetragonal,
-                axis: 0,
-                strain: d,
-                volume_m3: v0,
-                energy_j: 2.0 * v0 * cp * d * d,
-            });
-            pts.push(EnergyPoint {
-                mode: StrainMode::Orthorhombic,
-                axis: 0,
-                strain: d,
-                volume_m3: v0,
-                energy_j: 2.0 * v0 * c44 * d * d,
-            });
+            pts.push(EnergyPoint { mode: StrainMode::Volume, axis: 0, strain: 0.0, volume_m3: v, energy_j: 0.5 * b / v0 * (v - v0).powi(2) });
+            pts.push(EnergyPoint { mode: StrainMode::Tetragonal, axis: 0, strain: d, volume_m3: v0, energy_j: 2.0 * v0 * cp * d * d });
+            pts.push(EnergyPoint { mode: StrainMode::Orthorhombic, axis: 0, strain: d, volume_m3: v0, energy_j: 2.0 * v0 * c44 * d * d });
         }
         pts
     }
@@ -751,32 +551,20 @@ mod tests {
     #[test]
     fn negative_curvature_is_refused_as_unstable() {
         let pts = harmonic(150e9, 250e9, 120e9); // C11 < C12: C' < 0
-        let e = fit_cubic(&pts, &FitOptions::default())
-            .unwrap_err()
-            .to_string();
+        let e = fit_cubic(&pts, &FitOptions::default()).unwrap_err().to_string();
         assert!(e.contains("unstable") && e.contains("C′"), "{e}");
     }
 
     #[test]
     fn all_equal_strains_and_too_few_points_are_refused() {
         let mut pts = harmonic(250e9, 150e9, 120e9);
-        for p in pts
-            .iter_mut()
-            .filter(|p| p.mode == StrainMode::Orthorhombic)
-        {
+        for p in pts.iter_mut().filter(|p| p.mode == StrainMode::Orthorhombic) {
             p.strain = 0.01;
         }
-        let e = fit_cubic(&pts, &FitOptions::default())
-            .unwrap_err()
-            .to_string();
+        let e = fit_cubic(&pts, &FitOptions::default()).unwrap_err().to_string();
         assert!(e.contains("all strains are equal"), "{e}");
-        let pts: Vec<EnergyPoint> = harmonic(250e9, 150e9, 120e9)
-            .into_iter()
-            .filter(|p| p.strain.abs() < 0.006)
-            .collect();
-        let e = fit_cubic(&pts, &FitOptions::default())
-            .unwrap_err()
-            .to_string();
+        let pts: Vec<EnergyPoint> = harmonic(250e9, 150e9, 120e9).into_iter().filter(|p| p.strain.abs() < 0.006).collect();
+        let e = fit_cubic(&pts, &FitOptions::default()).unwrap_err().to_string();
         assert!(e.contains("need at least"), "{e}");
     }
 
@@ -784,16 +572,8 @@ mod tests {
     fn non_finite_energy_is_refused_with_file_and_line() {
         let mut pts = harmonic(250e9, 150e9, 120e9);
         pts[4].energy_j = f64::NAN;
-        let o = Origin {
-            file: "e.csv".into(),
-            lines: (0..pts.len()).map(|i| i + 2).collect(),
-        };
-        let e = fit_cubic_located(&pts, &FitOptions::default(), Some(&o))
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("e.csv") && e.contains("line 6") && e.contains("energy"),
-            "{e}"
-        );
+        let o = Origin { file: "e.csv".into(), lines: (0..pts.len()).map(|i| i + 2).collect() };
+        let e = fit_cubic_located(&pts, &FitOptions::default(), Some(&o)).unwrap_err().to_string();
+        assert!(e.contains("e.csv") && e.contains("line 6") && e.contains("energy"), "{e}");
     }
 }

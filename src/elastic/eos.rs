@@ -140,16 +140,10 @@ pub fn fit_eos(v: &[f64], e: &[f64], kind: EosKind, order: usize) -> Result<EosF
         EosKind::BirchMurnaghan3 => "E(V) Birch–Murnaghan fit",
     };
     if v.len() != e.len() {
-        return Err(Error::invalid(
-            "energies",
-            format!("{ctx}: {} volumes, {} energies", v.len(), e.len()),
-        ));
+        return Err(Error::invalid("energies", format!("{ctx}: {} volumes, {} energies", v.len(), e.len())));
     }
     if let Some(i) = v.iter().chain(e.iter()).position(|x| !x.is_finite()) {
-        return Err(Error::numerical(
-            ctx,
-            format!("non-finite value at point {}", i % v.len().max(1)),
-        ));
+        return Err(Error::numerical(ctx, format!("non-finite value at point {}", i % v.len().max(1))));
     }
     if v.iter().any(|&x| x <= 0.0) {
         return Err(Error::numerical(ctx, "non-positive volume"));
@@ -162,11 +156,7 @@ pub fn fit_eos(v: &[f64], e: &[f64], kind: EosKind, order: usize) -> Result<EosF
     if n < order + 2 {
         return Err(Error::numerical(
             ctx,
-            format!(
-                "{n} points for {} parameters: need at least {} volumes",
-                order + 1,
-                order + 2
-            ),
+            format!("{n} points for {} parameters: need at least {} volumes", order + 1, order + 2),
         ));
     }
     let vr = v.iter().sum::<f64>() / n as f64;
@@ -176,11 +166,7 @@ pub fn fit_eos(v: &[f64], e: &[f64], kind: EosKind, order: usize) -> Result<EosF
     let t: Vec<f64> = v.iter().map(|&x| curve.t(x)).collect();
     let y: Vec<f64> = e.iter().map(|&x| x - e_ref).collect();
     let fit: LinearFit = polyfit(&t, &y, order, ctx)?;
-    let (tlo, thi) = t
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-            (a.min(x), b.max(x))
-        });
+    let (tlo, thi) = t.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
     let w = thi - tlo;
     let (lo, hi) = (tlo - 0.25 * w, thi + 0.25 * w);
     let near = t[imin];
@@ -191,32 +177,20 @@ pub fn fit_eos(v: &[f64], e: &[f64], kind: EosKind, order: usize) -> Result<EosF
         )
     })?;
     if !(b > 0.0) {
-        return Err(Error::numerical(
-            ctx,
-            format!("negative curvature at V₀: B = {b:.4e} Pa (unstable lattice)"),
-        ));
+        return Err(Error::numerical(ctx, format!("negative curvature at V₀: B = {b:.4e} Pa (unstable lattice)")));
     }
     // Delta method.
     let p = fit.coef.len();
     let mut g = vec![0.0; p];
     for k in 0..p {
-        let h = if fit.se(k) > 0.0 {
-            1e-3 * fit.se(k)
-        } else {
-            1e-9 * fit.coef[k].abs().max(1e-30)
-        };
+        let h = if fit.se(k) > 0.0 { 1e-3 * fit.se(k) } else { 1e-9 * fit.coef[k].abs().max(1e-30) };
         let mut cp = fit.coef.clone();
         cp[k] += h;
         let mut cm = fit.coef.clone();
         cm[k] -= h;
         match (curve.bulk(&cp, lo, hi, near), curve.bulk(&cm, lo, hi, near)) {
             (Some(a), Some(bm)) => g[k] = (a.2 - bm.2) / (2.0 * h),
-            _ => {
-                return Err(Error::numerical(
-                    ctx,
-                    "minimum is not stable under coefficient perturbation",
-                ))
-            }
+            _ => return Err(Error::numerical(ctx, "minimum is not stable under coefficient perturbation")),
         }
     }
     let mut var = 0.0;
@@ -236,10 +210,7 @@ pub fn fit_eos(v: &[f64], e: &[f64], kind: EosKind, order: usize) -> Result<EosF
         kind,
         v0,
         e0,
-        b: Estimate {
-            value: b,
-            stderr: var.max(0.0).sqrt(),
-        },
+        b: Estimate { value: b, stderr: var.max(0.0).sqrt() },
         b_prime,
         residuals: fit.residuals.clone(),
         rms,
@@ -251,8 +222,7 @@ pub fn fit_eos(v: &[f64], e: &[f64], kind: EosKind, order: usize) -> Result<EosF
 /// Third-order Birch–Murnaghan energy at V (for generating and checking data).
 pub fn birch_murnaghan_energy(v: f64, e0: f64, v0: f64, b0: f64, b0p: f64) -> f64 {
     let eta = (v0 / v).powf(2.0 / 3.0);
-    e0 + 9.0 * v0 * b0 / 16.0
-        * ((eta - 1.0).powi(3) * b0p + (eta - 1.0).powi(2) * (6.0 - 4.0 * eta))
+    e0 + 9.0 * v0 * b0 / 16.0 * ((eta - 1.0).powi(3) * b0p + (eta - 1.0).powi(2) * (6.0 - 4.0 * eta))
 }
 
 #[cfg(test)]
@@ -262,10 +232,7 @@ mod tests {
     fn data(b0: f64, b0p: f64) -> (Vec<f64>, Vec<f64>) {
         let v0 = 43.6e-30; // Ni, 4 atoms, m³
         let v: Vec<f64> = (0..11).map(|i| v0 * (0.94 + 0.012 * i as f64)).collect();
-        let e: Vec<f64> = v
-            .iter()
-            .map(|&x| birch_murnaghan_energy(x, -8.8e-19, v0, b0, b0p))
-            .collect();
+        let e: Vec<f64> = v.iter().map(|&x| birch_murnaghan_energy(x, -8.8e-19, v0, b0, b0p)).collect();
         (v, e)
     }
 
@@ -288,13 +255,8 @@ mod tests {
     #[test]
     fn downward_curving_energy_is_refused_as_unstable() {
         let v: Vec<f64> = (0..7).map(|i| 40e-30 + 1e-30 * i as f64).collect();
-        let e: Vec<f64> = v
-            .iter()
-            .map(|&x| -1e-18 - 1e39 * (x - 43e-30).powi(2))
-            .collect();
-        let err = fit_eos(&v, &e, EosKind::Polynomial, 3)
-            .unwrap_err()
-            .to_string();
+        let e: Vec<f64> = v.iter().map(|&x| -1e-18 - 1e39 * (x - 43e-30).powi(2)).collect();
+        let err = fit_eos(&v, &e, EosKind::Polynomial, 3).unwrap_err().to_string();
         assert!(err.contains("unstable"), "{err}");
     }
 }

@@ -84,11 +84,7 @@ impl Csv {
             if let Some(c) = l.strip_prefix('#') {
                 if let Some((a, b)) = c.split_once('=') {
                     let key = a.trim();
-                    if !key.is_empty()
-                        && key
-                            .chars()
-                            .all(|ch| ch.is_ascii_alphanumeric() || ch == '_')
-                    {
+                    if !key.is_empty() && key.chars().all(|ch| ch.is_ascii_alphanumeric() || ch == '_') {
                         let val = b.split_whitespace().next().unwrap_or("").to_string();
                         meta.push((key.to_ascii_lowercase(), val));
                     }
@@ -100,68 +96,34 @@ impl Csv {
                 None => header = Some((line, f)),
                 Some((_, h)) => {
                     if f.len() != h.len() {
-                        return Err(Error::input(
-                            file,
-                            Some(line),
-                            None,
-                            format!("{} fields, the header has {}", f.len(), h.len()),
-                        ));
+                        return Err(Error::input(file, Some(line), None, format!("{} fields, the header has {}", f.len(), h.len())));
                     }
                     rows.push((line, f));
                 }
             }
         }
-        let (header_line, header) = header.ok_or_else(|| {
-            Error::input(
-                file,
-                None,
-                None,
-                "no header line (all lines empty or comments)",
-            )
-        })?;
-        Ok(Csv {
-            file: file.to_path_buf(),
-            header,
-            header_line,
-            rows,
-            meta,
-        })
+        let (header_line, header) = header.ok_or_else(|| Error::input(file, None, None, "no header line (all lines empty or comments)"))?;
+        Ok(Csv { file: file.to_path_buf(), header, header_line, rows, meta })
     }
     /// Index of a column.
     pub fn col(&self, name: &str) -> Option<usize> {
-        self.header
-            .iter()
-            .position(|h| h.eq_ignore_ascii_case(name))
+        self.header.iter().position(|h| h.eq_ignore_ascii_case(name))
     }
     /// Parse a finite number at (row, column).
     pub fn num(&self, row: usize, col: usize) -> Result<f64> {
         let (line, f) = &self.rows[row];
         let s = &f[col];
-        let v: f64 = s.parse().map_err(|_| {
-            Error::input(
-                &self.file,
-                Some(*line),
-                Some(&self.header[col]),
-                format!("`{s}` is not a number"),
-            )
-        })?;
+        let v: f64 = s
+            .parse()
+            .map_err(|_| Error::input(&self.file, Some(*line), Some(&self.header[col]), format!("`{s}` is not a number")))?;
         if !v.is_finite() {
-            return Err(Error::input(
-                &self.file,
-                Some(*line),
-                Some(&self.header[col]),
-                format!("`{s}` is not finite"),
-            ));
+            return Err(Error::input(&self.file, Some(*line), Some(&self.header[col]), format!("`{s}` is not finite")));
         }
         Ok(v)
     }
     /// A `# key = value` entry.
     pub fn meta(&self, key: &str) -> Option<&str> {
-        self.meta
-            .iter()
-            .rev()
-            .find(|(k, _)| k == key)
-            .map(|(_, v)| v.as_str())
+        self.meta.iter().rev().find(|(k, _)| k == key).map(|(_, v)| v.as_str())
     }
 }
 
@@ -171,11 +133,7 @@ fn unit_column(csv: &Csv, prefix: &str, units: &[(&str, f64)]) -> Result<(usize,
     for (k, h) in csv.header.iter().enumerate() {
         for (u, f) in units {
             for per_atom in [false, true] {
-                let name = if per_atom {
-                    format!("{prefix}_{u}_per_atom")
-                } else {
-                    format!("{prefix}_{u}")
-                };
+                let name = if per_atom { format!("{prefix}_{u}_per_atom") } else { format!("{prefix}_{u}") };
                 if h == &name {
                     found.push((k, *f, per_atom));
                 }
@@ -190,11 +148,7 @@ fn unit_column(csv: &Csv, prefix: &str, units: &[(&str, f64)]) -> Result<(usize,
             Some(prefix),
             format!(
                 "no `{prefix}` column with a unit; expected one of {}",
-                units
-                    .iter()
-                    .map(|(u, _)| format!("{prefix}_{u}"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                units.iter().map(|(u, _)| format!("{prefix}_{u}")).collect::<Vec<_>>().join(", ")
             ),
         )),
         _ => Err(Error::input(
@@ -203,11 +157,7 @@ fn unit_column(csv: &Csv, prefix: &str, units: &[(&str, f64)]) -> Result<(usize,
             Some(prefix),
             format!(
                 "mixed units: {} columns give the {prefix}; keep one",
-                found
-                    .iter()
-                    .map(|(k, _, _)| format!("`{}`", csv.header[*k]))
-                    .collect::<Vec<_>>()
-                    .join(" and ")
+                found.iter().map(|(k, _, _)| format!("`{}`", csv.header[*k])).collect::<Vec<_>>().join(" and ")
             ),
         )),
     }
@@ -261,39 +211,22 @@ pub fn read_energies(path: &Path) -> Result<EnergyData> {
 
 /// Parse energy–strain rows from a split CSV.
 pub fn parse_energies(csv: &Csv) -> Result<EnergyData> {
-    let cm = csv.col("mode").ok_or_else(|| {
-        Error::input(
-            &csv.file,
-            Some(csv.header_line),
-            Some("mode"),
-            "missing column `mode`",
-        )
-    })?;
+    let cm = csv
+        .col("mode")
+        .ok_or_else(|| Error::input(&csv.file, Some(csv.header_line), Some("mode"), "missing column `mode`"))?;
     let ca = csv.col("axis");
     let cs = csv.col("strain");
     let (cv, fv, va) = unit_column(csv, "volume", &[("A3", A3), ("m3", 1.0), ("bohr3", BOHR3)])?;
-    let (ce, fe, ea) = unit_column(
-        csv,
-        "energy",
-        &[("eV", EV), ("J", 1.0), ("Ry", RY), ("Ha", HA)],
-    )?;
+    let (ce, fe, ea) = unit_column(csv, "energy", &[("eV", EV), ("J", 1.0), ("Ry", RY), ("Ha", HA)])?;
     let atoms = if va || ea {
         let s = csv.meta("atoms").ok_or_else(|| {
-            Error::input(
-                &csv.file,
-                Some(csv.header_line),
-                Some("atoms"),
-                "per-atom columns need a `# atoms = N` header line",
-            )
+            Error::input(&csv.file, Some(csv.header_line), Some("atoms"), "per-atom columns need a `# atoms = N` header line")
         })?;
-        let n: usize = s.parse().ok().filter(|n| *n > 0).ok_or_else(|| {
-            Error::input(
-                &csv.file,
-                None,
-                Some("atoms"),
-                format!("`{s}`: expected a positive integer"),
-            )
-        })?;
+        let n: usize = s
+            .parse()
+            .ok()
+            .filter(|n| *n > 0)
+            .ok_or_else(|| Error::input(&csv.file, None, Some("atoms"), format!("`{s}`: expected a positive integer")))?;
         n as f64
     } else {
         1.0
@@ -305,23 +238,13 @@ pub fn parse_energies(csv: &Csv) -> Result<EnergyData> {
     for r in 0..csv.rows.len() {
         let (line, f) = &csv.rows[r];
         let mode = StrainMode::parse(&f[cm]).ok_or_else(|| {
-            Error::input(
-                &csv.file,
-                Some(*line),
-                Some("mode"),
-                format!("`{}`: expected volume, tetragonal or orthorhombic", f[cm]),
-            )
+            Error::input(&csv.file, Some(*line), Some("mode"), format!("`{}`: expected volume, tetragonal or orthorhombic", f[cm]))
         })?;
         let axis = match ca {
             Some(c) => {
                 let a = csv.num(r, c)?;
                 if !(a == 0.0 || a == 1.0 || a == 2.0) {
-                    return Err(Error::input(
-                        &csv.file,
-                        Some(*line),
-                        Some("axis"),
-                        format!("{a}: expected 0, 1 or 2"),
-                    ));
+                    return Err(Error::input(&csv.file, Some(*line), Some("axis"), format!("{a}: expected 0, 1 or 2")));
                 }
                 a as usize
             }
@@ -330,24 +253,12 @@ pub fn parse_energies(csv: &Csv) -> Result<EnergyData> {
         let strain = match cs {
             Some(c) => csv.num(r, c)?,
             None if mode == StrainMode::Volume => 0.0,
-            None => {
-                return Err(Error::input(
-                    &csv.file,
-                    Some(*line),
-                    Some("strain"),
-                    "missing column `strain` for a strain-mode row",
-                ))
-            }
+            None => return Err(Error::input(&csv.file, Some(*line), Some("strain"), "missing column `strain` for a strain-mode row")),
         };
         let v = csv.num(r, cv)?;
         let e = csv.num(r, ce)?;
         if v <= 0.0 {
-            return Err(Error::input(
-                &csv.file,
-                Some(*line),
-                Some(&csv.header[cv]),
-                format!("{v}: a volume must be positive"),
-            ));
+            return Err(Error::input(&csv.file, Some(*line), Some(&csv.header[cv]), format!("{v}: a volume must be positive")));
         }
         vols.push(v);
         ens.push(e);
@@ -365,13 +276,7 @@ pub fn parse_energies(csv: &Csv) -> Result<EnergyData> {
     }
     check_magnitudes(csv, cv, &vols, 1e2)?;
     check_magnitudes(csv, ce, &ens, 1e8)?;
-    Ok(EnergyData {
-        points: pts,
-        origin: Origin {
-            file: csv.file.clone(),
-            lines,
-        },
-    })
+    Ok(EnergyData { points: pts, origin: Origin { file: csv.file.clone(), lines } })
 }
 
 /// One row of a direct-constants file.
@@ -397,12 +302,7 @@ fn gpa_col(csv: &Csv, name: &str) -> Result<Option<(usize, f64)>> {
     let g = csv.col(&format!("{name}_GPa"));
     let p = csv.col(&format!("{name}_Pa"));
     match (g, p) {
-        (Some(_), Some(_)) => Err(Error::input(
-            &csv.file,
-            Some(csv.header_line),
-            Some(name),
-            format!("mixed units: both `{name}_GPa` and `{name}_Pa`"),
-        )),
+        (Some(_), Some(_)) => Err(Error::input(&csv.file, Some(csv.header_line), Some(name), format!("mixed units: both `{name}_GPa` and `{name}_Pa`"))),
         (Some(c), None) => Ok(Some((c, 1e9))),
         (None, Some(c)) => Ok(Some((c, 1.0))),
         (None, None) => Ok(None),
@@ -412,30 +312,14 @@ fn gpa_col(csv: &Csv, name: &str) -> Result<Option<(usize, f64)>> {
 /// Read a direct-constants file (module docs).
 pub fn read_constants(path: &Path) -> Result<Vec<ConstantsRow>> {
     let csv = Csv::read(path)?;
-    let cm = csv.col("material").ok_or_else(|| {
-        Error::input(
-            path,
-            Some(csv.header_line),
-            Some("material"),
-            "missing column `material`",
-        )
-    })?;
+    let cm = csv
+        .col("material")
+        .ok_or_else(|| Error::input(path, Some(csv.header_line), Some("material"), "missing column `material`"))?;
     let need = |n: &str| {
-        gpa_col(&csv, n)?.ok_or_else(|| {
-            Error::input(
-                path,
-                Some(csv.header_line),
-                Some(n),
-                format!("missing column `{n}_GPa`"),
-            )
-        })
+        gpa_col(&csv, n)?.ok_or_else(|| Error::input(path, Some(csv.header_line), Some(n), format!("missing column `{n}_GPa`")))
     };
     let (c11, c12, c44) = (need("C11")?, need("C12")?, need("C44")?);
-    let errs = [
-        gpa_col(&csv, "C11_err")?,
-        gpa_col(&csv, "C12_err")?,
-        gpa_col(&csv, "C44_err")?,
-    ];
+    let errs = [gpa_col(&csv, "C11_err")?, gpa_col(&csv, "C12_err")?, gpa_col(&csv, "C44_err")?];
     let cb = gpa_col(&csv, "B")?;
     let cc = gpa_col(&csv, "Cprime")?;
     let ca = csv.col("a_A");
@@ -443,19 +327,13 @@ pub fn read_constants(path: &Path) -> Result<Vec<ConstantsRow>> {
     for r in 0..csv.rows.len() {
         let line = csv.rows[r].0;
         let g = |c: (usize, f64)| csv.num(r, c.0).map(|v| v * c.1);
-        let c = Cubic::new(g(c11)?, g(c12)?, g(c44)?)
-            .map_err(|e| Error::input(path, Some(line), None, e.to_string()))?;
+        let c = Cubic::new(g(c11)?, g(c12)?, g(c44)?).map_err(|e| Error::input(path, Some(line), None, e.to_string()))?;
         let mut err = [0.0; 3];
         for k in 0..3 {
             if let Some(col) = errs[k] {
                 err[k] = g(col)?;
                 if err[k] < 0.0 {
-                    return Err(Error::input(
-                        path,
-                        Some(line),
-                        Some(&csv.header[col.0]),
-                        "a standard error cannot be negative",
-                    ));
+                    return Err(Error::input(path, Some(line), Some(&csv.header[col.0]), "a standard error cannot be negative"));
                 }
             }
         }
@@ -491,14 +369,9 @@ pub struct Series {
 /// Read a temperature series (module docs). Negative temperatures are refused.
 pub fn read_series(path: &Path) -> Result<Series> {
     let csv = Csv::read(path)?;
-    let ct = csv.col("T_K").ok_or_else(|| {
-        Error::input(
-            path,
-            Some(csv.header_line),
-            Some("T_K"),
-            "missing column `T_K` (temperature in K)",
-        )
-    })?;
+    let ct = csv
+        .col("T_K")
+        .ok_or_else(|| Error::input(path, Some(csv.header_line), Some("T_K"), "missing column `T_K` (temperature in K)"))?;
     let mut cols: Vec<(String, usize, f64)> = Vec::new();
     for (k, h) in csv.header.iter().enumerate() {
         if k == ct {
@@ -509,30 +382,15 @@ pub fn read_series(path: &Path) -> Result<Series> {
         } else if let Some(n) = h.strip_suffix("_Pa") {
             (n, 1.0)
         } else {
-            return Err(Error::input(
-                path,
-                Some(csv.header_line),
-                Some(h),
-                "expected a column named `<constant>_GPa` or `<constant>_Pa`",
-            ));
+            return Err(Error::input(path, Some(csv.header_line), Some(h), "expected a column named `<constant>_GPa` or `<constant>_Pa`"));
         };
         if cols.iter().any(|(n, _, _)| n == name) {
-            return Err(Error::input(
-                path,
-                Some(csv.header_line),
-                Some(h),
-                format!("mixed units: `{name}` is given twice"),
-            ));
+            return Err(Error::input(path, Some(csv.header_line), Some(h), format!("mixed units: `{name}` is given twice")));
         }
         cols.push((name.to_string(), k, f));
     }
     if cols.is_empty() {
-        return Err(Error::input(
-            path,
-            Some(csv.header_line),
-            None,
-            "no constant columns besides `T_K`",
-        ));
+        return Err(Error::input(path, Some(csv.header_line), None, "no constant columns besides `T_K`"));
     }
     let mut t = Vec::new();
     let mut vals: Vec<Vec<f64>> = vec![Vec::new(); cols.len()];
@@ -540,12 +398,7 @@ pub fn read_series(path: &Path) -> Result<Series> {
     for r in 0..csv.rows.len() {
         let tk = csv.num(r, ct)?;
         if tk < 0.0 {
-            return Err(Error::input(
-                path,
-                Some(csv.rows[r].0),
-                Some("T_K"),
-                format!("{tk}: a temperature in K cannot be negative"),
-            ));
+            return Err(Error::input(path, Some(csv.rows[r].0), Some("T_K"), format!("{tk}: a temperature in K cannot be negative")));
         }
         t.push(tk);
         for (j, (_, c, f)) in cols.iter().enumerate() {
@@ -559,11 +412,7 @@ pub fn read_series(path: &Path) -> Result<Series> {
     Ok(Series {
         file: path.to_path_buf(),
         t_k: t,
-        columns: cols
-            .into_iter()
-            .zip(vals)
-            .map(|((n, _, _), v)| (n, v))
-            .collect(),
+        columns: cols.into_iter().zip(vals).map(|((n, _, _), v)| (n, v)).collect(),
         lines,
     })
 }
@@ -587,33 +436,17 @@ mod tests {
 
     #[test]
     fn mixed_units_are_refused_naming_file_and_row() {
-        let e = parse_energies(&csv(
-            "mode,volume_A3,volume_m3,energy_eV\nvolume,1,1e-30,1\n",
-        ))
-        .unwrap_err()
-        .to_string();
+        let e = parse_energies(&csv("mode,volume_A3,volume_m3,energy_eV\nvolume,1,1e-30,1\n")).unwrap_err().to_string();
         assert!(e.contains("mixed units") && e.contains("e.csv"), "{e}");
-        let e = parse_energies(&csv(
-            "mode,volume_A3,energy_eV\nvolume,43.6,-22\nvolume,4.36e-29,-22.1\nvolume,44,-22\n",
-        ))
-        .unwrap_err()
-        .to_string();
-        assert!(
-            e.contains("line 3") && e.contains("volume_A3") && e.contains("mixed units"),
-            "{e}"
-        );
+        let e = parse_energies(&csv("mode,volume_A3,energy_eV\nvolume,43.6,-22\nvolume,4.36e-29,-22.1\nvolume,44,-22\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 3") && e.contains("volume_A3") && e.contains("mixed units"), "{e}");
     }
 
     #[test]
     fn non_finite_value_names_line_and_field() {
-        let e = parse_energies(&csv(
-            "mode,volume_A3,energy_eV\nvolume,43.6,-22\nvolume,44,nan\n",
-        ))
-        .unwrap_err()
-        .to_string();
-        assert!(
-            e.contains("line 3") && e.contains("energy_eV") && e.contains("not finite"),
-            "{e}"
-        );
+        let e = parse_energies(&csv("mode,volume_A3,energy_eV\nvolume,43.6,-22\nvolume,44,nan\n")).unwrap_err().to_string();
+        assert!(e.contains("line 3") && e.contains("energy_eV") && e.contains("not finite"), "{e}");
     }
 }

@@ -50,10 +50,7 @@ impl LinearFit {
 pub fn linear_lsq(x: &DMatrix<f64>, y: &[f64], context: &str) -> Result<LinearFit> {
     let (n, p) = x.shape();
     if y.len() != n {
-        return Err(Error::invalid(
-            "y",
-            format!("{context}: {} values for {n} design rows", y.len()),
-        ));
+        return Err(Error::invalid("y", format!("{context}: {} values for {n} design rows", y.len())));
     }
     if n <= p {
         return Err(Error::numerical(
@@ -70,10 +67,7 @@ pub fn linear_lsq(x: &DMatrix<f64>, y: &[f64], context: &str) -> Result<LinearFi
     for j in 0..p {
         let nrm = x.column(j).norm();
         if nrm == 0.0 {
-            return Err(Error::numerical(
-                context,
-                format!("design column {j} is identically zero (singular fit)"),
-            ));
+            return Err(Error::numerical(context, format!("design column {j} is identically zero (singular fit)")));
         }
         scale[j] = nrm;
         for i in 0..n {
@@ -123,18 +117,9 @@ pub fn linear_lsq(x: &DMatrix<f64>, y: &[f64], context: &str) -> Result<LinearFi
         }
     }
     if coef.iter().any(|c| !c.is_finite()) || !rss.is_finite() {
-        return Err(Error::numerical(
-            context,
-            "fit produced non-finite coefficients",
-        ));
+        return Err(Error::numerical(context, "fit produced non-finite coefficients"));
     }
-    Ok(LinearFit {
-        coef,
-        cov,
-        rss,
-        dof,
-        residuals,
-    })
+    Ok(LinearFit { coef, cov, rss, dof, residuals })
 }
 
 /// Polynomial fit y ≈ Σₖ cₖ xᵏ, k = 0..=order (coefficients in the units of x and y).
@@ -170,9 +155,9 @@ pub fn poly_eval(c: &[f64], x: f64) -> (f64, f64, f64) {
 /// (Abramowitz & Stegun 26.7.5) above; error < 1e-4.
 pub fn t975(dof: usize) -> f64 {
     const T: [f64; 30] = [
-        12.7062, 4.3027, 3.1824, 2.7764, 2.5706, 2.4469, 2.3646, 2.3060, 2.2622, 2.2281, 2.2010,
-        2.1788, 2.1604, 2.1448, 2.1314, 2.1199, 2.1098, 2.1009, 2.0930, 2.0860, 2.0796, 2.0739,
-        2.0687, 2.0639, 2.0595, 2.0555, 2.0518, 2.0484, 2.0452, 2.0423,
+        12.7062, 4.3027, 3.1824, 2.7764, 2.5706, 2.4469, 2.3646, 2.3060, 2.2622, 2.2281, 2.2010, 2.1788,
+        2.1604, 2.1448, 2.1314, 2.1199, 2.1098, 2.1009, 2.0930, 2.0860, 2.0796, 2.0739, 2.0687, 2.0639,
+        2.0595, 2.0555, 2.0518, 2.0484, 2.0452, 2.0423,
     ];
     if dof == 0 {
         return f64::INFINITY;
@@ -194,10 +179,7 @@ mod tests {
     #[test]
     fn polyfit_recovers_exact_polynomial_with_zero_error() {
         let x: Vec<f64> = (0..9).map(|i| -0.04 + 0.01 * i as f64).collect();
-        let y: Vec<f64> = x
-            .iter()
-            .map(|v| 1.0 - 2.0 * v + 300.0 * v * v + 5e3 * v.powi(3))
-            .collect();
+        let y: Vec<f64> = x.iter().map(|v| 1.0 - 2.0 * v + 300.0 * v * v + 5e3 * v.powi(3)).collect();
         let f = polyfit(&x, &y, 3, "t").unwrap();
         for (a, b) in f.coef.iter().zip([1.0, -2.0, 300.0, 5e3]) {
             assert!((a - b).abs() < 1e-8 * b.abs().max(1.0), "{a} vs {b}");
@@ -211,13 +193,9 @@ mod tests {
 
     #[test]
     fn all_equal_abscissae_and_too_few_points_are_refused() {
-        let e = polyfit(&[0.01; 5], &[1.0, 2.0, 3.0, 4.0, 5.0], 2, "fit")
-            .unwrap_err()
-            .to_string();
+        let e = polyfit(&[0.01; 5], &[1.0, 2.0, 3.0, 4.0, 5.0], 2, "fit").unwrap_err().to_string();
         assert!(e.contains("singular"), "{e}");
-        let e = polyfit(&[0.0, 0.01, 0.02], &[1.0, 2.0, 3.0], 2, "fit")
-            .unwrap_err()
-            .to_string();
+        let e = polyfit(&[0.0, 0.01, 0.02], &[1.0, 2.0, 3.0], 2, "fit").unwrap_err().to_string();
         assert!(e.contains("at least 4 points"), "{e}");
     }
 

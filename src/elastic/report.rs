@@ -30,9 +30,7 @@ pub fn blocks(out: &Path) -> Result<Vec<Block>> {
     let tk = f(&t["T_K"]);
 
     // Target first: what the pipeline uses downstream.
-    b.push(Block::Heading(format!(
-        "{alloy} at {tk:.0} K (used downstream)"
-    )));
+    b.push(Block::Heading(format!("{alloy} at {tk:.0} K (used downstream)")));
     b.push(Block::Text(format!(
         "Reading `{}` of the seed's alloy shift (§2.2.3.2); 95 % intervals from the Wachtman fits of the {base} series (profile envelope) and the stated DFT errors. C11 = {} GPa {}, C12 = {} GPa {}, C44 = {} GPa {}; Hill E = {} GPa, ν = {}.",
         t["reading"].as_str().unwrap_or(""),
@@ -63,9 +61,7 @@ pub fn blocks(out: &Path) -> Result<Vec<Block>> {
         }
     }
     let no_dft_err = ["base", "alloy"].iter().all(|k| {
-        r["zero_K"][*k]["stderr_GPa"]
-            .as_array()
-            .is_some_and(|a| a.iter().all(|x| f(x) == 0.0))
+        r["zero_K"][*k]["stderr_GPa"].as_array().is_some_and(|a| a.iter().all(|x| f(x) == 0.0))
     });
     if no_dft_err {
         b.push(Block::Text(
@@ -83,17 +79,9 @@ pub fn blocks(out: &Path) -> Result<Vec<Block>> {
         let a = &at[key];
         let mut row = vec![label];
         for n in ["C11", "C12", "C44"] {
-            row.push(format!(
-                "{} {}",
-                s3(f(&a[format!("{n}_GPa")])),
-                ci(&a[format!("{n}_ci_GPa")])
-            ));
+            row.push(format!("{} {}", s3(f(&a[format!("{n}_GPa")])), ci(&a[format!("{n}_ci_GPa")])));
         }
-        row.push(format!(
-            "{} ± {}",
-            s3(f(&a["hill"]["E_GPa"])),
-            fmt_sig(f(&a["hill_E_se_GPa"]), 2)
-        ));
+        row.push(format!("{} ± {}", s3(f(&a["hill"]["E_GPa"])), fmt_sig(f(&a["hill_E_se_GPa"]), 2)));
         row.push(fmt_sig(f(&a["zener"]), 3));
         rows.push(row);
     }
@@ -104,65 +92,26 @@ pub fn blocks(out: &Path) -> Result<Vec<Block>> {
     });
 
     // 0 K constants beside Table 7.
-    b.push(Block::Heading(
-        "0 K single-crystal constants (seed Table 7)".into(),
-    ));
+    b.push(Block::Heading("0 K single-crystal constants (seed Table 7)".into()));
     let mut cmp = Vec::new();
     for (key, name) in [("base", &base), ("alloy", &alloy)] {
         let z = &r["zero_K"][key];
         let tab = &z["table"];
-        let src = if z["fitted"].as_bool().unwrap_or(false) {
-            "seed Table 7 (our fit vs DFT)"
-        } else {
-            "seed Table 7"
-        };
+        let src = if z["fitted"].as_bool().unwrap_or(false) { "seed Table 7 (our fit vs DFT)" } else { "seed Table 7" };
         let se = &z["stderr_GPa"];
         for (k, n) in ["C11", "C12", "C44"].iter().enumerate() {
-            let mut c = Comparison::new(
-                &format!("{name} {n}"),
-                "GPa",
-                f(&z[format!("{n}_GPa")]),
-                tab[format!("{n}_GPa")].as_f64(),
-                src,
-            );
+            let mut c = Comparison::new(&format!("{name} {n}"), "GPa", f(&z[format!("{n}_GPa")]), tab[format!("{n}_GPa")].as_f64(), src);
             if f(&se[k]) > 0.0 {
                 c = c.pm(f(&se[k]));
             }
             cmp.push(c);
         }
-        cmp.push(Comparison::new(
-            &format!("{name} B = (C11+2C12)/3 (Eq. 9)"),
-            "GPa",
-            f(&z["B_GPa"]),
-            tab["B_GPa"].as_f64(),
-            "seed Table 7",
-        ));
-        cmp.push(Comparison::new(
-            &format!("{name} C′ = (C11−C12)/2 (Eq. 10)"),
-            "GPa",
-            f(&z["Cprime_GPa"]),
-            tab["Cprime_GPa"].as_f64(),
-            "seed Table 7",
-        ));
+        cmp.push(Comparison::new(&format!("{name} B = (C11+2C12)/3 (Eq. 9)"), "GPa", f(&z["B_GPa"]), tab["B_GPa"].as_f64(), "seed Table 7"));
+        cmp.push(Comparison::new(&format!("{name} C′ = (C11−C12)/2 (Eq. 10)"), "GPa", f(&z["Cprime_GPa"]), tab["Cprime_GPa"].as_f64(), "seed Table 7"));
     }
-    cmp.push(Comparison::new(
-        &format!("{base} Zener ratio 2C44/(C11−C12), 0 K"),
-        "",
-        f(&r["zero_K"]["base"]["zener"]),
-        Some(2.31),
-        "seed §2.2.3.2",
-    ));
-    cmp.push(Comparison::new(
-        &format!("{alloy} Zener ratio, 0 K"),
-        "",
-        f(&r["zero_K"]["alloy"]["zener"]),
-        Some(2.20),
-        "seed §2.2.3.2",
-    ));
-    b.push(Block::Comparisons {
-        caption: "0 K constants and the moduli Table 7 derives from them".into(),
-        rows: cmp,
-    });
+    cmp.push(Comparison::new(&format!("{base} Zener ratio 2C44/(C11−C12), 0 K"), "", f(&r["zero_K"]["base"]["zener"]), Some(2.31), "seed §2.2.3.2"));
+    cmp.push(Comparison::new(&format!("{alloy} Zener ratio, 0 K"), "", f(&r["zero_K"]["alloy"]["zener"]), Some(2.20), "seed §2.2.3.2"));
+    b.push(Block::Comparisons { caption: "0 K constants and the moduli Table 7 derives from them".into(), rows: cmp });
 
     // Energy–strain fits.
     if let Some(list) = r["energy_fits"].as_array() {
@@ -186,19 +135,8 @@ pub fn blocks(out: &Path) -> Result<Vec<Block>> {
                     });
                 }
             }
-            for (file, cap) in [
-                (
-                    "eos",
-                    "E(V) with the polynomial (Eq. 12) and Birch–Murnaghan fits",
-                ),
-                ("tetragonal", "tetragonal strain (Eq. 13–15)"),
-                ("orthorhombic", "orthorhombic strain (Eq. 16–18)"),
-                ("residuals", "residuals of all energy–strain fits"),
-            ] {
-                b.push(Block::Image {
-                    path: PathBuf::from(format!("{file}_{tag}.png")),
-                    caption: format!("{m}: {cap}"),
-                });
+            for (file, cap) in [("eos", "E(V) with the polynomial (Eq. 12) and Birch–Murnaghan fits"), ("tetragonal", "tetragonal strain (Eq. 13–15)"), ("orthorhombic", "orthorhombic strain (Eq. 16–18)"), ("residuals", "residuals of all energy–strain fits")] {
+                b.push(Block::Image { path: PathBuf::from(format!("{file}_{tag}.png")), caption: format!("{m}: {cap}") });
             }
             if let Some(grid) = e["convergence_grid"].as_array() {
                 let mut ranges: Vec<f64> = grid.iter().map(|x| f(&x["max_strain"])).collect();
@@ -211,18 +149,8 @@ pub fn blocks(out: &Path) -> Result<Vec<Block>> {
                             .iter()
                             .map(|&m| {
                                 grid.iter()
-                                    .find(|x| {
-                                        x["quantity"].as_str() == Some(q)
-                                            && x["order"].as_u64() == Some(order)
-                                            && f(&x["max_strain"]) == m
-                                    })
-                                    .map(|x| {
-                                        format!(
-                                            "{} ± {}",
-                                            s3(f(&x["value_GPa"])),
-                                            fmt_sig(f(&x["stderr_GPa"]), 2)
-                                        )
-                                    })
+                                    .find(|x| x["quantity"].as_str() == Some(q) && x["order"].as_u64() == Some(order) && f(&x["max_strain"]) == m)
+                                    .map(|x| format!("{} ± {}", s3(f(&x["value_GPa"])), fmt_sig(f(&x["stderr_GPa"]), 2)))
                                     .unwrap_or_else(|| "—".into())
                             })
                             .collect();
@@ -244,17 +172,7 @@ pub fn blocks(out: &Path) -> Result<Vec<Block>> {
             if let Some(cv) = e["convergence"].as_array() {
                 let rows: Vec<Vec<String>> = cv
                     .iter()
-                    .map(|c| {
-                        vec![
-                            c["quantity"].as_str().unwrap_or("").into(),
-                            format!("{:.2} %", 100.0 * f(&c["variation_rel"])),
-                            if c["converged"].as_bool().unwrap_or(false) {
-                                "yes".into()
-                            } else {
-                                "NO".into()
-                            },
-                        ]
-                    })
+                    .map(|c| vec![c["quantity"].as_str().unwrap_or("").into(), format!("{:.2} %", 100.0 * f(&c["variation_rel"])), if c["converged"].as_bool().unwrap_or(false) { "yes".into() } else { "NO".into() }])
                     .collect();
                 b.push(Block::Table {
                     caption: format!("{m}: convergence with polynomial order and strain range (largest change against the chosen fit over orders ≥ the chosen one and all strain ranges; full grid in convergence_{tag}.csv)"),
@@ -271,9 +189,7 @@ pub fn blocks(out: &Path) -> Result<Vec<Block>> {
     }
 
     // Wachtman fits.
-    b.push(Block::Heading(format!(
-        "Wachtman extrapolation of {base} (Eq. 20)"
-    )));
+    b.push(Block::Heading(format!("Wachtman extrapolation of {base} (Eq. 20)")));
     let w = &r["wachtman"];
     let mut rows = Vec::new();
     for n in ["C11", "C12", "C44"] {
@@ -281,30 +197,10 @@ pub fn blocks(out: &Path) -> Result<Vec<Block>> {
         let det = x["TM_determined"].as_bool().unwrap_or(false);
         rows.push(vec![
             n.to_string(),
-            format!(
-                "{} ± {}",
-                s3(f(&x["C0_GPa"])),
-                fmt_sig(f(&x["C0_se_GPa"]), 2)
-            ),
-            format!(
-                "{} ± {}",
-                fmt_sig(f(&x["B_GPa_per_K"]) * 1e3, 3),
-                fmt_sig(f(&x["B_se_GPa_per_K"]) * 1e3, 2)
-            ),
-            if det {
-                format!(
-                    "{} ± {}",
-                    fmt_sig(f(&x["TM_K"]), 3),
-                    fmt_sig(f(&x["TM_se_K"]), 2)
-                )
-            } else {
-                format!("not determined (best {})", fmt_sig(f(&x["TM_K"]), 3))
-            },
-            format!(
-                "[{}, {}]",
-                fmt_sig(f(&x["TM_interval_K"][0]), 3),
-                fmt_sig(f(&x["TM_interval_K"][1]), 3)
-            ),
+            format!("{} ± {}", s3(f(&x["C0_GPa"])), fmt_sig(f(&x["C0_se_GPa"]), 2)),
+            format!("{} ± {}", fmt_sig(f(&x["B_GPa_per_K"]) * 1e3, 3), fmt_sig(f(&x["B_se_GPa_per_K"]) * 1e3, 2)),
+            if det { format!("{} ± {}", fmt_sig(f(&x["TM_K"]), 3), fmt_sig(f(&x["TM_se_K"]), 2)) } else { format!("not determined (best {})", fmt_sig(f(&x["TM_K"]), 3)) },
+            format!("[{}, {}]", fmt_sig(f(&x["TM_interval_K"][0]), 3), fmt_sig(f(&x["TM_interval_K"][1]), 3)),
             fmt_sig(f(&x["rms_GPa"]), 2),
             fmt_sig(f(&x["residual_autocorrelation"]), 2),
             x["n"].to_string(),
@@ -319,36 +215,18 @@ pub fn blocks(out: &Path) -> Result<Vec<Block>> {
         rows,
     });
     for n in ["C11", "C12", "C44"] {
-        b.push(Block::Image {
-            path: PathBuf::from(format!("wachtman_{n}.png")),
-            caption: format!("{n}(T): data, fit, 95 % band, alloy in both readings, target"),
-        });
+        b.push(Block::Image { path: PathBuf::from(format!("wachtman_{n}.png")), caption: format!("{n}(T): data, fit, 95 % band, alloy in both readings, target") });
     }
-    b.push(Block::Image {
-        path: PathBuf::from("wachtman_residuals.png"),
-        caption: "Residuals of the Wachtman fits".into(),
-    });
+    b.push(Block::Image { path: PathBuf::from("wachtman_residuals.png"), caption: "Residuals of the Wachtman fits".into() });
     b.push(Block::Image { path: PathBuf::from("zener_T.png"), caption: "Zener anisotropy ratio against temperature (seed Figure 37; 0 K DFT: 2.31 Ni, 2.20 Ni-20Cr)".into() });
-    b.push(Block::Image {
-        path: PathBuf::from("poisson100_T.png"),
-        caption: "⟨100⟩ Poisson ratio against temperature (seed Figure 37)".into(),
-    });
+    b.push(Block::Image { path: PathBuf::from("poisson100_T.png"), caption: "⟨100⟩ Poisson ratio against temperature (seed Figure 37)".into() });
 
     // Polycrystal.
-    b.push(Block::Heading(format!(
-        "Polycrystal moduli of {alloy} (Figure 38)"
-    )));
+    b.push(Block::Heading(format!("Polycrystal moduli of {alloy} (Figure 38)")));
     let a = &at[format!("alloy_{}", t["reading"].as_str().unwrap_or("difference"))];
-    let refs = r["polycrystal_reference"]
-        .as_array()
-        .cloned()
-        .unwrap_or_default();
+    let refs = r["polycrystal_reference"].as_array().cloned().unwrap_or_default();
     let mean_of = |src: &str| {
-        let v: Vec<f64> = refs
-            .iter()
-            .filter(|x| x["source"].as_str() == Some(src))
-            .map(|x| f(&x["E_GPa"]))
-            .collect();
+        let v: Vec<f64> = refs.iter().filter(|x| x["source"].as_str() == Some(src)).map(|x| f(&x["E_GPa"])).collect();
         if v.is_empty() {
             None
         } else {
@@ -360,36 +238,18 @@ pub fn blocks(out: &Path) -> Result<Vec<Block>> {
         for src in ["Table 2", "Table 14"] {
             if let Some(m) = mean_of(src) {
                 cmp.push(
-                    Comparison::new(
-                        &format!("E {label}, {tk:.0} K"),
-                        "GPa",
-                        f(&a[avg]["E_GPa"]),
-                        Some(m),
-                        &format!("seed {src} (mean of measurements)"),
-                    )
-                    .pm(f(&a[format!("{avg}_E_se_GPa")])),
+                    Comparison::new(&format!("E {label}, {tk:.0} K"), "GPa", f(&a[avg]["E_GPa"]), Some(m), &format!("seed {src} (mean of measurements)"))
+                        .pm(f(&a[format!("{avg}_E_se_GPa")])),
                 );
             }
         }
     }
-    cmp.push(Comparison::new(
-        &format!("ν Hill, {tk:.0} K"),
-        "",
-        f(&a["hill"]["nu"]),
-        None,
-        "",
-    ));
-    b.push(Block::Comparisons {
-        caption: "Polycrystal Young's modulus beside the measured values".into(),
-        rows: cmp,
-    });
+    cmp.push(Comparison::new(&format!("ν Hill, {tk:.0} K"), "", f(&a["hill"]["nu"]), None, ""));
+    b.push(Block::Comparisons { caption: "Polycrystal Young's modulus beside the measured values".into(), rows: cmp });
     b.push(Block::Text(
         "The two sets of measurements differ: Table 2 (tensile curves, R² procedure, four strain rates) gives 152–176 GPa, Table 14 (experiments 1–3) 195–200 GPa. The Voigt and Reuss averages bound an untextured polycrystal; the Hill average is the usual single estimate.".into(),
     ));
-    b.push(Block::Image {
-        path: PathBuf::from("polycrystal_E.png"),
-        caption: "Voigt, Hill and Reuss E(T) of the alloy with the measured polycrystal E".into(),
-    });
+    b.push(Block::Image { path: PathBuf::from("polycrystal_E.png"), caption: "Voigt, Hill and Reuss E(T) of the alloy with the measured polycrystal E".into() });
 
     // Derived properties and stability.
     b.push(Block::Heading("Derived properties and stability".into()));
@@ -401,32 +261,16 @@ pub fn blocks(out: &Path) -> Result<Vec<Block>> {
         (format!("{alloy} {tk:.0} K"), a),
     ];
     for (label, d) in cases {
-        let eig: Vec<f64> = d["mandel_eigenvalues_GPa"]
-            .as_array()
-            .map(|v| v.iter().map(f).collect())
-            .unwrap_or_default();
+        let eig: Vec<f64> = d["mandel_eigenvalues_GPa"].as_array().map(|v| v.iter().map(f).collect()).unwrap_or_default();
         rows.push(vec![
             label,
             s3(f(&d["B_GPa"])),
             s3(f(&d["Cprime_GPa"])),
             fmt_sig(f(&d["zener"]), 3),
             fmt_sig(f(&d["poisson_100"]), 3),
-            format!(
-                "{} ⟨100⟩ … {} ⟨111⟩",
-                s3(f(&d["young_min_GPa"])),
-                s3(f(&d["young_max_GPa"]))
-            ),
-            format!(
-                "{} / {} / {}",
-                s3(f(&d["voigt"]["E_GPa"])),
-                s3(f(&d["hill"]["E_GPa"])),
-                s3(f(&d["reuss"]["E_GPa"]))
-            ),
-            if d["born_stable"].as_bool().unwrap_or(false) {
-                "stable".into()
-            } else {
-                "UNSTABLE".into()
-            },
+            format!("{} ⟨100⟩ … {} ⟨111⟩", s3(f(&d["young_min_GPa"])), s3(f(&d["young_max_GPa"]))),
+            format!("{} / {} / {}", s3(f(&d["voigt"]["E_GPa"])), s3(f(&d["hill"]["E_GPa"])), s3(f(&d["reuss"]["E_GPa"]))),
+            if d["born_stable"].as_bool().unwrap_or(false) { "stable".into() } else { "UNSTABLE".into() },
             eig.first().map(|x| s3(*x)).unwrap_or_default(),
         ]);
     }
@@ -435,14 +279,9 @@ pub fn blocks(out: &Path) -> Result<Vec<Block>> {
         header: vec!["case".into(), "B".into(), "C′".into(), "Zener".into(), "ν⟨100⟩".into(), "E(n) min … max".into(), "E V/H/R".into(), "Born".into(), "λ_min (Mandel)".into()],
         rows,
     });
-    for (label, d) in [
-        (format!("{base} 0 K"), &r["zero_K"]["base"]),
-        (format!("{alloy} {tk:.0} K"), a),
-    ] {
+    for (label, d) in [(format!("{base} 0 K"), &r["zero_K"]["base"]), (format!("{alloy} {tk:.0} K"), a)] {
         if !d["born_stable"].as_bool().unwrap_or(true) {
-            b.push(Block::Warning(format!(
-                "{label}: the stiffness violates the Born stability criteria."
-            )));
+            b.push(Block::Warning(format!("{label}: the stiffness violates the Born stability criteria.")));
         }
     }
     Ok(b)

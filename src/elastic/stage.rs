@@ -143,10 +143,7 @@ pub struct ElasticStage;
 
 fn inputs_of(p: &Path) -> Result<Vec<PathBuf>> {
     if p.is_dir() {
-        Ok(crate::io::list_files(p)?
-            .into_iter()
-            .map(|r| p.join(r))
-            .collect())
+        Ok(crate::io::list_files(p)?.into_iter().map(|r| p.join(r)).collect())
     } else {
         Ok(vec![p.to_path_buf()])
     }
@@ -188,29 +185,20 @@ impl Stage for ElasticStage {
         let p: Params = scene.section("elastic")?;
         let paths = resolve(scene, &p)?;
         if !(2..=8).contains(&p.poly_order) {
-            return Err(scene.error(
-                "elastic.poly_order",
-                format!("{}: expected 2 ≤ poly_order ≤ 8", p.poly_order),
-            ));
+            return Err(scene.error("elastic.poly_order", format!("{}: expected 2 ≤ poly_order ≤ 8", p.poly_order)));
         }
         if let Some(m) = p.max_strain {
             scene.check_range("elastic.max_strain", m, 1e-4, 0.3, "(dimensionless)")?;
         }
         scene.check_range("elastic.curve_T_max_K", p.curve_T_max_K, 1.0, 5000.0, "K")?;
         if p.base == p.alloy {
-            return Err(scene.error(
-                "elastic.alloy",
-                "the alloy and the base metal must be different rows",
-            ));
+            return Err(scene.error("elastic.alloy", "the alloy and the base metal must be different rows"));
         }
         for (i, e) in p.energies.iter().enumerate() {
             if e.material != p.base && e.material != p.alloy {
                 return Err(scene.error(
                     &format!("elastic.energies[{i}].material"),
-                    format!(
-                        "`{}`: expected the base (`{}`) or the alloy (`{}`)",
-                        e.material, p.base, p.alloy
-                    ),
+                    format!("`{}`: expected the base (`{}`) or the alloy (`{}`)", e.material, p.base, p.alloy),
                 ));
             }
         }
@@ -218,10 +206,7 @@ impl Stage for ElasticStage {
         for e in &paths.energies {
             inputs.extend(inputs_of(e)?);
         }
-        Ok(Configured {
-            params: normalise(&p),
-            inputs,
-        })
+        Ok(Configured { params: normalise(&p), inputs })
     }
     fn run(&self, cfg: &Configured, ctx: &mut RunContext<'_>) -> Result<()> {
         let p: Params = serde_json::from_value(cfg.params.clone())
@@ -249,13 +234,7 @@ fn row<'a>(rows: &'a [ConstantsRow], name: &str, file: &Path) -> Result<&'a Cons
             file,
             None,
             Some("material"),
-            format!(
-                "no row `{name}`; rows: {}",
-                rows.iter()
-                    .map(|r| r.material.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
+            format!("no row `{name}`; rows: {}", rows.iter().map(|r| r.material.as_str()).collect::<Vec<_>>().join(", ")),
         )
     })
 }
@@ -319,10 +298,7 @@ struct AtT {
 }
 
 fn energy_outputs(out: &Path, material: &str, f: &CubicFit) -> Result<Value> {
-    let tag: String = material
-        .chars()
-        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
-        .collect();
+    let tag: String = material.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect();
     let g = 1e-9;
     // Data with fits and residuals.
     let mut mode = Vec::new();
@@ -377,101 +353,47 @@ fn energy_outputs(out: &Path, material: &str, f: &CubicFit) -> Result<Value> {
     )?;
     // Plots: E(V) with both fits; strain modes.
     let vv: Vec<f64> = f.eos_volume_m3.iter().map(|v| v * 1e30).collect();
-    let dev: Vec<f64> = f
-        .eos_energy_j
-        .iter()
-        .map(|e| (e - e0) / super::io::EV * 1e3)
-        .collect();
+    let dev: Vec<f64> = f.eos_energy_j.iter().map(|e| (e - e0) / super::io::EV * 1e3).collect();
     let mut order: Vec<usize> = (0..vv.len()).collect();
     order.sort_by(|&a, &b| vv[a].total_cmp(&vv[b]));
     let sx: Vec<f64> = order.iter().map(|&i| vv[i]).collect();
-    Plot::new(
-        &format!("{material}: E(V) (seed Eq. 12)"),
-        "cell volume (Å³)",
-        "E − E₀ (meV)",
-    )
-    .with(PSeries::points("DFT", vv.clone(), dev))
-    .with(PSeries::line(
-        &format!("polynomial, B = {:.1} GPa", f.b.value * g),
-        sx.clone(),
-        order
-            .iter()
-            .map(|&i| (f.eos_poly.fitted[i] - e0) / super::io::EV * 1e3)
-            .collect(),
-    ))
-    .with(PSeries::thin(
-        &format!("Birch–Murnaghan, B = {:.1} GPa", f.b_bm3.value * g),
-        sx,
-        order
-            .iter()
-            .map(|&i| (f.eos_bm3.fitted[i] - e0) / super::io::EV * 1e3)
-            .collect(),
-    ))
-    .save(&out.join(format!("eos_{tag}")))?;
-    for (mode, q) in [
-        (StrainMode::Tetragonal, "C′"),
-        (StrainMode::Orthorhombic, "C44"),
-    ] {
-        let mut pl = Plot::new(
-            &format!("{material}: {} strain ({q})", mode.name()),
-            "strain δ",
-            "ΔE (meV)",
-        );
+    Plot::new(&format!("{material}: E(V) (seed Eq. 12)"), "cell volume (Å³)", "E − E₀ (meV)")
+        .with(PSeries::points("DFT", vv.clone(), dev))
+        .with(PSeries::line(
+            &format!("polynomial, B = {:.1} GPa", f.b.value * g),
+            sx.clone(),
+            order.iter().map(|&i| (f.eos_poly.fitted[i] - e0) / super::io::EV * 1e3).collect(),
+        ))
+        .with(PSeries::thin(
+            &format!("Birch–Murnaghan, B = {:.1} GPa", f.b_bm3.value * g),
+            sx,
+            order.iter().map(|&i| (f.eos_bm3.fitted[i] - e0) / super::io::EV * 1e3).collect(),
+        ))
+        .save(&out.join(format!("eos_{tag}")))?;
+    for (mode, q) in [(StrainMode::Tetragonal, "C′"), (StrainMode::Orthorhombic, "C44")] {
+        let mut pl = Plot::new(&format!("{material}: {} strain ({q})", mode.name()), "strain δ", "ΔE (meV)");
         for m in f.modes.iter().filter(|m| m.mode == mode) {
-            pl = pl.with(PSeries::points(
-                &format!("axis {}", m.axis),
-                m.strain.clone(),
-                m.energy_j
-                    .iter()
-                    .map(|e| (e - m.coef[0]) / super::io::EV * 1e3)
-                    .collect(),
-            ));
-            let (lo, hi) = m
-                .strain
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-                    (a.min(x), b.max(x))
-                });
+            pl = pl.with(PSeries::points(&format!("axis {}", m.axis), m.strain.clone(), m.energy_j.iter().map(|e| (e - m.coef[0]) / super::io::EV * 1e3).collect()));
+            let (lo, hi) = m.strain.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
             let xs: Vec<f64> = (0..=60).map(|k| lo + (hi - lo) * k as f64 / 60.0).collect();
-            let ys = xs
-                .iter()
-                .map(|&x| (super::lsq::poly_eval(&m.coef, x).0 - m.coef[0]) / super::io::EV * 1e3)
-                .collect();
-            pl = pl.with(PSeries::line(
-                &format!("fit, {q} = {:.1} GPa", m.modulus.value * g),
-                xs,
-                ys,
-            ));
+            let ys = xs.iter().map(|&x| (super::lsq::poly_eval(&m.coef, x).0 - m.coef[0]) / super::io::EV * 1e3).collect();
+            pl = pl.with(PSeries::line(&format!("fit, {q} = {:.1} GPa", m.modulus.value * g), xs, ys));
         }
         pl.save(&out.join(format!("{}_{tag}", mode.name())))?;
     }
     {
-        let mut pl = Plot::new(
-            &format!("{material}: energy–strain fit residuals"),
-            "strain δ (volume: (V/V₀)^{1/3} − 1)",
-            "data − fit (meV)",
-        );
+        let mut pl = Plot::new(&format!("{material}: energy–strain fit residuals"), "strain δ (volume: (V/V₀)^{1/3} − 1)", "data − fit (meV)");
         let v0 = f.eos_poly.v0;
         pl = pl.with(PSeries::points(
             "volume",
-            f.eos_volume_m3
-                .iter()
-                .map(|v| (v / v0).cbrt() - 1.0)
-                .collect(),
-            f.eos_poly
-                .residuals
-                .iter()
-                .map(|r| r / super::io::EV * 1e3)
-                .collect(),
+            f.eos_volume_m3.iter().map(|v| (v / v0).cbrt() - 1.0).collect(),
+            f.eos_poly.residuals.iter().map(|r| r / super::io::EV * 1e3).collect(),
         ));
         for m in &f.modes {
             pl = pl.with(PSeries::points(
                 &format!("{} axis {}", m.mode.name(), m.axis),
                 m.strain.clone(),
-                m.residuals
-                    .iter()
-                    .map(|r| r / super::io::EV * 1e3)
-                    .collect(),
+                m.residuals.iter().map(|r| r / super::io::EV * 1e3).collect(),
             ));
         }
         pl.save(&out.join(format!("residuals_{tag}")))?;
@@ -505,49 +427,22 @@ fn wachtman_json(w: &WachtmanFit) -> Value {
     })
 }
 
-fn run_stage(
-    p: &Params,
-    paths: &Paths,
-    t_target: f64,
-    out: &Path,
-    ctx: &RunContext<'_>,
-) -> Result<()> {
+fn run_stage(p: &Params, paths: &Paths, t_target: f64, out: &Path, ctx: &RunContext<'_>) -> Result<()> {
     let g = 1e-9;
     let rows = read_constants(&paths.constants)?;
     let base_row = row(&rows, &p.base, &paths.constants)?.clone();
     let alloy_row = row(&rows, &p.alloy, &paths.constants)?.clone();
-    let mut base = Zero {
-        c: base_row.c,
-        err: base_row.err,
-        source: "constants table".into(),
-        fit: None,
-        table: base_row,
-    };
-    let mut alloy = Zero {
-        c: alloy_row.c,
-        err: alloy_row.err,
-        source: "constants table".into(),
-        fit: None,
-        table: alloy_row,
-    };
+    let mut base = Zero { c: base_row.c, err: base_row.err, source: "constants table".into(), fit: None, table: base_row };
+    let mut alloy = Zero { c: alloy_row.c, err: alloy_row.err, source: "constants table".into(), fit: None, table: alloy_row };
     // Energy–strain fits replace table rows.
-    let opts = FitOptions {
-        poly_order: p.poly_order,
-        max_strain: p.max_strain,
-        bulk: p.bulk,
-        convergence: true,
-    };
+    let opts = FitOptions { poly_order: p.poly_order, max_strain: p.max_strain, bulk: p.bulk, convergence: true };
     let mut energy_json = Vec::new();
     let pb = ctx.progress(p.energies.len() as u64 + 2, "fits");
     for (k, set) in p.energies.iter().enumerate() {
         let data = read_energies(&paths.energies[k])?;
         let f = fit_cubic_located(&data.points, &opts, Some(&data.origin))?;
         energy_json.push(energy_outputs(out, &set.material, &f)?);
-        let z = if set.material == p.base {
-            &mut base
-        } else {
-            &mut alloy
-        };
+        let z = if set.material == p.base { &mut base } else { &mut alloy };
         z.c = Cubic::new(f.c11.value, f.c12.value, f.c44.value)?;
         z.err = [f.c11.stderr, f.c12.stderr, f.c44.stderr];
         z.source = format!("energy–strain fit of {}", set.path);
@@ -558,26 +453,10 @@ fn run_stage(
     let series = read_series(&paths.series)?;
     let mut fits: Vec<WachtmanFit> = Vec::new();
     for name in NAMES {
-        let (_, v) = series
-            .columns
-            .iter()
-            .find(|(n, _)| n == name)
-            .ok_or_else(|| {
-                Error::input(
-                    &series.file,
-                    None,
-                    Some(&format!("{name}_GPa")),
-                    format!("the series needs a `{name}_GPa` column"),
-                )
-            })?;
-        let w = fit_wachtman(&series.t_k, v).map_err(|e| {
-            Error::input(
-                &series.file,
-                series.lines.first().copied(),
-                Some(&format!("{name}_GPa")),
-                e.to_string(),
-            )
+        let (_, v) = series.columns.iter().find(|(n, _)| n == name).ok_or_else(|| {
+            Error::input(&series.file, None, Some(&format!("{name}_GPa")), format!("the series needs a `{name}_GPa` column"))
         })?;
+        let w = fit_wachtman(&series.t_k, v).map_err(|e| Error::input(&series.file, series.lines.first().copied(), Some(&format!("{name}_GPa")), e.to_string()))?;
         fits.push(w);
     }
     pb.inc(1);
@@ -595,47 +474,25 @@ fn run_stage(
                 Some(AlloyShift::Difference) => {
                     let d = za[k] - zb[k];
                     let (lo, hi) = w.ci(t);
-                    (
-                        w.eval(t) + d,
-                        (lo + d, hi + d),
-                        (alloy.err[k].powi(2) + base.err[k].powi(2)).sqrt(),
-                    )
+                    (w.eval(t) + d, (lo + d, hi + d), (alloy.err[k].powi(2) + base.err[k].powi(2)).sqrt())
                 }
                 Some(AlloyShift::Replace) => {
                     let (lo, hi) = w.delta_ci(t);
-                    (
-                        za[k] - w.softening(t),
-                        (za[k] + lo, za[k] + hi),
-                        alloy.err[k],
-                    )
+                    (za[k] - w.softening(t), (za[k] + lo, za[k] + hi), alloy.err[k])
                 }
             };
             let (hl, hh) = (v - lo, hi - v);
             let add = z * extra;
             c[k] = v;
-            ci[k] = (
-                v - (hl * hl + add * add).sqrt(),
-                v + (hh * hh + add * add).sqrt(),
-            );
+            ci[k] = (v - (hl * hl + add * add).sqrt(), v + (hh * hh + add * add).sqrt());
         }
-        Ok(AtT {
-            c: Cubic::new(c[0], c[1], c[2])?,
-            ci,
-        })
+        Ok(AtT { c: Cubic::new(c[0], c[1], c[2])?, ci })
     };
     let base_t = at(t_target, None)?;
     let rep_t = at(t_target, Some(AlloyShift::Replace))?;
     let dif_t = at(t_target, Some(AlloyShift::Difference))?;
-    let chosen = if p.alloy_shift == AlloyShift::Replace {
-        rep_t
-    } else {
-        dif_t
-    };
-    let ext = fits
-        .iter()
-        .map(|w| w.extrapolation(t_target))
-        .max_by(|a, b| a.ratio.total_cmp(&b.ratio))
-        .unwrap_or(fits[0].extrapolation(t_target));
+    let chosen = if p.alloy_shift == AlloyShift::Replace { rep_t } else { dif_t };
+    let ext = fits.iter().map(|w| w.extrapolation(t_target)).max_by(|a, b| a.ratio.total_cmp(&b.ratio)).unwrap_or(fits[0].extrapolation(t_target));
     let at_json = |a: &AtT| -> Result<Value> {
         let mut d = derived_json(&a.c)?;
         let sig: [f64; 3] = [0, 1, 2].map(|k| (a.ci[k].1 - a.ci[k].0) / (2.0 * z));
@@ -648,80 +505,37 @@ fn run_stage(
             ("reuss", |c: &Cubic| c.reuss().0),
             ("hill", |c: &Cubic| c.hill().0),
         ] {
-            obj.insert(
-                format!("{name}_E_se_GPa"),
-                json!(propagate(&a.c, sig, f) * g),
-            );
+            obj.insert(format!("{name}_E_se_GPa"), json!(propagate(&a.c, sig, f) * g));
         }
         Ok(d)
     };
     // Curves for plots and tables.
     let nt = 101;
-    let tg: Vec<f64> = (0..nt)
-        .map(|i| p.curve_T_max_K * i as f64 / (nt - 1) as f64)
-        .collect();
+    let tg: Vec<f64> = (0..nt).map(|i| p.curve_T_max_K * i as f64 / (nt - 1) as f64).collect();
     let mut curves = Table::new().f64("T_K", tg.clone());
     for (k, n) in NAMES.iter().enumerate() {
         let w = &fits[k];
         curves = curves
-            .f64(
-                &format!("{n}_fit_GPa"),
-                tg.iter().map(|&t| w.eval(t) * g).collect(),
-            )
-            .f64(
-                &format!("{n}_lo_GPa"),
-                tg.iter().map(|&t| w.ci(t).0 * g).collect(),
-            )
-            .f64(
-                &format!("{n}_hi_GPa"),
-                tg.iter().map(|&t| w.ci(t).1 * g).collect(),
-            );
+            .f64(&format!("{n}_fit_GPa"), tg.iter().map(|&t| w.eval(t) * g).collect())
+            .f64(&format!("{n}_lo_GPa"), tg.iter().map(|&t| w.ci(t).0 * g).collect())
+            .f64(&format!("{n}_hi_GPa"), tg.iter().map(|&t| w.ci(t).1 * g).collect());
     }
     let mut e_cols: Vec<Vec<f64>> = vec![Vec::new(); 6];
     let mut alloy_curves: Vec<Vec<f64>> = vec![Vec::new(); 6];
     for &t in &tg {
         let a = at(t, Some(p.alloy_shift))?;
-        let b = at(
-            t,
-            Some(if p.alloy_shift == AlloyShift::Replace {
-                AlloyShift::Difference
-            } else {
-                AlloyShift::Replace
-            }),
-        )?;
-        for (k, v) in [
-            a.c.voigt().0,
-            a.c.reuss().0,
-            a.c.hill().0,
-            b.c.voigt().0,
-            b.c.reuss().0,
-            b.c.hill().0,
-        ]
-        .iter()
-        .enumerate()
-        {
+        let b = at(t, Some(if p.alloy_shift == AlloyShift::Replace { AlloyShift::Difference } else { AlloyShift::Replace }))?;
+        for (k, v) in [a.c.voigt().0, a.c.reuss().0, a.c.hill().0, b.c.voigt().0, b.c.reuss().0, b.c.hill().0].iter().enumerate() {
             e_cols[k].push(v * g);
         }
-        for (k, v) in [a.c.c11, a.c.c12, a.c.c44, b.c.c11, b.c.c12, b.c.c44]
-            .iter()
-            .enumerate()
-        {
+        for (k, v) in [a.c.c11, a.c.c12, a.c.c44, b.c.c11, b.c.c12, b.c.c44].iter().enumerate() {
             alloy_curves[k].push(v * g);
         }
     }
-    let other = if p.alloy_shift == AlloyShift::Replace {
-        "difference"
-    } else {
-        "replace"
-    };
+    let other = if p.alloy_shift == AlloyShift::Replace { "difference" } else { "replace" };
     let me = p.alloy_shift.name();
     for (k, n) in NAMES.iter().enumerate() {
-        curves = curves
-            .f64(&format!("alloy_{n}_{me}_GPa"), alloy_curves[k].clone())
-            .f64(
-                &format!("alloy_{n}_{other}_GPa"),
-                alloy_curves[k + 3].clone(),
-            );
+        curves = curves.f64(&format!("alloy_{n}_{me}_GPa"), alloy_curves[k].clone()).f64(&format!("alloy_{n}_{other}_GPa"), alloy_curves[k + 3].clone());
     }
     write_table(&out.join("c_of_T"), &curves)?;
     write_table(
@@ -737,184 +551,60 @@ fn run_stage(
     )?;
     // Anisotropy and ⟨100⟩ Poisson ratio against T (Figure 37).
     {
-        let ni: Vec<Cubic> = tg
-            .iter()
-            .map(|&t| Cubic {
-                c11: fits[0].eval(t),
-                c12: fits[1].eval(t),
-                c44: fits[2].eval(t),
-            })
-            .collect();
-        let al: Vec<Cubic> = (0..tg.len())
-            .map(|i| Cubic {
-                c11: alloy_curves[0][i] * 1e9,
-                c12: alloy_curves[1][i] * 1e9,
-                c44: alloy_curves[2][i] * 1e9,
-            })
-            .collect();
-        let al2: Vec<Cubic> = (0..tg.len())
-            .map(|i| Cubic {
-                c11: alloy_curves[3][i] * 1e9,
-                c12: alloy_curves[4][i] * 1e9,
-                c44: alloy_curves[5][i] * 1e9,
-            })
-            .collect();
+        let ni: Vec<Cubic> = tg.iter().map(|&t| Cubic { c11: fits[0].eval(t), c12: fits[1].eval(t), c44: fits[2].eval(t) }).collect();
+        let al: Vec<Cubic> = (0..tg.len()).map(|i| Cubic { c11: alloy_curves[0][i] * 1e9, c12: alloy_curves[1][i] * 1e9, c44: alloy_curves[2][i] * 1e9 }).collect();
+        let al2: Vec<Cubic> = (0..tg.len()).map(|i| Cubic { c11: alloy_curves[3][i] * 1e9, c12: alloy_curves[4][i] * 1e9, c44: alloy_curves[5][i] * 1e9 }).collect();
         let z = |v: &[Cubic]| v.iter().map(|c| c.zener()).collect::<Vec<_>>();
         let nu = |v: &[Cubic]| v.iter().map(|c| c.poisson_100()).collect::<Vec<_>>();
-        Plot::new(
-            "Zener anisotropy ratio 2C44/(C11 − C12) (Figure 37)",
-            "T (K)",
-            "A",
-        )
-        .with(PSeries::line(
-            &format!("{} (Wachtman fit)", p.base),
-            tg.clone(),
-            z(&ni),
-        ))
-        .with(PSeries::line(
-            &format!("{} ({me})", p.alloy),
-            tg.clone(),
-            z(&al),
-        ))
-        .with(PSeries::thin(
-            &format!("{} ({other})", p.alloy),
-            tg.clone(),
-            z(&al2),
-        ))
-        .save(&out.join("zener_T"))?;
-        Plot::new(
-            "⟨100⟩ Poisson ratio C12/(C11 + C12) (Figure 37)",
-            "T (K)",
-            "ν⟨100⟩",
-        )
-        .with(PSeries::line(
-            &format!("{} (Wachtman fit)", p.base),
-            tg.clone(),
-            nu(&ni),
-        ))
-        .with(PSeries::line(
-            &format!("{} ({me})", p.alloy),
-            tg.clone(),
-            nu(&al),
-        ))
-        .with(PSeries::thin(
-            &format!("{} ({other})", p.alloy),
-            tg.clone(),
-            nu(&al2),
-        ))
-        .save(&out.join("poisson100_T"))?;
+        Plot::new("Zener anisotropy ratio 2C44/(C11 − C12) (Figure 37)", "T (K)", "A")
+            .with(PSeries::line(&format!("{} (Wachtman fit)", p.base), tg.clone(), z(&ni)))
+            .with(PSeries::line(&format!("{} ({me})", p.alloy), tg.clone(), z(&al)))
+            .with(PSeries::thin(&format!("{} ({other})", p.alloy), tg.clone(), z(&al2)))
+            .save(&out.join("zener_T"))?;
+        Plot::new("⟨100⟩ Poisson ratio C12/(C11 + C12) (Figure 37)", "T (K)", "ν⟨100⟩")
+            .with(PSeries::line(&format!("{} (Wachtman fit)", p.base), tg.clone(), nu(&ni)))
+            .with(PSeries::line(&format!("{} ({me})", p.alloy), tg.clone(), nu(&al)))
+            .with(PSeries::thin(&format!("{} ({other})", p.alloy), tg.clone(), nu(&al2)))
+            .save(&out.join("poisson100_T"))?;
     }
     // Data, fit and residuals.
     let mut data = Table::new().f64("T_K", series.t_k.clone());
     for (k, n) in NAMES.iter().enumerate() {
-        let v = &series
-            .columns
-            .iter()
-            .find(|(m, _)| m == n)
-            .expect("checked")
-            .1;
+        let v = &series.columns.iter().find(|(m, _)| m == n).expect("checked").1;
         data = data
             .f64(&format!("{n}_GPa"), v.iter().map(|x| x * g).collect())
-            .f64(
-                &format!("{n}_fit_GPa"),
-                series.t_k.iter().map(|&t| fits[k].eval(t) * g).collect(),
-            )
-            .f64(
-                &format!("{n}_residual_GPa"),
-                fits[k].residuals.iter().map(|x| x * g).collect(),
-            );
+            .f64(&format!("{n}_fit_GPa"), series.t_k.iter().map(|&t| fits[k].eval(t) * g).collect())
+            .f64(&format!("{n}_residual_GPa"), fits[k].residuals.iter().map(|x| x * g).collect());
     }
     write_table(&out.join("wachtman_data"), &data)?;
     // Plots.
     for (k, n) in NAMES.iter().enumerate() {
         let w = &fits[k];
-        let v = &series
-            .columns
-            .iter()
-            .find(|(m, _)| m == n)
-            .expect("checked")
-            .1;
-        let mut pl = Plot::new(
-            &format!("{n}(T): Wachtman fit (Eq. 20), 95 % band"),
-            "T (K)",
-            &format!("{n} (GPa)"),
-        )
-        .with(PSeries::points(
-            &format!("{} (data)", p.base),
-            series.t_k.clone(),
-            v.iter().map(|x| x * g).collect(),
-        ))
-        .with(PSeries::line(
-            &format!("{} fit", p.base),
-            tg.clone(),
-            tg.iter().map(|&t| w.eval(t) * g).collect(),
-        ))
-        .with(PSeries::thin(
-            "95 % band",
-            tg.clone(),
-            tg.iter().map(|&t| w.ci(t).0 * g).collect(),
-        ))
-        .with(PSeries::thin(
-            "",
-            tg.clone(),
-            tg.iter().map(|&t| w.ci(t).1 * g).collect(),
-        ))
-        .with(PSeries::line(
-            &format!("{} ({me})", p.alloy),
-            tg.clone(),
-            alloy_curves[k].clone(),
-        ))
-        .with(PSeries::thin(
-            &format!("{} ({other})", p.alloy),
-            tg.clone(),
-            alloy_curves[k + 3].clone(),
-        ));
+        let v = &series.columns.iter().find(|(m, _)| m == n).expect("checked").1;
+        let mut pl = Plot::new(&format!("{n}(T): Wachtman fit (Eq. 20), 95 % band"), "T (K)", &format!("{n} (GPa)"))
+            .with(PSeries::points(&format!("{} (data)", p.base), series.t_k.clone(), v.iter().map(|x| x * g).collect()))
+            .with(PSeries::line(&format!("{} fit", p.base), tg.clone(), tg.iter().map(|&t| w.eval(t) * g).collect()))
+            .with(PSeries::thin("95 % band", tg.clone(), tg.iter().map(|&t| w.ci(t).0 * g).collect()))
+            .with(PSeries::thin("", tg.clone(), tg.iter().map(|&t| w.ci(t).1 * g).collect()))
+            .with(PSeries::line(&format!("{} ({me})", p.alloy), tg.clone(), alloy_curves[k].clone()))
+            .with(PSeries::thin(&format!("{} ({other})", p.alloy), tg.clone(), alloy_curves[k + 3].clone()));
         let cc = [chosen.c.c11, chosen.c.c12, chosen.c.c44][k] * g;
-        pl = pl.with(PSeries::points(
-            &format!("target {t_target:.0} K"),
-            vec![t_target],
-            vec![cc],
-        ));
+        pl = pl.with(PSeries::points(&format!("target {t_target:.0} K"), vec![t_target], vec![cc]));
         pl.save(&out.join(format!("wachtman_{n}")))?;
     }
     {
         let mut pl = Plot::new("Wachtman fit residuals", "T (K)", "data − fit (GPa)");
         for (k, n) in NAMES.iter().enumerate() {
-            pl = pl.with(PSeries::points(
-                n,
-                series.t_k.clone(),
-                fits[k].residuals.iter().map(|x| x * g).collect(),
-            ));
+            pl = pl.with(PSeries::points(n, series.t_k.clone(), fits[k].residuals.iter().map(|x| x * g).collect()));
         }
         pl.save(&out.join("wachtman_residuals"))?;
     }
     // Polycrystal reference.
     let pref = super::io::Csv::read(&paths.polyref)?;
     let (cs, cl, ce) = (
-        pref.col("source").ok_or_else(|| {
-            Error::input(
-                &paths.polyref,
-                Some(pref.header_line),
-                Some("source"),
-                "missing column",
-            )
-        })?,
-        pref.col("label").ok_or_else(|| {
-            Error::input(
-                &paths.polyref,
-                Some(pref.header_line),
-                Some("label"),
-                "missing column",
-            )
-        })?,
-        pref.col("E_GPa").ok_or_else(|| {
-            Error::input(
-                &paths.polyref,
-                Some(pref.header_line),
-                Some("E_GPa"),
-                "missing column",
-            )
-        })?,
+        pref.col("source").ok_or_else(|| Error::input(&paths.polyref, Some(pref.header_line), Some("source"), "missing column"))?,
+        pref.col("label").ok_or_else(|| Error::input(&paths.polyref, Some(pref.header_line), Some("label"), "missing column"))?,
+        pref.col("E_GPa").ok_or_else(|| Error::input(&paths.polyref, Some(pref.header_line), Some("E_GPa"), "missing column"))?,
     );
     let ct = pref.col("T_K");
     let mut refs = Vec::new();
@@ -925,41 +615,17 @@ fn run_stage(
         };
         refs.push(json!({"source": pref.rows[r].1[cs], "label": pref.rows[r].1[cl], "T_K": t, "E_GPa": pref.num(r, ce)?}));
     }
-    Plot::new(
-        &format!("{}: polycrystal Young's modulus (Figure 38)", p.alloy),
-        "T (K)",
-        "E (GPa)",
-    )
-    .with(PSeries::line(
-        &format!("Voigt ({me})"),
-        tg.clone(),
-        e_cols[0].clone(),
-    ))
-    .with(PSeries::line(
-        &format!("Hill ({me})"),
-        tg.clone(),
-        e_cols[2].clone(),
-    ))
-    .with(PSeries::line(
-        &format!("Reuss ({me})"),
-        tg.clone(),
-        e_cols[1].clone(),
-    ))
-    .with(PSeries::thin(
-        &format!("Hill ({other})"),
-        tg.clone(),
-        e_cols[5].clone(),
-    ))
-    .with(PSeries::points(
-        "measured (seed Tables 2, 14)",
-        refs.iter()
-            .map(|r| r["T_K"].as_f64().unwrap_or(t_target))
-            .collect(),
-        refs.iter()
-            .map(|r| r["E_GPa"].as_f64().unwrap_or(0.0))
-            .collect(),
-    ))
-    .save(&out.join("polycrystal_E"))?;
+    Plot::new(&format!("{}: polycrystal Young's modulus (Figure 38)", p.alloy), "T (K)", "E (GPa)")
+        .with(PSeries::line(&format!("Voigt ({me})"), tg.clone(), e_cols[0].clone()))
+        .with(PSeries::line(&format!("Hill ({me})"), tg.clone(), e_cols[2].clone()))
+        .with(PSeries::line(&format!("Reuss ({me})"), tg.clone(), e_cols[1].clone()))
+        .with(PSeries::thin(&format!("Hill ({other})"), tg.clone(), e_cols[5].clone()))
+        .with(PSeries::points(
+            "measured (seed Tables 2, 14)",
+            refs.iter().map(|r| r["T_K"].as_f64().unwrap_or(t_target)).collect(),
+            refs.iter().map(|r| r["E_GPa"].as_f64().unwrap_or(0.0)).collect(),
+        ))
+        .save(&out.join("polycrystal_E"))?;
     pb.inc(1);
     pb.finish_and_clear();
     let zero_json = |zz: &Zero| -> Result<Value> {

@@ -115,21 +115,14 @@ struct Lin {
 }
 
 fn lin_fit(t: &[f64], c: &[f64], tm: f64) -> Option<Lin> {
-    let x = DMatrix::from_fn(
-        t.len(),
-        2,
-        |i, j| if j == 0 { 1.0 } else { -shape(t[i], tm) },
-    );
+    let x = DMatrix::from_fn(t.len(), 2, |i, j| if j == 0 { 1.0 } else { -shape(t[i], tm) });
     let f = linear_lsq(&x, c, "Wachtman").ok()?;
     // `f.cov` carries s² with n − 2 dof; the caller rescales to the 3-parameter s².
     Some(Lin {
         c0: f.coef[0],
         b: f.coef[1],
         rss: f.rss,
-        cov: [
-            [f.cov[(0, 0)], f.cov[(0, 1)]],
-            [f.cov[(1, 0)], f.cov[(1, 1)]],
-        ],
+        cov: [[f.cov[(0, 0)], f.cov[(0, 1)]], [f.cov[(1, 0)], f.cov[(1, 1)]]],
     })
 }
 
@@ -138,44 +131,23 @@ fn lin_fit(t: &[f64], c: &[f64], tm: f64) -> Option<Lin> {
 pub fn fit_wachtman(t_k: &[f64], c_pa: &[f64]) -> Result<WachtmanFit> {
     let ctx = "Wachtman fit (Eq. 20)";
     if t_k.len() != c_pa.len() {
-        return Err(Error::invalid(
-            "c_pa",
-            format!("{} temperatures, {} values", t_k.len(), c_pa.len()),
-        ));
+        return Err(Error::invalid("c_pa", format!("{} temperatures, {} values", t_k.len(), c_pa.len())));
     }
     let n = t_k.len();
     if let Some(i) = (0..n).find(|&i| !t_k[i].is_finite() || !c_pa[i].is_finite()) {
-        return Err(Error::numerical(
-            ctx,
-            format!(
-                "non-finite value at point {i} (T = {}, C = {})",
-                t_k[i], c_pa[i]
-            ),
-        ));
+        return Err(Error::numerical(ctx, format!("non-finite value at point {i} (T = {}, C = {})", t_k[i], c_pa[i])));
     }
     if let Some(i) = (0..n).find(|&i| t_k[i] < 0.0) {
-        return Err(Error::numerical(
-            ctx,
-            format!("negative temperature {} K at point {i}", t_k[i]),
-        ));
+        return Err(Error::numerical(ctx, format!("negative temperature {} K at point {i}", t_k[i])));
     }
     if n < 4 {
-        return Err(Error::numerical(
-            ctx,
-            format!("{n} points for 3 parameters: need at least 4"),
-        ));
+        return Err(Error::numerical(ctx, format!("{n} points for 3 parameters: need at least 4")));
     }
     let mut ts: Vec<f64> = t_k.to_vec();
     ts.sort_by(f64::total_cmp);
     ts.dedup();
     if ts.len() < 3 {
-        return Err(Error::numerical(
-            ctx,
-            format!(
-                "{} distinct temperatures cannot determine 3 parameters (all-equal temperatures?)",
-                ts.len()
-            ),
-        ));
+        return Err(Error::numerical(ctx, format!("{} distinct temperatures cannot determine 3 parameters (all-equal temperatures?)", ts.len())));
     }
     let (tmin, tmax) = (ts[0], ts[ts.len() - 1]);
     let tm_hi = 20.0 * tmax;
@@ -184,10 +156,7 @@ pub fn fit_wachtman(t_k: &[f64], c_pa: &[f64]) -> Result<WachtmanFit> {
     for k in 0..ng {
         grid.push((tm_hi.ln() * k as f64 / (ng - 1) as f64).exp()); // 1 K … 20 T_max
     }
-    let prof: Vec<(f64, Option<Lin>)> = grid
-        .iter()
-        .map(|&tm| (tm, lin_fit(t_k, c_pa, tm)))
-        .collect();
+    let prof: Vec<(f64, Option<Lin>)> = grid.iter().map(|&tm| (tm, lin_fit(t_k, c_pa, tm))).collect();
     let (ibest, _) = prof
         .iter()
         .enumerate()
@@ -195,10 +164,7 @@ pub fn fit_wachtman(t_k: &[f64], c_pa: &[f64]) -> Result<WachtmanFit> {
         .min_by(|a, b| a.1.total_cmp(&b.1))
         .ok_or_else(|| Error::numerical(ctx, "no temperature scale T_M gives a regular fit"))?;
     // Golden-section refinement between the neighbours.
-    let (mut a, mut b) = (
-        grid[ibest.saturating_sub(1)],
-        grid[(ibest + 1).min(grid.len() - 1)],
-    );
+    let (mut a, mut b) = (grid[ibest.saturating_sub(1)], grid[(ibest + 1).min(grid.len() - 1)]);
     let rss = |tm: f64| lin_fit(t_k, c_pa, tm).map_or(f64::INFINITY, |l| l.rss);
     let gr = 0.618_033_988_749_895;
     let mut x1 = b - gr * (b - a);
@@ -223,12 +189,9 @@ pub fn fit_wachtman(t_k: &[f64], c_pa: &[f64]) -> Result<WachtmanFit> {
     if rss(grid[ibest]) < rss(tm) {
         tm = grid[ibest];
     }
-    let best = lin_fit(t_k, c_pa, tm)
-        .ok_or_else(|| Error::numerical(ctx, "singular fit at the optimum"))?;
+    let best = lin_fit(t_k, c_pa, tm).ok_or_else(|| Error::numerical(ctx, "singular fit at the optimum"))?;
     let dof = n - 3;
-    let residuals: Vec<f64> = (0..n)
-        .map(|i| c_pa[i] - (best.c0 - best.b * shape(t_k[i], tm)))
-        .collect();
+    let residuals: Vec<f64> = (0..n).map(|i| c_pa[i] - (best.c0 - best.b * shape(t_k[i], tm))).collect();
     let rho = lag1_autocorrelation(t_k, &residuals);
     let inflation = (1.0 + rho) / (1.0 - rho);
     let s2 = inflation * best.rss / dof as f64;
@@ -242,10 +205,7 @@ pub fn fit_wachtman(t_k: &[f64], c_pa: &[f64]) -> Result<WachtmanFit> {
         // linear_lsq scaled by its own s² (dof n−2); use the global s² instead.
         let own = rss_k / (n - 2) as f64;
         let f = if own > 0.0 { s2 / own } else { 0.0 };
-        [
-            [cov[0][0] * f, cov[0][1] * f],
-            [cov[1][0] * f, cov[1][1] * f],
-        ]
+        [[cov[0][0] * f, cov[0][1] * f], [cov[1][0] * f, cov[1][1] * f]]
     };
     for (k, (g, l)) in prof.iter().enumerate() {
         if let Some(l) = l {
@@ -255,21 +215,11 @@ pub fn fit_wachtman(t_k: &[f64], c_pa: &[f64]) -> Result<WachtmanFit> {
                 if k == 0 || k == prof.len() - 1 {
                     touches_edge = true;
                 }
-                profile.push(ProfilePoint {
-                    tm: *g,
-                    c0: l.c0,
-                    b: l.b,
-                    cov: rescale(l.cov, l.rss),
-                });
+                profile.push(ProfilePoint { tm: *g, c0: l.c0, b: l.b, cov: rescale(l.cov, l.rss) });
             }
         }
     }
-    profile.push(ProfilePoint {
-        tm,
-        c0: best.c0,
-        b: best.b,
-        cov: rescale(best.cov, best.rss),
-    });
+    profile.push(ProfilePoint { tm, c0: best.c0, b: best.b, cov: rescale(best.cov, best.rss) });
     // Full covariance.
     let mut jtj: Matrix3<f64> = Matrix3::zeros();
     for &ti in t_k {
@@ -281,9 +231,7 @@ pub fn fit_wachtman(t_k: &[f64], c_pa: &[f64]) -> Result<WachtmanFit> {
             }
         }
     }
-    let inv = jtj
-        .try_inverse()
-        .filter(|m| m.iter().all(|v| v.is_finite()) && m[(2, 2)] >= 0.0);
+    let inv = jtj.try_inverse().filter(|m| m.iter().all(|v| v.is_finite()) && m[(2, 2)] >= 0.0);
     let lin_cov = rescale(best.cov, best.rss);
     let tm_var_profile = ((hi - lo) / (2.0 * tf)).powi(2);
     let mut cov = [[0.0; 3]; 3];
@@ -368,9 +316,7 @@ impl WachtmanFit {
         let (mut lo, mut hi) = (f - h, f + h);
         for p in &self.profile {
             let a = [w, -shape(t, p.tm)];
-            let v = a[0] * a[0] * p.cov[0][0]
-                + 2.0 * a[0] * a[1] * p.cov[0][1]
-                + a[1] * a[1] * p.cov[1][1];
+            let v = a[0] * a[0] * p.cov[0][0] + 2.0 * a[0] * a[1] * p.cov[0][1] + a[1] * a[1] * p.cov[1][1];
             let fc = center(p.c0, p.b, p.tm);
             let hh = self.t_factor * v.max(0.0).sqrt();
             lo = lo.min(fc - hh);
@@ -391,31 +337,16 @@ impl WachtmanFit {
 
     /// Standard errors of (C⁰, B, T_M).
     pub fn stderr(&self) -> [f64; 3] {
-        [
-            self.cov[0][0].max(0.0).sqrt(),
-            self.cov[1][1].max(0.0).sqrt(),
-            self.cov[2][2].max(0.0).sqrt(),
-        ]
+        [self.cov[0][0].max(0.0).sqrt(), self.cov[1][1].max(0.0).sqrt(), self.cov[2][2].max(0.0).sqrt()]
     }
 
     /// Where `t_k` lies relative to the fitted data.
     pub fn extrapolation(&self, t_k: f64) -> Extrapolation {
         let (a, b) = self.t_range;
-        let beyond = if t_k > b {
-            t_k - b
-        } else if t_k < a {
-            a - t_k
-        } else {
-            0.0
-        };
+        let beyond = if t_k > b { t_k - b } else if t_k < a { a - t_k } else { 0.0 };
         let span = (b - a).max(1e-300);
         let ratio = beyond / span;
-        Extrapolation {
-            outside: beyond > 0.0,
-            beyond_k: beyond,
-            ratio,
-            far: ratio > 0.25,
-        }
+        Extrapolation { outside: beyond > 0.0, beyond_k: beyond, ratio, far: ratio > 0.25 }
     }
 }
 
@@ -429,10 +360,7 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let nd = Normal::new(0.0, noise).unwrap();
         let t: Vec<f64> = (0..40).map(|i| 20.0 * i as f64).collect();
-        let c = t
-            .iter()
-            .map(|&x| c0 - b * shape(x, tm) + nd.sample(&mut rng))
-            .collect();
+        let c = t.iter().map(|&x| c0 - b * shape(x, tm) + nd.sample(&mut rng)).collect();
         (t, c)
     }
 
@@ -475,17 +403,10 @@ mod tests {
 
     #[test]
     fn too_few_points_and_equal_temperatures_are_refused() {
-        assert!(fit_wachtman(&[0.0, 100.0, 200.0], &[1.0, 0.9, 0.8])
-            .unwrap_err()
-            .to_string()
-            .contains("at least 4"));
-        let e = fit_wachtman(&[300.0; 5], &[1.0, 0.9, 0.8, 0.7, 0.6])
-            .unwrap_err()
-            .to_string();
+        assert!(fit_wachtman(&[0.0, 100.0, 200.0], &[1.0, 0.9, 0.8]).unwrap_err().to_string().contains("at least 4"));
+        let e = fit_wachtman(&[300.0; 5], &[1.0, 0.9, 0.8, 0.7, 0.6]).unwrap_err().to_string();
         assert!(e.contains("distinct"), "{e}");
-        let e = fit_wachtman(&[0.0, 100.0, 200.0, f64::NAN], &[1.0; 4])
-            .unwrap_err()
-            .to_string();
+        let e = fit_wachtman(&[0.0, 100.0, 200.0, f64::NAN], &[1.0; 4]).unwrap_err().to_string();
         assert!(e.contains("non-finite"), "{e}");
     }
 }

@@ -33,11 +33,7 @@ pub struct AnalysisParams {
 
 impl Default for AnalysisParams {
     fn default() -> Self {
-        Self {
-            segment: SegmentParams::default(),
-            exclude_border: false,
-            loading_axis: [1.0, 0.0, 0.0],
-        }
+        Self { segment: SegmentParams::default(), exclude_border: false, loading_axis: [1.0, 0.0, 0.0] }
     }
 }
 
@@ -60,17 +56,8 @@ pub struct SetStats {
     pub major_axis_deg: Vec<f64>,
 }
 
-fn set_stats(
-    grains: &[Grain],
-    step: [f64; 2],
-    exclude_border: bool,
-    file: &std::path::Path,
-    what: &str,
-) -> Result<SetStats> {
-    let used: Vec<&Grain> = grains
-        .iter()
-        .filter(|g| !(exclude_border && g.border))
-        .collect();
+fn set_stats(grains: &[Grain], step: [f64; 2], exclude_border: bool, file: &std::path::Path, what: &str) -> Result<SetStats> {
+    let used: Vec<&Grain> = grains.iter().filter(|g| !(exclude_border && g.border)).collect();
     if used.len() < 2 {
         return Err(Error::input(
             file,
@@ -81,14 +68,10 @@ fn set_stats(
     }
     let ecd: Vec<f64> = used.iter().map(|g| g.ecd_um()).collect();
     let area: Vec<f64> = used.iter().map(|g| g.area_um2).collect();
-    let el: Vec<(f64, f64, f64, f64)> = used
-        .iter()
-        .map(|g| ellipse(g.pixels, &g.sums, step))
-        .collect();
+    let el: Vec<(f64, f64, f64, f64)> = used.iter().map(|g| ellipse(g.pixels, &g.sums, step)).collect();
     let aspect: Vec<f64> = el.iter().map(|e| e.0).collect();
     let ang: Vec<f64> = el.iter().map(|e| e.1).collect();
-    let ln = LogNormal::fit(&ecd)
-        .map_err(|e| Error::input(file, None, None, format!("grain sizes {what}: {e}")))?;
+    let ln = LogNormal::fit(&ecd).map_err(|e| Error::input(file, None, None, format!("grain sizes {what}: {e}")))?;
     Ok(SetStats {
         grains: used.len(),
         mean_ecd_um: stats::mean(&ecd),
@@ -115,12 +98,7 @@ pub struct BoundaryStats {
 
 fn boundary_stats(b: &[Boundary]) -> BoundaryStats {
     let tot: f64 = b.iter().map(|b| b.length_um).sum();
-    let len = |c: Csl| {
-        b.iter()
-            .filter(|b| b.csl == Some(c))
-            .map(|b| b.length_um)
-            .sum::<f64>()
-    };
+    let len = |c: Csl| b.iter().filter(|b| b.csl == Some(c)).map(|b| b.length_um).sum::<f64>();
     let num = |c: Csl| b.iter().filter(|b| b.csl == Some(c)).count() as f64;
     let n = b.len().max(1) as f64;
     let t = if tot > 0.0 { tot } else { 1.0 };
@@ -168,20 +146,8 @@ pub fn analyse(map: &EbsdMap, prm: &AnalysisParams) -> Result<Analysis> {
     let t0 = Instant::now();
     let seg = segment(map, &prm.segment)?;
     let merged = merge_twins(&seg);
-    let with_twins = set_stats(
-        &seg.grains,
-        seg.step_um,
-        prm.exclude_border,
-        &map.source,
-        "after segmentation",
-    )?;
-    let twins_merged = set_stats(
-        &merged.parents,
-        seg.step_um,
-        prm.exclude_border,
-        &map.source,
-        "after merging twins",
-    )?;
+    let with_twins = set_stats(&seg.grains, seg.step_um, prm.exclude_border, &map.source, "after segmentation")?;
+    let twins_merged = set_stats(&merged.parents, seg.step_um, prm.exclude_border, &map.source, "after merging twins")?;
     let boundaries = boundary_stats(&seg.boundaries);
     let qs: Vec<_> = seg.grains.iter().map(|g| g.orientation).collect();
     let w: Vec<f64> = seg.grains.iter().map(|g| g.area_um2).collect();
@@ -214,11 +180,7 @@ pub fn analyse(map: &EbsdMap, prm: &AnalysisParams) -> Result<Analysis> {
 impl Analysis {
     /// The summary printed by `matpipe micro ebsd --json` (keys of the issue).
     pub fn summary_json(&self, exclude_twins: bool) -> serde_json::Value {
-        let s = if exclude_twins {
-            &self.twins_merged
-        } else {
-            &self.with_twins
-        };
+        let s = if exclude_twins { &self.twins_merged } else { &self.with_twins };
         serde_json::json!({
             "grains": s.grains,
             "mean_ecd_um": s.mean_ecd_um,

@@ -69,10 +69,7 @@ impl Csl {
     }
     /// Deviation angle δ (rad) of misorientation `dq` from this CSL rotation.
     pub fn deviation(self, dq: &Quat) -> f64 {
-        let m = self
-            .variants()
-            .iter()
-            .fold(0.0f64, |m, v| m.max(v.dot(dq).abs()));
+        let m = self.variants().iter().fold(0.0f64, |m, v| m.max(v.dot(dq).abs()));
         2.0 * m.min(1.0).acos()
     }
 }
@@ -81,9 +78,7 @@ impl Csl {
 /// criterion (Σ3 checked first), or `None`.
 pub fn classify(q1: &Quat, q2: &Quat) -> Option<Csl> {
     let dq = misorientation(q1, q2);
-    [Csl::Sigma3, Csl::Sigma9]
-        .into_iter()
-        .find(|c| c.deviation(&dq) <= c.brandon_rad())
+    [Csl::Sigma3, Csl::Sigma9].into_iter().find(|c| c.deviation(&dq) <= c.brandon_rad())
 }
 
 #[cfg(test)]
@@ -101,11 +96,7 @@ mod tests {
             }
         }
         let (ang, ax) = disorientation(&g, &Csl::Sigma9.rotation().mul(&g));
-        assert!(
-            (ang.to_degrees() - 38.94).abs() < 0.01,
-            "{}",
-            ang.to_degrees()
-        );
+        assert!((ang.to_degrees() - 38.94).abs() < 0.01, "{}", ang.to_degrees());
         assert!((ax[1] - ax[2]).abs() < 1e-9 && ax[0].abs() < 1e-9);
     }
 
@@ -113,12 +104,8 @@ mod tests {
     fn brandon_limit_is_respected() {
         let g = from_bunge(0.2, 0.9, 1.4);
         let c = Csl::Sigma3.rotation();
-        let inside = Quat::from_axis_angle([1.0, -1.0, 0.0], 8.0f64.to_radians())
-            .mul(&c)
-            .mul(&g);
-        let outside = Quat::from_axis_angle([1.0, -1.0, 0.0], 9.5f64.to_radians())
-            .mul(&c)
-            .mul(&g);
+        let inside = Quat::from_axis_angle([1.0, -1.0, 0.0], 8.0f64.to_radians()).mul(&c).mul(&g);
+        let outside = Quat::from_axis_angle([1.0, -1.0, 0.0], 9.5f64.to_radians()).mul(&c).mul(&g);
         assert_eq!(classify(&g, &inside), Some(Csl::Sigma3));
         assert_eq!(classify(&g, &outside), None);
         assert_eq!(classify(&g, &g), None);

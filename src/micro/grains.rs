@@ -57,14 +57,7 @@ pub struct SegmentParams {
 
 impl Default for SegmentParams {
     fn default() -> Self {
-        Self {
-            threshold_deg: 15.0,
-            min_grain_px: 5,
-            phase: None,
-            min_ci: None,
-            max_mad: None,
-            fill_passes: 0,
-        }
+        Self { threshold_deg: 15.0, min_grain_px: 5, phase: None, min_ci: None, max_mad: None, fill_passes: 0 }
     }
 }
 
@@ -155,27 +148,12 @@ fn union(p: &mut [u32], a: u32, b: u32) {
 pub fn segment(map: &EbsdMap, prm: &SegmentParams) -> Result<Segmentation> {
     let file = &map.source;
     if !(prm.threshold_deg > 0.0 && prm.threshold_deg < 62.8) {
-        return Err(Error::invalid(
-            "threshold_deg",
-            format!(
-                "{} is out of range; expected 0 < threshold < 62.8°",
-                prm.threshold_deg
-            ),
-        ));
+        return Err(Error::invalid("threshold_deg", format!("{} is out of range; expected 0 < threshold < 62.8°", prm.threshold_deg)));
     }
     if let Some(p) = prm.phase {
         if !map.phases.iter().any(|ph| ph.id == p) {
-            let names: Vec<String> = map
-                .phases
-                .iter()
-                .map(|p| format!("{} ({})", p.id, p.name))
-                .collect();
-            return Err(Error::input(
-                file,
-                None,
-                Some("phase"),
-                format!("unknown phase id {p}; the map has {}", names.join(", ")),
-            ));
+            let names: Vec<String> = map.phases.iter().map(|p| format!("{} ({})", p.id, p.name)).collect();
+            return Err(Error::input(file, None, Some("phase"), format!("unknown phase id {p}; the map has {}", names.join(", "))));
         }
     }
     for ph in &map.phases {
@@ -197,28 +175,17 @@ pub fn segment(map: &EbsdMap, prm: &SegmentParams) -> Result<Segmentation> {
             let p = map.phase[i];
             p != 0
                 && prm.phase.map_or(true, |s| s == p)
-                && ci.map_or(true, |c| {
-                    c[i] as f64 >= prm.min_ci.unwrap_or(f64::NEG_INFINITY)
-                })
-                && mad.map_or(true, |m| {
-                    m[i] as f64 <= prm.max_mad.unwrap_or(f64::INFINITY)
-                })
+                && ci.map_or(true, |c| c[i] as f64 >= prm.min_ci.unwrap_or(f64::NEG_INFINITY))
+                && mad.map_or(true, |m| m[i] as f64 <= prm.max_mad.unwrap_or(f64::INFINITY))
         })
         .collect();
     if !valid.iter().any(|&v| v) {
-        return Err(Error::input(
-            file,
-            None,
-            None,
-            "no indexed points pass the phase and quality filters (nothing to segment)",
-        ));
+        return Err(Error::input(file, None, None, "no indexed points pass the phase and quality filters (nothing to segment)"));
     }
     // gap filling (points of a phase that is not selected stay out)
     let mut qw = map.q.clone();
     let mut phw = map.phase.clone();
-    let fillable: Vec<bool> = (0..n)
-        .map(|i| !valid[i] && (map.phase[i] == 0 || prm.phase.map_or(true, |s| s == map.phase[i])))
-        .collect();
+    let fillable: Vec<bool> = (0..n).map(|i| !valid[i] && (map.phase[i] == 0 || prm.phase.map_or(true, |s| s == map.phase[i]))).collect();
     for _ in 0..prm.fill_passes {
         let mut src = vec![usize::MAX; n];
         map.for_each_neighbour_pair(|i, j, _| {
@@ -283,10 +250,7 @@ pub fn segment(map: &EbsdMap, prm: &SegmentParams) -> Result<Segmentation> {
             file,
             None,
             None,
-            format!(
-                "no grain has at least {} points (min_grain_px); nothing left to analyse",
-                prm.min_grain_px
-            ),
+            format!("no grain has at least {} points (min_grain_px); nothing left to analyse", prm.min_grain_px),
         ));
     }
     // points per grain (counting sort)
@@ -344,14 +308,7 @@ pub fn segment(map: &EbsdMap, prm: &SegmentParams) -> Result<Segmentation> {
         }
     });
     let boundaries = boundaries_from(&lengths, &grains);
-    Ok(Segmentation {
-        grain_of,
-        grains,
-        boundaries,
-        valid_points,
-        pixel_area_um2: area,
-        step_um: [map.step_x_um, map.step_y_um],
-    })
+    Ok(Segmentation { grain_of, grains, boundaries, valid_points, pixel_area_um2: area, step_um: [map.step_x_um, map.step_y_um] })
 }
 
 fn boundaries_from(lengths: &HashMap<(u32, u32), f64>, grains: &[Grain]) -> Vec<Boundary> {
@@ -359,10 +316,7 @@ fn boundaries_from(lengths: &HashMap<(u32, u32), f64>, grains: &[Grain]) -> Vec<
     keys.sort_unstable();
     keys.par_iter()
         .map(|&(a, b)| {
-            let (qa, qb) = (
-                &grains[a as usize].orientation,
-                &grains[b as usize].orientation,
-            );
+            let (qa, qb) = (&grains[a as usize].orientation, &grains[b as usize].orientation);
             let (ang, axis) = disorientation(qa, qb);
             let same_phase = grains[a as usize].phase == grains[b as usize].phase;
             Boundary {
@@ -407,19 +361,10 @@ pub fn merge_twins(seg: &Segmentation) -> Merged {
         parent_of[g] = id;
         let gr = &seg.grains[g];
         if id as usize == parents.len() {
-            parents.push(Grain {
-                id,
-                members: vec![g as u32],
-                ..gr.clone()
-            });
+            parents.push(Grain { id, members: vec![g as u32], ..gr.clone() });
         } else {
             let pg = &mut parents[id as usize];
-            let largest = pg
-                .members
-                .iter()
-                .map(|&m| seg.grains[m as usize].pixels)
-                .max()
-                .unwrap_or(0);
+            let largest = pg.members.iter().map(|&m| seg.grains[m as usize].pixels).max().unwrap_or(0);
             if gr.pixels > largest {
                 pg.orientation = gr.orientation;
             }
@@ -440,11 +385,7 @@ pub fn merge_twins(seg: &Segmentation) -> Merged {
         }
     }
     let boundaries = boundaries_from(&lengths, &parents);
-    Merged {
-        parent_of,
-        parents,
-        boundaries,
-    }
+    Merged { parent_of, parents, boundaries }
 }
 
 /// Disorientation angle (°) between two grains' mean orientations.

@@ -24,11 +24,7 @@ fn rows(path: &Path) -> Result<(Option<Vec<String>>, Vec<(usize, Vec<String>)>)>
         if t.is_empty() || t.starts_with('#') {
             continue;
         }
-        let f: Vec<String> = t
-            .split(|c: char| c == ',' || c == ';' || c.is_whitespace())
-            .filter(|s| !s.is_empty())
-            .map(str::to_owned)
-            .collect();
+        let f: Vec<String> = t.split(|c: char| c == ',' || c == ';' || c.is_whitespace()).filter(|s| !s.is_empty()).map(str::to_owned).collect();
         if header.is_none() && out.is_empty() && f.iter().any(|s| s.parse::<f64>().is_err()) {
             header = Some(f);
         } else {
@@ -39,42 +35,16 @@ fn rows(path: &Path) -> Result<(Option<Vec<String>>, Vec<(usize, Vec<String>)>)>
 }
 
 fn num(path: &Path, ln: usize, f: &[String], i: usize, name: &str) -> Result<f64> {
-    let s = f
-        .get(i)
-        .ok_or_else(|| Error::input(path, Some(ln), Some(name), "missing value"))?;
-    s.parse::<f64>()
-        .ok()
-        .filter(|v| v.is_finite())
-        .ok_or_else(|| {
-            Error::input(
-                path,
-                Some(ln),
-                Some(name),
-                format!("not a finite number: `{s}`"),
-            )
-        })
+    let s = f.get(i).ok_or_else(|| Error::input(path, Some(ln), Some(name), "missing value"))?;
+    s.parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| Error::input(path, Some(ln), Some(name), format!("not a finite number: `{s}`")))
 }
 
 /// Read an orientation list: orientations and optional weights.
 pub fn read_orientations(path: &Path) -> Result<(Vec<Quat>, Option<Vec<f64>>)> {
     let (header, data) = rows(path)?;
-    let pos = |names: &[&str]| {
-        header.as_ref().and_then(|h| {
-            h.iter()
-                .position(|c| names.iter().any(|n| c.eq_ignore_ascii_case(n)))
-        })
-    };
-    let quat_cols = [
-        pos(&["q_w", "qw"]),
-        pos(&["q_x", "qx"]),
-        pos(&["q_y", "qy"]),
-        pos(&["q_z", "qz"]),
-    ];
-    let eul_cols = [
-        pos(&["phi1_deg", "phi1"]),
-        pos(&["Phi_deg", "Phi"]),
-        pos(&["phi2_deg", "phi2"]),
-    ];
+    let pos = |names: &[&str]| header.as_ref().and_then(|h| h.iter().position(|c| names.iter().any(|n| c.eq_ignore_ascii_case(n))));
+    let quat_cols = [pos(&["q_w", "qw"]), pos(&["q_x", "qx"]), pos(&["q_y", "qy"]), pos(&["q_z", "qz"])];
+    let eul_cols = [pos(&["phi1_deg", "phi1"]), pos(&["Phi_deg", "Phi"]), pos(&["phi2_deg", "phi2"])];
     let wcol = pos(&["weight", "area_um2", "volume_um3"]);
     let mode_q = if header.is_some() {
         if quat_cols.iter().all(|c| c.is_some()) {
@@ -82,12 +52,7 @@ pub fn read_orientations(path: &Path) -> Result<(Vec<Quat>, Option<Vec<f64>>)> {
         } else if eul_cols.iter().all(|c| c.is_some()) {
             false
         } else {
-            return Err(Error::input(
-                path,
-                Some(1),
-                None,
-                "header needs q_w,q_x,q_y,q_z or phi1_deg,Phi_deg,phi2_deg",
-            ));
+            return Err(Error::input(path, Some(1), None, "header needs q_w,q_x,q_y,q_z or phi1_deg,Phi_deg,phi2_deg"));
         }
     } else {
         data.first().map(|r| r.1.len() >= 4).unwrap_or(false)
@@ -97,55 +62,27 @@ pub fn read_orientations(path: &Path) -> Result<(Vec<Quat>, Option<Vec<f64>>)> {
         let q = if mode_q {
             let c = quat_cols.map(|c| c.unwrap_or(0));
             let idx = if header.is_some() { c } else { [0, 1, 2, 3] };
-            let q = Quat::new(
-                num(path, *ln, f, idx[0], "q_w")?,
-                num(path, *ln, f, idx[1], "q_x")?,
-                num(path, *ln, f, idx[2], "q_y")?,
-                num(path, *ln, f, idx[3], "q_z")?,
-            );
+            let q = Quat::new(num(path, *ln, f, idx[0], "q_w")?, num(path, *ln, f, idx[1], "q_x")?, num(path, *ln, f, idx[2], "q_y")?, num(path, *ln, f, idx[3], "q_z")?);
             if q.norm() < 1e-6 {
-                return Err(Error::input(
-                    path,
-                    Some(*ln),
-                    Some("q_w"),
-                    "zero quaternion",
-                ));
+                return Err(Error::input(path, Some(*ln), Some("q_w"), "zero quaternion"));
             }
             q.normalize()
         } else {
-            let idx = if header.is_some() {
-                eul_cols.map(|c| c.unwrap_or(0))
-            } else {
-                [0, 1, 2]
-            };
-            let e = [
-                num(path, *ln, f, idx[0], "phi1_deg")?,
-                num(path, *ln, f, idx[1], "Phi_deg")?,
-                num(path, *ln, f, idx[2], "phi2_deg")?,
-            ];
+            let idx = if header.is_some() { eul_cols.map(|c| c.unwrap_or(0)) } else { [0, 1, 2] };
+            let e = [num(path, *ln, f, idx[0], "phi1_deg")?, num(path, *ln, f, idx[1], "Phi_deg")?, num(path, *ln, f, idx[2], "phi2_deg")?];
             from_bunge(e[0].to_radians(), e[1].to_radians(), e[2].to_radians())
         };
         qs.push(q);
         if let Some(w) = wcol {
             let v = num(path, *ln, f, w, "weight")?;
             if v < 0.0 {
-                return Err(Error::input(
-                    path,
-                    Some(*ln),
-                    Some("weight"),
-                    "negative weight",
-                ));
+                return Err(Error::input(path, Some(*ln), Some("weight"), "negative weight"));
             }
             ws.push(v);
         }
     }
     if qs.is_empty() {
-        return Err(Error::input(
-            path,
-            None,
-            None,
-            "no orientations in the file",
-        ));
+        return Err(Error::input(path, None, None, "no orientations in the file"));
     }
     Ok((qs, wcol.map(|_| ws)))
 }
@@ -153,30 +90,17 @@ pub fn read_orientations(path: &Path) -> Result<(Vec<Quat>, Option<Vec<f64>>)> {
 /// Read a list of diameters (µm).
 pub fn read_diameters(path: &Path) -> Result<Vec<f64>> {
     let (header, data) = rows(path)?;
-    let col = header
-        .as_ref()
-        .and_then(|h| h.iter().position(|c| c.eq_ignore_ascii_case("ecd_um")))
-        .unwrap_or(0);
+    let col = header.as_ref().and_then(|h| h.iter().position(|c| c.eq_ignore_ascii_case("ecd_um"))).unwrap_or(0);
     let mut out = Vec::new();
     for (ln, f) in &data {
         let v = num(path, *ln, f, col, "ecd_um")?;
         if v <= 0.0 {
-            return Err(Error::input(
-                path,
-                Some(*ln),
-                Some("ecd_um"),
-                format!("diameter must be positive, got {v}"),
-            ));
+            return Err(Error::input(path, Some(*ln), Some("ecd_um"), format!("diameter must be positive, got {v}")));
         }
         out.push(v);
     }
     if out.len() < 2 {
-        return Err(Error::input(
-            path,
-            None,
-            Some("ecd_um"),
-            format!("needs at least 2 diameters, found {}", out.len()),
-        ));
+        return Err(Error::input(path, None, Some("ecd_um"), format!("needs at least 2 diameters, found {}", out.len())));
     }
     Ok(out)
 }

@@ -60,9 +60,7 @@ pub fn bin_probabilities(edges_deg: &[f64]) -> Vec<f64> {
             let (a, b) = (w[0].to_radians(), w[1].to_radians());
             let k = 8;
             let h = (b - a) / k as f64;
-            (0..k)
-                .map(|i| pdf_per_rad(a + (i as f64 + 0.5) * h) * h)
-                .sum()
+            (0..k).map(|i| pdf_per_rad(a + (i as f64 + 0.5) * h) * h).sum()
         })
         .collect()
 }
@@ -83,12 +81,7 @@ mod tests {
         let total: f64 = p.iter().sum();
         assert!((total - 1.0).abs() < 3e-3, "{total}");
         assert!(p[63] < 1e-9);
-        let imax = p
-            .iter()
-            .enumerate()
-            .max_by(|a, b| a.1.total_cmp(b.1))
-            .unwrap()
-            .0;
+        let imax = p.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).unwrap().0;
         assert!((44..=46).contains(&imax), "peak bin {imax}");
     }
 }

@@ -74,11 +74,7 @@ pub fn to_bunge(q: &Quat) -> [f64; 3] {
     let big_phi = g[2][2].clamp(-1.0, 1.0).acos();
     let wrap = |a: f64| a.rem_euclid(std::f64::consts::TAU);
     if big_phi.sin().abs() > 1e-9 {
-        [
-            wrap(g[2][0].atan2(-g[2][1])),
-            big_phi,
-            wrap(g[0][2].atan2(g[1][2])),
-        ]
+        [wrap(g[2][0].atan2(-g[2][1])), big_phi, wrap(g[0][2].atan2(g[1][2]))]
     } else {
         // Φ = 0 or π: only φ1 ± φ2 is defined; put it all in φ1.
         [wrap(g[0][1].atan2(g[0][0])), big_phi, 0.0]
@@ -163,11 +159,7 @@ pub fn closest_equivalent(q: &Quat, reference: &Quat) -> Quat {
         let d = c.dot(reference);
         if d.abs() > bd {
             bd = d.abs();
-            best = if d < 0.0 {
-                Quat::new(-c.w, -c.x, -c.y, -c.z)
-            } else {
-                c
-            };
+            best = if d < 0.0 { Quat::new(-c.w, -c.x, -c.y, -c.z) } else { c };
         }
     }
     best
@@ -186,12 +178,7 @@ pub fn mean_orientation(qs: &[Quat], weights: Option<&[f64]>) -> Option<Quat> {
         for (i, q) in qs.iter().enumerate() {
             let w = weights.map(|w| w[i]).unwrap_or(1.0);
             let c = closest_equivalent(q, &refq);
-            acc = Quat::new(
-                acc.w + w * c.w,
-                acc.x + w * c.x,
-                acc.y + w * c.y,
-                acc.z + w * c.z,
-            );
+            acc = Quat::new(acc.w + w * c.w, acc.x + w * c.x, acc.y + w * c.y, acc.z + w * c.z);
         }
         if acc.norm() == 0.0 {
             return None;
@@ -258,9 +245,7 @@ mod tests {
             }
         }
         let e = to_bunge(&from_bunge(p1, pp, p2));
-        assert!(
-            (e[0] - p1).abs() < 1e-10 && (e[1] - pp).abs() < 1e-10 && (e[2] - p2).abs() < 1e-10
-        );
+        assert!((e[0] - p1).abs() < 1e-10 && (e[1] - pp).abs() < 1e-10 && (e[2] - p2).abs() < 1e-10);
     }
 
     #[test]
@@ -310,10 +295,7 @@ mod tests {
         let c = from_bunge(0.4, 0.5, 0.6);
         let mut qs = Vec::new();
         for (i, s) in CUBIC.iter().enumerate() {
-            let small = Quat::from_axis_angle(
-                [1.0, (i % 3) as f64, 0.5],
-                0.01 * if i % 2 == 0 { 1.0 } else { -1.0 },
-            );
+            let small = Quat::from_axis_angle([1.0, (i % 3) as f64, 0.5], 0.01 * if i % 2 == 0 { 1.0 } else { -1.0 });
             qs.push(s.mul(&small.mul(&c)));
         }
         let m = mean_orientation(&qs, None).unwrap();

@@ -13,10 +13,7 @@ use crate::plot::{write_rgb_png, Series};
 /// Raster position of every map point: (pixel x, pixel y, width in pixels).
 fn raster(map: &EbsdMap) -> (Vec<(usize, usize)>, usize, usize, usize) {
     let rows = map.rows();
-    let cols = (0..rows)
-        .map(|r| map.row_start[r + 1] - map.row_start[r])
-        .max()
-        .unwrap_or(1);
+    let cols = (0..rows).map(|r| map.row_start[r + 1] - map.row_start[r]).max().unwrap_or(1);
     let (sub, width) = match map.grid {
         Grid::Square => (1, cols),
         Grid::Hex => (2, 2 * cols + 1),
@@ -24,11 +21,7 @@ fn raster(map: &EbsdMap) -> (Vec<(usize, usize)>, usize, usize, usize) {
     let pos = (0..map.len())
         .map(|i| {
             let (r, c) = map.row_col(i);
-            let shift = if map.grid == Grid::Hex && r % 2 == 1 {
-                1
-            } else {
-                0
-            };
+            let shift = if map.grid == Grid::Hex && r % 2 == 1 { 1 } else { 0 };
             (c * sub + shift, r)
         })
         .collect();
@@ -54,11 +47,7 @@ pub fn ipf_map(path: &Path, map: &EbsdMap, seg: &Segmentation, dir: [f64; 3]) ->
     let (pos, sub, w, h) = raster(map);
     let mut rgb = vec![0u8; w * h * 3];
     for i in 0..map.len() {
-        let c = if map.phase[i] == 0 {
-            [0, 0, 0]
-        } else {
-            ipf_colour(&map.q[i], dir)
-        };
+        let c = if map.phase[i] == 0 { [0, 0, 0] } else { ipf_colour(&map.q[i], dir) };
         let (x, y) = pos[i];
         for k in 0..sub {
             let d = (y * w + x + k) * 3;
@@ -66,10 +55,7 @@ pub fn ipf_map(path: &Path, map: &EbsdMap, seg: &Segmentation, dir: [f64; 3]) ->
         }
     }
     map.for_each_neighbour_pair(|i, j, _| {
-        if seg.grain_of[i] != seg.grain_of[j]
-            && seg.grain_of[i] != NO_GRAIN
-            && seg.grain_of[j] != NO_GRAIN
-        {
+        if seg.grain_of[i] != seg.grain_of[j] && seg.grain_of[i] != NO_GRAIN && seg.grain_of[j] != NO_GRAIN {
             let (x, y) = pos[i];
             let d = (y * w + x) * 3;
             rgb[d..d + 3].copy_from_slice(&[0, 0, 0]);
@@ -82,11 +68,7 @@ fn id_colour(id: u32) -> [u8; 3] {
     let mut z = (id as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x5555;
     z ^= z >> 29;
     z = z.wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    [
-        80 + (z & 0x7f) as u8 + 40,
-        80 + ((z >> 8) & 0x7f) as u8 + 40,
-        80 + ((z >> 16) & 0x7f) as u8 + 40,
-    ]
+    [80 + (z & 0x7f) as u8 + 40, 80 + ((z >> 8) & 0x7f) as u8 + 40, 80 + ((z >> 16) & 0x7f) as u8 + 40]
 }
 
 /// Grain map coloured by parent grain (twins merged); boundaries: general black,
@@ -106,8 +88,7 @@ pub fn grain_map(path: &Path, map: &EbsdMap, seg: &Segmentation, merged: &Merged
             rgb[d..d + 3].copy_from_slice(&c);
         }
     }
-    let csl: HashMap<(u32, u32), Option<Csl>> =
-        seg.boundaries.iter().map(|b| ((b.a, b.b), b.csl)).collect();
+    let csl: HashMap<(u32, u32), Option<Csl>> = seg.boundaries.iter().map(|b| ((b.a, b.b), b.csl)).collect();
     map.for_each_neighbour_pair(|i, j, _| {
         let (a, b) = (seg.grain_of[i], seg.grain_of[j]);
         if a != b && a != NO_GRAIN && b != NO_GRAIN {

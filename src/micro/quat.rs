@@ -25,12 +25,7 @@ pub struct Quat {
 
 impl Quat {
     /// The identity rotation.
-    pub const IDENTITY: Quat = Quat {
-        w: 1.0,
-        x: 0.0,
-        y: 0.0,
-        z: 0.0,
-    };
+    pub const IDENTITY: Quat = Quat { w: 1.0, x: 0.0, y: 0.0, z: 0.0 };
 
     /// From components (not normalised).
     pub const fn new(w: f64, x: f64, y: f64, z: f64) -> Self {
@@ -127,21 +122,9 @@ impl Quat {
     pub fn matrix(&self) -> [[f64; 3]; 3] {
         let Quat { w, x, y, z } = *self;
         [
-            [
-                1.0 - 2.0 * (y * y + z * z),
-                2.0 * (x * y - w * z),
-                2.0 * (x * z + w * y),
-            ],
-            [
-                2.0 * (x * y + w * z),
-                1.0 - 2.0 * (x * x + z * z),
-                2.0 * (y * z - w * x),
-            ],
-            [
-                2.0 * (x * z - w * y),
-                2.0 * (y * z + w * x),
-                1.0 - 2.0 * (x * x + y * y),
-            ],
+            [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)],
+            [2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x)],
+            [2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)],
         ]
     }
 
@@ -175,8 +158,7 @@ mod tests {
         for i in 0..3 {
             assert!((a[i] - b[i]).abs() < 1e-12);
         }
-        let r = Quat::from_axis_angle([0.0, 0.0, 1.0], std::f64::consts::FRAC_PI_2)
-            .rotate([1.0, 0.0, 0.0]);
+        let r = Quat::from_axis_angle([0.0, 0.0, 1.0], std::f64::consts::FRAC_PI_2).rotate([1.0, 0.0, 0.0]);
         assert!((r[1] - 1.0).abs() < 1e-12 && r[0].abs() < 1e-12);
     }
 

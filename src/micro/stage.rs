@@ -118,12 +118,7 @@ pub struct MicroStage;
 pub fn phase_id(map: &ebsd::EbsdMap, name: &str) -> Result<u32> {
     map.phase_by_name(name).map(|p| p.id).ok_or_else(|| {
         let names: Vec<&str> = map.phases.iter().map(|p| p.name.as_str()).collect();
-        Error::input(
-            &map.source,
-            None,
-            Some("phase"),
-            format!("unknown phase `{name}`; the map has: {}", names.join(", ")),
-        )
+        Error::input(&map.source, None, Some("phase"), format!("unknown phase `{name}`; the map has: {}", names.join(", ")))
     })
 }
 
@@ -141,99 +136,43 @@ impl Stage for MicroStage {
         let p: Params = scene.section("micro")?;
         let map = scene.input_path("micro.map", &p.map)?;
         let mut inputs = vec![map.clone()];
-        let ext = map
-            .extension()
-            .map(|e| e.to_string_lossy().to_ascii_lowercase())
-            .unwrap_or_default();
+        let ext = map.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
         if ext == "cpr" || ext == "crc" {
             let other = map.with_extension(if ext == "cpr" { "crc" } else { "cpr" });
             if !other.exists() {
-                return Err(scene.error(
-                    "micro.map",
-                    format!("{} needs its companion {}", map.display(), other.display()),
-                ));
+                return Err(scene.error("micro.map", format!("{} needs its companion {}", map.display(), other.display())));
             }
             inputs.push(other);
         }
         scene.check_range("micro.threshold_deg", p.threshold_deg, 0.5, 62.0, "°")?;
-        scene.check_range(
-            "micro.min_grain_px",
-            p.min_grain_px as f64,
-            1.0,
-            1e6,
-            "points",
-        )?;
-        scene.check_range(
-            "micro.fill_passes",
-            p.fill_passes as f64,
-            0.0,
-            100.0,
-            "passes",
-        )?;
+        scene.check_range("micro.min_grain_px", p.min_grain_px as f64, 1.0, 1e6, "points")?;
+        scene.check_range("micro.fill_passes", p.fill_passes as f64, 0.0, 100.0, "passes")?;
         if p.tess_grains != 0 {
-            scene.check_range(
-                "micro.tess_grains",
-                p.tess_grains as f64,
-                2.0,
-                200_000.0,
-                "grains",
-            )?;
-            scene.check_range(
-                "micro.tess_iterations",
-                p.tess_iterations as f64,
-                1.0,
-                1000.0,
-                "",
-            )?;
-            scene.check_range(
-                "micro.tess_voxels_per_grain",
-                p.tess_voxels_per_grain as f64,
-                27.0,
-                1e5,
-                "voxels",
-            )?;
+            scene.check_range("micro.tess_grains", p.tess_grains as f64, 2.0, 200_000.0, "grains")?;
+            scene.check_range("micro.tess_iterations", p.tess_iterations as f64, 1.0, 1000.0, "")?;
+            scene.check_range("micro.tess_voxels_per_grain", p.tess_voxels_per_grain as f64, 27.0, 1e5, "voxels")?;
         }
         let n = p.loading_axis.iter().map(|v| v * v).sum::<f64>().sqrt();
         if !(n > 0.0 && n.is_finite()) {
-            return Err(scene.error(
-                "micro.loading_axis",
-                "expected a non-zero direction [x, y, z]",
-            ));
+            return Err(scene.error("micro.loading_axis", "expected a non-zero direction [x, y, z]"));
         }
-        Ok(Configured {
-            params: normalise(&p),
-            inputs,
-        })
+        Ok(Configured { params: normalise(&p), inputs })
     }
 
     fn run(&self, cfg: &Configured, ctx: &mut RunContext<'_>) -> Result<()> {
-        let p: Params = serde_json::from_value(cfg.params.clone())
-            .map_err(|e| Error::stage("micro", e.to_string()))?;
+        let p: Params = serde_json::from_value(cfg.params.clone()).map_err(|e| Error::stage("micro", e.to_string()))?;
         let out = ctx.out_dir.clone();
         let t0 = Instant::now();
         let map = ebsd::read(&cfg.inputs[0])?;
         let t_read = t0.elapsed().as_secs_f64();
         let phase = p.phase.as_deref().map(|n| phase_id(&map, n)).transpose()?;
         let aprm = AnalysisParams {
-            segment: SegmentParams {
-                threshold_deg: p.threshold_deg,
-                min_grain_px: p.min_grain_px,
-                phase,
-                min_ci: p.min_ci,
-                max_mad: p.max_mad_deg,
-                fill_passes: p.fill_passes,
-            },
+            segment: SegmentParams { threshold_deg: p.threshold_deg, min_grain_px: p.min_grain_px, phase, min_ci: p.min_ci, max_mad: p.max_mad_deg, fill_passes: p.fill_passes },
             exclude_border: p.exclude_border_grains,
             loading_axis: p.loading_axis,
         };
         let a = analyse(&map, &aprm)?;
-        ctx.note(&format!(
-            "{} points, {} grains ({} after merging twins), M = {:.3}",
-            map.len(),
-            a.with_twins.grains,
-            a.twins_merged.grains,
-            a.taylor_factor
-        ));
+        ctx.note(&format!("{} points, {} grains ({} after merging twins), M = {:.3}", map.len(), a.with_twins.grains, a.twins_merged.grains, a.taylor_factor));
         write_grain_outputs(&out, &map, &a)?;
         // known-answer Taylor factors
         let tk = Instant::now();
@@ -310,17 +249,7 @@ impl Stage for MicroStage {
         let bd = &r["boundaries"];
         b.push(Block::Table {
             caption: "Boundary character (fractions of grain-boundary length and number)".into(),
-            header: [
-                "Σ3 length",
-                "Σ9 length",
-                "Σ3 number",
-                "Σ9 number",
-                "fibre ⟨111⟩ (m.r.d.)",
-                "fibre ⟨100⟩ (m.r.d.)",
-                "fibre ⟨111⟩+⟨100⟩ (m.r.d.)",
-            ]
-            .map(String::from)
-            .to_vec(),
+            header: ["Σ3 length", "Σ9 length", "Σ3 number", "Σ9 number", "fibre ⟨111⟩ (m.r.d.)", "fibre ⟨100⟩ (m.r.d.)", "fibre ⟨111⟩+⟨100⟩ (m.r.d.)"].map(String::from).to_vec(),
             rows: vec![vec![
                 fmt_sig(f(&bd["sigma3_length_fraction"]), 3),
                 fmt_sig(f(&bd["sigma9_length_fraction"]), 3),
@@ -335,41 +264,11 @@ impl Stage for MicroStage {
         b.push(Block::Comparisons {
             caption: "Taylor factor (full constraints, {111}⟨110⟩, uniaxial tension)".into(),
             rows: vec![
-                Comparison::new(
-                    "M of the map (area-weighted over grains)",
-                    "",
-                    f(&r["taylor_factor"]),
-                    Some(3.06),
-                    "random FCC texture, seed eq. 4",
-                ),
-                Comparison::new(
-                    "M single crystal ⟨100⟩",
-                    "",
-                    f(&tk["M_100"]),
-                    Some(6f64.sqrt()),
-                    "Bishop–Hill, √6",
-                ),
-                Comparison::new(
-                    "M single crystal ⟨110⟩",
-                    "",
-                    f(&tk["M_110"]),
-                    Some(1.5 * 6f64.sqrt()),
-                    "Bishop–Hill, 3√6/2",
-                ),
-                Comparison::new(
-                    "M single crystal ⟨111⟩",
-                    "",
-                    f(&tk["M_111"]),
-                    Some(1.5 * 6f64.sqrt()),
-                    "Bishop–Hill, 3√6/2",
-                ),
-                Comparison::new(
-                    "M random texture (2000 orientations)",
-                    "",
-                    f(&tk["M_random_2000"]),
-                    Some(3.06),
-                    "Taylor 1938; Bishop–Hill 1951",
-                ),
+                Comparison::new("M of the map (area-weighted over grains)", "", f(&r["taylor_factor"]), Some(3.06), "random FCC texture, seed eq. 4"),
+                Comparison::new("M single crystal ⟨100⟩", "", f(&tk["M_100"]), Some(6f64.sqrt()), "Bishop–Hill, √6"),
+                Comparison::new("M single crystal ⟨110⟩", "", f(&tk["M_110"]), Some(1.5 * 6f64.sqrt()), "Bishop–Hill, 3√6/2"),
+                Comparison::new("M single crystal ⟨111⟩", "", f(&tk["M_111"]), Some(1.5 * 6f64.sqrt()), "Bishop–Hill, 3√6/2"),
+                Comparison::new("M random texture (2000 orientations)", "", f(&tk["M_random_2000"]), Some(3.06), "Taylor 1938; Bishop–Hill 1951"),
             ],
         });
         for (img, cap) in [
@@ -394,47 +293,16 @@ impl Stage for MicroStage {
         if !t.is_null() {
             b.push(Block::Heading("3-D Laguerre polycrystal".into()));
             b.push(Block::Comparisons {
-                caption: "Sections of the 3-D tessellation against the measured (twins merged) map"
-                    .into(),
+                caption: "Sections of the 3-D tessellation against the measured (twins merged) map".into(),
                 rows: vec![
-                    Comparison::new(
-                        "section mean ECD",
-                        "µm",
-                        f(&t["section_mean_ecd_um"]),
-                        Some(f(&r["twins_merged"]["mean_ecd_um"])),
-                        "measured map, twins merged",
-                    ),
-                    Comparison::new(
-                        "section median ECD",
-                        "µm",
-                        f(&t["section_median_ecd_um"]),
-                        Some(f(&r["twins_merged"]["median_ecd_um"])),
-                        "measured map, twins merged",
-                    ),
-                    Comparison::new(
-                        "section log-normal σ",
-                        "",
-                        f(&t["section_lognormal_sigma"]),
-                        Some(f(&r["twins_merged"]["ecd_lognormal"]["sigma"])),
-                        "measured map, twins merged",
-                    ),
+                    Comparison::new("section mean ECD", "µm", f(&t["section_mean_ecd_um"]), Some(f(&r["twins_merged"]["mean_ecd_um"])), "measured map, twins merged"),
+                    Comparison::new("section median ECD", "µm", f(&t["section_median_ecd_um"]), Some(f(&r["twins_merged"]["median_ecd_um"])), "measured map, twins merged"),
+                    Comparison::new("section log-normal σ", "", f(&t["section_lognormal_sigma"]), Some(f(&r["twins_merged"]["ecd_lognormal"]["sigma"])), "measured map, twins merged"),
                 ],
             });
             b.push(Block::Table {
                 caption: "Fit quality and cost".into(),
-                header: [
-                    "grains",
-                    "box edge (µm)",
-                    "KS distance",
-                    "L2 distance",
-                    "iterations",
-                    "fit wall time (s)",
-                    "MDF L2 before → after",
-                    "ODF L2 before → after",
-                    "assignment wall time (s)",
-                ]
-                .map(String::from)
-                .to_vec(),
+                header: ["grains", "box edge (µm)", "KS distance", "L2 distance", "iterations", "fit wall time (s)", "MDF L2 before → after", "ODF L2 before → after", "assignment wall time (s)"].map(String::from).to_vec(),
                 rows: vec![vec![
                     t["grains"].to_string(),
                     fmt_sig(f(&t["box_um"]), 4),
@@ -442,16 +310,8 @@ impl Stage for MicroStage {
                     fmt_sig(f(&t["l2_distance"]), 3),
                     t["iterations"].to_string(),
                     fmt_sig(f(&t["fit_wall_s"]), 3),
-                    format!(
-                        "{} → {}",
-                        fmt_sig(f(&t["mdf_l2_before"]), 3),
-                        fmt_sig(f(&t["mdf_l2_after"]), 3)
-                    ),
-                    format!(
-                        "{} → {}",
-                        fmt_sig(f(&t["odf_l2_before"]), 3),
-                        fmt_sig(f(&t["odf_l2_after"]), 3)
-                    ),
+                    format!("{} → {}", fmt_sig(f(&t["mdf_l2_before"]), 3), fmt_sig(f(&t["mdf_l2_after"]), 3)),
+                    format!("{} → {}", fmt_sig(f(&t["odf_l2_before"]), 3), fmt_sig(f(&t["odf_l2_after"]), 3)),
                     fmt_sig(f(&t["assign_wall_s"]), 3),
                 ]],
             });
@@ -482,20 +342,11 @@ impl Stage for MicroStage {
 
 fn write_grain_outputs(out: &Path, map: &ebsd::EbsdMap, a: &Analysis) -> Result<()> {
     let g = &a.seg.grains;
-    let el: Vec<(f64, f64, f64, f64)> = g
-        .iter()
-        .map(|g| ellipse(g.pixels, &g.sums, a.seg.step_um))
-        .collect();
-    let eu: Vec<[f64; 3]> = g
-        .iter()
-        .map(|g| to_bunge(&g.orientation).map(f64::to_degrees))
-        .collect();
+    let el: Vec<(f64, f64, f64, f64)> = g.iter().map(|g| ellipse(g.pixels, &g.sums, a.seg.step_um)).collect();
+    let eu: Vec<[f64; 3]> = g.iter().map(|g| to_bunge(&g.orientation).map(f64::to_degrees)).collect();
     let t = Table::new()
         .i64("id", g.iter().map(|g| g.id as i64).collect())
-        .i64(
-            "parent",
-            a.merged.parent_of.iter().map(|&p| p as i64).collect(),
-        )
+        .i64("parent", a.merged.parent_of.iter().map(|&p| p as i64).collect())
         .i64("phase", g.iter().map(|g| g.phase as i64).collect())
         .i64("points", g.iter().map(|g| g.pixels as i64).collect())
         .f64("area_um2", g.iter().map(|g| g.area_um2).collect())
@@ -523,131 +374,43 @@ fn write_grain_outputs(out: &Path, map: &ebsd::EbsdMap, a: &Analysis) -> Result<
     grain_map(&out.join("grain_map.png"), map, &a.seg, &a.merged)?;
     // distributions
     let (wt, tm) = (&a.with_twins, &a.twins_merged);
-    let dmax = wt
-        .ecd_um
-        .iter()
-        .chain(&tm.ecd_um)
-        .copied()
-        .fold(0.0, f64::max);
+    let dmax = wt.ecd_um.iter().chain(&tm.ecd_um).copied().fold(0.0, f64::max);
     let edges = stats::edges(0.0, dmax * 1.02, 25);
     let fine: Vec<f64> = (1..200).map(|i| dmax * 1.02 * i as f64 / 200.0).collect();
-    Plot::new(
-        "Grain size (equivalent-circle diameter)",
-        "ECD (µm)",
-        "probability density (1/µm)",
-    )
-    .with(step_series(
-        "with twins",
-        &edges,
-        &stats::histogram(&wt.ecd_um, None, &edges),
-        true,
-    ))
-    .with(step_series(
-        "twins merged",
-        &edges,
-        &stats::histogram(&tm.ecd_um, None, &edges),
-        true,
-    ))
-    .with(Series::thin(
-        &format!(
-            "log-normal μ={:.2} σ={:.2}",
-            wt.ecd_lognormal.mu, wt.ecd_lognormal.sigma
-        ),
-        fine.clone(),
-        fine.iter().map(|d| wt.ecd_lognormal.pdf(*d)).collect(),
-    ))
-    .with(Series::thin(
-        &format!(
-            "log-normal μ={:.2} σ={:.2}",
-            tm.ecd_lognormal.mu, tm.ecd_lognormal.sigma
-        ),
-        fine.clone(),
-        fine.iter().map(|d| tm.ecd_lognormal.pdf(*d)).collect(),
-    ))
-    .save(&out.join("ecd_distribution"))?;
+    Plot::new("Grain size (equivalent-circle diameter)", "ECD (µm)", "probability density (1/µm)")
+        .with(step_series("with twins", &edges, &stats::histogram(&wt.ecd_um, None, &edges), true))
+        .with(step_series("twins merged", &edges, &stats::histogram(&tm.ecd_um, None, &edges), true))
+        .with(Series::thin(&format!("log-normal μ={:.2} σ={:.2}", wt.ecd_lognormal.mu, wt.ecd_lognormal.sigma), fine.clone(), fine.iter().map(|d| wt.ecd_lognormal.pdf(*d)).collect()))
+        .with(Series::thin(&format!("log-normal μ={:.2} σ={:.2}", tm.ecd_lognormal.mu, tm.ecd_lognormal.sigma), fine.clone(), fine.iter().map(|d| tm.ecd_lognormal.pdf(*d)).collect()))
+        .save(&out.join("ecd_distribution"))?;
     let lg = |v: &[f64]| v.iter().map(|x| x.log10()).collect::<Vec<_>>();
     let (la, lb) = (lg(&wt.area_um2), lg(&tm.area_um2));
     let lo = la.iter().chain(&lb).copied().fold(f64::INFINITY, f64::min);
-    let hi = la
-        .iter()
-        .chain(&lb)
-        .copied()
-        .fold(f64::NEG_INFINITY, f64::max);
+    let hi = la.iter().chain(&lb).copied().fold(f64::NEG_INFINITY, f64::max);
     let ea = stats::edges(lo, hi + 1e-9, 20);
     Plot::new("Grain area", "log10 area (µm²)", "fraction per bin")
-        .with(step_series(
-            "with twins",
-            &ea,
-            &stats::histogram(&la, None, &ea),
-            false,
-        ))
-        .with(step_series(
-            "twins merged",
-            &ea,
-            &stats::histogram(&lb, None, &ea),
-            false,
-        ))
+        .with(step_series("with twins", &ea, &stats::histogram(&la, None, &ea), false))
+        .with(step_series("twins merged", &ea, &stats::histogram(&lb, None, &ea), false))
         .save(&out.join("area_distribution"))?;
-    let amax = wt
-        .aspect
-        .iter()
-        .chain(&tm.aspect)
-        .copied()
-        .fold(1.0, f64::max)
-        .min(10.0);
+    let amax = wt.aspect.iter().chain(&tm.aspect).copied().fold(1.0, f64::max).min(10.0);
     let er = stats::edges(1.0, amax, 20);
-    Plot::new(
-        "Grain shape",
-        "aspect ratio of the best-fit ellipse",
-        "fraction per bin",
-    )
-    .with(step_series(
-        "with twins",
-        &er,
-        &stats::histogram(&wt.aspect, None, &er),
-        false,
-    ))
-    .with(step_series(
-        "twins merged",
-        &er,
-        &stats::histogram(&tm.aspect, None, &er),
-        false,
-    ))
-    .save(&out.join("shape_distribution"))?;
+    Plot::new("Grain shape", "aspect ratio of the best-fit ellipse", "fraction per bin")
+        .with(step_series("with twins", &er, &stats::histogram(&wt.aspect, None, &er), false))
+        .with(step_series("twins merged", &er, &stats::histogram(&tm.aspect, None, &er), false))
+        .save(&out.join("shape_distribution"))?;
     let eg = stats::edges(-90.0, 90.0, 18);
-    Plot::new(
-        "Grain orientation (ellipse major axis)",
-        "major-axis angle from map x (°)",
-        "fraction per bin",
-    )
-    .with(step_series(
-        "with twins",
-        &eg,
-        &stats::histogram(&wt.major_axis_deg, None, &eg),
-        false,
-    ))
-    .with(step_series(
-        "twins merged",
-        &eg,
-        &stats::histogram(&tm.major_axis_deg, None, &eg),
-        false,
-    ))
-    .save(&out.join("major_axis_distribution"))?;
+    Plot::new("Grain orientation (ellipse major axis)", "major-axis angle from map x (°)", "fraction per bin")
+        .with(step_series("with twins", &eg, &stats::histogram(&wt.major_axis_deg, None, &eg), false))
+        .with(step_series("twins merged", &eg, &stats::histogram(&tm.major_axis_deg, None, &eg), false))
+        .save(&out.join("major_axis_distribution"))?;
     let qs: Vec<Quat> = g.iter().map(|g| g.orientation).collect();
-    let circle: (Vec<f64>, Vec<f64>) = (0..=90)
-        .map(|i| (i as f64 * 4f64.to_radians()).sin_cos())
-        .map(|(s, c)| (c, s))
-        .unzip();
+    let circle: (Vec<f64>, Vec<f64>) = (0..=90).map(|i| (i as f64 * 4f64.to_radians()).sin_cos()).map(|(s, c)| (c, s)).unzip();
     for (hkl, name) in [([1, 0, 0], "100"), ([1, 1, 0], "110"), ([1, 1, 1], "111")] {
         let (x, y) = pole_figure(&qs, hkl);
         Plot {
             x_range: Some((-1.05, 1.05)),
             y_range: Some((-1.05, 1.05)),
-            ..Plot::new(
-                &format!("{{{name}}} pole figure (x right, y up, z out of the map)"),
-                "x",
-                "y",
-            )
+            ..Plot::new(&format!("{{{name}}} pole figure (x right, y up, z out of the map)"), "x", "y")
         }
         .with(Series::thin("", circle.0.clone(), circle.1.clone()))
         .with(Series::points("", x, y))
@@ -655,59 +418,29 @@ fn write_grain_outputs(out: &Path, map: &ebsd::EbsdMap, a: &Analysis) -> Result<
     }
     let (tx, ty) = triangle_outline();
     let (ix, iy) = inverse_pole_figure(&qs, [1.0, 0.0, 0.0]);
-    Plot {
-        x_range: Some((-0.02, 0.45)),
-        y_range: Some((-0.02, 0.4)),
-        ..Plot::new(
-            "Inverse pole figure of the loading direction",
-            "[001] → [101]",
-            "→ [111]",
-        )
-    }
-    .with(Series::thin("", tx.clone(), ty.clone()))
-    .with(Series::points("grains", ix, iy))
-    .save(&out.join("ipf_loading"))?;
-    Plot::new(
-        "Boundary misorientation",
-        "disorientation angle (°)",
-        "number fraction per 2.5° bin",
-    )
-    .with(step_series("all boundaries", &e, &a.mis_hist, false))
-    .with(step_series(
-        "twins excluded",
-        &e,
-        &a.mis_hist_twins_excluded,
-        false,
-    ))
-    .with(Series::thin("Mackenzie (random)", mid, a.mackenzie.clone()))
-    .save(&out.join("misorientation"))?;
+    Plot { x_range: Some((-0.02, 0.45)), y_range: Some((-0.02, 0.4)), ..Plot::new("Inverse pole figure of the loading direction", "[001] → [101]", "→ [111]") }
+        .with(Series::thin("", tx.clone(), ty.clone()))
+        .with(Series::points("grains", ix, iy))
+        .save(&out.join("ipf_loading"))?;
+    Plot::new("Boundary misorientation", "disorientation angle (°)", "number fraction per 2.5° bin")
+        .with(step_series("all boundaries", &e, &a.mis_hist, false))
+        .with(step_series("twins excluded", &e, &a.mis_hist_twins_excluded, false))
+        .with(Series::thin("Mackenzie (random)", mid, a.mackenzie.clone()))
+        .save(&out.join("misorientation"))?;
     let (mut ax, mut ay) = (Vec::new(), Vec::new());
     for b in a.seg.boundaries.iter().filter(|b| b.angle_deg >= 15.0) {
         let [x, y] = super::orientation::stereographic([b.axis[1], b.axis[0], b.axis[2]]);
         ax.push(x);
         ay.push(y);
     }
-    Plot {
-        x_range: Some((-0.02, 0.45)),
-        y_range: Some((-0.02, 0.4)),
-        ..Plot::new(
-            "Misorientation axes (boundaries ≥ 15°)",
-            "[001] → [101]",
-            "→ [111]",
-        )
-    }
-    .with(Series::thin("", tx, ty))
-    .with(Series::points("axes", ax, ay))
-    .save(&out.join("misorientation_axes"))?;
+    Plot { x_range: Some((-0.02, 0.45)), y_range: Some((-0.02, 0.4)), ..Plot::new("Misorientation axes (boundaries ≥ 15°)", "[001] → [101]", "→ [111]") }
+        .with(Series::thin("", tx, ty))
+        .with(Series::points("axes", ax, ay))
+        .save(&out.join("misorientation_axes"))?;
     Ok(())
 }
 
-fn run_tessellation(
-    p: &Params,
-    a: &Analysis,
-    out: &Path,
-    ctx: &RunContext<'_>,
-) -> Result<serde_json::Value> {
+fn run_tessellation(p: &Params, a: &Analysis, out: &Path, ctx: &RunContext<'_>) -> Result<serde_json::Value> {
     let fp = fit::FitParams {
         grains: p.tess_grains,
         periodic: p.tess_periodic,
@@ -729,23 +462,10 @@ fn run_tessellation(
     let mdf_t = stats::histogram(&ang, Some(&len), &assign::mdf_edges());
     let pq: Vec<Quat> = a.merged.parents.iter().map(|g| g.orientation).collect();
     let pa: Vec<f64> = a.merged.parents.iter().map(|g| g.area_um2).collect();
-    let asg = assign::assign(
-        &pq,
-        &pa,
-        &mdf_t,
-        &f.volumes_um3,
-        &nbm,
-        p.tess_swaps_per_grain * p.tess_grains,
-        ctx.seed,
-    )?;
+    let asg = assign::assign(&pq, &pa, &mdf_t, &f.volumes_um3, &nbm, p.tess_swaps_per_grain * p.tess_grains, ctx.seed)?;
     let assign_wall = ta.elapsed().as_secs_f64();
     let nb: Vec<Vec<u32>> = nbm.iter().map(|m| m.keys().copied().collect()).collect();
-    let pc = Polycrystal::new(
-        f.tess.clone(),
-        asg.orientations.clone(),
-        f.volumes_um3.clone(),
-        nb,
-    )?;
+    let pc = Polycrystal::new(f.tess.clone(), asg.orientations.clone(), f.volumes_um3.clone(), nb)?;
     pc.save(&out.join("polycrystal.json"))?;
     write_table(&out.join("grains3d"), &pc.table())?;
     let h = &f.history;
@@ -763,60 +483,23 @@ fn run_tessellation(
     ss.sort_by(|x, y| x.total_cmp(y));
     let mut tt = f.target_ecd_um.clone();
     tt.sort_by(|x, y| x.total_cmp(y));
-    let cdf = |v: &[f64]| {
-        (0..v.len())
-            .map(|i| (i + 1) as f64 / v.len() as f64)
-            .collect::<Vec<_>>()
-    };
-    write_table(
-        &out.join("sections"),
-        &Table::new()
-            .f64("section_ecd_um", ss.clone())
-            .f64("cdf", cdf(&ss)),
-    )?;
-    Plot::new(
-        "Section diameters: 3-D tessellation vs measured",
-        "ECD (µm)",
-        "cumulative fraction",
-    )
-    .with(Series::line(
-        "measured map (twins merged)",
-        tt.clone(),
-        cdf(&tt),
-    ))
-    .with(Series::line(
-        &format!("3-D sections (KS = {:.3})", f.ks_distance),
-        ss.clone(),
-        cdf(&ss),
-    ))
-    .save(&out.join("sections_vs_measured"))?;
+    let cdf = |v: &[f64]| (0..v.len()).map(|i| (i + 1) as f64 / v.len() as f64).collect::<Vec<_>>();
+    write_table(&out.join("sections"), &Table::new().f64("section_ecd_um", ss.clone()).f64("cdf", cdf(&ss)))?;
+    Plot::new("Section diameters: 3-D tessellation vs measured", "ECD (µm)", "cumulative fraction")
+        .with(Series::line("measured map (twins merged)", tt.clone(), cdf(&tt)))
+        .with(Series::line(&format!("3-D sections (KS = {:.3})", f.ks_distance), ss.clone(), cdf(&ss)))
+        .save(&out.join("sections_vs_measured"))?;
     Plot::new("Tessellation fit convergence", "iteration", "distance")
-        .with(Series::line(
-            "KS",
-            h.iter().map(|s| s.iteration as f64).collect(),
-            h.iter().map(|s| s.ks_distance).collect(),
-        ))
-        .with(Series::line(
-            "L2 (histogram)",
-            h.iter().map(|s| s.iteration as f64).collect(),
-            h.iter().map(|s| s.l2_distance).collect(),
-        ))
-        .with(Series::line(
-            "volume error",
-            h.iter().map(|s| s.iteration as f64).collect(),
-            h.iter().map(|s| s.volume_error).collect(),
-        ))
+        .with(Series::line("KS", h.iter().map(|s| s.iteration as f64).collect(), h.iter().map(|s| s.ks_distance).collect()))
+        .with(Series::line("L2 (histogram)", h.iter().map(|s| s.iteration as f64).collect(), h.iter().map(|s| s.l2_distance).collect()))
+        .with(Series::line("volume error", h.iter().map(|s| s.iteration as f64).collect(), h.iter().map(|s| s.volume_error).collect()))
         .save(&out.join("fit_convergence"))?;
     let e = assign::mdf_edges();
-    Plot::new(
-        "Misorientation distribution (area/length fractions, twins excluded)",
-        "disorientation angle (°)",
-        "fraction per 2.5° bin",
-    )
-    .with(step_series("map", &e, &asg.mdf_target, false))
-    .with(step_series("3-D, sampled", &e, &asg.mdf_before, false))
-    .with(step_series("3-D, after swaps", &e, &asg.mdf_after, false))
-    .save(&out.join("mdf_matching"))?;
+    Plot::new("Misorientation distribution (area/length fractions, twins excluded)", "disorientation angle (°)", "fraction per 2.5° bin")
+        .with(step_series("map", &e, &asg.mdf_target, false))
+        .with(step_series("3-D, sampled", &e, &asg.mdf_before, false))
+        .with(step_series("3-D, after swaps", &e, &asg.mdf_after, false))
+        .save(&out.join("mdf_matching"))?;
     let ln = stats::LogNormal::fit(&f.section_ecd_um)?;
     Ok(serde_json::json!({
         "grains": p.tess_grains,

@@ -25,30 +25,18 @@ impl LogNormal {
     /// Maximum-likelihood fit. Needs ≥ 2 positive, finite values that are not all equal.
     pub fn fit(x: &[f64]) -> Result<LogNormal> {
         if x.len() < 2 {
-            return Err(Error::numerical(
-                "log-normal fit",
-                format!("needs at least 2 grains, got {}", x.len()),
-            ));
+            return Err(Error::numerical("log-normal fit", format!("needs at least 2 grains, got {}", x.len())));
         }
         if x.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
-            return Err(Error::numerical(
-                "log-normal fit",
-                "sizes must be positive and finite",
-            ));
+            return Err(Error::numerical("log-normal fit", "sizes must be positive and finite"));
         }
         let n = x.len() as f64;
         let mu = x.iter().map(|v| v.ln()).sum::<f64>() / n;
         let var = x.iter().map(|v| (v.ln() - mu).powi(2)).sum::<f64>() / n;
         if var <= 0.0 {
-            return Err(Error::numerical(
-                "log-normal fit",
-                "all sizes are equal (σ = 0)",
-            ));
+            return Err(Error::numerical("log-normal fit", "all sizes are equal (σ = 0)"));
         }
-        Ok(LogNormal {
-            mu,
-            sigma: var.sqrt(),
-        })
+        Ok(LogNormal { mu, sigma: var.sqrt() })
     }
     /// Probability density.
     pub fn pdf(&self, d: f64) -> f64 {
@@ -80,16 +68,12 @@ impl LogNormal {
 pub fn erf(x: f64) -> f64 {
     let z = x.abs();
     let t = 1.0 / (1.0 + 0.5 * z);
-    let r = t
-        * (-z * z - 1.26551223
-            + t * (1.00002368
-                + t * (0.37409196
-                    + t * (0.09678418
-                        + t * (-0.18628806
-                            + t * (0.27886807
-                                + t * (-1.13520398
-                                    + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277)))))))))
-            .exp();
+    let r = t * (-z * z - 1.26551223
+        + t * (1.00002368
+            + t * (0.37409196
+                + t * (0.09678418
+                    + t * (-0.18628806 + t * (0.27886807 + t * (-1.13520398 + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277)))))))))
+        .exp();
     if x >= 0.0 {
         1.0 - r
     } else {
@@ -204,18 +188,12 @@ pub fn histogram(x: &[f64], weights: Option<&[f64]>, edges: &[f64]) -> Vec<f64> 
 
 /// L2 distance of two histograms on the same bins.
 pub fn l2(a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(p, q)| (p - q) * (p - q))
-        .sum::<f64>()
-        .sqrt()
+    a.iter().zip(b).map(|(p, q)| (p - q) * (p - q)).sum::<f64>().sqrt()
 }
 
 /// `n + 1` evenly spaced edges from `lo` to `hi`.
 pub fn edges(lo: f64, hi: f64, n: usize) -> Vec<f64> {
-    (0..=n)
-        .map(|i| lo + (hi - lo) * i as f64 / n as f64)
-        .collect()
+    (0..=n).map(|i| lo + (hi - lo) * i as f64 / n as f64).collect()
 }
 
 #[cfg(test)]
@@ -226,10 +204,7 @@ mod tests {
     fn lognormal_fit_recovers_parameters_and_cdf_is_consistent() {
         let mut x = Vec::new();
         // deterministic quantiles of LN(1.2, 0.4)
-        let ln = LogNormal {
-            mu: 1.2,
-            sigma: 0.4,
-        };
+        let ln = LogNormal { mu: 1.2, sigma: 0.4 };
         for i in 0..2000 {
             let p = (i as f64 + 0.5) / 2000.0;
             // invert the cdf by bisection
@@ -245,10 +220,7 @@ mod tests {
             x.push(0.5 * (a + b));
         }
         let f = LogNormal::fit(&x).unwrap();
-        assert!(
-            (f.mu - 1.2).abs() < 1e-3 && (f.sigma - 0.4).abs() < 5e-3,
-            "{f:?}"
-        );
+        assert!((f.mu - 1.2).abs() < 1e-3 && (f.sigma - 0.4).abs() < 5e-3, "{f:?}");
         assert!(ks_vs_cdf(&x, |d| ln.cdf(d)) < 2e-3);
         assert!(LogNormal::fit(&[2.0]).is_err());
         assert!(LogNormal::fit(&[2.0, 2.0]).is_err());

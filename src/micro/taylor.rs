@@ -28,12 +28,7 @@ use crate::error::{Error, Result};
 fn schmid_columns() -> &'static [[f64; 5]; 24] {
     static S: OnceLock<[[f64; 5]; 24]> = OnceLock::new();
     S.get_or_init(|| {
-        let normals = [
-            [1.0, 1.0, 1.0],
-            [-1.0, 1.0, 1.0],
-            [1.0, -1.0, 1.0],
-            [1.0, 1.0, -1.0],
-        ];
+        let normals = [[1.0, 1.0, 1.0], [-1.0, 1.0, 1.0], [1.0, -1.0, 1.0], [1.0, 1.0, -1.0]];
         let dirs = [
             [0.0, 1.0, 1.0],
             [0.0, 1.0, -1.0],
@@ -70,10 +65,7 @@ pub fn linprog_eq(c: &[f64], a: &[Vec<f64>], b: &[f64]) -> Result<(Vec<f64>, f64
     let m = b.len();
     let n = c.len();
     if a.len() != m || a.iter().any(|r| r.len() != n) {
-        return Err(Error::invalid(
-            "linprog",
-            "constraint matrix does not match c and b",
-        ));
+        return Err(Error::invalid("linprog", "constraint matrix does not match c and b"));
     }
     let w = n + m + 1;
     let mut t = vec![vec![0.0; w]; m];
@@ -94,10 +86,7 @@ pub fn linprog_eq(c: &[f64], a: &[Vec<f64>], b: &[f64]) -> Result<(Vec<f64>, f64
     let scale = b.iter().fold(1.0f64, |s, v| s.max(v.abs()));
     let infeas: f64 = (0..m).filter(|&i| basis[i] >= n).map(|i| t[i][w - 1]).sum();
     if infeas > 1e-9 * scale {
-        return Err(Error::numerical(
-            "linprog",
-            format!("infeasible (phase-1 residual {infeas:.3e})"),
-        ));
+        return Err(Error::numerical("linprog", format!("infeasible (phase-1 residual {infeas:.3e})")));
     }
     for i in 0..m {
         if basis[i] >= n {
@@ -161,9 +150,7 @@ fn simplex(t: &mut [Vec<f64>], basis: &mut [usize], cost: &[f64], allowed: usize
                 leave = match leave {
                     None => Some((i, ratio)),
                     Some((li, lr)) => {
-                        if ratio < lr - 1e-12
-                            || ((ratio - lr).abs() <= 1e-12 && basis[i] < basis[li])
-                        {
+                        if ratio < lr - 1e-12 || ((ratio - lr).abs() <= 1e-12 && basis[i] < basis[li]) {
                             Some((i, ratio))
                         } else {
                             Some((li, lr))
@@ -177,28 +164,20 @@ fn simplex(t: &mut [Vec<f64>], basis: &mut [usize], cost: &[f64], allowed: usize
         };
         pivot(t, basis, i, j);
     }
-    Err(Error::numerical(
-        "linprog",
-        "simplex did not converge in 5000 pivots",
-    ))
+    Err(Error::numerical("linprog", "simplex did not converge in 5000 pivots"))
 }
 
 /// Taylor factor of one crystal for uniaxial tension along the crystal direction `a_c`.
 pub fn taylor_factor_crystal(a_c: [f64; 3]) -> Result<f64> {
     let n = (a_c[0] * a_c[0] + a_c[1] * a_c[1] + a_c[2] * a_c[2]).sqrt();
     if !(n > 0.0 && n.is_finite()) {
-        return Err(Error::invalid(
-            "axis",
-            format!("tensile axis {a_c:?} has no direction"),
-        ));
+        return Err(Error::invalid("axis", format!("tensile axis {a_c:?} has no direction")));
     }
     let a = a_c.map(|v| v / n);
     let d = |i: usize, j: usize| 1.5 * a[i] * a[j] - if i == j { 0.5 } else { 0.0 };
     let b = [d(0, 0), d(1, 1), d(0, 1), d(0, 2), d(1, 2)];
     let cols = schmid_columns();
-    let amat: Vec<Vec<f64>> = (0..5)
-        .map(|r| cols.iter().map(|c| c[r]).collect())
-        .collect();
+    let amat: Vec<Vec<f64>> = (0..5).map(|r| cols.iter().map(|c| c[r]).collect()).collect();
     let (x, m) = linprog_eq(&[1.0; 24], &amat, &b)?;
     // the shears must reproduce the imposed strain
     for r in 0..5 {
@@ -222,10 +201,7 @@ pub fn mean_taylor_factor(qs: &[Quat], weights: Option<&[f64]>, axis_s: [f64; 3]
     if qs.is_empty() {
         return Err(Error::invalid("orientations", "no orientations to average"));
     }
-    let ms: Vec<f64> = qs
-        .par_iter()
-        .map(|q| taylor_factor(q, axis_s))
-        .collect::<Result<_>>()?;
+    let ms: Vec<f64> = qs.par_iter().map(|q| taylor_factor(q, axis_s)).collect::<Result<_>>()?;
     let (mut s, mut sw) = (0.0, 0.0);
     for (i, m) in ms.iter().enumerate() {
         let w = weights.map(|w| w[i]).unwrap_or(1.0);
@@ -272,8 +248,7 @@ mod tests {
     #[test]
     fn linprog_small_problem() {
         // min x + 2y, x + y = 1, x − y = 0 → x = y = 0.5, objective 1.5
-        let (x, f) =
-            linprog_eq(&[1.0, 2.0], &[vec![1.0, 1.0], vec![1.0, -1.0]], &[1.0, 0.0]).unwrap();
+        let (x, f) = linprog_eq(&[1.0, 2.0], &[vec![1.0, 1.0], vec![1.0, -1.0]], &[1.0, 0.0]).unwrap();
         assert!((x[0] - 0.5).abs() < 1e-12 && (f - 1.5).abs() < 1e-12);
         assert!(linprog_eq(&[1.0], &[vec![1.0]], &[-1.0]).is_err());
     }

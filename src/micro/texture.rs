@@ -16,30 +16,16 @@ use super::quat::Quat;
 /// Families of cubic directions for pole figures.
 pub fn family(hkl: [i32; 3]) -> Vec<[f64; 3]> {
     let mut out: Vec<[f64; 3]> = Vec::new();
-    let perms = [
-        [0, 1, 2],
-        [0, 2, 1],
-        [1, 0, 2],
-        [1, 2, 0],
-        [2, 0, 1],
-        [2, 1, 0],
-    ];
+    let perms = [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]];
     for p in perms {
         for sx in [-1.0, 1.0] {
             for sy in [-1.0, 1.0] {
                 for sz in [-1.0, 1.0] {
-                    let v = [
-                        sx * hkl[p[0]] as f64,
-                        sy * hkl[p[1]] as f64,
-                        sz * hkl[p[2]] as f64,
-                    ];
+                    let v = [sx * hkl[p[0]] as f64, sy * hkl[p[1]] as f64, sz * hkl[p[2]] as f64];
                     let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
                     let u = [v[0] / n, v[1] / n, v[2] / n];
                     // poles: identify ±v
-                    if !out
-                        .iter()
-                        .any(|w| (w[0] * u[0] + w[1] * u[1] + w[2] * u[2]).abs() > 1.0 - 1e-9)
-                    {
+                    if !out.iter().any(|w| (w[0] * u[0] + w[1] * u[1] + w[2] * u[2]).abs() > 1.0 - 1e-9) {
                         out.push(u);
                     }
                 }
@@ -94,11 +80,7 @@ pub fn fibre_strength(qs: &[Quat], weights: &[f64], a: [f64; 3]) -> (f64, f64, f
         return (f64::NAN, f64::NAN, f64::NAN);
     }
     let (r111, r100) = (4.0 * (1.0 - c15), 3.0 * (1.0 - c15));
-    (
-        f111 / tot / r111,
-        f100 / tot / r100,
-        (f111 + f100) / tot / (r111 + r100),
-    )
+    (f111 / tot / r111, f100 / tot / r100, (f111 + f100) / tot / (r111 + r100))
 }
 
 /// Boundary of the standard triangle in IPF coordinates (for plots).
@@ -116,12 +98,10 @@ pub fn triangle_outline() -> (Vec<f64>, Vec<f64>) {
         let t = 1.0 - i as f64 / 20.0;
         pts.push([t, t, 1.0]); // [111] → [001]
     }
-    pts.iter()
-        .map(|p| {
-            let [x, y] = stereographic(*p);
-            (x, y)
-        })
-        .unzip()
+    pts.iter().map(|p| {
+        let [x, y] = stereographic(*p);
+        (x, y)
+    }).unzip()
 }
 
 #[cfg(test)]
@@ -142,19 +122,11 @@ mod tests {
         let qs: Vec<Quat> = (0..20000).map(|_| Quat::random(&mut rng)).collect();
         let w = vec![1.0; qs.len()];
         let (a, b, c) = fibre_strength(&qs, &w, [0.0, 0.0, 1.0]);
-        assert!(
-            (a - 1.0).abs() < 0.06 && (b - 1.0).abs() < 0.07 && (c - 1.0).abs() < 0.05,
-            "{a} {b} {c}"
-        );
+        assert!((a - 1.0).abs() < 0.06 && (b - 1.0).abs() < 0.07 && (c - 1.0).abs() < 0.05, "{a} {b} {c}");
         // ⟨111⟩ ∥ z fibre
         let base = Quat::from_axis_angle([-1.0, 1.0, 0.0], (1.0f64 / 3f64.sqrt()).acos());
-        let fib: Vec<Quat> = (0..100)
-            .map(|i| base.mul(&Quat::from_axis_angle([0.0, 0.0, 1.0], i as f64 * 0.06)))
-            .collect();
+        let fib: Vec<Quat> = (0..100).map(|i| base.mul(&Quat::from_axis_angle([0.0, 0.0, 1.0], i as f64 * 0.06))).collect();
         let (a, _, _) = fibre_strength(&fib, &vec![1.0; 100], [0.0, 0.0, 1.0]);
-        assert!(
-            (a - 1.0 / (4.0 * (1.0 - 15f64.to_radians().cos()))).abs() < 1e-9,
-            "{a}"
-        );
+        assert!((a - 1.0 / (4.0 * (1.0 - 15f64.to_radians().cos()))).abs() < 1e-9, "{a}");
     }
 }

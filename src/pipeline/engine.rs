@@ -68,9 +68,7 @@ pub struct Summary {
 impl Summary {
     /// Did any stage fail or get blocked?
     pub fn failed(&self) -> bool {
-        self.stages
-            .iter()
-            .any(|(_, o)| matches!(o, Outcome::Failed(_) | Outcome::Blocked(_)))
+        self.stages.iter().any(|(_, o)| matches!(o, Outcome::Failed(_) | Outcome::Blocked(_)))
     }
     /// Outcome of a stage.
     pub fn outcome(&self, stage: &str) -> Option<&Outcome> {
@@ -105,23 +103,14 @@ impl<'r> Engine<'r> {
     pub fn new(scene: Scene, registry: &'r [Box<dyn Stage>]) -> Result<Self> {
         let runs_dir = scene.root.join("runs").join(&scene.name);
         let reports_dir = scene.root.join("reports").join(&scene.name);
-        let e = Engine {
-            scene,
-            registry,
-            runs_dir,
-            reports_dir,
-            quiet: false,
-        };
+        let e = Engine { scene, registry, runs_dir, reports_dir, quiet: false };
         for s in &e.scene.meta.stages {
             let st = e.stage(s)?;
             for d in st.deps() {
                 if d.required && !e.scene.has_stage(d.stage) {
                     return Err(e.scene.error(
                         "scene.stages",
-                        format!(
-                            "stage `{s}` needs stage `{}`; add it to scene.stages",
-                            d.stage
-                        ),
+                        format!("stage `{s}` needs stage `{}`; add it to scene.stages", d.stage),
                     ));
                 }
             }
@@ -152,12 +141,7 @@ impl<'r> Engine<'r> {
                 .filter(|s| *s != name && !self.stage(s).map(|x| x.is_report()).unwrap_or(false))
                 .collect());
         }
-        Ok(st
-            .deps()
-            .iter()
-            .map(|d| d.stage)
-            .filter(|d| self.scene.has_stage(d))
-            .collect())
+        Ok(st.deps().iter().map(|d| d.stage).filter(|d| self.scene.has_stage(d)).collect())
     }
 
     /// The scene's stages in dependency order (ties broken by registry order; report last).
@@ -169,11 +153,7 @@ impl<'r> Engine<'r> {
             .filter(|n| self.scene.has_stage(n))
             .collect();
         let mut done: Vec<&'static str> = Vec::new();
-        let mut left: Vec<&'static str> = names
-            .iter()
-            .copied()
-            .filter(|n| !self.is_report_stage(n))
-            .collect();
+        let mut left: Vec<&'static str> = names.iter().copied().filter(|n| !self.is_report_stage(n)).collect();
         while !left.is_empty() {
             let pos = left.iter().position(|n| {
                 self.stage(n)
@@ -203,10 +183,7 @@ impl<'r> Engine<'r> {
     }
 
     fn input_key(&self, p: &Path) -> String {
-        p.strip_prefix(&self.scene.root)
-            .unwrap_or(p)
-            .to_string_lossy()
-            .replace('\\', "/")
+        p.strip_prefix(&self.scene.root).unwrap_or(p).to_string_lossy().replace('\\', "/")
     }
 
     fn input_hashes(&self, cfg: &Configured) -> Result<BTreeMap<String, String>> {
@@ -231,10 +208,7 @@ impl<'r> Engine<'r> {
         };
         let mut r = Vec::new();
         if m.matpipe_version != VERSION {
-            r.push(Reason::VersionChanged {
-                from: m.matpipe_version.clone(),
-                to: VERSION.into(),
-            });
+            r.push(Reason::VersionChanged { from: m.matpipe_version.clone(), to: VERSION.into() });
         }
         if m.params_hash != manifest::params_hash(&cfg.params) {
             r.push(Reason::ParamChanged(diff_keys(&m.params, &cfg.params)));
@@ -260,9 +234,7 @@ impl<'r> Engine<'r> {
         for (u, d) in upstream_digest {
             match d {
                 None => r.push(Reason::UpstreamWillRun(u.clone())),
-                Some(d) if m.upstream.get(u) != Some(d) => {
-                    r.push(Reason::UpstreamChanged(u.clone()))
-                }
+                Some(d) if m.upstream.get(u) != Some(d) => r.push(Reason::UpstreamChanged(u.clone())),
                 _ => {}
             }
         }
@@ -286,11 +258,7 @@ impl<'r> Engine<'r> {
         Ok(m)
     }
 
-    fn selection(
-        &self,
-        targets: &Option<Vec<String>>,
-        only: bool,
-    ) -> Result<BTreeSet<&'static str>> {
+    fn selection(&self, targets: &Option<Vec<String>>, only: bool) -> Result<BTreeSet<&'static str>> {
         let order = self.order()?;
         let Some(t) = targets else {
             return Ok(order.into_iter().collect());
@@ -323,16 +291,11 @@ impl<'r> Engine<'r> {
         let p = self.runs_dir.join(".lock");
         if let Ok(s) = fs::read_to_string(&p) {
             let pid: u32 = s.trim().parse().unwrap_or(0);
-            let alive = pid != 0
-                && pid != std::process::id()
-                && Path::new(&format!("/proc/{pid}")).exists();
+            let alive = pid != 0 && pid != std::process::id() && Path::new(&format!("/proc/{pid}")).exists();
             if alive {
                 return Err(Error::stage(
                     "pipeline",
-                    format!(
-                        "another matpipe run (pid {pid}) holds {}; wait for it or remove the file",
-                        p.display()
-                    ),
+                    format!("another matpipe run (pid {pid}) holds {}; wait for it or remove the file", p.display()),
                 ));
             }
         }
@@ -354,16 +317,10 @@ impl<'r> Engine<'r> {
         let order = self.order()?;
         let sel = self.selection(&opts.targets, opts.only_targets)?;
         let cfgs = self.configure_all()?;
-        let _lock = if opts.dry_run {
-            None
-        } else {
-            Some(self.lock()?)
-        };
+        let _lock = if opts.dry_run { None } else { Some(self.lock()?) };
         let threads = opts.threads.unwrap_or(self.scene.meta.threads);
         let threads = if threads == 0 {
-            std::thread::available_parallelism()
-                .map(|n| n.get())
-                .unwrap_or(1)
+            std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
         } else {
             threads
         };
@@ -383,26 +340,18 @@ impl<'r> Engine<'r> {
             let ups = self.upstream_of(name)?;
             if !sel.contains(name) {
                 // Not selected: its current outputs stand as they are.
-                digests.insert(
-                    name,
-                    Manifest::read(&self.stage_dir(name)).map(|m| m.outputs_digest),
-                );
+                digests.insert(name, Manifest::read(&self.stage_dir(name)).map(|m| m.outputs_digest));
                 continue;
             }
             let st = self.stage(name)?;
             let cfg = &cfgs[name];
             let bad_up = ups.iter().find(|u| {
-                matches!(
-                    summary.outcome(u),
-                    Some(Outcome::Failed(_)) | Some(Outcome::Blocked(_))
-                )
+                matches!(summary.outcome(u), Some(Outcome::Failed(_)) | Some(Outcome::Blocked(_)))
             });
             if let Some(u) = bad_up {
                 let msg = format!("upstream `{u}` did not complete");
                 self.say(&format!("{name:10} blocked: {msg}"));
-                summary
-                    .stages
-                    .push((name.to_string(), Outcome::Blocked(msg)));
+                summary.stages.push((name.to_string(), Outcome::Blocked(msg)));
                 digests.insert(name, None);
                 continue;
             }
@@ -419,56 +368,32 @@ impl<'r> Engine<'r> {
                 reasons.insert(0, Reason::Forced);
             }
             if reasons.is_empty() {
-                self.say(&format!(
-                    "{name:10} fresh, skipped (inputs, parameters and upstream unchanged)"
-                ));
+                self.say(&format!("{name:10} fresh, skipped (inputs, parameters and upstream unchanged)"));
                 summary.stages.push((name.to_string(), Outcome::Fresh));
-                digests.insert(
-                    name,
-                    Manifest::read(&self.stage_dir(name)).map(|m| m.outputs_digest),
-                );
+                digests.insert(name, Manifest::read(&self.stage_dir(name)).map(|m| m.outputs_digest));
                 continue;
             }
-            let why = reasons
-                .iter()
-                .map(|r| r.to_string())
-                .collect::<Vec<_>>()
-                .join("; ");
+            let why = reasons.iter().map(|r| r.to_string()).collect::<Vec<_>>().join("; ");
             if opts.dry_run {
                 self.say(&format!("{name:10} would run: {why}"));
-                summary
-                    .stages
-                    .push((name.to_string(), Outcome::WouldRun(reasons)));
+                summary.stages.push((name.to_string(), Outcome::WouldRun(reasons)));
                 digests.insert(name, None);
                 continue;
             }
             self.say(&format!("{name:10} runs: {why}"));
-            let up_known: BTreeMap<String, String> = up_digest
-                .into_iter()
-                .map(|(k, v)| (k, v.unwrap_or_default()))
-                .collect();
+            let up_known: BTreeMap<String, String> =
+                up_digest.into_iter().map(|(k, v)| (k, v.unwrap_or_default())).collect();
             match self.execute(st, cfg, threads, &up_known) {
                 Ok(m) => {
-                    self.say(&format!(
-                        "{name:10} done in {:.2} s ({} threads)",
-                        m.wall_s, m.threads
-                    ));
+                    self.say(&format!("{name:10} done in {:.2} s ({} threads)", m.wall_s, m.threads));
                     digests.insert(name, Some(m.outputs_digest.clone()));
-                    summary.stages.push((
-                        name.to_string(),
-                        Outcome::Ran {
-                            reasons,
-                            wall_s: m.wall_s,
-                        },
-                    ));
+                    summary.stages.push((name.to_string(), Outcome::Ran { reasons, wall_s: m.wall_s }));
                 }
                 Err(e) => {
                     let msg = e.to_string();
                     self.say(&format!("{name:10} FAILED: {msg}\n{:10} previous outputs (if any) kept; dependent stages blocked", ""));
                     digests.insert(name, None);
-                    summary
-                        .stages
-                        .push((name.to_string(), Outcome::Failed(msg)));
+                    summary.stages.push((name.to_string(), Outcome::Failed(msg)));
                 }
             }
             if st.is_report() && matches!(summary.outcome(name), Some(Outcome::Ran { .. })) {
@@ -477,11 +402,7 @@ impl<'r> Engine<'r> {
         }
         // A fresh report whose published copy went missing: publish again.
         if !opts.dry_run {
-            if let Some((n, Outcome::Fresh)) = summary
-                .stages
-                .iter()
-                .find(|(n, _)| self.stage(n).map(|s| s.is_report()).unwrap_or(false))
-            {
+            if let Some((n, Outcome::Fresh)) = summary.stages.iter().find(|(n, _)| self.stage(n).map(|s| s.is_report()).unwrap_or(false)) {
                 let _ = n;
                 self.publish_report()?;
             }
@@ -510,18 +431,13 @@ impl<'r> Engine<'r> {
         upstream_digests: &BTreeMap<String, String>,
     ) -> Result<Manifest> {
         let name = st.name();
-        let staging = self
-            .runs_dir
-            .join(format!(".staging-{name}-{}", std::process::id()));
+        let staging = self.runs_dir.join(format!(".staging-{name}-{}", std::process::id()));
         if staging.exists() {
             fs::remove_dir_all(&staging).map_err(|e| Error::io(&staging, e))?;
         }
         fs::create_dir_all(&staging).map_err(|e| Error::io(&staging, e))?;
-        let upstream: BTreeMap<&'static str, PathBuf> = self
-            .upstream_of(name)?
-            .into_iter()
-            .map(|u| (u, self.stage_dir(u)))
-            .collect();
+        let upstream: BTreeMap<&'static str, PathBuf> =
+            self.upstream_of(name)?.into_iter().map(|u| (u, self.stage_dir(u))).collect();
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
@@ -584,9 +500,7 @@ impl<'r> Engine<'r> {
         io::write_json(&staging.join(MANIFEST), &m)?;
         // Swap into place: old → .old-*, staging → final, remove old.
         let fin = self.stage_dir(name);
-        let old = self
-            .runs_dir
-            .join(format!(".old-{name}-{}", std::process::id()));
+        let old = self.runs_dir.join(format!(".old-{name}-{}", std::process::id()));
         if fin.exists() {
             fs::rename(&fin, &old).map_err(|e| Error::io(&fin, e))?;
         }
@@ -615,40 +529,20 @@ impl<'r> Engine<'r> {
                 continue;
             }
             let dir = self.stage_dir(name);
-            let Some(m) = Manifest::read(&dir) else {
-                continue;
-            };
-            timings.push(StageTiming {
-                stage: name.to_string(),
-                wall_s: m.wall_s,
-                threads: m.threads,
-            });
-            let blocks = match st.report(&ReportContext {
-                out_dir: &dir,
-                scene: &self.scene,
-            }) {
+            let Some(m) = Manifest::read(&dir) else { continue };
+            timings.push(StageTiming { stage: name.to_string(), wall_s: m.wall_s, threads: m.threads });
+            let blocks = match st.report(&ReportContext { out_dir: &dir, scene: &self.scene }) {
                 Ok(b) => b,
-                Err(e) => vec![crate::report::Block::Warning(format!(
-                    "could not build this section: {e}"
-                ))],
+                Err(e) => vec![crate::report::Block::Warning(format!("could not build this section: {e}"))],
             };
-            sections.push(Section {
-                stage: name.to_string(),
-                title: st.summary().to_string(),
-                blocks,
-                dir,
-            });
+            sections.push(Section { stage: name.to_string(), title: st.summary().to_string(), blocks, dir });
         }
         Ok((sections, timings))
     }
 
     /// Copy `runs/<scene>/report/*` to `reports/<scene>/` (atomically, file by file).
     pub fn publish_report(&self) -> Result<()> {
-        let Some(rep) = self
-            .order()?
-            .into_iter()
-            .find(|n| self.stage(n).map(|s| s.is_report()).unwrap_or(false))
-        else {
+        let Some(rep) = self.order()?.into_iter().find(|n| self.stage(n).map(|s| s.is_report()).unwrap_or(false)) else {
             return Ok(());
         };
         let src = self.stage_dir(rep);
@@ -669,8 +563,7 @@ impl<'r> Engine<'r> {
         let img = self.reports_dir.join("img");
         if img.is_dir() {
             // An unreadable new img/ is an error, not an empty set (that would delete every figure).
-            let keep: std::collections::BTreeSet<_> =
-                io::list_files(&src.join("img"))?.into_iter().collect();
+            let keep: std::collections::BTreeSet<_> = io::list_files(&src.join("img"))?.into_iter().collect();
             for rel in io::list_files(&img)? {
                 if !keep.contains(&rel) {
                     let f = img.join(&rel);
@@ -694,11 +587,7 @@ impl<'r> Engine<'r> {
             let r = self.staleness(name, &cfgs[name], &up)?;
             digests.insert(
                 name,
-                if r.is_empty() {
-                    Manifest::read(&self.stage_dir(name)).map(|m| m.outputs_digest)
-                } else {
-                    None
-                },
+                if r.is_empty() { Manifest::read(&self.stage_dir(name)).map(|m| m.outputs_digest) } else { None },
             );
             out.push((name.to_string(), r));
         }
@@ -711,11 +600,7 @@ impl<'r> Engine<'r> {
         for name in self.order()? {
             let st = self.stage(name)?;
             let ups = self.upstream_of(name)?;
-            let deps = if ups.is_empty() {
-                "(source)".to_string()
-            } else {
-                format!("<- {}", ups.join(", "))
-            };
+            let deps = if ups.is_empty() { "(source)".to_string() } else { format!("<- {}", ups.join(", ")) };
             v.push(format!("{name:10} {deps:40} {}", st.summary()));
         }
         Ok(v)

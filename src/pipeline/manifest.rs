@@ -115,9 +115,7 @@ impl fmt::Display for Reason {
         match self {
             Reason::Forced => write!(f, "forced"),
             Reason::NoPreviousRun => write!(f, "no previous outputs"),
-            Reason::VersionChanged { from, to } => {
-                write!(f, "matpipe version changed ({from} → {to})")
-            }
+            Reason::VersionChanged { from, to } => write!(f, "matpipe version changed ({from} → {to})"),
             Reason::ParamChanged(k) => write!(f, "changed parameter {}", k.join(", ")),
             Reason::InputChanged(p) => write!(f, "changed input {p}"),
             Reason::InputAdded(p) => write!(f, "new input {p}"),
@@ -139,22 +137,14 @@ pub fn diff_keys(old: &serde_json::Value, new: &serde_json::Value) -> Vec<String
             (Object(x), Object(y)) => {
                 let keys: std::collections::BTreeSet<&String> = x.keys().chain(y.keys()).collect();
                 for k in keys {
-                    let p = if prefix.is_empty() {
-                        k.clone()
-                    } else {
-                        format!("{prefix}.{k}")
-                    };
+                    let p = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
                     match (x.get(k), y.get(k)) {
                         (Some(u), Some(v)) => go(&p, u, v, out),
                         _ => out.push(p),
                     }
                 }
             }
-            _ if a != b => out.push(if prefix.is_empty() {
-                "(all)".into()
-            } else {
-                prefix.to_owned()
-            }),
+            _ if a != b => out.push(if prefix.is_empty() { "(all)".into() } else { prefix.to_owned() }),
             _ => {}
         }
     }

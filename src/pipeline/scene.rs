@@ -90,9 +90,7 @@ impl Scene {
     /// Parse scene text (`file` is used in messages).
     pub fn parse(text: &str, file: &Path, root: &Path, known_stages: &[&str]) -> Result<Scene> {
         let table: toml::Table = toml::from_str(text).map_err(|e| {
-            let line = e
-                .span()
-                .map(|s| text[..s.start.min(text.len())].lines().count().max(1));
+            let line = e.span().map(|s| text[..s.start.min(text.len())].lines().count().max(1));
             Error::input(file, line, None, format!("not valid TOML: {}", e.message()))
         })?;
         let mut meta_tbl = None;
@@ -125,40 +123,25 @@ impl Scene {
             }
         }
         let meta_val = meta_tbl.ok_or_else(|| {
-            Error::scene(
-                file,
-                "scene",
-                "missing `[scene]` table (with at least `stages = [...]`)",
-            )
+            Error::scene(file, "scene", "missing `[scene]` table (with at least `stages = [...]`)")
         })?;
         let meta: SceneMeta = deserialize_value(meta_val, file, "scene")?;
         if meta.stages.is_empty() {
-            return Err(Error::scene(
-                file,
-                "scene.stages",
-                "empty; expected a list of stage names",
-            ));
+            return Err(Error::scene(file, "scene.stages", "empty; expected a list of stage names"));
         }
         for s in &meta.stages {
             if !known_stages.contains(&s.as_str()) {
                 return Err(Error::scene(
                     file,
                     "scene.stages",
-                    format!(
-                        "unknown stage `{s}`; expected one of: {}",
-                        known_stages.join(", ")
-                    ),
+                    format!("unknown stage `{s}`; expected one of: {}", known_stages.join(", ")),
                 ));
             }
         }
         let mut seen = std::collections::BTreeSet::new();
         for s in &meta.stages {
             if !seen.insert(s) {
-                return Err(Error::scene(
-                    file,
-                    "scene.stages",
-                    format!("stage `{s}` listed twice"),
-                ));
+                return Err(Error::scene(file, "scene.stages", format!("stage `{s}` listed twice")));
             }
         }
         for k in sections.keys() {
@@ -174,19 +157,12 @@ impl Scene {
             return Err(Error::scene(
                 file,
                 "scene.temperature_K",
-                format!(
-                    "{} is out of range; expected a temperature in K, 0 < T < 5000",
-                    meta.temperature_K
-                ),
+                format!("{} is out of range; expected a temperature in K, 0 < T < 5000", meta.temperature_K),
             ));
         }
         let name = match &meta.name {
             Some(n) => {
-                if n.is_empty()
-                    || !n
-                        .chars()
-                        .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c))
-                {
+                if n.is_empty() || !n.chars().all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c)) {
                     return Err(Error::scene(
                         file,
                         "scene.name",
@@ -195,18 +171,9 @@ impl Scene {
                 }
                 n.clone()
             }
-            None => file
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_else(|| "scene".into()),
+            None => file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scene".into()),
         };
-        Ok(Scene {
-            file: file.to_path_buf(),
-            root: root.to_path_buf(),
-            meta,
-            name,
-            sections,
-        })
+        Ok(Scene { file: file.to_path_buf(), root: root.to_path_buf(), meta, name, sections })
     }
 
     /// Is `stage` part of this scene?
@@ -224,11 +191,7 @@ impl Scene {
     /// Resolve a root-relative input path given at `key`; error if it does not exist.
     pub fn input_path(&self, key: &str, rel: &str) -> Result<PathBuf> {
         let p = Path::new(rel);
-        let full = if p.is_absolute() {
-            p.to_path_buf()
-        } else {
-            self.root.join(p)
-        };
+        let full = if p.is_absolute() { p.to_path_buf() } else { self.root.join(p) };
         if !full.exists() {
             return Err(Error::scene(
                 &self.file,
@@ -253,18 +216,8 @@ impl Scene {
     }
 
     /// [`Scene::check_range`] for every entry of a list, each named `key[i]`.
-    pub fn check_each(
-        &self,
-        key: &str,
-        values: impl IntoIterator<Item = f64>,
-        lo: f64,
-        hi: f64,
-        unit: &str,
-    ) -> Result<()> {
-        values
-            .into_iter()
-            .enumerate()
-            .try_for_each(|(i, v)| self.check_range(&format!("{key}[{i}]"), v, lo, hi, unit))
+    pub fn check_each(&self, key: &str, values: impl IntoIterator<Item = f64>, lo: f64, hi: f64, unit: &str) -> Result<()> {
+        values.into_iter().enumerate().try_for_each(|(i, v)| self.check_range(&format!("{key}[{i}]"), v, lo, hi, unit))
     }
 
     /// Scene-error helper for stages.
@@ -275,18 +228,10 @@ impl Scene {
 
 /// Deserialize a TOML value, turning serde's message into a scene error naming the
 /// dotted key path under `prefix`.
-pub fn deserialize_value<T: DeserializeOwned>(
-    v: toml::Value,
-    file: &Path,
-    prefix: &str,
-) -> Result<T> {
+pub fn deserialize_value<T: DeserializeOwned>(v: toml::Value, file: &Path, prefix: &str) -> Result<T> {
     serde_path_to_error::deserialize(v).map_err(|e| {
         let path = e.path().to_string();
-        let key = if path == "." || path.is_empty() {
-            prefix.to_owned()
-        } else {
-            format!("{prefix}.{path}")
-        };
+        let key = if path == "." || path.is_empty() { prefix.to_owned() } else { format!("{prefix}.{path}") };
         Error::scene(file, key, e.into_inner().to_string())
     })
 }
@@ -311,54 +256,30 @@ mod tests {
 
     #[test]
     fn unknown_stage_and_unknown_key_are_named() {
-        let e = parse("[scene]\nstages = [\"elastc\"]\n")
-            .unwrap_err()
-            .to_string();
+        let e = parse("[scene]\nstages = [\"elastc\"]\n").unwrap_err().to_string();
         assert!(e.contains("scene.stages") && e.contains("elastc"), "{e}");
-        let e = parse("[scene]\nstages = [\"elastic\"]\ncolour = 1\n")
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("scene.colour") && e.contains("unknown field"),
-            "{e}"
-        );
-        let e = parse("[scene]\nstages = [\"elastic\"]\n[tensile]\n")
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("`tensile`") && e.contains("not in scene.stages"),
-            "{e}"
-        );
+        let e = parse("[scene]\nstages = [\"elastic\"]\ncolour = 1\n").unwrap_err().to_string();
+        assert!(e.contains("scene.colour") && e.contains("unknown field"), "{e}");
+        let e = parse("[scene]\nstages = [\"elastic\"]\n[tensile]\n").unwrap_err().to_string();
+        assert!(e.contains("`tensile`") && e.contains("not in scene.stages"), "{e}");
     }
 
     #[test]
     fn wrong_type_names_key_and_expected_form() {
-        let e = parse("[scene]\nstages = [\"elastic\"]\nseed = \"x\"\n")
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("pipeline/t.toml") && e.contains("scene.seed") && e.contains("expected u64"),
-            "{e}"
-        );
+        let e = parse("[scene]\nstages = [\"elastic\"]\nseed = \"x\"\n").unwrap_err().to_string();
+        assert!(e.contains("pipeline/t.toml") && e.contains("scene.seed") && e.contains("expected u64"), "{e}");
     }
 
     #[test]
     fn toml_syntax_error_names_line() {
-        let e = parse("[scene]\nstages = [\"elastic\"\n")
-            .unwrap_err()
-            .to_string();
+        let e = parse("[scene]\nstages = [\"elastic\"\n").unwrap_err().to_string();
         assert!(e.contains("line"), "{e}");
     }
 
     #[test]
     fn out_of_range_temperature_is_refused() {
-        let e = parse("[scene]\nstages = [\"elastic\"]\ntemperature_K = -3\n")
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("scene.temperature_K") && e.contains("out of range"),
-            "{e}"
-        );
+        let e = parse("[scene]\nstages = [\"elastic\"]\ntemperature_K = -3\n").unwrap_err().to_string();
+        assert!(e.contains("scene.temperature_K") && e.contains("out of range"), "{e}");
     }
 
     #[test]

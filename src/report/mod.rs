@@ -35,21 +35,8 @@ pub struct Comparison {
 
 impl Comparison {
     /// New comparison.
-    pub fn new(
-        quantity: &str,
-        unit: &str,
-        value: f64,
-        reference: Option<f64>,
-        source: &str,
-    ) -> Self {
-        Self {
-            quantity: quantity.into(),
-            unit: unit.into(),
-            value,
-            uncertainty: None,
-            reference,
-            source: source.into(),
-        }
+    pub fn new(quantity: &str, unit: &str, value: f64, reference: Option<f64>, source: &str) -> Self {
+        Self { quantity: quantity.into(), unit: unit.into(), value, uncertainty: None, reference, source: source.into() }
     }
     /// With an uncertainty.
     pub fn pm(mut self, u: f64) -> Self {
@@ -58,9 +45,7 @@ impl Comparison {
     }
     /// Relative error (value − reference)/reference.
     pub fn rel_err(&self) -> Option<f64> {
-        self.reference
-            .filter(|r| *r != 0.0)
-            .map(|r| (self.value - r) / r)
+        self.reference.filter(|r| *r != 0.0).map(|r| (self.value - r) / r)
     }
 }
 
@@ -74,16 +59,9 @@ pub enum Block {
     /// A warning shown prominently (extrapolation, unreachable target, ...).
     Warning(String),
     /// A table of strings.
-    Table {
-        caption: String,
-        header: Vec<String>,
-        rows: Vec<Vec<String>>,
-    },
+    Table { caption: String, header: Vec<String>, rows: Vec<Vec<String>> },
     /// Results beside references with relative errors.
-    Comparisons {
-        caption: String,
-        rows: Vec<Comparison>,
-    },
+    Comparisons { caption: String, rows: Vec<Comparison> },
     /// A PNG inside the stage's output folder.
     Image { path: PathBuf, caption: String },
 }

@@ -29,10 +29,7 @@ impl Stage for ReportStage {
     }
     fn configure(&self, scene: &Scene) -> Result<Configured> {
         let p: ReportParams = scene.section("report")?;
-        Ok(Configured {
-            params: normalise(&p),
-            inputs: vec![],
-        })
+        Ok(Configured { params: normalise(&p), inputs: vec![] })
     }
     fn run(&self, _cfg: &Configured, _ctx: &mut RunContext<'_>) -> Result<()> {
         // The engine renders the report itself (it alone sees every section).

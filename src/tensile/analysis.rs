@@ -131,16 +131,12 @@ fn slope(x: &[f64], y: &[f64]) -> Option<f64> {
 /// Analyse a monotonic curve (see module docs).
 pub fn analyse_curve(c: &Curve, opts: &AnalysisOptions) -> Result<CurveAnalysis> {
     if !(opts.offset_strain > 0.0 && opts.offset_strain < 0.1) {
-        return Err(Error::invalid(
-            "offset_strain",
-            format!("{}: expected 0 < offset < 0.1", opts.offset_strain),
-        ));
+        return Err(Error::invalid("offset_strain", format!("{}: expected 0 < offset < 0.1", opts.offset_strain)));
     }
     let m = fit_modulus(&c.strain, &c.stress, &opts.modulus)?;
     let e = m.e_pa;
     let sc = c.shifted(m.strain_shift);
-    let (yield_pa, yield_strain) = match offset_yield(&sc.strain, &sc.stress, e, opts.offset_strain)
-    {
+    let (yield_pa, yield_strain) = match offset_yield(&sc.strain, &sc.stress, e, opts.offset_strain) {
         Some((s, x)) => (Some(s), Some(x)),
         None => (None, None),
     };
@@ -151,57 +147,29 @@ pub fn analyse_curve(c: &Curve, opts: &AnalysisOptions) -> Result<CurveAnalysis>
     // True curve up to the UTS; only points with e > −1 (always, after compensation).
     let (eps, sig) = to_true(&sc, iu + 1);
     let theta = hardening_rate(&eps, &sig, e, m.end, iu + 1, opts.theta_half_window);
-    let samples: Vec<(f64, f64, f64)> = theta
-        .iter()
-        .map(|t| (t.plastic_strain, t.stress_pa, t.theta_pa))
-        .collect();
+    let samples: Vec<(f64, f64, f64)> = theta.iter().map(|t| (t.plastic_strain, t.stress_pa, t.theta_pa)).collect();
     let pl = plateau(&samples, opts.plateau_theta_MPa * 1e6);
     let ep_start = pl.map_or(opts.offset_strain, |p| p.end_plastic_strain);
-    let stage2: Vec<ThetaSample> = theta
-        .iter()
-        .copied()
-        .filter(|t| t.plastic_strain >= ep_start)
-        .collect();
+    let stage2: Vec<ThetaSample> = theta.iter().copied().filter(|t| t.plastic_strain >= ep_start).collect();
     let (km, km_err) = if stage2.len() >= 3 {
         match fit_kocks_mecking(&stage2) {
             Ok(k) => (Some(k), None),
             Err(err) => (None, Some(err.to_string())),
         }
     } else {
-        (
-            None,
-            Some(format!(
-                "{} Stage-II points beyond plastic strain {ep_start:.4}; need ≥ 3",
-                stage2.len()
-            )),
-        )
+        (None, Some(format!("{} Stage-II points beyond plastic strain {ep_start:.4}; need ≥ 3", stage2.len())))
     };
     let plastic: Vec<f64> = eps.iter().zip(&sig).map(|(a, b)| a - b / e).collect();
-    let (ps2, sg2): (Vec<f64>, Vec<f64>) = plastic
-        .iter()
-        .zip(&sig)
-        .skip(m.end)
-        .filter(|(p, _)| **p >= ep_start)
-        .map(|(p, s)| (*p, *s))
-        .unzip();
+    let (ps2, sg2): (Vec<f64>, Vec<f64>) =
+        plastic.iter().zip(&sig).skip(m.end).filter(|(p, _)| **p >= ep_start).map(|(p, s)| (*p, *s)).unzip();
     let (ro, ro_err) = match fit_ramberg_osgood(&ps2, &sg2, ep_start.max(1e-5)) {
         Ok(r) => (Some(r), None),
         Err(err) => (None, Some(err.to_string())),
     };
-    let stage2_range = stage2
-        .first()
-        .zip(stage2.last())
-        .map(|(a, b)| (a.plastic_strain, b.plastic_strain));
+    let stage2_range = stage2.first().zip(stage2.last()).map(|(a, b)| (a.plastic_strain, b.plastic_strain));
     let noise = opts.noise_MPa.map_or(m.residual_rms_pa, |n| n * 1e6);
     let ser_end = frac.as_ref().map_or(sc.len(), |f| f.index + 1);
-    let serrations = analyse(
-        &sc.strain,
-        &sc.stress,
-        m.end,
-        ser_end,
-        noise,
-        &opts.serrations,
-    );
+    let serrations = analyse(&sc.strain, &sc.stress, m.end, ser_end, noise, &opts.serrations);
     let measured_rate = c.time.as_ref().and_then(|t| {
         let (a, b) = (m.end, iu + 1);
         if b > a + 2 {
@@ -369,11 +337,7 @@ impl CurveAnalysis {
                 median_secondary_MPa: s.median_secondary_pa.map(mpa),
                 threshold_MPa: mpa(s.threshold_pa),
                 kind: s.kind.clone(),
-                segments: s
-                    .segments
-                    .iter()
-                    .map(|g| (g.from_strain, g.to_strain, g.kind.clone()))
-                    .collect(),
+                segments: s.segments.iter().map(|g| (g.from_strain, g.to_strain, g.kind.clone())).collect(),
             },
             points: self.points,
             removed_points: self.removed_points,

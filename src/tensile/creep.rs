@@ -80,10 +80,7 @@ impl CreepCurve {
     /// Check and build (≥ 2 points, finite, strictly increasing time).
     pub fn new(time_s: Vec<f64>, strain: Vec<f64>) -> Result<Self> {
         if time_s.len() != strain.len() {
-            return Err(Error::invalid(
-                "creep curve",
-                "time and strain lengths differ",
-            ));
+            return Err(Error::invalid("creep curve", "time and strain lengths differ"));
         }
         if time_s.len() < 2 {
             return Err(Error::invalid(
@@ -97,12 +94,7 @@ impl CreepCurve {
         if let Some(i) = time_s.windows(2).position(|w| w[1] <= w[0]) {
             return Err(Error::invalid(
                 "creep curve",
-                format!(
-                    "time must increase strictly (point {} at {} s follows {} s)",
-                    i + 1,
-                    time_s[i + 1],
-                    time_s[i]
-                ),
+                format!("time must increase strictly (point {} at {} s follows {} s)", i + 1, time_s[i + 1], time_s[i]),
             ));
         }
         Ok(Self { time_s, strain })
@@ -117,14 +109,7 @@ impl CreepCurve {
         let (t, e) = (&self.time_s, &self.strain);
         let n = t.len();
         if self.sparse() {
-            return (0..n - 1)
-                .map(|i| {
-                    (
-                        0.5 * (t[i] + t[i + 1]),
-                        (e[i + 1] - e[i]) / (t[i + 1] - t[i]),
-                    )
-                })
-                .collect();
+            return (0..n - 1).map(|i| (0.5 * (t[i] + t[i + 1]), (e[i + 1] - e[i]) / (t[i + 1] - t[i]))).collect();
         }
         let w = 0.05 * (t[n - 1] - t[0]);
         (0..n)
@@ -168,15 +153,9 @@ impl CreepCurve {
         let (steady, range) = if self.sparse() {
             // secant intervals lo..=hi span points lo..=hi+1
             let (t0, t1) = (self.time_s[lo], self.time_s[hi + 1]);
-            (
-                (self.strain[hi + 1] - self.strain[lo]) / (t1 - t0),
-                (t0, t1),
-            )
+            ((self.strain[hi + 1] - self.strain[lo]) / (t1 - t0), (t0, t1))
         } else if hi > lo {
-            (
-                line(&self.time_s[lo..=hi], &self.strain[lo..=hi]),
-                (self.time_s[lo], self.time_s[hi]),
-            )
+            (line(&self.time_s[lo..=hi], &self.strain[lo..=hi]), (self.time_s[lo], self.time_s[hi]))
         } else {
             (rmin, (tmin, tmin))
         };
@@ -193,26 +172,15 @@ impl CreepCurve {
     pub fn rate_at(&self, t: f64, summary: &CreepSummary) -> RateAt {
         let (t0, t1) = (self.time_s[0], *self.time_s.last().unwrap_or(&t));
         if t < t0 || t > t1 {
-            return RateAt {
-                time_s: t,
-                rate_per_s: summary.steady_rate_per_s,
-                extrapolated: true,
-            };
+            return RateAt { time_s: t, rate_per_s: summary.steady_rate_per_s, extrapolated: true };
         }
         let r = if self.sparse() {
-            let i = self
-                .time_s
-                .windows(2)
-                .position(|w| t >= w[0] && t <= w[1])
-                .unwrap_or(0);
+            let i = self.time_s.windows(2).position(|w| t >= w[0] && t <= w[1]).unwrap_or(0);
             (self.strain[i + 1] - self.strain[i]) / (self.time_s[i + 1] - self.time_s[i])
         } else {
             // interpolate the rate samples
             let rs = &summary.rates;
-            let i = rs
-                .windows(2)
-                .position(|w| t >= w[0].0 && t <= w[1].0)
-                .unwrap_or(0);
+            let i = rs.windows(2).position(|w| t >= w[0].0 && t <= w[1].0).unwrap_or(0);
             let (a, b) = (rs[i], rs[(i + 1).min(rs.len() - 1)]);
             if b.0 > a.0 {
                 a.1 + (b.1 - a.1) * (t - a.0) / (b.0 - a.0)
@@ -220,11 +188,7 @@ impl CreepCurve {
                 a.1
             }
         };
-        RateAt {
-            time_s: t,
-            rate_per_s: r,
-            extrapolated: false,
-        }
+        RateAt { time_s: t, rate_per_s: r, extrapolated: false }
     }
 
     /// Time to reach creep strain `eps`.
@@ -232,32 +196,17 @@ impl CreepCurve {
         let (t, e) = (&self.time_s, &self.strain);
         if let Some(i) = (1..t.len()).find(|&i| e[i] >= eps && e[i - 1] < eps) {
             let f = (eps - e[i - 1]) / (e[i] - e[i - 1]);
-            return Ok(TimeTo {
-                strain: eps,
-                time_s: t[i - 1] + f * (t[i] - t[i - 1]),
-                extrapolated: false,
-            });
+            return Ok(TimeTo { strain: eps, time_s: t[i - 1] + f * (t[i] - t[i - 1]), extrapolated: false });
         }
         if e[0] >= eps {
-            return Ok(TimeTo {
-                strain: eps,
-                time_s: t[0],
-                extrapolated: e[0] > eps,
-            });
+            return Ok(TimeTo { strain: eps, time_s: t[0], extrapolated: e[0] > eps });
         }
         let n = t.len() - 1;
         let r = summary.steady_rate_per_s;
         if !(r > 0.0) {
-            return Err(Error::numerical(
-                "time to strain",
-                "steady-state rate is not positive; cannot extrapolate",
-            ));
+            return Err(Error::numerical("time to strain", "steady-state rate is not positive; cannot extrapolate"));
         }
-        Ok(TimeTo {
-            strain: eps,
-            time_s: t[n] + (eps - e[n]) / r,
-            extrapolated: true,
-        })
+        Ok(TimeTo { strain: eps, time_s: t[n] + (eps - e[n]) / r, extrapolated: true })
     }
 }
 
@@ -275,10 +224,7 @@ pub struct Norton {
 /// Fit the Norton exponent from (stress Pa, rate 1/s) pairs (≥ 2 distinct stresses).
 pub fn norton(pairs: &[(f64, f64)]) -> Result<Norton> {
     if pairs.iter().any(|(s, r)| !(*s > 0.0 && *r > 0.0)) {
-        return Err(Error::invalid(
-            "norton",
-            "stresses and rates must be positive",
-        ));
+        return Err(Error::invalid("norton", "stresses and rates must be positive"));
     }
     let x: Vec<f64> = pairs.iter().map(|p| (p.0 / 1e6).ln()).collect();
     let y: Vec<f64> = pairs.iter().map(|p| p.1.ln()).collect();
@@ -301,15 +247,7 @@ pub fn norton(pairs: &[(f64, f64)]) -> Result<Norton> {
     let syy: f64 = y.iter().map(|v| (v - my).powi(2)).sum();
     let sxy: f64 = x.iter().zip(&y).map(|(a, b)| (a - mx) * (b - my)).sum();
     let slope = sxy / sxx;
-    Ok(Norton {
-        n: slope,
-        ln_a: my - slope * mx,
-        r2: if syy > 0.0 {
-            sxy * sxy / (sxx * syy)
-        } else {
-            1.0
-        },
-    })
+    Ok(Norton { n: slope, ln_a: my - slope * mx, r2: if syy > 0.0 { sxy * sxy / (sxx * syy) } else { 1.0 } })
 }
 
 #[cfg(test)]
@@ -327,17 +265,9 @@ mod tests {
         // Table 5 NETL: 62e-4 %/h = 6.2e-5 /h
         assert!(((r400.rate_per_s * H) / 6.2e-5 - 1.0).abs() < 0.01);
         let t2 = c.time_to(0.02, &s).unwrap();
-        assert!(
-            !t2.extrapolated && (t2.time_s / H - 320.0).abs() < 5.0,
-            "{}",
-            t2.time_s / H
-        );
+        assert!(!t2.extrapolated && (t2.time_s / H - 320.0).abs() < 5.0, "{}", t2.time_s / H);
         let t4 = c.time_to(0.04, &s).unwrap();
-        assert!(
-            t4.extrapolated && (t4.time_s / H - 640.0).abs() < 7.0,
-            "{}",
-            t4.time_s / H
-        );
+        assert!(t4.extrapolated && (t4.time_s / H - 640.0).abs() < 7.0, "{}", t4.time_s / H);
     }
 
     #[test]
@@ -345,26 +275,17 @@ mod tests {
         // ε = εp (1 − e^{−t/τ}) + ε̇_s t : rate falls to ε̇_s.
         let (ep, tau, rs) = (0.005, 50.0 * H, 5e-5 / H);
         let t: Vec<f64> = (0..=300).map(|i| i as f64 * 2.0 * H).collect();
-        let e: Vec<f64> = t
-            .iter()
-            .map(|&x| ep * (1.0 - (-x / tau).exp()) + rs * x)
-            .collect();
+        let e: Vec<f64> = t.iter().map(|&x| ep * (1.0 - (-x / tau).exp()) + rs * x).collect();
         let c = CreepCurve::new(t, e).unwrap();
         let s = c.summary().unwrap();
-        assert!(
-            (s.min_rate_per_s / rs - 1.0).abs() < 0.01,
-            "{}",
-            s.min_rate_per_s / rs
-        );
+        assert!((s.min_rate_per_s / rs - 1.0).abs() < 0.01, "{}", s.min_rate_per_s / rs);
         assert!((s.steady_rate_per_s / rs - 1.0).abs() < 0.05);
     }
 
     #[test]
     fn norton_exponent_and_bad_input() {
-        let pairs: Vec<(f64, f64)> = [120.0, 140.0, 160.0, 180.0]
-            .iter()
-            .map(|&s: &f64| (s * 1e6, 1e-20 * s.powf(6.0)))
-            .collect();
+        let pairs: Vec<(f64, f64)> =
+            [120.0, 140.0, 160.0, 180.0].iter().map(|&s: &f64| (s * 1e6, 1e-20 * s.powf(6.0))).collect();
         let n = norton(&pairs).unwrap();
         assert!((n.n - 6.0).abs() < 1e-9 && n.r2 > 0.999999);
         assert!(norton(&[(160e6, 1e-8), (160e6, 2e-8)]).is_err());

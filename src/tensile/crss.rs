@@ -49,16 +49,9 @@ impl CrssCalibration {
         sigma_p_ref_pa: f64,
         rate_ref_per_s: f64,
     ) -> Result<Self> {
-        for (name, v) in [
-            ("taylor_factor", m),
-            ("tau_ref", tau_ref_pa),
-            ("sigma_p_ref", sigma_p_ref_pa),
-        ] {
+        for (name, v) in [("taylor_factor", m), ("tau_ref", tau_ref_pa), ("sigma_p_ref", sigma_p_ref_pa)] {
             if !(v > 0.0 && v.is_finite()) {
-                return Err(Error::invalid(
-                    name,
-                    format!("{v}: expected a positive number"),
-                ));
+                return Err(Error::invalid(name, format!("{v}: expected a positive number")));
             }
         }
         let mf = sigma_p_ref_pa / tau_ref_pa;
@@ -85,9 +78,7 @@ mod tests {
 
     #[test]
     fn seed_reference_gives_mf_9_04() {
-        let c =
-            CrssCalibration::calibrate(TAYLOR_RANDOM_FCC, "random FCC", 23.1e6, 208.84e6, 1.45e-4)
-                .unwrap();
+        let c = CrssCalibration::calibrate(TAYLOR_RANDOM_FCC, "random FCC", 23.1e6, 208.84e6, 1.45e-4).unwrap();
         assert!((c.mf - 9.04).abs() < 0.005, "{}", c.mf);
         assert!((c.strengthening_factor - 9.0407 / 3.06).abs() < 1e-3);
         assert!((c.crss(208.84e6) - 23.1e6).abs() < 1e-6);

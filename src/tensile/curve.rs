@@ -41,17 +41,11 @@ impl Curve {
     /// The monotonic loading envelope of a measured sequence (see module docs).
     pub fn loading_envelope(strain: &[f64], stress: &[f64], time: Option<&[f64]>) -> Result<Curve> {
         if strain.len() != stress.len() || time.is_some_and(|t| t.len() != strain.len()) {
-            return Err(Error::invalid(
-                "curve",
-                "strain, stress and time must have the same length",
-            ));
+            return Err(Error::invalid("curve", "strain, stress and time must have the same length"));
         }
         for (i, (&e, &s)) in strain.iter().zip(stress).enumerate() {
             if !e.is_finite() || !s.is_finite() {
-                return Err(Error::numerical(
-                    "loading envelope",
-                    format!("point {i} is not finite ({e}, {s})"),
-                ));
+                return Err(Error::numerical("loading envelope", format!("point {i} is not finite ({e}, {s})")));
             }
         }
         let mut out = Curve {
@@ -85,10 +79,7 @@ impl Curve {
         if out.strain.len() < 3 {
             return Err(Error::numerical(
                 "loading envelope",
-                format!(
-                    "only {} point(s) with increasing strain; a curve needs at least 3",
-                    out.strain.len()
-                ),
+                format!("only {} point(s) with increasing strain; a curve needs at least 3", out.strain.len()),
             ));
         }
         Ok(out)
@@ -129,11 +120,7 @@ pub fn true_strain(eng_strain: f64) -> f64 {
 pub fn to_true(c: &Curve, n: usize) -> (Vec<f64>, Vec<f64>) {
     let n = n.min(c.len());
     let eps = c.strain[..n].iter().map(|&e| true_strain(e)).collect();
-    let sig = c.strain[..n]
-        .iter()
-        .zip(&c.stress[..n])
-        .map(|(&e, &s)| true_stress(s, e))
-        .collect();
+    let sig = c.strain[..n].iter().zip(&c.stress[..n]).map(|(&e, &s)| true_stress(s, e)).collect();
     (eps, sig)
 }
 
@@ -152,15 +139,10 @@ mod tests {
     #[test]
     fn envelope_removes_unloading_and_duplicates() {
         // load to 0.003, unload to 0.001, reload past 0.003, duplicate reading at 0.005
-        let e = [
-            0.0, 0.001, 0.002, 0.003, 0.002, 0.001, 0.002, 0.003, 0.004, 0.005, 0.005, 0.006,
-        ];
+        let e = [0.0, 0.001, 0.002, 0.003, 0.002, 0.001, 0.002, 0.003, 0.004, 0.005, 0.005, 0.006];
         let s = [0.0, 1.0, 2.0, 3.0, 2.0, 1.0, 2.0, 3.0, 3.5, 3.8, 3.7, 3.9];
         let c = Curve::loading_envelope(&e, &s, None).unwrap();
-        assert_eq!(
-            c.strain,
-            vec![0.0, 0.001, 0.002, 0.003, 0.004, 0.005, 0.006]
-        );
+        assert_eq!(c.strain, vec![0.0, 0.001, 0.002, 0.003, 0.004, 0.005, 0.006]);
         assert_eq!(c.stress, vec![0.0, 1.0, 2.0, 3.0, 3.5, 3.8, 3.9]);
         assert_eq!(c.removed, 5);
         assert_eq!(c.unloading_segments, 1);
@@ -170,9 +152,7 @@ mod tests {
     #[test]
     fn envelope_refuses_nan_and_too_few_points() {
         assert!(Curve::loading_envelope(&[0.0, f64::NAN, 1.0], &[0.0, 1.0, 2.0], None).is_err());
-        let e = Curve::loading_envelope(&[0.0, 0.0, 0.0], &[0.0, 1.0, 2.0], None)
-            .unwrap_err()
-            .to_string();
+        let e = Curve::loading_envelope(&[0.0, 0.0, 0.0], &[0.0, 1.0, 2.0], None).unwrap_err().to_string();
         assert!(e.contains("only 1"), "{e}");
     }
 }

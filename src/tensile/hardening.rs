@@ -90,11 +90,7 @@ pub fn hardening_rate(
         }
         let theta = th_t / (1.0 - th_t / e_pa);
         if theta.is_finite() {
-            out.push(ThetaSample {
-                plastic_strain: eps[i] - sig[i] / e_pa,
-                stress_pa: sig[i],
-                theta_pa: theta,
-            });
+            out.push(ThetaSample { plastic_strain: eps[i] - sig[i] / e_pa, stress_pa: sig[i], theta_pa: theta });
         }
     }
     out
@@ -144,11 +140,7 @@ fn line(xs: &[f64], ys: &[f64]) -> Option<(f64, f64, f64)> {
         return None;
     }
     let slope = sxy / sxx;
-    let r2 = if syy > 0.0 {
-        sxy * sxy / (sxx * syy)
-    } else {
-        1.0
-    };
+    let r2 = if syy > 0.0 { sxy * sxy / (sxx * syy) } else { 1.0 };
     Some((slope, my - slope * mx, r2))
 }
 
@@ -160,10 +152,7 @@ pub fn fit_kocks_mecking(samples: &[ThetaSample]) -> Result<KocksMecking> {
     let (slope, theta0, r2) = line(&xs, &ys).ok_or_else(|| {
         Error::numerical(
             "Kocks–Mecking fit",
-            format!(
-                "{} Stage-II points with distinct stresses; need ≥ 3",
-                samples.len()
-            ),
+            format!("{} Stage-II points with distinct stresses; need ≥ 3", samples.len()),
         )
     })?;
     if slope >= 0.0 || theta0 <= 0.0 {
@@ -178,8 +167,7 @@ pub fn fit_kocks_mecking(samples: &[ThetaSample]) -> Result<KocksMecking> {
     let a = samples[0];
     let mut ss = 0.0;
     for s in samples {
-        let model = sat
-            - (sat - a.stress_pa) * (-theta0 * (s.plastic_strain - a.plastic_strain) / sat).exp();
+        let model = sat - (sat - a.stress_pa) * (-theta0 * (s.plastic_strain - a.plastic_strain) / sat).exp();
         ss += (model - s.stress_pa).powi(2);
     }
     Ok(KocksMecking {
@@ -193,26 +181,16 @@ pub fn fit_kocks_mecking(samples: &[ThetaSample]) -> Result<KocksMecking> {
 
 /// Fit Ramberg–Osgood to (ε_p, σ) pairs with ε_p > `min_plastic`.
 pub fn fit_ramberg_osgood(plastic: &[f64], sig: &[f64], min_plastic: f64) -> Result<RambergOsgood> {
-    let (xs, ys): (Vec<f64>, Vec<f64>) = plastic
-        .iter()
-        .zip(sig)
-        .filter(|(p, s)| **p > min_plastic && **s > 0.0)
-        .map(|(p, s)| (s.ln(), p.ln()))
-        .unzip();
+    let (xs, ys): (Vec<f64>, Vec<f64>) =
+        plastic.iter().zip(sig).filter(|(p, s)| **p > min_plastic && **s > 0.0).map(|(p, s)| (s.ln(), p.ln())).unzip();
     let (n, a, r2) = line(&xs, &ys).ok_or_else(|| {
         Error::numerical(
             "Ramberg–Osgood fit",
-            format!(
-                "{} points with plastic strain > {min_plastic}; need ≥ 3",
-                xs.len()
-            ),
+            format!("{} points with plastic strain > {min_plastic}; need ≥ 3", xs.len()),
         )
     })?;
     if !(n > 0.0 && n.is_finite()) {
-        return Err(Error::numerical(
-            "Ramberg–Osgood fit",
-            format!("exponent n = {n} is not positive"),
-        ));
+        return Err(Error::numerical("Ramberg–Osgood fit", format!("exponent n = {n} is not positive")));
     }
     let s0 = ((0.002f64).ln() - a) / n;
     let sigma0 = s0.exp();
@@ -221,13 +199,7 @@ pub fn fit_ramberg_osgood(plastic: &[f64], sig: &[f64], min_plastic: f64) -> Res
         let model = sigma0 * (ly.exp() / 0.002).powf(1.0 / n);
         ss += (model - lx.exp()).powi(2);
     }
-    Ok(RambergOsgood {
-        n,
-        sigma0_pa: sigma0,
-        r2_log: r2,
-        rms_pa: (ss / xs.len() as f64).sqrt(),
-        points: xs.len(),
-    })
+    Ok(RambergOsgood { n, sigma0_pa: sigma0, r2_log: r2, rms_pa: (ss / xs.len() as f64).sqrt(), points: xs.len() })
 }
 
 #[cfg(test)]
@@ -249,11 +221,7 @@ mod tests {
         let th = hardening_rate(&eps, &sig, e, 5, 1995, 5e-4);
         let km = fit_kocks_mecking(&th).unwrap();
         assert!((km.theta0_pa / th0 - 1.0).abs() < 0.01, "{}", km.theta0_pa);
-        assert!(
-            (km.saturation_pa / sat - 1.0).abs() < 0.005,
-            "{}",
-            km.saturation_pa
-        );
+        assert!((km.saturation_pa / sat - 1.0).abs() < 0.005, "{}", km.saturation_pa);
         assert!(km.rms_pa < 1e6);
         let ps: Vec<f64> = eps.iter().zip(&sig).map(|(a, b)| a - b / e).collect();
         let ro = fit_ramberg_osgood(&ps, &sig, 1e-3).unwrap();
@@ -272,15 +240,8 @@ mod tests {
     #[test]
     fn linear_hardening_has_no_recovery_and_is_reported() {
         let s: Vec<ThetaSample> = (0..10)
-            .map(|i| ThetaSample {
-                plastic_strain: i as f64 * 1e-3,
-                stress_pa: 2e8 + i as f64 * 1e6,
-                theta_pa: 1e9,
-            })
+            .map(|i| ThetaSample { plastic_strain: i as f64 * 1e-3, stress_pa: 2e8 + i as f64 * 1e6, theta_pa: 1e9 })
             .collect();
-        assert!(fit_kocks_mecking(&s)
-            .unwrap_err()
-            .to_string()
-            .contains("no dynamic recovery"));
+        assert!(fit_kocks_mecking(&s).unwrap_err().to_string().contains("no dynamic recovery"));
     }
 }

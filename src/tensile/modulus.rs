@@ -59,12 +59,7 @@ fn d_toe() -> String {
 
 impl Default for ModulusOptions {
     fn default() -> Self {
-        Self {
-            min_points: d_min_points(),
-            r2_min: d_r2_min(),
-            toe: d_toe(),
-            fit_start_MPa: None,
-        }
+        Self { min_points: d_min_points(), r2_min: d_r2_min(), toe: d_toe(), fit_start_MPa: None }
     }
 }
 
@@ -128,26 +123,13 @@ impl Sums {
 }
 
 /// R² curve and best section for a fixed start index, over ends `start+min-1 ..= last`.
-fn scan(
-    x: &[f64],
-    y: &[f64],
-    start: usize,
-    last: usize,
-    min_points: usize,
-) -> Option<(usize, f64, Vec<R2Point>)> {
+fn scan(x: &[f64], y: &[f64], start: usize, last: usize, min_points: usize) -> Option<(usize, f64, Vec<R2Point>)> {
     if last + 1 < start + min_points {
         return None;
     }
     // Centre on the start point to limit cancellation.
     let (x0, y0) = (x[start], y[start]);
-    let mut s = Sums {
-        n: 0.0,
-        x: 0.0,
-        y: 0.0,
-        xx: 0.0,
-        xy: 0.0,
-        yy: 0.0,
-    };
+    let mut s = Sums { n: 0.0, x: 0.0, y: 0.0, xx: 0.0, xy: 0.0, yy: 0.0 };
     let mut curve = Vec::new();
     let mut best: Option<(usize, f64)> = None;
     for k in start..=last {
@@ -167,11 +149,7 @@ fn scan(
         }
         let r2 = (sxy * sxy / (sxx * syy)).clamp(0.0, 1.0);
         let slope = sxy / sxx;
-        curve.push(R2Point {
-            bound_pa: y[k],
-            r2,
-            slope_pa: slope,
-        });
+        curve.push(R2Point { bound_pa: y[k], r2, slope_pa: slope });
         if slope > 0.0 {
             // Ties (noise-free data): the largest bound reaching the maximum.
             match best {
@@ -191,11 +169,7 @@ fn line_fit(x: &[f64], y: &[f64]) -> (f64, f64, f64) {
     let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
     let slope = sxy / sxx;
     let b = my - slope * mx;
-    let ss: f64 = x
-        .iter()
-        .zip(y)
-        .map(|(a, c)| (c - (slope * a + b)).powi(2))
-        .sum();
+    let ss: f64 = x.iter().zip(y).map(|(a, c)| (c - (slope * a + b)).powi(2)).sum();
     (slope, b, (ss / (n - 2.0).max(1.0)).sqrt())
 }
 
@@ -203,10 +177,7 @@ fn line_fit(x: &[f64], y: &[f64]) -> (f64, f64, f64) {
 pub fn fit_modulus(strain: &[f64], stress: &[f64], opts: &ModulusOptions) -> Result<ModulusFit> {
     let n = strain.len();
     if n != stress.len() {
-        return Err(Error::invalid(
-            "fit_modulus",
-            "strain and stress lengths differ",
-        ));
+        return Err(Error::invalid("fit_modulus", "strain and stress lengths differ"));
     }
     if opts.min_points < 3 {
         return Err(Error::invalid("min_points", "expected at least 3"));
@@ -214,57 +185,32 @@ pub fn fit_modulus(strain: &[f64], stress: &[f64], opts: &ModulusOptions) -> Res
     if n < opts.min_points {
         return Err(Error::numerical(
             "R² procedure",
-            format!(
-                "{n} points; at least {} are needed for a fitting section",
-                opts.min_points
-            ),
+            format!("{n} points; at least {} are needed for a fitting section", opts.min_points),
         ));
     }
     if strain.iter().chain(stress).any(|v| !v.is_finite()) {
-        return Err(Error::numerical(
-            "R² procedure",
-            "non-finite strain or stress",
-        ));
+        return Err(Error::numerical("R² procedure", "non-finite strain or stress"));
     }
-    let (i_max, s_max) =
-        stress
-            .iter()
-            .enumerate()
-            .fold((0, f64::NEG_INFINITY), |(bi, bs), (i, &s)| {
-                if s > bs {
-                    (i, s)
-                } else {
-                    (bi, bs)
-                }
-            });
+    let (i_max, s_max) = stress
+        .iter()
+        .enumerate()
+        .fold((0, f64::NEG_INFINITY), |(bi, bs), (i, &s)| if s > bs { (i, s) } else { (bi, bs) });
     if s_max <= 0.0 {
-        return Err(Error::numerical(
-            "R² procedure",
-            "no positive stress in the curve",
-        ));
+        return Err(Error::numerical("R² procedure", "no positive stress in the curve"));
     }
     let starts: Vec<usize> = if let Some(lo) = opts.fit_start_MPa {
         vec![stress.iter().position(|&s| s >= lo * 1e6).unwrap_or(n)]
     } else if opts.toe == "auto" {
         let mut v: Vec<usize> = [0.0, 0.05, 0.10, 0.15, 0.20, 0.25, 0.30]
             .iter()
-            .map(|f| {
-                if *f == 0.0 {
-                    0
-                } else {
-                    stress.iter().position(|&s| s >= f * s_max).unwrap_or(n)
-                }
-            })
+            .map(|f| if *f == 0.0 { 0 } else { stress.iter().position(|&s| s >= f * s_max).unwrap_or(n) })
             .collect();
         v.dedup();
         v
     } else if opts.toe == "none" {
         vec![0]
     } else {
-        return Err(Error::invalid(
-            "toe",
-            format!("`{}`: expected `auto` or `none`", opts.toe),
-        ));
+        return Err(Error::invalid("toe", format!("`{}`: expected `auto` or `none`", opts.toe)));
     };
     let mut best: Option<(usize, usize, f64, Vec<R2Point>)> = None;
     for &s0 in &starts {
@@ -280,27 +226,18 @@ pub fn fit_modulus(strain: &[f64], stress: &[f64], opts: &ModulusOptions) -> Res
     let (start, end, r2_max, r2_curve) = best.ok_or_else(|| {
         Error::numerical(
             "R² procedure",
-            format!(
-                "no fitting section of ≥ {} points with positive slope before the maximum stress",
-                opts.min_points
-            ),
+            format!("no fitting section of ≥ {} points with positive slope before the maximum stress", opts.min_points),
         )
     })?;
     if r2_max < opts.r2_min {
         return Err(Error::numerical(
             "R² procedure",
-            format!(
-                "no linear region: the best R² is {r2_max:.4} < r2_min = {}",
-                opts.r2_min
-            ),
+            format!("no linear region: the best R² is {r2_max:.4} < r2_min = {}", opts.r2_min),
         ));
     }
     let (e, b, rms) = line_fit(&strain[start..=end], &stress[start..=end]);
     if !(e > 0.0 && e.is_finite()) {
-        return Err(Error::numerical(
-            "R² procedure",
-            format!("fitted modulus {e} Pa is not positive"),
-        ));
+        return Err(Error::numerical("R² procedure", format!("fitted modulus {e} Pa is not positive")));
     }
     Ok(ModulusFit {
         e_pa: e,
@@ -326,16 +263,7 @@ mod tests {
     fn bilinear_curve_gives_exact_modulus_and_kink() {
         // E = 200 GPa to 300 MPa, then H = 2 GPa.
         let e: Vec<f64> = (0..200).map(|i| i as f64 * 5e-5).collect();
-        let s: Vec<f64> = e
-            .iter()
-            .map(|&x| {
-                if x <= 0.0015 {
-                    200e9 * x
-                } else {
-                    300e6 + 2e9 * (x - 0.0015)
-                }
-            })
-            .collect();
+        let s: Vec<f64> = e.iter().map(|&x| if x <= 0.0015 { 200e9 * x } else { 300e6 + 2e9 * (x - 0.0015) }).collect();
         let f = fit_modulus(&e, &s, &ModulusOptions::default()).unwrap();
         assert!((f.e_pa / 200e9 - 1.0).abs() < 1e-9, "{}", f.e_pa);
         assert!((f.proportional_limit_pa - 300e6).abs() < 1.0);
@@ -345,29 +273,16 @@ mod tests {
     #[test]
     fn curve_without_linear_region_is_an_error() {
         let e: Vec<f64> = (1..100).map(|i| i as f64 * 1e-3).collect();
-        let s: Vec<f64> = e
-            .iter()
-            .map(|&x| 1e8 * x.sqrt() + if (x * 1e3) as i32 % 2 == 0 { 3e7 } else { -3e7 })
-            .collect();
-        let r = fit_modulus(
-            &e,
-            &s,
-            &ModulusOptions {
-                r2_min: 0.999,
-                ..Default::default()
-            },
-        );
+        let s: Vec<f64> =
+            e.iter().map(|&x| 1e8 * x.sqrt() + if (x * 1e3) as i32 % 2 == 0 { 3e7 } else { -3e7 }).collect();
+        let r = fit_modulus(&e, &s, &ModulusOptions { r2_min: 0.999, ..Default::default() });
         assert!(r.unwrap_err().to_string().contains("no linear region"));
     }
 
     #[test]
     fn preload_is_compensated() {
         let e: Vec<f64> = (0..100).map(|i| i as f64 * 2e-5).collect();
-        let s: Vec<f64> = e
-            .iter()
-            .map(|&x| 20e6 + 150e9 * x)
-            .map(|v: f64| v.min(250e6))
-            .collect();
+        let s: Vec<f64> = e.iter().map(|&x| 20e6 + 150e9 * x).map(|v: f64| v.min(250e6)).collect();
         let f = fit_modulus(&e, &s, &ModulusOptions::default()).unwrap();
         assert!((f.e_pa / 150e9 - 1.0).abs() < 1e-9);
         assert!((f.strain_shift + 20e6 / 150e9).abs() < 1e-12);

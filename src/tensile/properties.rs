@@ -30,10 +30,7 @@ pub fn offset_yield(strain: &[f64], stress: &[f64], e_pa: f64, offset: f64) -> O
         let (g0, g1) = (g(i - 1), g(i));
         if g0 > 0.0 && g1 <= 0.0 {
             let t = g0 / (g0 - g1);
-            Some((
-                stress[i - 1] + t * (stress[i] - stress[i - 1]),
-                strain[i - 1] + t * (strain[i] - strain[i - 1]),
-            ))
+            Some((stress[i - 1] + t * (stress[i] - stress[i - 1]), strain[i - 1] + t * (strain[i] - strain[i - 1])))
         } else {
             None
         }
@@ -42,17 +39,7 @@ pub fn offset_yield(strain: &[f64], stress: &[f64], e_pa: f64, offset: f64) -> O
 
 /// Index of the maximum stress (first one if repeated).
 pub fn uts_index(stress: &[f64]) -> usize {
-    stress
-        .iter()
-        .enumerate()
-        .fold((0, f64::NEG_INFINITY), |(bi, bs), (i, &s)| {
-            if s > bs {
-                (i, s)
-            } else {
-                (bi, bs)
-            }
-        })
-        .0
+    stress.iter().enumerate().fold((0, f64::NEG_INFINITY), |(bi, bs), (i, &s)| if s > bs { (i, s) } else { (bi, bs) }).0
 }
 
 /// The fracture point.
@@ -175,10 +162,7 @@ mod tests {
     #[test]
     fn unloaded_test_has_no_fracture() {
         let e: Vec<f64> = (0..100).map(|i| i as f64 * 1e-3).collect();
-        let s: Vec<f64> = e
-            .iter()
-            .map(|&x| 300e6 * (1.0 - (-x / 0.01).exp()))
-            .collect();
+        let s: Vec<f64> = e.iter().map(|&x| 300e6 * (1.0 - (-x / 0.01).exp())).collect();
         assert!(fracture(&e, &s, 200e9, 0.2).is_none());
     }
 
@@ -195,9 +179,7 @@ mod tests {
         assert!((p.range() - 0.004).abs() < 1e-12);
         assert!((p.stress_pa - (220e6 + 500e6 * 0.00195)).abs() < 1.0);
         // monotonically falling θ: no Stage I
-        let falling: Vec<(f64, f64, f64)> = (0..50)
-            .map(|i| (i as f64 * 1e-4, 1.0, 5e9 - i as f64 * 1e8))
-            .collect();
+        let falling: Vec<(f64, f64, f64)> = (0..50).map(|i| (i as f64 * 1e-4, 1.0, 5e9 - i as f64 * 1e8)).collect();
         assert!(plateau(&falling, 2e9).is_none());
     }
 }

@@ -160,17 +160,12 @@ pub struct RawTable {
 }
 
 fn split(line: &str, sep: u8) -> Vec<String> {
-    line.split(sep as char)
-        .map(|s| s.trim().trim_matches('"').trim().to_owned())
-        .collect()
+    line.split(sep as char).map(|s| s.trim().trim_matches('"').trim().to_owned()).collect()
 }
 
 fn is_missing(s: &str) -> bool {
     let t = s.trim();
-    t.is_empty()
-        || t.eq_ignore_ascii_case("nan")
-        || t.eq_ignore_ascii_case("na")
-        || t.eq_ignore_ascii_case("null")
+    t.is_empty() || t.eq_ignore_ascii_case("nan") || t.eq_ignore_ascii_case("na") || t.eq_ignore_ascii_case("null")
 }
 
 /// A data row: at least one number, and numbers or blank/NaN cells in at least half of
@@ -206,68 +201,46 @@ impl RawTable {
             .filter(|(_, l)| !l.trim().is_empty())
             .collect();
         if all.is_empty() {
-            return Err(Error::input(
-                path,
-                None,
-                None,
-                "file is empty; expected a header line and numeric rows",
-            ));
+            return Err(Error::input(path, None, None, "file is empty; expected a header line and numeric rows"));
         }
         let sep = match separator {
             Some(s) => match s {
                 "," => b',',
                 ";" => b';',
                 "tab" | "\t" | "\\t" => b'\t',
-                other => {
-                    return Err(Error::invalid(
-                        "separator",
-                        format!("`{other}`: expected `,`, `;` or `tab`"),
-                    ))
-                }
+                other => return Err(Error::invalid("separator", format!("`{other}`: expected `,`, `;` or `tab`"))),
             },
             None => detect_separator(&all),
         };
         // First line from which this and the next (up to 3) lines are numeric with ≥ 2 fields.
         let fields: Vec<Vec<String>> = all.iter().map(|(_, l)| split(l, sep)).collect();
-        let numeric: Vec<bool> = fields
-            .iter()
-            .map(|f| f.len() >= 2 && numeric_row(f))
-            .collect();
-        let start = (0..all.len())
-            .find(|&i| (i..all.len().min(i + 4)).all(|j| numeric[j]))
-            .ok_or_else(|| {
-                Error::input(
+        let numeric: Vec<bool> = fields.iter().map(|f| f.len() >= 2 && numeric_row(f)).collect();
+        let start = (0..all.len()).find(|&i| (i..all.len().min(i + 4)).all(|j| numeric[j])).ok_or_else(|| {
+            Error::input(
                 path,
                 None,
                 None,
                 "no numeric data rows found (expected rows of numbers after an optional header)",
             )
-            })?;
+        })?;
         let ncols = fields[start].len();
-        let (header_idx, names) =
-            if start > 0 && fields[start - 1].len() >= 2 && !numeric[start - 1] {
-                let mut n = fields[start - 1].clone();
-                for (k, name) in n.iter_mut().enumerate() {
-                    if name.is_empty() {
-                        *name = format!("column_{}", k + 1);
-                    }
+        let (header_idx, names) = if start > 0 && fields[start - 1].len() >= 2 && !numeric[start - 1] {
+            let mut n = fields[start - 1].clone();
+            for (k, name) in n.iter_mut().enumerate() {
+                if name.is_empty() {
+                    *name = format!("column_{}", k + 1);
                 }
-                (Some(start - 1), n)
-            } else {
-                (None, (1..=ncols).map(|k| format!("column_{k}")).collect())
-            };
-        let metadata: Vec<String> = all[..header_idx.unwrap_or(start)]
-            .iter()
-            .map(|(_, l)| (*l).to_owned())
-            .collect();
+            }
+            (Some(start - 1), n)
+        } else {
+            (None, (1..=ncols).map(|k| format!("column_{k}")).collect())
+        };
+        let metadata: Vec<String> = all[..header_idx.unwrap_or(start)].iter().map(|(_, l)| (*l).to_owned()).collect();
         // Hand header + data rows to polars (all columns as text; we parse and report
         // bad cells ourselves, with their physical line numbers).
         let sepc = sep as char;
         let mut buf = String::new();
-        let quoted: Vec<String> = names
-            .iter()
-            .map(|n| format!("\"{}\"", n.replace('"', "'")))
-            .collect();
+        let quoted: Vec<String> = names.iter().map(|n| format!("\"{}\"", n.replace('"', "'"))).collect();
         buf.push_str(&quoted.join(&sepc.to_string()));
         buf.push('\n');
         let mut lines = Vec::new();
@@ -279,31 +252,16 @@ impl RawTable {
         let df = CsvReadOptions::default()
             .with_has_header(true)
             .with_infer_schema_length(Some(0))
-            .map_parse_options(|p| {
-                p.with_separator(sep)
-                    .with_missing_is_null(true)
-                    .with_truncate_ragged_lines(true)
-            })
+            .map_parse_options(|p| p.with_separator(sep).with_missing_is_null(true).with_truncate_ragged_lines(true))
             .into_reader_with_file_handle(Cursor::new(buf.into_bytes()))
             .finish()
-            .map_err(|e| {
-                Error::input(
-                    path,
-                    None,
-                    None,
-                    format!("cannot parse as delimited text: {e}"),
-                )
-            })?;
+            .map_err(|e| Error::input(path, None, None, format!("cannot parse as delimited text: {e}")))?;
         if df.height() != lines.len() {
             return Err(Error::input(
                 path,
                 None,
                 None,
-                format!(
-                    "parsed {} rows but the file has {} data lines (quoted separators?)",
-                    df.height(),
-                    lines.len()
-                ),
+                format!("parsed {} rows but the file has {} data lines (quoted separators?)", df.height(), lines.len()),
             ));
         }
         let mut cells = Vec::with_capacity(names.len());
@@ -312,20 +270,11 @@ impl RawTable {
                 .as_materialized_series()
                 .cast(&DataType::String)
                 .map_err(|e| Error::input(path, None, Some(col.name().as_str()), e.to_string()))?;
-            let ca = s
-                .str()
-                .map_err(|e| Error::input(path, None, Some(col.name().as_str()), e.to_string()))?;
+            let ca = s.str().map_err(|e| Error::input(path, None, Some(col.name().as_str()), e.to_string()))?;
             cells.push(ca.into_iter().map(|v| v.map(str::to_owned)).collect());
         }
         let header_line = header_idx.map(|i| all[i].0);
-        Ok(RawTable {
-            file: path.to_path_buf(),
-            metadata,
-            header_line,
-            names,
-            cells,
-            lines,
-        })
+        Ok(RawTable { file: path.to_path_buf(), metadata, header_line, names, cells, lines })
     }
 
     /// Index of a column given by name (exact, then case-insensitive) or 1-based index.
@@ -334,11 +283,7 @@ impl RawTable {
             return Ok(i);
         }
         let low = col.trim().to_lowercase();
-        if let Some(i) = self
-            .names
-            .iter()
-            .position(|n| n.trim().to_lowercase() == low)
-        {
+        if let Some(i) = self.names.iter().position(|n| n.trim().to_lowercase() == low) {
             return Ok(i);
         }
         if let Ok(k) = col.trim().trim_start_matches('#').parse::<usize>() {
@@ -352,11 +297,7 @@ impl RawTable {
             Some(col),
             format!(
                 "no such column; columns are: {} (or give a 1-based index)",
-                self.names
-                    .iter()
-                    .map(|n| format!("`{n}`"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                self.names.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", ")
             ),
         ))
     }
@@ -370,14 +311,11 @@ impl RawTable {
             .map(|(c, &ln)| match c {
                 None => Ok(None),
                 Some(s) if is_missing(s) => Ok(None),
-                Some(s) => s.trim().parse::<f64>().map(Some).map_err(|_| {
-                    Error::input(
-                        &self.file,
-                        Some(ln),
-                        Some(name),
-                        format!("`{s}` is not a number"),
-                    )
-                }),
+                Some(s) => s
+                    .trim()
+                    .parse::<f64>()
+                    .map(Some)
+                    .map_err(|_| Error::input(&self.file, Some(ln), Some(name), format!("`{s}` is not a number"))),
             })
             .collect()
     }
@@ -388,14 +326,7 @@ impl RawTable {
             .into_iter()
             .flatten()
             .find(|v| v.is_finite())
-            .ok_or_else(|| {
-                Error::input(
-                    &self.file,
-                    None,
-                    Some(&self.names[i]),
-                    "column holds no numeric value",
-                )
-            })
+            .ok_or_else(|| Error::input(&self.file, None, Some(&self.names[i]), "column holds no numeric value"))
     }
 }
 
@@ -495,10 +426,7 @@ fn default_col(t: &RawTable, given: &Option<String>, candidates: &[&str]) -> Opt
     if given.is_some() {
         return given.clone();
     }
-    candidates
-        .iter()
-        .find(|c| t.names.iter().any(|n| n.trim().eq_ignore_ascii_case(c)))
-        .map(|c| (*c).to_owned())
+    candidates.iter().find(|c| t.names.iter().any(|n| n.trim().eq_ignore_ascii_case(c))).map(|c| (*c).to_owned())
 }
 
 /// Load a curve from `path` as described by `spec`.
@@ -511,14 +439,7 @@ pub fn load_curve(path: &Path, spec: &ColumnSpec) -> Result<LoadedCurve> {
 pub fn curve_from_table(t: &RawTable, spec: &ColumnSpec) -> Result<LoadedCurve> {
     let geom_len = |col: &str| -> Result<f64> {
         let i = t.column_index(col)?;
-        let f = need_unit(
-            t,
-            i,
-            &spec.geometry_unit,
-            "geometry_unit",
-            "m, mm, um, in",
-            length_factor,
-        )?;
+        let f = need_unit(t, i, &spec.geometry_unit, "geometry_unit", "m, mm, um, in", length_factor)?;
         Ok(t.first_value(i)? * f)
     };
     let mut prov = Vec::new();
@@ -526,56 +447,29 @@ pub fn curve_from_table(t: &RawTable, spec: &ColumnSpec) -> Result<LoadedCurve> 
     let strain_col = default_col(t, &spec.strain_col, &["engineering_strain", "strain"]);
     let strain: Vec<Option<f64>> = if let Some(c) = &strain_col {
         let i = t.column_index(c)?;
-        let f = need_unit(
-            t,
-            i,
-            &spec.strain_unit,
-            "strain_unit",
-            "fraction, percent",
-            strain_factor,
-        )?;
-        prov.push(format!(
-            "strain from `{}` ({})",
-            t.names[i],
-            spec.strain_unit.as_deref().unwrap_or("")
-        ));
+        let f = need_unit(t, i, &spec.strain_unit, "strain_unit", "fraction, percent", strain_factor)?;
+        prov.push(format!("strain from `{}` ({})", t.names[i], spec.strain_unit.as_deref().unwrap_or("")));
         t.values(i)?.into_iter().map(|v| v.map(|x| x * f)).collect()
     } else if let Some(c) = &spec.extension_col {
         let i = t.column_index(c)?;
-        let f = need_unit(
-            t,
-            i,
-            &spec.extension_unit,
-            "extension_unit",
-            "m, mm, um, in",
-            length_factor,
-        )?;
-        let l0 =
-            match (spec.gauge_length_mm, &spec.gauge_length_col) {
-                (Some(l), _) => l * 1e-3,
-                (None, Some(c)) => geom_len(c)?,
-                (None, None) => return Err(Error::input(
+        let f = need_unit(t, i, &spec.extension_unit, "extension_unit", "m, mm, um, in", length_factor)?;
+        let l0 = match (spec.gauge_length_mm, &spec.gauge_length_col) {
+            (Some(l), _) => l * 1e-3,
+            (None, Some(c)) => geom_len(c)?,
+            (None, None) => {
+                return Err(Error::input(
                     &t.file,
                     None,
                     Some(&t.names[i]),
                     "extension needs a gauge length: set `gauge_length_mm` or `gauge_length_col`",
-                )),
-            };
+                ))
+            }
+        };
         if !(l0 > 0.0 && l0.is_finite()) {
-            return Err(Error::invalid(
-                "gauge_length",
-                format!("{l0} m: expected a positive length"),
-            ));
+            return Err(Error::invalid("gauge_length", format!("{l0} m: expected a positive length")));
         }
-        prov.push(format!(
-            "strain = `{}` / L0 (L0 = {:.4} mm)",
-            t.names[i],
-            l0 * 1e3
-        ));
-        t.values(i)?
-            .into_iter()
-            .map(|v| v.map(|x| x * f / l0))
-            .collect()
+        prov.push(format!("strain = `{}` / L0 (L0 = {:.4} mm)", t.names[i], l0 * 1e3));
+        t.values(i)?.into_iter().map(|v| v.map(|x| x * f / l0)).collect()
     } else {
         return Err(Error::input(
             &t.file,
@@ -588,57 +482,30 @@ pub fn curve_from_table(t: &RawTable, spec: &ColumnSpec) -> Result<LoadedCurve> 
     let stress_col = default_col(t, &spec.stress_col, &["engineering_stress", "stress"]);
     let stress: Vec<Option<f64>> = if let Some(c) = &stress_col {
         let i = t.column_index(c)?;
-        let f = need_unit(
-            t,
-            i,
-            &spec.stress_unit,
-            "stress_unit",
-            "Pa, kPa, MPa, GPa, ksi, psi",
-            stress_factor,
-        )?;
-        prov.push(format!(
-            "stress from `{}` ({})",
-            t.names[i],
-            spec.stress_unit.as_deref().unwrap_or("")
-        ));
+        let f = need_unit(t, i, &spec.stress_unit, "stress_unit", "Pa, kPa, MPa, GPa, ksi, psi", stress_factor)?;
+        prov.push(format!("stress from `{}` ({})", t.names[i], spec.stress_unit.as_deref().unwrap_or("")));
         t.values(i)?.into_iter().map(|v| v.map(|x| x * f)).collect()
     } else if let Some(c) = &spec.load_col {
         let i = t.column_index(c)?;
-        let f = need_unit(
-            t,
-            i,
-            &spec.load_unit,
-            "load_unit",
-            "N, kN, lbf, kip",
-            force_factor,
-        )?;
-        let area =
-            match (spec.area_mm2, spec.diameter_mm, &spec.diameter_col) {
-                (Some(a), _, _) => a * 1e-6,
-                (None, Some(d), _) => std::f64::consts::PI * (d * 1e-3).powi(2) / 4.0,
-                (None, None, Some(c)) => std::f64::consts::PI * geom_len(c)?.powi(2) / 4.0,
-                _ => return Err(Error::input(
+        let f = need_unit(t, i, &spec.load_unit, "load_unit", "N, kN, lbf, kip", force_factor)?;
+        let area = match (spec.area_mm2, spec.diameter_mm, &spec.diameter_col) {
+            (Some(a), _, _) => a * 1e-6,
+            (None, Some(d), _) => std::f64::consts::PI * (d * 1e-3).powi(2) / 4.0,
+            (None, None, Some(c)) => std::f64::consts::PI * geom_len(c)?.powi(2) / 4.0,
+            _ => {
+                return Err(Error::input(
                     &t.file,
                     None,
                     Some(&t.names[i]),
                     "load needs a cross-section: set `area_mm2`, `diameter_mm` or `diameter_col`",
-                )),
-            };
+                ))
+            }
+        };
         if !(area > 0.0 && area.is_finite()) {
-            return Err(Error::invalid(
-                "area",
-                format!("{area} m²: expected a positive area"),
-            ));
+            return Err(Error::invalid("area", format!("{area} m²: expected a positive area")));
         }
-        prov.push(format!(
-            "stress = `{}` / A0 (A0 = {:.4} mm²)",
-            t.names[i],
-            area * 1e6
-        ));
-        t.values(i)?
-            .into_iter()
-            .map(|v| v.map(|x| x * f / area))
-            .collect()
+        prov.push(format!("stress = `{}` / A0 (A0 = {:.4} mm²)", t.names[i], area * 1e6));
+        t.values(i)?.into_iter().map(|v| v.map(|x| x * f / area)).collect()
     } else {
         return Err(Error::input(
             &t.file,
@@ -745,11 +612,8 @@ mod tests {
     fn missing_or_contradicting_unit_names_the_column() {
         let text = "e,Stress (MPa)\n0,0\n1,2\n2,3\n3,4\n";
         let t = RawTable::parse(text, Path::new("x.csv"), None).unwrap();
-        let mut spec = ColumnSpec {
-            strain_col: Some("e".into()),
-            stress_col: Some("Stress (MPa)".into()),
-            ..Default::default()
-        };
+        let mut spec =
+            ColumnSpec { strain_col: Some("e".into()), stress_col: Some("Stress (MPa)".into()), ..Default::default() };
         let e = curve_from_table(&t, &spec).unwrap_err().to_string();
         assert!(e.contains("field `e`") && e.contains("strain_unit"), "{e}");
         spec.strain_unit = Some("fraction".into());
@@ -769,10 +633,7 @@ mod tests {
         let text = "e,s\n0,0\n0.1,1\n0.2,2\n0.3,3\n0.4,oops\n";
         let t = RawTable::parse(text, Path::new("x.csv"), None).unwrap();
         let e = curve_from_table(&t, &spec_mpa()).unwrap_err().to_string();
-        assert!(
-            e.contains("line 6") && e.contains("field `s`") && e.contains("oops"),
-            "{e}"
-        );
+        assert!(e.contains("line 6") && e.contains("field `s`") && e.contains("oops"), "{e}");
     }
 
     #[test]
@@ -780,18 +641,13 @@ mod tests {
         let text = "specimen,time_h,creep_strain\nA,200,0.0123\nB,600,0.0372\n";
         let t = RawTable::parse(text, Path::new("x.csv"), None).unwrap();
         assert_eq!(t.header_line, Some(1));
-        assert_eq!(
-            t.values(t.column_index("time_h").unwrap()).unwrap(),
-            vec![Some(200.0), Some(600.0)]
-        );
+        assert_eq!(t.values(t.column_index("time_h").unwrap()).unwrap(), vec![Some(200.0), Some(600.0)]);
         assert!(t.values(0).is_err());
     }
 
     #[test]
     fn empty_file_and_single_point_are_errors() {
-        let e = RawTable::parse("", Path::new("x.csv"), None)
-            .unwrap_err()
-            .to_string();
+        let e = RawTable::parse("", Path::new("x.csv"), None).unwrap_err().to_string();
         assert!(e.contains("empty"), "{e}");
         let e = RawTable::parse("e,s\n0.1,2\n", Path::new("x.csv"), None).unwrap();
         let e = curve_from_table(&e, &spec_mpa()).unwrap_err().to_string();

@@ -28,16 +28,7 @@ fn col(t: &RawTable, name: &str) -> Result<Vec<f64>> {
     t.values(i)?
         .into_iter()
         .zip(&t.lines)
-        .map(|(v, &l)| {
-            v.ok_or_else(|| {
-                Error::input(
-                    &t.file,
-                    Some(l),
-                    Some(name),
-                    "empty cell in a reference table",
-                )
-            })
-        })
+        .map(|(v, &l)| v.ok_or_else(|| Error::input(&t.file, Some(l), Some(name), "empty cell in a reference table")))
         .collect()
 }
 
@@ -98,36 +89,20 @@ pub struct Table5Row {
 /// Read Table 2.
 pub fn read_table2(p: &Path) -> Result<Vec<Table2Row>> {
     let t = RawTable::read(p, None)?;
-    let (r, e, s, c) = (
-        col(&t, "strain_rate_per_s")?,
-        col(&t, "E_GPa")?,
-        col(&t, "proportional_limit_MPa")?,
-        col(&t, "crss_MPa")?,
-    );
+    let (r, e, s, c) =
+        (col(&t, "strain_rate_per_s")?, col(&t, "E_GPa")?, col(&t, "proportional_limit_MPa")?, col(&t, "crss_MPa")?);
     Ok((0..r.len())
-        .map(|i| Table2Row {
-            rate_per_s: r[i],
-            e_gpa: e[i],
-            proportional_limit_mpa: s[i],
-            crss_mpa: c[i],
-        })
+        .map(|i| Table2Row { rate_per_s: r[i], e_gpa: e[i], proportional_limit_mpa: s[i], crss_mpa: c[i] })
         .collect())
 }
 
 /// Read Table 3.
 pub fn read_table3(p: &Path) -> Result<Vec<Table3Row>> {
     let t = RawTable::read(p, None)?;
-    let (r, s, d) = (
-        col(&t, "strain_rate_per_s")?,
-        col(&t, "plateau_stress_MPa")?,
-        col(&t, "plateau_strain_range_percent")?,
-    );
+    let (r, s, d) =
+        (col(&t, "strain_rate_per_s")?, col(&t, "plateau_stress_MPa")?, col(&t, "plateau_strain_range_percent")?);
     Ok((0..r.len())
-        .map(|i| Table3Row {
-            rate_per_s: r[i],
-            plateau_stress_mpa: s[i],
-            plateau_range_percent: d[i],
-        })
+        .map(|i| Table3Row { rate_per_s: r[i], plateau_stress_mpa: s[i], plateau_range_percent: d[i] })
         .collect())
 }
 
@@ -160,22 +135,11 @@ pub fn read_table5(p: &Path) -> Result<Vec<Table5Row>> {
         }
         let f: Vec<&str> = line.split(',').map(str::trim).collect();
         if f.len() != 6 {
-            return Err(Error::input(
-                p,
-                Some(k + 1),
-                None,
-                format!("expected 6 fields, found {}", f.len()),
-            ));
+            return Err(Error::input(p, Some(k + 1), None, format!("expected 6 fields, found {}", f.len())));
         }
         let num = |i: usize, name: &str| {
-            f[i].parse::<f64>().map_err(|_| {
-                Error::input(
-                    p,
-                    Some(k + 1),
-                    Some(name),
-                    format!("`{}` is not a number", f[i]),
-                )
-            })
+            f[i].parse::<f64>()
+                .map_err(|_| Error::input(p, Some(k + 1), Some(name), format!("`{}` is not a number", f[i])))
         };
         rows.push(Table5Row {
             property: f[0].into(),
@@ -217,28 +181,14 @@ fn near(a: f64, b: f64) -> bool {
 pub fn nearest<T: Copy>(rows: &[T], rate: f64, r: impl Fn(&T) -> f64) -> Option<T> {
     rows.iter()
         .copied()
-        .min_by(|a, b| {
-            (r(a) / rate)
-                .ln()
-                .abs()
-                .total_cmp(&(r(b) / rate).ln().abs())
-        })
+        .min_by(|a, b| (r(a) / rate).ln().abs().total_cmp(&(r(b) / rate).ln().abs()))
         .filter(|x| near(r(x), rate))
 }
 
 /// Derive the targets at `rate` with M·F = `mf`.
-pub fn derive_targets(
-    t2: &[Table2Row],
-    t3: &[Table3Row],
-    t4: &[Table4Row],
-    rate: f64,
-    mf: f64,
-) -> Result<Targets> {
+pub fn derive_targets(t2: &[Table2Row], t3: &[Table3Row], t4: &[Table4Row], rate: f64, mf: f64) -> Result<Targets> {
     let msg = |t: &str| {
-        Error::invalid(
-            "target_rate_per_s",
-            format!("{rate:e} 1/s: no row of the seed's {t} within a factor 1.25"),
-        )
+        Error::invalid("target_rate_per_s", format!("{rate:e} 1/s: no row of the seed's {t} within a factor 1.25"))
     };
     let r2 = nearest(t2, rate, |x| x.rate_per_s).ok_or_else(|| msg("Table 2"))?;
     let r3 = nearest(t3, rate, |x| x.rate_per_s).ok_or_else(|| msg("Table 3"))?;

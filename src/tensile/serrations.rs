@@ -141,13 +141,7 @@ pub struct Serrations {
 }
 
 /// Find the stress drops between `from` and `to` (exclusive) with hysteresis `h` (Pa).
-pub fn find_drops(
-    strain: &[f64],
-    stress: &[f64],
-    from: usize,
-    to: usize,
-    h: f64,
-) -> Vec<StressDrop> {
+pub fn find_drops(strain: &[f64], stress: &[f64], from: usize, to: usize, h: f64) -> Vec<StressDrop> {
     let to = to.min(stress.len());
     let mut out = Vec::new();
     if to <= from + 2 {
@@ -188,11 +182,7 @@ fn median(v: &mut [f64]) -> Option<f64> {
     }
     v.sort_by(|a, b| a.total_cmp(b));
     let n = v.len();
-    Some(if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    })
+    Some(if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) })
 }
 
 /// Mark drops primary or secondary (see module docs): a drop is secondary when the
@@ -221,10 +211,7 @@ fn moving_average(points: &[(f64, f64)], w: usize) -> Vec<(f64, f64)> {
     (0..=points.len() - w)
         .map(|i| {
             let s = &points[i..i + w];
-            (
-                s.iter().map(|p| p.0).sum::<f64>() / w as f64,
-                s.iter().map(|p| p.1).sum::<f64>() / w as f64,
-            )
+            (s.iter().map(|p| p.0).sum::<f64>() / w as f64, s.iter().map(|p| p.1).sum::<f64>() / w as f64)
         })
         .collect()
 }
@@ -263,25 +250,13 @@ pub fn analyse(
     split_populations(&mut drops, opts.gap_ratio, 10);
     // General level: the median stress between the neighbouring primary peaks (one
     // local period on each side; the first and last drop mirror their one neighbour).
-    let prim: Vec<usize> = drops
-        .iter()
-        .filter(|d| d.primary)
-        .map(|d| d.peak_index)
-        .collect();
+    let prim: Vec<usize> = drops.iter().filter(|d| d.primary).map(|d| d.peak_index).collect();
     let to_c = to.min(stress.len());
     let mut j = 0usize;
     for d in drops.iter_mut().filter(|d| d.primary) {
         let i = d.peak_index;
-        let before = if j > 0 {
-            i - prim[j - 1]
-        } else {
-            prim.get(1).map_or(10, |n| n - i)
-        };
-        let after = if j + 1 < prim.len() {
-            prim[j + 1] - i
-        } else {
-            before
-        };
+        let before = if j > 0 { i - prim[j - 1] } else { prim.get(1).map_or(10, |n| n - i) };
+        let after = if j + 1 < prim.len() { prim[j + 1] - i } else { before };
         let lo = i.saturating_sub(before).max(from);
         let hi = (i + after + 1).min(to_c);
         let mut win: Vec<f64> = stress[lo..hi].to_vec();
@@ -300,20 +275,10 @@ pub fn analyse(
         } else {
             "B"
         };
-        let prev = if j > 0 {
-            primaries[j - 1].peak_index
-        } else {
-            from
-        };
+        let prev = if j > 0 { primaries[j - 1].peak_index } else { from };
         let next = primaries.get(j + 1).map_or(to_c, |q| q.peak_index);
-        let sec_near = drops
-            .iter()
-            .any(|d| !d.primary && d.peak_index > prev && d.peak_index < next);
-        labels.push(if sec_near && base != "B" {
-            format!("{base}+B")
-        } else {
-            base.to_owned()
-        });
+        let sec_near = drops.iter().any(|d| !d.primary && d.peak_index > prev && d.peak_index < next);
+        labels.push(if sec_near && base != "B" { format!("{base}+B") } else { base.to_owned() });
     }
     // Majority smoothing over five neighbours.
     let smoothed: Vec<String> = (0..labels.len())
@@ -336,12 +301,9 @@ pub fn analyse(
                 s.to_strain = p.strain;
                 s.drops += 1;
             }
-            _ => out.segments.push(Segment {
-                from_strain: p.strain,
-                to_strain: p.strain,
-                kind: kind.clone(),
-                drops: 1,
-            }),
+            _ => {
+                out.segments.push(Segment { from_strain: p.strain, to_strain: p.strain, kind: kind.clone(), drops: 1 })
+            }
         }
     }
     // Merge single-drop segments into a neighbour (isolated outliers).
@@ -369,38 +331,13 @@ pub fn analyse(
         merged.push(p);
     }
     out.segments = merged;
-    out.kind = out
-        .segments
-        .iter()
-        .map(|s| s.kind.as_str())
-        .collect::<Vec<_>>()
-        .join(" → ");
+    out.kind = out.segments.iter().map(|s| s.kind.as_str()).collect::<Vec<_>>().join(" → ");
     out.onset_strain = drops.first().map(|d| d.strain);
     out.median_drop_pa = median(&mut drops.iter().map(|d| d.drop_pa).collect::<Vec<_>>());
-    out.median_primary_pa = median(
-        &mut drops
-            .iter()
-            .filter(|d| d.primary)
-            .map(|d| d.drop_pa)
-            .collect::<Vec<_>>(),
-    );
-    out.median_secondary_pa = median(
-        &mut drops
-            .iter()
-            .filter(|d| !d.primary)
-            .map(|d| d.drop_pa)
-            .collect::<Vec<_>>(),
-    );
-    let pp: Vec<(f64, f64)> = drops
-        .iter()
-        .filter(|d| d.primary)
-        .map(|d| (d.strain, d.drop_pa))
-        .collect();
-    let ss: Vec<(f64, f64)> = drops
-        .iter()
-        .filter(|d| !d.primary)
-        .map(|d| (d.strain, d.drop_pa))
-        .collect();
+    out.median_primary_pa = median(&mut drops.iter().filter(|d| d.primary).map(|d| d.drop_pa).collect::<Vec<_>>());
+    out.median_secondary_pa = median(&mut drops.iter().filter(|d| !d.primary).map(|d| d.drop_pa).collect::<Vec<_>>());
+    let pp: Vec<(f64, f64)> = drops.iter().filter(|d| d.primary).map(|d| (d.strain, d.drop_pa)).collect();
+    let ss: Vec<(f64, f64)> = drops.iter().filter(|d| !d.primary).map(|d| (d.strain, d.drop_pa)).collect();
     out.trend_primary = moving_average(&pp, opts.trend_window);
     out.trend_secondary = moving_average(&ss, opts.trend_window);
     out.drops = drops;

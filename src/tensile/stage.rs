@@ -50,9 +50,7 @@ use super::creep::{norton, CreepCurve};
 use super::crss::{CrssCalibration, TAYLOR_RANDOM_FCC};
 use super::curve::Curve;
 use super::reader::{length_factor, load_curve, strain_factor, time_factor, ColumnSpec, RawTable};
-use super::seed_tables::{
-    self, derive_targets, Table2Row, Table3Row, Table4Row, Table5Row, Targets,
-};
+use super::seed_tables::{self, derive_targets, Table2Row, Table3Row, Table4Row, Table5Row, Targets};
 use crate::error::{Error, Result};
 use crate::io::{read_json, write_json, write_table, Table};
 use crate::pipeline::{normalise, Configured, Dep, ReportContext, RunContext, Scene, Stage};
@@ -229,21 +227,11 @@ pub struct GroupStat {
 /// The stage.
 pub struct TensileStage;
 
-const DEPS: &[Dep] = &[Dep {
-    stage: "micro",
-    required: false,
-}];
+const DEPS: &[Dep] = &[Dep { stage: "micro", required: false }];
 
 fn check_name(scene: &Scene, key: &str, name: &str) -> Result<()> {
-    if name.is_empty()
-        || !name
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
-    {
-        return Err(scene.error(
-            key,
-            format!("`{name}`: expected letters, digits, '-' or '_' (used in file names)"),
-        ));
+    if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
+        return Err(scene.error(key, format!("`{name}`: expected letters, digits, '-' or '_' (used in file names)")));
     }
     Ok(())
 }
@@ -259,18 +247,14 @@ fn check_units(scene: &Scene, key: &str, c: &ColumnSpec) -> Result<()> {
     for (k, v, f) in checks {
         if let Some(u) = v {
             if f(u).is_none() {
-                return Err(
-                    scene.error(&format!("{key}.columns.{k}"), format!("unknown unit `{u}`"))
-                );
+                return Err(scene.error(&format!("{key}.columns.{k}"), format!("unknown unit `{u}`")));
             }
         }
     }
     if let Some(u) = &c.load_unit {
         if super::reader::force_factor(u).is_none() {
-            return Err(scene.error(
-                &format!("{key}.columns.load_unit"),
-                format!("unknown unit `{u}`; expected N, kN, lbf, kip"),
-            ));
+            return Err(scene
+                .error(&format!("{key}.columns.load_unit"), format!("unknown unit `{u}`; expected N, kN, lbf, kip")));
         }
     }
     Ok(())
@@ -295,94 +279,27 @@ impl Stage for TensileStage {
             scene.input_path("tensile.table4", &p.table4)?,
             scene.input_path("tensile.table5", &p.table5)?,
         ];
-        scene.check_range(
-            "tensile.target_rate_per_s",
-            p.target_rate_per_s,
-            1e-9,
-            1e3,
-            "1/s",
-        )?;
-        scene.check_range(
-            "tensile.crss_reference_MPa",
-            p.crss_reference_MPa,
-            1e-3,
-            1e4,
-            "MPa",
-        )?;
-        scene.check_range(
-            "tensile.crss_reference_rate_per_s",
-            p.crss_reference_rate_per_s,
-            1e-9,
-            1e3,
-            "1/s",
-        )?;
-        scene.check_range(
-            "tensile.taylor_factor_default",
-            p.taylor_factor_default,
-            1.0,
-            5.0,
-            "",
-        )?;
+        scene.check_range("tensile.target_rate_per_s", p.target_rate_per_s, 1e-9, 1e3, "1/s")?;
+        scene.check_range("tensile.crss_reference_MPa", p.crss_reference_MPa, 1e-3, 1e4, "MPa")?;
+        scene.check_range("tensile.crss_reference_rate_per_s", p.crss_reference_rate_per_s, 1e-9, 1e3, "1/s")?;
+        scene.check_range("tensile.taylor_factor_default", p.taylor_factor_default, 1.0, 5.0, "")?;
         if let Some(s) = p.reference_proportional_limit_MPa {
-            scene.check_range(
-                "tensile.reference_proportional_limit_MPa",
-                s,
-                1e-3,
-                1e5,
-                "MPa",
-            )?;
+            scene.check_range("tensile.reference_proportional_limit_MPa", s, 1e-3, 1e5, "MPa")?;
         }
         let a = &p.analysis;
-        scene.check_range(
-            "tensile.analysis.offset_strain",
-            a.offset_strain,
-            1e-5,
-            0.05,
-            "",
-        )?;
-        scene.check_range(
-            "tensile.analysis.fracture_drop",
-            a.fracture_drop,
-            0.01,
-            1.0,
-            "",
-        )?;
-        scene.check_range(
-            "tensile.analysis.plateau_theta_MPa",
-            a.plateau_theta_MPa,
-            0.0,
-            1e6,
-            "MPa",
-        )?;
-        scene.check_range(
-            "tensile.analysis.theta_half_window",
-            a.theta_half_window,
-            1e-6,
-            0.1,
-            "",
-        )?;
-        scene.check_range(
-            "tensile.analysis.modulus.r2_min",
-            a.modulus.r2_min,
-            0.0,
-            1.0,
-            "",
-        )?;
-        scene.check_range(
-            "tensile.analysis.serrations.threshold_sigma",
-            a.serrations.threshold_sigma,
-            0.0,
-            1e3,
-            "",
-        )?;
+        scene.check_range("tensile.analysis.offset_strain", a.offset_strain, 1e-5, 0.05, "")?;
+        scene.check_range("tensile.analysis.fracture_drop", a.fracture_drop, 0.01, 1.0, "")?;
+        scene.check_range("tensile.analysis.plateau_theta_MPa", a.plateau_theta_MPa, 0.0, 1e6, "MPa")?;
+        scene.check_range("tensile.analysis.theta_half_window", a.theta_half_window, 1e-6, 0.1, "")?;
+        scene.check_range("tensile.analysis.modulus.r2_min", a.modulus.r2_min, 0.0, 1.0, "")?;
+        scene.check_range("tensile.analysis.serrations.threshold_sigma", a.serrations.threshold_sigma, 0.0, 1e3, "")?;
         if a.modulus.min_points < 3 {
             return Err(scene.error("tensile.analysis.modulus.min_points", "expected at least 3"));
         }
         if a.modulus.toe != "auto" && a.modulus.toe != "none" {
-            return Err(scene.error(
-                "tensile.analysis.modulus.toe",
-                format!("`{}`: expected `auto` or `none`", a.modulus.toe),
-            ));
+            return Err(
+                scene.error("tensile.analysis.modulus.toe", format!("`{}`: expected `auto` or `none`", a.modulus.toe))
+            );
         }
         let mut names = std::collections::BTreeSet::new();
         for (i, c) in p.curves.iter().enumerate() {
@@ -406,18 +323,9 @@ impl Stage for TensileStage {
             inputs.push(scene.input_path(&format!("{key}.file"), &c.file)?);
             check_units(scene, &key, &c.columns)?;
             scene.check_range(&format!("{key}.stress_MPa"), c.stress_MPa, 1e-3, 1e5, "MPa")?;
-            scene.check_each(
-                &format!("{key}.time_to_strain"),
-                c.time_to_strain.iter().copied(),
-                1e-9,
-                10.0,
-                "",
-            )?;
+            scene.check_each(&format!("{key}.time_to_strain"), c.time_to_strain.iter().copied(), 1e-9, 10.0, "")?;
         }
-        Ok(Configured {
-            params: normalise(&p),
-            inputs,
-        })
+        Ok(Configured { params: normalise(&p), inputs })
     }
 
     fn run(&self, cfg: &Configured, ctx: &mut RunContext<'_>) -> Result<()> {
@@ -439,23 +347,13 @@ impl Stage for TensileStage {
                 let m = v
                     .get("taylor_factor")
                     .and_then(|x| x.as_f64())
-                    .ok_or_else(|| {
-                        Error::input(&f, None, Some("taylor_factor"), "missing or not a number")
-                    })?;
+                    .ok_or_else(|| Error::input(&f, None, Some("taylor_factor"), "missing or not a number"))?;
                 if !(1.0..=5.0).contains(&m) {
-                    return Err(Error::input(
-                        &f,
-                        None,
-                        Some("taylor_factor"),
-                        format!("{m}: expected 1 ≤ M ≤ 5"),
-                    ));
+                    return Err(Error::input(&f, None, Some("taylor_factor"), format!("{m}: expected 1 ≤ M ≤ 5")));
                 }
                 (m, "micro stage (measured texture)")
             }
-            None => (
-                p.taylor_factor_default,
-                "random-texture FCC (no micro stage in the scene)",
-            ),
+            None => (p.taylor_factor_default, "random-texture FCC (no micro stage in the scene)"),
         };
         let sigma_ref = match p.reference_proportional_limit_MPa {
             Some(s) => s,
@@ -505,12 +403,8 @@ impl Stage for TensileStage {
         for c in &p.curves {
             let path = scene.input_path("tensile.curves.file", &c.file)?;
             let loaded = load_curve(&path, &c.columns)?;
-            let curve = Curve::loading_envelope(
-                &loaded.strain,
-                &loaded.stress_pa,
-                loaded.time_s.as_deref(),
-            )
-            .map_err(|e| Error::input(&path, None, None, format!("curve `{}`: {e}", c.name)))?;
+            let curve = Curve::loading_envelope(&loaded.strain, &loaded.stress_pa, loaded.time_s.as_deref())
+                .map_err(|e| Error::input(&path, None, None, format!("curve `{}`: {e}", c.name)))?;
             let a = analyse_curve(&curve, &p.analysis)
                 .map_err(|e| Error::input(&path, None, None, format!("curve `{}`: {e}", c.name)))?;
             let (rate, rate_src) = match (c.strain_rate_per_s, a.measured_rate_per_s) {
@@ -519,11 +413,7 @@ impl Stage for TensileStage {
                 _ => (None, "unknown"),
             };
             let group = c.group.clone().unwrap_or_else(|| {
-                let mut g = if c.material.is_empty() {
-                    "unnamed".to_owned()
-                } else {
-                    c.material.clone()
-                };
+                let mut g = if c.material.is_empty() { "unnamed".to_owned() } else { c.material.clone() };
                 if let Some(t) = c.temperature_C {
                     g.push_str(&format!(", {t} °C"));
                 }
@@ -590,11 +480,7 @@ impl Stage for TensileStage {
             plot_creep(&out, c, &cc, &j)?;
             creep.push(j);
         }
-        let norton_fit = if norton_pairs.len() >= 2 {
-            norton(&norton_pairs).ok()
-        } else {
-            None
-        };
+        let norton_fit = if norton_pairs.len() >= 2 { norton(&norton_pairs).ok() } else { None };
         let table5: Vec<Table5Row> = t5;
 
         write_json(
@@ -634,11 +520,7 @@ impl Stage for TensileStage {
 fn mean_sd(v: &[f64]) -> (f64, f64) {
     let n = v.len() as f64;
     let m = v.iter().sum::<f64>() / n;
-    let sd = if v.len() > 1 {
-        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
-    } else {
-        0.0
-    };
+    let sd = if v.len() > 1 { (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt() } else { 0.0 };
     (m, sd)
 }
 
@@ -654,10 +536,7 @@ fn props_of(r: &CurveResult) -> Vec<(&'static str, Option<f64>)> {
         ("fracture_stress_MPa", p.fracture_stress_MPa),
         ("fracture_strain", p.fracture_strain),
         ("plateau_stress_MPa", p.plateau_stress_MPa),
-        (
-            "plateau_strain_range_percent",
-            p.plateau_strain_range_percent,
-        ),
+        ("plateau_strain_range_percent", p.plateau_strain_range_percent),
     ]
 }
 
@@ -687,8 +566,7 @@ pub fn group_stats(results: &[CurveResult]) -> Vec<GroupStat> {
             GroupStat {
                 group: g,
                 n: members.len(),
-                rate_per_s: (!rates.is_empty())
-                    .then(|| rates.iter().sum::<f64>() / rates.len() as f64),
+                rate_per_s: (!rates.is_empty()).then(|| rates.iter().sum::<f64>() / rates.len() as f64),
                 stats,
             }
         })
@@ -700,93 +578,40 @@ fn opt(v: Option<f64>) -> f64 {
 }
 
 fn write_properties_table(out: &Path, results: &[CurveResult]) -> Result<()> {
-    let col = |f: &dyn Fn(&CurveResult) -> Option<f64>| {
-        results.iter().map(|r| opt(f(r))).collect::<Vec<f64>>()
-    };
+    let col = |f: &dyn Fn(&CurveResult) -> Option<f64>| results.iter().map(|r| opt(f(r))).collect::<Vec<f64>>();
     let t = Table::new()
         .str("curve", results.iter().map(|r| r.name.clone()).collect())
         .str("group", results.iter().map(|r| r.group.clone()).collect())
         .f64("strain_rate_per_s", col(&|r| r.strain_rate_per_s))
         .f64("E_GPa", col(&|r| Some(r.properties.E_GPa)))
-        .f64(
-            "proportional_limit_MPa",
-            col(&|r| Some(r.properties.proportional_limit_MPa)),
-        )
+        .f64("proportional_limit_MPa", col(&|r| Some(r.properties.proportional_limit_MPa)))
         .f64("r2_max", col(&|r| Some(r.properties.r2_max)))
         .f64("crss_MPa", col(&|r| Some(r.crss_MPa)))
         .f64("yield_0p2_MPa", col(&|r| r.properties.yield_0p2_MPa))
         .f64("uts_MPa", col(&|r| Some(r.properties.uts_MPa)))
-        .f64(
-            "uniform_elongation",
-            col(&|r| Some(r.properties.uniform_elongation)),
-        )
-        .f64(
-            "fracture_stress_MPa",
-            col(&|r| r.properties.fracture_stress_MPa),
-        )
+        .f64("uniform_elongation", col(&|r| Some(r.properties.uniform_elongation)))
+        .f64("fracture_stress_MPa", col(&|r| r.properties.fracture_stress_MPa))
         .f64("fracture_strain", col(&|r| r.properties.fracture_strain))
-        .f64(
-            "plateau_stress_MPa",
-            col(&|r| r.properties.plateau_stress_MPa),
-        )
-        .f64(
-            "plateau_strain_range_percent",
-            col(&|r| r.properties.plateau_strain_range_percent),
-        )
+        .f64("plateau_stress_MPa", col(&|r| r.properties.plateau_stress_MPa))
+        .f64("plateau_strain_range_percent", col(&|r| r.properties.plateau_strain_range_percent))
         .f64("km_theta0_MPa", col(&|r| r.properties.km_theta0_MPa))
-        .f64(
-            "km_saturation_MPa",
-            col(&|r| r.properties.km_saturation_MPa),
-        )
+        .f64("km_saturation_MPa", col(&|r| r.properties.km_saturation_MPa))
         .f64("ro_n", col(&|r| r.properties.ro_n))
-        .i64(
-            "serration_count",
-            results
-                .iter()
-                .map(|r| r.properties.serrations.count as i64)
-                .collect(),
-        )
-        .str(
-            "serration_type",
-            results
-                .iter()
-                .map(|r| r.properties.serrations.kind.clone())
-                .collect(),
-        );
+        .i64("serration_count", results.iter().map(|r| r.properties.serrations.count as i64).collect())
+        .str("serration_type", results.iter().map(|r| r.properties.serrations.kind.clone()).collect());
     write_table(&out.join("properties"), &t)
 }
 
 fn write_group_table(out: &Path, groups: &[GroupStat]) -> Result<()> {
-    let keys = [
-        "E_GPa",
-        "proportional_limit_MPa",
-        "yield_0p2_MPa",
-        "uts_MPa",
-        "fracture_strain",
-    ];
+    let keys = ["E_GPa", "proportional_limit_MPa", "yield_0p2_MPa", "uts_MPa", "fracture_strain"];
     let mut t = Table::new()
         .str("group", groups.iter().map(|g| g.group.clone()).collect())
         .i64("n", groups.iter().map(|g| g.n as i64).collect())
-        .f64(
-            "strain_rate_per_s",
-            groups.iter().map(|g| opt(g.rate_per_s)).collect(),
-        );
+        .f64("strain_rate_per_s", groups.iter().map(|g| opt(g.rate_per_s)).collect());
     for k in keys {
         t = t
-            .f64(
-                &format!("{k}_mean"),
-                groups
-                    .iter()
-                    .map(|g| g.stats.get(k).map_or(f64::NAN, |s| s.0))
-                    .collect(),
-            )
-            .f64(
-                &format!("{k}_sd"),
-                groups
-                    .iter()
-                    .map(|g| g.stats.get(k).map_or(f64::NAN, |s| s.1))
-                    .collect(),
-            );
+            .f64(&format!("{k}_mean"), groups.iter().map(|g| g.stats.get(k).map_or(f64::NAN, |s| s.0)).collect())
+            .f64(&format!("{k}_sd"), groups.iter().map(|g| g.stats.get(k).map_or(f64::NAN, |s| s.1)).collect());
     }
     write_table(&out.join("groups"), &t)
 }
@@ -800,36 +625,22 @@ fn write_curve_outputs(out: &Path, name: &str, c: &Curve, a: &CurveAnalysis) -> 
     write_table(
         &out.join(format!("r2_{name}")),
         &Table::new()
-            .f64(
-                "high_bound_MPa",
-                m.r2_curve.iter().map(|p| p.bound_pa / 1e6).collect(),
-            )
+            .f64("high_bound_MPa", m.r2_curve.iter().map(|p| p.bound_pa / 1e6).collect())
             .f64("r2", m.r2_curve.iter().map(|p| p.r2).collect())
-            .f64(
-                "slope_GPa",
-                m.r2_curve.iter().map(|p| p.slope_pa / 1e9).collect(),
-            ),
+            .f64("slope_GPa", m.r2_curve.iter().map(|p| p.slope_pa / 1e9).collect()),
     )?;
-    Plot::new(
-        &format!("{name}: R² against the high-bound stress (Eq. 3)"),
-        "high-bound stress (MPa)",
-        "R²",
-    )
-    .with(Series::line(
-        "R²",
-        m.r2_curve.iter().map(|p| p.bound_pa / 1e6).collect(),
-        m.r2_curve.iter().map(|p| p.r2).collect(),
-    ))
-    .with(Series::points(
-        &format!(
-            "max R² = {:.5} at {:.1} MPa",
-            m.r2_max,
-            m.proportional_limit_pa / 1e6
-        ),
-        vec![m.proportional_limit_pa / 1e6],
-        vec![m.r2_max],
-    ))
-    .save(&out.join(format!("r2_{name}")))?;
+    Plot::new(&format!("{name}: R² against the high-bound stress (Eq. 3)"), "high-bound stress (MPa)", "R²")
+        .with(Series::line(
+            "R²",
+            m.r2_curve.iter().map(|p| p.bound_pa / 1e6).collect(),
+            m.r2_curve.iter().map(|p| p.r2).collect(),
+        ))
+        .with(Series::points(
+            &format!("max R² = {:.5} at {:.1} MPa", m.r2_max, m.proportional_limit_pa / 1e6),
+            vec![m.proportional_limit_pa / 1e6],
+            vec![m.r2_max],
+        ))
+        .save(&out.join(format!("r2_{name}")))?;
     // Curve with fitted line, proportional limit, offset yield, UTS, fracture.
     let iu = super::properties::uts_index(&sc.stress);
     let e_pl = m.proportional_limit_pa / e;
@@ -846,108 +657,65 @@ fn write_curve_outputs(out: &Path, name: &str, c: &Curve, a: &CurveAnalysis) -> 
         line_x.iter().map(|x| e * x / 1e6).collect(),
     ))
     .with(Series::points(
-        &format!(
-            "proportional limit {:.1} MPa",
-            m.proportional_limit_pa / 1e6
-        ),
+        &format!("proportional limit {:.1} MPa", m.proportional_limit_pa / 1e6),
         vec![m.proportional_limit_strain - m.strain_shift],
         vec![m.proportional_limit_pa / 1e6],
     ));
     if let (Some(sy), Some(ey)) = (a.yield_pa, a.yield_strain) {
         let ox = vec![0.002, ey * 1.1];
         plot = plot
-            .with(Series::thin(
-                "0.2 % offset line",
-                ox.clone(),
-                ox.iter().map(|x| e * (x - 0.002) / 1e6).collect(),
-            ))
-            .with(Series::points(
-                &format!("0.2 % yield {:.1} MPa", sy / 1e6),
-                vec![ey],
-                vec![sy / 1e6],
-            ));
+            .with(Series::thin("0.2 % offset line", ox.clone(), ox.iter().map(|x| e * (x - 0.002) / 1e6).collect()))
+            .with(Series::points(&format!("0.2 % yield {:.1} MPa", sy / 1e6), vec![ey], vec![sy / 1e6]));
     }
-    plot = plot.with(Series::points(
-        &format!("UTS {:.1} MPa", a.uts_pa / 1e6),
-        vec![sc.strain[iu]],
-        vec![a.uts_pa / 1e6],
-    ));
+    plot =
+        plot.with(Series::points(&format!("UTS {:.1} MPa", a.uts_pa / 1e6), vec![sc.strain[iu]], vec![a.uts_pa / 1e6]));
     if let Some(f) = &a.fracture {
-        plot = plot.with(Series::points(
-            &format!("fracture ({:.3})", f.strain),
-            vec![f.strain],
-            vec![f.stress_pa / 1e6],
-        ));
+        plot =
+            plot.with(Series::points(&format!("fracture ({:.3})", f.strain), vec![f.strain], vec![f.stress_pa / 1e6]));
     }
     plot.save(&out.join(format!("curve_{name}")))?;
     // Inset-like zoom of the elastic region.
-    let nz = sc
-        .strain
-        .iter()
-        .position(|&x| x > 3.0 * e_pl)
-        .unwrap_or(sc.len());
+    let nz = sc.strain.iter().position(|&x| x > 3.0 * e_pl).unwrap_or(sc.len());
     Plot::new(
         &format!("{name}: elastic region and R² fit"),
         "engineering strain (toe-compensated)",
         "engineering stress (MPa)",
     )
-    .with(Series::points(
-        "measured",
-        sc.strain[..nz].to_vec(),
-        mpa(&sc.stress[..nz]),
-    ))
+    .with(Series::points("measured", sc.strain[..nz].to_vec(), mpa(&sc.stress[..nz])))
     .with(Series::thin(
         &format!("E = {:.1} GPa", e / 1e9),
         line_x.clone(),
         line_x.iter().map(|x| e * x / 1e6).collect(),
     ))
-    .with(Series::points(
-        "proportional limit",
-        vec![e_pl],
-        vec![m.proportional_limit_pa / 1e6],
-    ))
+    .with(Series::points("proportional limit", vec![e_pl], vec![m.proportional_limit_pa / 1e6]))
     .save(&out.join(format!("elastic_{name}")))?;
     // Hardening: θ vs σ with the Kocks–Mecking line, σ vs ε_p with Voce and Ramberg–Osgood.
     if !a.theta.is_empty() {
-        let mut p = Plot::new(
-            &format!("{name}: hardening rate (Kocks–Mecking)"),
-            "true stress (MPa)",
-            "θ = dσ/dε_p (MPa)",
-        )
-        .with(Series::points(
-            "θ",
-            a.theta.iter().map(|t| t.stress_pa / 1e6).collect(),
-            a.theta.iter().map(|t| t.theta_pa / 1e6).collect(),
-        ));
+        let mut p =
+            Plot::new(&format!("{name}: hardening rate (Kocks–Mecking)"), "true stress (MPa)", "θ = dσ/dε_p (MPa)")
+                .with(Series::points(
+                    "θ",
+                    a.theta.iter().map(|t| t.stress_pa / 1e6).collect(),
+                    a.theta.iter().map(|t| t.theta_pa / 1e6).collect(),
+                ));
         if let Some(k) = &a.kocks_mecking {
             let xs = vec![a.theta[0].stress_pa / 1e6, k.saturation_pa / 1e6];
             p = p.with(Series::thin(
-                &format!(
-                    "θ0 = {:.0} MPa, σs = {:.1} MPa",
-                    k.theta0_pa / 1e6,
-                    k.saturation_pa / 1e6
-                ),
+                &format!("θ0 = {:.0} MPa, σs = {:.1} MPa", k.theta0_pa / 1e6, k.saturation_pa / 1e6),
                 xs.clone(),
-                xs.iter()
-                    .map(|s| k.theta0_pa / 1e6 * (1.0 - s / (k.saturation_pa / 1e6)))
-                    .collect(),
+                xs.iter().map(|s| k.theta0_pa / 1e6 * (1.0 - s / (k.saturation_pa / 1e6))).collect(),
             ));
         }
         p.save(&out.join(format!("hardening_{name}")))?;
         if let Some((ep0, _)) = a.stage2_plastic_strain {
-            let st: Vec<&super::hardening::ThetaSample> =
-                a.theta.iter().filter(|t| t.plastic_strain >= ep0).collect();
+            let st: Vec<&super::hardening::ThetaSample> = a.theta.iter().filter(|t| t.plastic_strain >= ep0).collect();
             let xs: Vec<f64> = st.iter().map(|t| t.plastic_strain).collect();
             let mut p = Plot::new(
                 &format!("{name}: Stage II, true stress against true plastic strain"),
                 "true plastic strain",
                 "true stress (MPa)",
             )
-            .with(Series::points(
-                "measured",
-                xs.clone(),
-                st.iter().map(|t| t.stress_pa / 1e6).collect(),
-            ));
+            .with(Series::points("measured", xs.clone(), st.iter().map(|t| t.stress_pa / 1e6).collect()));
             if let (Some(k), Some(first)) = (&a.kocks_mecking, st.first()) {
                 p = p.with(Series::line(
                     "Kocks–Mecking (Voce)",
@@ -956,8 +724,7 @@ fn write_curve_outputs(out: &Path, name: &str, c: &Curve, a: &CurveAnalysis) -> 
                         .map(|x| {
                             (k.saturation_pa
                                 - (k.saturation_pa - first.stress_pa)
-                                    * (-k.theta0_pa * (x - first.plastic_strain) / k.saturation_pa)
-                                        .exp())
+                                    * (-k.theta0_pa * (x - first.plastic_strain) / k.saturation_pa).exp())
                                 / 1e6
                         })
                         .collect(),
@@ -967,9 +734,7 @@ fn write_curve_outputs(out: &Path, name: &str, c: &Curve, a: &CurveAnalysis) -> 
                 p = p.with(Series::thin(
                     &format!("Ramberg–Osgood n = {:.1}", r.n),
                     xs.clone(),
-                    xs.iter()
-                        .map(|x| r.sigma0_pa * (x.max(1e-12) / 0.002).powf(1.0 / r.n) / 1e6)
-                        .collect(),
+                    xs.iter().map(|x| r.sigma0_pa * (x.max(1e-12) / 0.002).powf(1.0 / r.n) / 1e6).collect(),
                 ));
             }
             p.save(&out.join(format!("stage2_{name}")))?;
@@ -981,14 +746,8 @@ fn write_curve_outputs(out: &Path, name: &str, c: &Curve, a: &CurveAnalysis) -> 
         &out.join(format!("drops_{name}")),
         &Table::new()
             .f64("strain", s.drops.iter().map(|d| d.strain).collect())
-            .f64(
-                "drop_MPa",
-                s.drops.iter().map(|d| d.drop_pa / 1e6).collect(),
-            )
-            .i64(
-                "primary",
-                s.drops.iter().map(|d| d.primary as i64).collect(),
-            )
+            .f64("drop_MPa", s.drops.iter().map(|d| d.drop_pa / 1e6).collect())
+            .i64("primary", s.drops.iter().map(|d| d.primary as i64).collect())
             .f64("position", s.drops.iter().map(|d| d.position).collect()),
     )?;
     if !s.drops.is_empty() {
@@ -998,22 +757,14 @@ fn write_curve_outputs(out: &Path, name: &str, c: &Curve, a: &CurveAnalysis) -> 
             if d.is_empty() {
                 return p;
             }
-            p.with(Series::points(
-                label,
-                d.iter().map(|d| d.strain).collect(),
-                d.iter().map(|d| d.drop_pa / 1e6).collect(),
-            ))
-            .with(Series::line(
-                &format!("{label}, moving average"),
-                trend.iter().map(|x| x.0).collect(),
-                trend.iter().map(|x| x.1 / 1e6).collect(),
-            ))
+            p.with(Series::points(label, d.iter().map(|d| d.strain).collect(), d.iter().map(|d| d.drop_pa / 1e6).collect()))
+                .with(Series::line(
+                    &format!("{label}, moving average"),
+                    trend.iter().map(|x| x.0).collect(),
+                    trend.iter().map(|x| x.1 / 1e6).collect(),
+                ))
         };
-        let p = Plot::new(
-            &format!("{name}: stress drops ({})", s.kind),
-            "engineering strain",
-            "Δσ_drop (MPa)",
-        );
+        let p = Plot::new(&format!("{name}: stress drops ({})", s.kind), "engineering strain", "Δσ_drop (MPa)");
         let p = class(p, true, "primary", &s.trend_primary);
         let p = class(p, false, "secondary", &s.trend_secondary);
         p.save(&out.join(format!("serrations_{name}")))?;
@@ -1032,9 +783,7 @@ fn plot_serration_map(out: &Path, results: &[CurveResult]) -> Result<()> {
     for k in kinds {
         let (mut xs, mut ys) = (Vec::new(), Vec::new());
         for r in results {
-            let Some(rate) = r.strain_rate_per_s else {
-                continue;
-            };
+            let Some(rate) = r.strain_rate_per_s else { continue };
             for (a, b, kind) in &r.properties.serrations.segments {
                 if kind == k {
                     for i in 0..=10 {
@@ -1079,17 +828,9 @@ fn rate_sensitivity(
 ) -> Result<serde_json::Value> {
     let r2: Vec<f64> = t2.iter().map(|r| r.rate_per_s).collect();
     let r3: Vec<f64> = t3.iter().map(|r| r.rate_per_s).collect();
-    let m_pl = log_slope(
-        &r2,
-        &t2.iter()
-            .map(|r| r.proportional_limit_mpa)
-            .collect::<Vec<_>>(),
-    );
+    let m_pl = log_slope(&r2, &t2.iter().map(|r| r.proportional_limit_mpa).collect::<Vec<_>>());
     let m_e = log_slope(&r2, &t2.iter().map(|r| r.e_gpa).collect::<Vec<_>>());
-    let m_plat = log_slope(
-        &r3,
-        &t3.iter().map(|r| r.plateau_stress_mpa).collect::<Vec<_>>(),
-    );
+    let m_plat = log_slope(&r3, &t3.iter().map(|r| r.plateau_stress_mpa).collect::<Vec<_>>());
     let mut p = Plot::new(
         "Strain-rate sensitivity (seed Tables 2–3; measured curves)",
         "log10 strain rate (1/s)",
@@ -1105,43 +846,25 @@ fn rate_sensitivity(
         r3.iter().map(|r| r.log10()).collect(),
         t3.iter().map(|r| r.plateau_stress_mpa).collect(),
     ));
-    let with_rate: Vec<&CurveResult> = results
-        .iter()
-        .filter(|r| r.strain_rate_per_s.is_some())
-        .collect();
+    let with_rate: Vec<&CurveResult> = results.iter().filter(|r| r.strain_rate_per_s.is_some()).collect();
     if !with_rate.is_empty() {
         p = p
             .with(Series::points(
                 "measured curves: proportional limit",
-                with_rate
-                    .iter()
-                    .map(|r| r.strain_rate_per_s.unwrap_or(1.0).log10())
-                    .collect(),
-                with_rate
-                    .iter()
-                    .map(|r| r.properties.proportional_limit_MPa)
-                    .collect(),
+                with_rate.iter().map(|r| r.strain_rate_per_s.unwrap_or(1.0).log10()).collect(),
+                with_rate.iter().map(|r| r.properties.proportional_limit_MPa).collect(),
             ))
             .with(Series::points(
                 "measured curves: 0.2 % yield",
-                with_rate
-                    .iter()
-                    .map(|r| r.strain_rate_per_s.unwrap_or(1.0).log10())
-                    .collect(),
-                with_rate
-                    .iter()
-                    .map(|r| opt(r.properties.yield_0p2_MPa))
-                    .collect(),
+                with_rate.iter().map(|r| r.strain_rate_per_s.unwrap_or(1.0).log10()).collect(),
+                with_rate.iter().map(|r| opt(r.properties.yield_0p2_MPa)).collect(),
             ));
     }
     p.save(&out.join("rate_sensitivity"))?;
     Ok(serde_json::json!({"m_proportional_limit": m_pl, "m_E": m_e, "m_plateau": m_plat}))
 }
 
-fn analyse_creep(
-    path: &Path,
-    c: &CreepEntry,
-) -> Result<(CreepCurve, super::creep::CreepSummary, serde_json::Value)> {
+fn analyse_creep(path: &Path, c: &CreepEntry) -> Result<(CreepCurve, super::creep::CreepSummary, serde_json::Value)> {
     let t = RawTable::read(path, c.columns.separator.as_deref())?;
     let tc = c
         .columns
@@ -1155,32 +878,22 @@ fn analyse_creep(
         .ok_or_else(|| Error::input(path, None, None, "creep curve: set columns.strain_col"))?;
     let ti = t.column_index(tc)?;
     let ei = t.column_index(ec)?;
-    let tu = c
-        .columns
-        .time_unit
-        .as_deref()
-        .and_then(time_factor)
-        .ok_or_else(|| {
-            Error::input(
-                path,
-                t.header_line,
-                Some(tc),
-                "time unit not declared or unknown: set columns.time_unit = s|min|h",
-            )
-        })?;
-    let eu = c
-        .columns
-        .strain_unit
-        .as_deref()
-        .and_then(strain_factor)
-        .ok_or_else(|| {
-            Error::input(
-                path,
-                t.header_line,
-                Some(ec),
-                "strain unit not declared or unknown: set columns.strain_unit = fraction|percent",
-            )
-        })?;
+    let tu = c.columns.time_unit.as_deref().and_then(time_factor).ok_or_else(|| {
+        Error::input(
+            path,
+            t.header_line,
+            Some(tc),
+            "time unit not declared or unknown: set columns.time_unit = s|min|h",
+        )
+    })?;
+    let eu = c.columns.strain_unit.as_deref().and_then(strain_factor).ok_or_else(|| {
+        Error::input(
+            path,
+            t.header_line,
+            Some(ec),
+            "strain unit not declared or unknown: set columns.strain_unit = fraction|percent",
+        )
+    })?;
     let (tv, ev) = (t.values(ti)?, t.values(ei)?);
     let (mut ts, mut es) = (Vec::new(), Vec::new());
     for (a, b) in tv.iter().zip(&ev) {
@@ -1191,9 +904,7 @@ fn analyse_creep(
     }
     let cc = CreepCurve::new(ts, es)
         .map_err(|e| Error::input(path, None, None, format!("creep curve `{}`: {e}", c.name)))?;
-    let s = cc
-        .summary()
-        .map_err(|e| Error::input(path, None, None, format!("creep curve `{}`: {e}", c.name)))?;
+    let s = cc.summary().map_err(|e| Error::input(path, None, None, format!("creep curve `{}`: {e}", c.name)))?;
     let h = 3600.0;
     let rates: Vec<serde_json::Value> = c
         .rate_at_h
@@ -1219,23 +930,16 @@ fn analyse_creep(
 
 fn plot_creep(out: &Path, c: &CreepEntry, cc: &CreepCurve, j: &serde_json::Value) -> Result<()> {
     let h = 3600.0;
-    let mut p = Plot::new(
-        &format!("{}: creep curve at {} MPa", c.name, c.stress_MPa),
-        "time (h)",
-        "creep strain (%)",
-    )
-    .with(Series::line(
-        "measured",
-        cc.time_s.iter().map(|t| t / h).collect(),
-        cc.strain.iter().map(|e| 100.0 * e).collect(),
-    ));
+    let mut p = Plot::new(&format!("{}: creep curve at {} MPa", c.name, c.stress_MPa), "time (h)", "creep strain (%)")
+        .with(Series::line(
+            "measured",
+            cc.time_s.iter().map(|t| t / h).collect(),
+            cc.strain.iter().map(|e| 100.0 * e).collect(),
+        ));
     if let Some(tt) = j["time_to_strain"].as_array() {
         let (mut xs, mut ys, mut xe, mut ye) = (vec![], vec![], vec![], vec![]);
         for t in tt {
-            let (x, y) = (
-                t["time_h"].as_f64().unwrap_or(f64::NAN),
-                100.0 * t["strain"].as_f64().unwrap_or(f64::NAN),
-            );
+            let (x, y) = (t["time_h"].as_f64().unwrap_or(f64::NAN), 100.0 * t["strain"].as_f64().unwrap_or(f64::NAN));
             if t["extrapolated"].as_bool().unwrap_or(false) {
                 xe.push(x);
                 ye.push(y);
@@ -1268,56 +972,25 @@ fn fo(x: Option<f64>) -> String {
 pub fn report_blocks(dir: &Path) -> Result<Vec<Block>> {
     let v: serde_json::Value = read_json(&dir.join("results.json"))?;
     let mut b = Vec::new();
-    let targets: Targets = serde_json::from_value(v["targets"].clone()).map_err(|e| {
-        Error::input(
-            dir.join("results.json"),
-            None,
-            Some("targets"),
-            e.to_string(),
-        )
-    })?;
-    let cal: CrssCalibration =
-        serde_json::from_value(v["crss_calibration"].clone()).map_err(|e| {
-            Error::input(
-                dir.join("results.json"),
-                None,
-                Some("crss_calibration"),
-                e.to_string(),
-            )
-        })?;
-    b.push(Block::Heading(
-        "DEM targets at 600 °C (from the seed's Tables 2–4)".into(),
-    ));
+    let targets: Targets = serde_json::from_value(v["targets"].clone())
+        .map_err(|e| Error::input(dir.join("results.json"), None, Some("targets"), e.to_string()))?;
+    let cal: CrssCalibration = serde_json::from_value(v["crss_calibration"].clone())
+        .map_err(|e| Error::input(dir.join("results.json"), None, Some("crss_calibration"), e.to_string()))?;
+    b.push(Block::Heading("DEM targets at 600 °C (from the seed's Tables 2–4)".into()));
     let src = &v["targets_source"];
     b.push(Block::Table {
         caption: format!("Targets at ε̇ = {:.2e} /s", targets.strain_rate_per_s),
         header: vec!["target".into(), "value".into(), "derived from".into()],
         rows: vec![
-            vec![
-                "E_GPa".into(),
-                f(targets.E_GPa),
-                src["E_GPa"].as_str().unwrap_or("").into(),
-            ],
+            vec!["E_GPa".into(), f(targets.E_GPa), src["E_GPa"].as_str().unwrap_or("").into()],
             vec![
                 "proportional_limit_MPa".into(),
                 f(targets.proportional_limit_MPa),
                 src["proportional_limit_MPa"].as_str().unwrap_or("").into(),
             ],
-            vec![
-                "crss_MPa".into(),
-                f(targets.crss_MPa),
-                src["crss_MPa"].as_str().unwrap_or("").into(),
-            ],
-            vec![
-                "yield_0p2_MPa".into(),
-                f(targets.yield_0p2_MPa),
-                src["yield_0p2_MPa"].as_str().unwrap_or("").into(),
-            ],
-            vec![
-                "uts_MPa".into(),
-                f(targets.uts_MPa),
-                src["uts_MPa"].as_str().unwrap_or("").into(),
-            ],
+            vec!["crss_MPa".into(), f(targets.crss_MPa), src["crss_MPa"].as_str().unwrap_or("").into()],
+            vec!["yield_0p2_MPa".into(), f(targets.yield_0p2_MPa), src["yield_0p2_MPa"].as_str().unwrap_or("").into()],
+            vec!["uts_MPa".into(), f(targets.uts_MPa), src["uts_MPa"].as_str().unwrap_or("").into()],
             vec![
                 "failure_strain".into(),
                 f(targets.failure_strain),
@@ -1340,19 +1013,10 @@ pub fn report_blocks(dir: &Path) -> Result<Vec<Block>> {
         cal.strengthening_factor,
         cal.rate_ref_per_s
     )));
-    let mut rows = vec![Comparison::new(
-        "M·F",
-        "",
-        cal.mf,
-        Some(9.04),
-        "seed section 2.1.6.3",
-    )];
+    let mut rows = vec![Comparison::new("M·F", "", cal.mf, Some(9.04), "seed section 2.1.6.3")];
     for r in v["seed_table2_check"].as_array().into_iter().flatten() {
         rows.push(Comparison::new(
-            &format!(
-                "CRSS at {:.2e} /s",
-                r["strain_rate_per_s"].as_f64().unwrap_or(f64::NAN)
-            ),
+            &format!("CRSS at {:.2e} /s", r["strain_rate_per_s"].as_f64().unwrap_or(f64::NAN)),
             "MPa",
             r["crss_eq4_MPa"].as_f64().unwrap_or(f64::NAN),
             r["crss_table_MPa"].as_f64(),
@@ -1386,20 +1050,10 @@ pub fn report_blocks(dir: &Path) -> Result<Vec<Block>> {
     let t4: Vec<Table4Row> = serde_json::from_value(seed["table4"].clone()).unwrap_or_default();
     b.push(Block::Table {
         caption: "Seed Table 3: Stage-I plateau (reference values)".into(),
-        header: vec![
-            "rate (1/s)".into(),
-            "σ_plateau (MPa)".into(),
-            "Δε_plateau (%)".into(),
-        ],
+        header: vec!["rate (1/s)".into(), "σ_plateau (MPa)".into(), "Δε_plateau (%)".into()],
         rows: t3
             .iter()
-            .map(|r| {
-                vec![
-                    format!("{:.2e}", r.rate_per_s),
-                    f(r.plateau_stress_mpa),
-                    f(r.plateau_range_percent),
-                ]
-            })
+            .map(|r| vec![format!("{:.2e}", r.rate_per_s), f(r.plateau_stress_mpa), f(r.plateau_range_percent)])
             .collect(),
     });
     b.push(Block::Table {
@@ -1426,8 +1080,7 @@ pub fn report_blocks(dir: &Path) -> Result<Vec<Block>> {
     rates4.sort_by(|a, b| a.total_cmp(b));
     rates4.dedup();
     b.push(Block::Table {
-        caption: "Seed Table 4 per rate: mean ± sample standard deviation of the three specimens"
-            .into(),
+        caption: "Seed Table 4 per rate: mean ± sample standard deviation of the three specimens".into(),
         header: vec![
             "rate (1/s)".into(),
             "n".into(),
@@ -1501,13 +1154,7 @@ pub fn report_blocks(dir: &Path) -> Result<Vec<Block>> {
                     } else {
                         ""
                     };
-                    cmp.push(Comparison::new(
-                        &format!("{}: {k}", r.name),
-                        unit,
-                        val,
-                        Some(*refv),
-                        &r.reference_source,
-                    ));
+                    cmp.push(Comparison::new(&format!("{}: {k}", r.name), unit, val, Some(*refv), &r.reference_source));
                 }
             }
         }
@@ -1517,18 +1164,10 @@ pub fn report_blocks(dir: &Path) -> Result<Vec<Block>> {
                 rows: cmp,
             });
         }
-        let groups: Vec<GroupStat> =
-            serde_json::from_value(v["groups"].clone()).unwrap_or_default();
-        let keys = [
-            "E_GPa",
-            "proportional_limit_MPa",
-            "yield_0p2_MPa",
-            "uts_MPa",
-            "fracture_strain",
-        ];
+        let groups: Vec<GroupStat> = serde_json::from_value(v["groups"].clone()).unwrap_or_default();
+        let keys = ["E_GPa", "proportional_limit_MPa", "yield_0p2_MPa", "uts_MPa", "fracture_strain"];
         b.push(Block::Table {
-            caption: "Mean ± sample standard deviation per group (rate, material, temperature)"
-                .into(),
+            caption: "Mean ± sample standard deviation per group (rate, material, temperature)".into(),
             header: std::iter::once("group".to_string())
                 .chain(std::iter::once("n".into()))
                 .chain(keys.iter().map(|s| s.to_string()))
@@ -1538,9 +1177,7 @@ pub fn report_blocks(dir: &Path) -> Result<Vec<Block>> {
                 .map(|g| {
                     let mut row = vec![g.group.clone(), g.n.to_string()];
                     for k in keys {
-                        row.push(g.stats.get(k).map_or("—".into(), |(m, s)| {
-                            format!("{} ± {}", f(*m), fmt_sig(*s, 2))
-                        }));
+                        row.push(g.stats.get(k).map_or("—".into(), |(m, s)| format!("{} ± {}", f(*m), fmt_sig(*s, 2))));
                     }
                     row
                 })
@@ -1609,10 +1246,7 @@ pub fn report_blocks(dir: &Path) -> Result<Vec<Block>> {
             }
         }
         if dir.join("serration_map.png").exists() {
-            b.push(Block::Image {
-                path: "serration_map.png".into(),
-                caption: "Serration map (Figure 17b)".into(),
-            });
+            b.push(Block::Image { path: "serration_map.png".into(), caption: "Serration map (Figure 17b)".into() });
         }
     }
     // Creep.
@@ -1633,16 +1267,9 @@ pub fn report_blocks(dir: &Path) -> Result<Vec<Block>> {
             for r in c["rate_at"].as_array().into_iter().flatten() {
                 let th = r["time_h"].as_f64().unwrap_or(f64::NAN);
                 let val = r["rate_per_h"].as_f64().unwrap_or(f64::NAN);
-                let refv = if (th - 400.0).abs() < 1e-9 {
-                    find("creep_rate_400h").map(|x| x.netl / 100.0)
-                } else {
-                    None
-                };
-                let ex = if r["extrapolated"].as_bool().unwrap_or(false) {
-                    " (extrapolated)"
-                } else {
-                    ""
-                };
+                let refv =
+                    if (th - 400.0).abs() < 1e-9 { find("creep_rate_400h").map(|x| x.netl / 100.0) } else { None };
+                let ex = if r["extrapolated"].as_bool().unwrap_or(false) { " (extrapolated)" } else { "" };
                 rows.push(Comparison::new(
                     &format!("creep rate at {th} h{ex}"),
                     "1/h",
@@ -1661,11 +1288,7 @@ pub fn report_blocks(dir: &Path) -> Result<Vec<Block>> {
                 } else {
                     ""
                 };
-                let ex = if r["extrapolated"].as_bool().unwrap_or(false) {
-                    " (extrapolated)"
-                } else {
-                    ""
-                };
+                let ex = if r["extrapolated"].as_bool().unwrap_or(false) { " (extrapolated)" } else { "" };
                 rows.push(Comparison::new(
                     &format!("time to {}% creep strain{ex}", fmt_sig(100.0 * e, 3)),
                     "h",
@@ -1674,16 +1297,10 @@ pub fn report_blocks(dir: &Path) -> Result<Vec<Block>> {
                     "seed Table 5, NETL",
                 ));
             }
-            b.push(Block::Comparisons {
-                caption: format!("{name}: creep summary against Table 5"),
-                rows,
-            });
+            b.push(Block::Comparisons { caption: format!("{name}: creep summary against Table 5"), rows });
             let pth = format!("creep_{name}.png");
             if dir.join(&pth).exists() {
-                b.push(Block::Image {
-                    path: pth.into(),
-                    caption: format!("{name}: creep curve (Figure 21a)"),
-                });
+                b.push(Block::Image { path: pth.into(), caption: format!("{name}: creep curve (Figure 21a)") });
             }
         }
         match v["norton"].as_object() {
@@ -1696,16 +1313,8 @@ pub fn report_blocks(dir: &Path) -> Result<Vec<Block>> {
             )),
         }
         b.push(Block::Table {
-            caption:
-                "Seed Table 5: certified creep properties (Gould and Loveday 1990) and NETL results"
-                    .into(),
-            header: vec![
-                "property".into(),
-                "unit (as printed)".into(),
-                "certified".into(),
-                "S".into(),
-                "NETL".into(),
-            ],
+            caption: "Seed Table 5: certified creep properties (Gould and Loveday 1990) and NETL results".into(),
+            header: vec!["property".into(), "unit (as printed)".into(), "certified".into(), "S".into(), "NETL".into()],
             rows: t5
                 .iter()
                 .map(|r| {
@@ -1714,15 +1323,7 @@ pub fn report_blocks(dir: &Path) -> Result<Vec<Block>> {
                         r.unit.clone(),
                         f(r.certified),
                         f(r.std_dev),
-                        format!(
-                            "{}{}",
-                            f(r.netl),
-                            if r.extrapolated {
-                                " (extrapolated)"
-                            } else {
-                                ""
-                            }
-                        ),
+                        format!("{}{}", f(r.netl), if r.extrapolated { " (extrapolated)" } else { "" }),
                     ]
                 })
                 .collect(),

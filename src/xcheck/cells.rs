@@ -45,16 +45,10 @@ impl Cell {
     /// n×n×n conventional FCC cells of lattice parameter `a` Å, all `Ni` (4n³ atoms).
     pub fn fcc(n: usize, a: f64) -> Result<Cell> {
         if n == 0 || n > 40 {
-            return Err(Error::invalid(
-                "n",
-                format!("{n}: expected 1 ≤ n ≤ 40 conventional cells per edge"),
-            ));
+            return Err(Error::invalid("n", format!("{n}: expected 1 ≤ n ≤ 40 conventional cells per edge")));
         }
         if !(a > 0.0 && a.is_finite()) {
-            return Err(Error::invalid(
-                "a",
-                format!("{a}: expected a positive lattice parameter in Å"),
-            ));
+            return Err(Error::invalid("a", format!("{a}: expected a positive lattice parameter in Å")));
         }
         let basis = [[0, 0, 0], [1, 1, 0], [1, 0, 1], [0, 1, 1]];
         let mut half = Vec::with_capacity(4 * n * n * n);
@@ -68,18 +62,9 @@ impl Cell {
             }
         }
         let l = 2.0 * n as f64;
-        let frac = half
-            .iter()
-            .map(|p| Vector3::new(p[0] as f64 / l, p[1] as f64 / l, p[2] as f64 / l))
-            .collect();
+        let frac = half.iter().map(|p| Vector3::new(p[0] as f64 / l, p[1] as f64 / l, p[2] as f64 / l)).collect();
         let species = vec![Element::Ni; half.len()];
-        Ok(Cell {
-            h: Matrix3::identity() * (a * n as f64),
-            frac,
-            species,
-            half,
-            n,
-        })
+        Ok(Cell { h: Matrix3::identity() * (a * n as f64), frac, species, half, n })
     }
 
     /// Number of atoms.
@@ -109,10 +94,7 @@ impl Cell {
     /// Put `n_cr = round(x·N)` Cr atoms on random sites.
     pub fn randomise(&mut self, x_cr: f64, rng: &mut ChaCha8Rng) -> Result<()> {
         if !(0.0..=1.0).contains(&x_cr) {
-            return Err(Error::invalid(
-                "x_cr",
-                format!("{x_cr}: expected an atomic fraction 0 ≤ x ≤ 1"),
-            ));
+            return Err(Error::invalid("x_cr", format!("{x_cr}: expected an atomic fraction 0 ≤ x ≤ 1")));
         }
         let n = self.len();
         let n_cr = (x_cr * n as f64).round() as usize;
@@ -152,25 +134,14 @@ impl Cell {
         let cy = (b.dot(&c) - bx * cx) / by;
         let cz2 = c.norm_squared() - cx * cx - cy * cy;
         if !(ax > 0.0 && by > 0.0 && cz2 > 0.0) || self.h.determinant() <= 0.0 {
-            return Err(Error::numerical(
-                "LAMMPS data file",
-                "degenerate or left-handed cell",
-            ));
+            return Err(Error::numerical("LAMMPS data file", "degenerate or left-handed cell"));
         }
         let cz = cz2.sqrt();
         let hl = Matrix3::new(ax, bx, cx, 0.0, by, cy, 0.0, 0.0, cz);
-        let r = hl
-            * self
-                .h
-                .try_inverse()
-                .ok_or_else(|| Error::numerical("LAMMPS data file", "singular cell"))?;
+        let r = hl * self.h.try_inverse().ok_or_else(|| Error::numerical("LAMMPS data file", "singular cell"))?;
         let mut s = String::new();
         s.push_str("matpipe cell (atom_style atomic; units metal: Å)\n\n");
-        s.push_str(&format!(
-            "{} atoms\n{} atom types\n\n",
-            self.len(),
-            types.len()
-        ));
+        s.push_str(&format!("{} atoms\n{} atom types\n\n", self.len(), types.len()));
         s.push_str(&format!("0 {ax:.12} xlo xhi\n0 {by:.12} ylo yhi\n0 {cz:.12} zlo zhi\n{bx:.12} {cx:.12} {cy:.12} xy xz yz\n\n"));
         s.push_str("Masses\n\n");
         for (i, t) in types.iter().enumerate() {
@@ -179,20 +150,10 @@ impl Cell {
         s.push_str("\nAtoms # atomic\n\n");
         for (i, (f, e)) in self.frac.iter().zip(&self.species).enumerate() {
             let t = types.iter().position(|x| x == e).ok_or_else(|| {
-                Error::invalid(
-                    "types",
-                    format!("species {e:?} of atom {} has no LAMMPS type", i + 1),
-                )
+                Error::invalid("types", format!("species {e:?} of atom {} has no LAMMPS type", i + 1))
             })?;
             let p = hl * f;
-            s.push_str(&format!(
-                "{} {} {:.12} {:.12} {:.12}\n",
-                i + 1,
-                t + 1,
-                p.x,
-                p.y,
-                p.z
-            ));
+            s.push_str(&format!("{} {} {:.12} {:.12} {:.12}\n", i + 1, t + 1, p.x, p.y, p.z));
         }
         Ok((s, r))
     }
@@ -203,9 +164,7 @@ impl Cell {
     pub fn shells(&self, nshell: usize) -> Result<Vec<Vec<Vec<usize>>>> {
         let l = 2 * self.n as i64;
         // Largest usable shell: every vector of r² = 2s has components ≤ floor(sqrt(2s)) < l/2.
-        let max_ok = (1..=nshell)
-            .take_while(|s| ((2 * s) as f64).sqrt().floor() < (l as f64) / 2.0)
-            .count();
+        let max_ok = (1..=nshell).take_while(|s| ((2 * s) as f64).sqrt().floor() < (l as f64) / 2.0).count();
         if max_ok < nshell {
             return Err(Error::invalid(
                 "shells",
@@ -226,9 +185,7 @@ impl Cell {
                 if i == j {
                     continue;
                 }
-                let d: Vec<i64> = (0..3)
-                    .map(|k| mi(self.half[j][k] - self.half[i][k]))
-                    .collect();
+                let d: Vec<i64> = (0..3).map(|k| mi(self.half[j][k] - self.half[i][k])).collect();
                 let r2 = d.iter().map(|x| x * x).sum::<i64>();
                 if r2 % 2 == 0 {
                     let s = (r2 / 2) as usize;
@@ -244,10 +201,7 @@ impl Cell {
 
 /// Pair correlations Π_s of `species` on `shells` (σ = +1 Ni, −1 Cr).
 pub fn pair_correlations(species: &[Element], shells: &[Vec<Vec<usize>>]) -> Vec<f64> {
-    let sig: Vec<f64> = species
-        .iter()
-        .map(|e| if *e == Element::Ni { 1.0 } else { -1.0 })
-        .collect();
+    let sig: Vec<f64> = species.iter().map(|e| if *e == Element::Ni { 1.0 } else { -1.0 }).collect();
     shells
         .iter()
         .map(|sh| {
@@ -290,57 +244,27 @@ pub struct Sqs {
 
 /// SQS by reverse Monte Carlo on the first `nshell` pair correlations, starting from a
 /// random arrangement with Cr fraction `x_cr`, `sweeps` trial swaps per atom.
-pub fn sqs(
-    n: usize,
-    a: f64,
-    x_cr: f64,
-    nshell: usize,
-    sweeps: usize,
-    rng: &mut ChaCha8Rng,
-) -> Result<Sqs> {
+pub fn sqs(n: usize, a: f64, x_cr: f64, nshell: usize, sweeps: usize, rng: &mut ChaCha8Rng) -> Result<Sqs> {
     let mut cell = Cell::fcc(n, a)?;
     cell.randomise(x_cr, rng)?;
     let shells = cell.shells(nshell)?;
     let natoms = cell.len();
     let c = cell.count(Element::Cr) as f64 / natoms as f64;
     let target = (1.0 - 2.0 * c).powi(2);
-    let mut sig: Vec<f64> = cell
-        .species
-        .iter()
-        .map(|e| if *e == Element::Ni { 1.0 } else { -1.0 })
-        .collect();
+    let mut sig: Vec<f64> = cell.species.iter().map(|e| if *e == Element::Ni { 1.0 } else { -1.0 }).collect();
     // Running sums S_s = Σ_i Σ_{j∈N_s(i)} σ_i σ_j (each pair twice) and pair counts.
-    let counts: Vec<f64> = shells
-        .iter()
-        .map(|sh| sh.iter().map(|v| v.len()).sum::<usize>() as f64)
-        .collect();
+    let counts: Vec<f64> = shells.iter().map(|sh| sh.iter().map(|v| v.len()).sum::<usize>() as f64).collect();
     let mut sums: Vec<f64> = shells
         .iter()
-        .map(|sh| {
-            sh.iter()
-                .enumerate()
-                .map(|(i, nb)| nb.iter().map(|&j| sig[i] * sig[j]).sum::<f64>())
-                .sum()
-        })
+        .map(|sh| sh.iter().enumerate().map(|(i, nb)| nb.iter().map(|&j| sig[i] * sig[j]).sum::<f64>()).sum())
         .collect();
-    let q_of = |sums: &[f64]| -> f64 {
-        sums.iter()
-            .zip(&counts)
-            .map(|(s, n)| (s / n - target).powi(2))
-            .sum()
-    };
+    let q_of = |sums: &[f64]| -> f64 { sums.iter().zip(&counts).map(|(s, n)| (s / n - target).powi(2)).sum() };
     let q_start = q_of(&sums);
     let mut q = q_start;
     let ni_sites: Vec<usize> = (0..natoms).filter(|&i| sig[i] > 0.0).collect();
     let cr_sites: Vec<usize> = (0..natoms).filter(|&i| sig[i] < 0.0).collect();
     if ni_sites.is_empty() || cr_sites.is_empty() {
-        return Ok(Sqs {
-            pi: pair_correlations(&cell.species, &shells),
-            cell,
-            q_start,
-            q_end: q_start,
-            accepted: 0,
-        });
+        return Ok(Sqs { pi: pair_correlations(&cell.species, &shells), cell, q_start, q_end: q_start, accepted: 0 });
     }
     let (mut ni_sites, mut cr_sites) = (ni_sites, cr_sites);
     let flip = |sig: &mut [f64], sums: &mut [f64], i: usize| {
@@ -375,19 +299,10 @@ pub fn sqs(
             sums = old;
         }
     }
-    cell.species = sig
-        .iter()
-        .map(|s| if *s > 0.0 { Element::Ni } else { Element::Cr })
-        .collect();
+    cell.species = sig.iter().map(|s| if *s > 0.0 { Element::Ni } else { Element::Cr }).collect();
     let pi = pair_correlations(&cell.species, &shells);
     let q_end = sqs_objective(&pi, c);
-    Ok(Sqs {
-        cell,
-        pi,
-        q_start,
-        q_end,
-        accepted,
-    })
+    Ok(Sqs { cell, pi, q_start, q_end, accepted })
 }
 
 #[cfg(test)]
@@ -421,42 +336,24 @@ mod tests {
         let shells = s.cell.shells(4).unwrap();
         let c = 24.0 / 108.0;
         // Running sums agree with a fresh count.
-        assert!(
-            (sqs_objective(&pair_correlations(&s.cell.species, &shells), c) - s.q_end).abs()
-                < 1e-12
-        );
+        assert!((sqs_objective(&pair_correlations(&s.cell.species, &shells), c) - s.q_end).abs() < 1e-12);
         let mut worse = 0;
         for k in 0..20 {
             let mut cell = Cell::fcc(3, 3.52).unwrap();
-            cell.randomise(x, &mut ChaCha8Rng::seed_from_u64(100 + k))
-                .unwrap();
+            cell.randomise(x, &mut ChaCha8Rng::seed_from_u64(100 + k)).unwrap();
             let q = sqs_objective(&pair_correlations(&cell.species, &shells), c);
             if q > s.q_end {
                 worse += 1;
             }
         }
-        assert_eq!(
-            worse, 20,
-            "SQS Q = {} should beat every random draw",
-            s.q_end
-        );
+        assert_eq!(worse, 20, "SQS Q = {} should beat every random draw", s.q_end);
     }
 
     #[test]
     fn lammps_box_is_a_rotation_of_the_cell() {
         let c = Cell::fcc(1, 3.52).unwrap();
         let e = 0.01;
-        let f = Matrix3::new(
-            1.0,
-            e,
-            0.0,
-            e,
-            1.0,
-            0.0,
-            0.0,
-            0.0,
-            1.0 + e * e / (1.0 - e * e),
-        );
+        let f = Matrix3::new(1.0, e, 0.0, e, 1.0, 0.0, 0.0, 0.0, 1.0 + e * e / (1.0 - e * e));
         let d = c.deformed(&f);
         let (_, r) = d.lammps_data(&[Element::Ni]).unwrap();
         assert!((r.transpose() * r - Matrix3::identity()).norm() < 1e-12);

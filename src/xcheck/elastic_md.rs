@@ -29,10 +29,10 @@ use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use super::cells::Cell;
-use super::fits::es::{fit_cubic, EnergyPoint, FitOptions, StrainMode};
 use super::fits::{line, mean_se};
 use super::lammps::{field, Lammps, Log};
 use super::potentials::Potential;
+use super::fits::es::{fit_cubic, EnergyPoint, FitOptions, StrainMode};
 use crate::error::{Error, Result};
 
 /// eV → J.
@@ -103,9 +103,7 @@ impl Job<'_> {
         let alloy = cell.types().len() > 1;
         let mut deck = header(&df.display().to_string(), &self.pair(cell)?);
         deck.push_str("thermo_style custom step pe vol lx ly lz pxx pyy pzz\nthermo 100\n");
-        deck.push_str(
-            "fix r all box/relax aniso 0.0 vmax 0.001\nminimize 1e-15 1e-12 5000 50000\nunfix r\n",
-        );
+        deck.push_str("fix r all box/relax aniso 0.0 vmax 0.001\nminimize 1e-15 1e-12 5000 50000\nunfix r\n");
         if alloy {
             deck.push_str("minimize 1e-15 1e-12 5000 50000\nfix r all box/relax aniso 0.0 vmax 0.001\nminimize 1e-15 1e-12 5000 50000\nunfix r\n");
         }
@@ -114,14 +112,8 @@ impl Job<'_> {
         ));
         let log = self.lmp.run(&self.dir, name, &deck, self.timeout)?;
         let lf = self.dir.join(format!("log.{name}"));
-        let r = log.records_of("relax").last().ok_or_else(|| {
-            Error::external("lammps", format!("{}: no relax record", lf.display()))
-        })?;
-        let (lx, ly, lz) = (
-            field(r, "lx", &lf)?,
-            field(r, "ly", &lf)?,
-            field(r, "lz", &lf)?,
-        );
+        let r = log.records_of("relax").last().ok_or_else(|| Error::external("lammps", format!("{}: no relax record", lf.display())))?;
+        let (lx, ly, lz) = (field(r, "lx", &lf)?, field(r, "ly", &lf)?, field(r, "lz", &lf)?);
         let pe = field(r, "pe", &lf)?;
         let n = field(r, "n", &lf)?;
         let mut out = cell.clone();
@@ -134,12 +126,7 @@ impl Job<'_> {
     /// Energies and stresses of `cell` under each deformation gradient in `fs`
     /// (atoms relaxed at fixed box when the cell is an alloy). Returns, per state,
     /// (energy J, volume m³, stress tensor Pa in the cell's frame).
-    pub fn strain_states(
-        &self,
-        cell: &Cell,
-        fs: &[Matrix3<f64>],
-        name: &str,
-    ) -> Result<(Vec<(f64, f64, Matrix3<f64>)>, Log)> {
+    pub fn strain_states(&self, cell: &Cell, fs: &[Matrix3<f64>], name: &str) -> Result<(Vec<(f64, f64, Matrix3<f64>)>, Log)> {
         std::fs::create_dir_all(&self.dir).map_err(|e| Error::io(&self.dir, e))?;
         let types = cell.types();
         let pair = self.pair(cell)?;
@@ -169,30 +156,12 @@ impl Job<'_> {
         let lf = self.dir.join(format!("log.{name}"));
         let recs: Vec<_> = log.records_of("state").collect();
         if recs.len() != fs.len() {
-            return Err(Error::external(
-                "lammps",
-                format!(
-                    "{}: {} of {} strain states reported",
-                    lf.display(),
-                    recs.len(),
-                    fs.len()
-                ),
-            ));
+            return Err(Error::external("lammps", format!("{}: {} of {} strain states reported", lf.display(), recs.len(), fs.len())));
         }
         let mut out = Vec::with_capacity(fs.len());
         for (rec, r) in recs.iter().zip(&rots) {
             let g = |k: &str| field(rec, k, &lf);
-            let p = Matrix3::new(
-                g("pxx")?,
-                g("pxy")?,
-                g("pxz")?,
-                g("pxy")?,
-                g("pyy")?,
-                g("pyz")?,
-                g("pxz")?,
-                g("pyz")?,
-                g("pzz")?,
-            );
+            let p = Matrix3::new(g("pxx")?, g("pxy")?, g("pxz")?, g("pxy")?, g("pyy")?, g("pyz")?, g("pxz")?, g("pyz")?, g("pzz")?);
             let sigma_l = -p * BAR;
             let sigma = r.transpose() * sigma_l * r;
             out.push((g("pe")? * EV, g("vol")? * A3, sigma));
@@ -206,12 +175,8 @@ impl Job<'_> {
 pub fn deformation(mode: StrainMode, e: f64, axis: usize) -> Matrix3<f64> {
     let m = match mode {
         StrainMode::Volume => Matrix3::identity() * e,
-        StrainMode::Tetragonal => {
-            Matrix3::from_diagonal(&Vector3::new(e, -e, e * e / (1.0 - e * e)))
-        }
-        StrainMode::Orthorhombic => {
-            Matrix3::new(0.0, e, 0.0, e, 0.0, 0.0, 0.0, 0.0, e * e / (1.0 + e * e))
-        }
+        StrainMode::Tetragonal => Matrix3::from_diagonal(&Vector3::new(e, -e, e * e / (1.0 - e * e))),
+        StrainMode::Orthorhombic => Matrix3::new(0.0, e, 0.0, e, 0.0, 0.0, 0.0, 0.0, e * e / (1.0 + e * e)),
     };
     Matrix3::identity() + permute(&m, axis)
 }
@@ -240,12 +205,7 @@ pub struct ZeroKOptions {
 
 impl Default for ZeroKOptions {
     fn default() -> Self {
-        Self {
-            max_strain_energy: 0.003,
-            points: 9,
-            strain_stress: 0.001,
-            all_axes: true,
-        }
+        Self { max_strain_energy: 0.003, points: 9, strain_stress: 0.001, all_axes: true }
     }
 }
 
@@ -278,21 +238,11 @@ pub fn zero_k(job: &Job<'_>, cell: &Cell, name: &str, o: &ZeroKOptions) -> Resul
     let axes: Vec<usize> = if o.all_axes { vec![0, 1, 2] } else { vec![0] };
     // Energy route.
     let np = o.points.max(3);
-    let strains: Vec<f64> = (0..np)
-        .map(|i| o.max_strain_energy * (2.0 * i as f64 / (np - 1) as f64 - 1.0))
-        .collect();
+    let strains: Vec<f64> = (0..np).map(|i| o.max_strain_energy * (2.0 * i as f64 / (np - 1) as f64 - 1.0)).collect();
     let mut labels = vec![];
     let mut fs = vec![];
-    for mode in [
-        StrainMode::Volume,
-        StrainMode::Tetragonal,
-        StrainMode::Orthorhombic,
-    ] {
-        let ax: &[usize] = if mode == StrainMode::Volume {
-            &[0]
-        } else {
-            &axes
-        };
+    for mode in [StrainMode::Volume, StrainMode::Tetragonal, StrainMode::Orthorhombic] {
+        let ax: &[usize] = if mode == StrainMode::Volume { &[0] } else { &axes };
         for &a in ax {
             for &e in &strains {
                 labels.push((mode, a, e));
@@ -304,21 +254,9 @@ pub fn zero_k(job: &Job<'_>, cell: &Cell, name: &str, o: &ZeroKOptions) -> Resul
     let points: Vec<EnergyPoint> = labels
         .iter()
         .zip(&states)
-        .map(|(&(mode, axis, strain), &(e, v, _))| EnergyPoint {
-            mode,
-            axis,
-            strain,
-            volume_m3: v,
-            energy_j: e,
-        })
+        .map(|(&(mode, axis, strain), &(e, v, _))| EnergyPoint { mode, axis, strain, volume_m3: v, energy_j: e })
         .collect();
-    let fit = fit_cubic(
-        &points,
-        &FitOptions {
-            convergence: false,
-            ..FitOptions::default()
-        },
-    )?;
+    let fit = fit_cubic(&points, &FitOptions { convergence: false, ..FitOptions::default() })?;
     let energy = Cij {
         c11: fit.c11.value,
         c12: fit.c12.value,
@@ -352,33 +290,15 @@ pub fn zero_k(job: &Job<'_>, cell: &Cell, name: &str, o: &ZeroKOptions) -> Resul
         let l = (k + 1) % 3;
         let m = (k + 2) % 3;
         let pick = |kind: usize| -> Vec<(f64, Matrix3<f64>)> {
-            slab.iter()
-                .zip(&sst)
-                .filter(|((kd, kk, _), _)| *kd == kind && *kk == k)
-                .map(|((_, _, e), st)| (*e, st.2))
-                .collect()
+            slab.iter().zip(&sst).filter(|((kd, kk, _), _)| *kd == kind && *kk == k).map(|((_, _, e), st)| (*e, st.2)).collect()
         };
         let uni = pick(0);
         let x: Vec<f64> = uni.iter().map(|p| p.0).collect();
-        let f11 = line(
-            &x,
-            &uni.iter().map(|p| p.1[(k, k)]).collect::<Vec<_>>(),
-            "stress route C11",
-        )?;
-        let f12 = line(
-            &x,
-            &uni.iter()
-                .map(|p| 0.5 * (p.1[(l, l)] + p.1[(m, m)]))
-                .collect::<Vec<_>>(),
-            "stress route C12",
-        )?;
+        let f11 = line(&x, &uni.iter().map(|p| p.1[(k, k)]).collect::<Vec<_>>(), "stress route C11")?;
+        let f12 = line(&x, &uni.iter().map(|p| 0.5 * (p.1[(l, l)] + p.1[(m, m)])).collect::<Vec<_>>(), "stress route C12")?;
         let sh = pick(1);
         let x: Vec<f64> = sh.iter().map(|p| p.0).collect();
-        let f44 = line(
-            &x,
-            &sh.iter().map(|p| p.1[(k, l)]).collect::<Vec<_>>(),
-            "stress route C44",
-        )?;
+        let f44 = line(&x, &sh.iter().map(|p| p.1[(k, l)]).collect::<Vec<_>>(), "stress route C44")?;
         c11s.push(f11.b);
         c12s.push(f12.b);
         c44s.push(0.5 * f44.b);
@@ -393,28 +313,13 @@ pub fn zero_k(job: &Job<'_>, cell: &Cell, name: &str, o: &ZeroKOptions) -> Resul
     let (c11, se11) = comb(&c11s, ses[0]);
     let (c12, se12) = comb(&c12s, ses[1]);
     let (c44, se44) = comb(&c44s, ses[2]);
-    let stress = Cij {
-        c11,
-        c12,
-        c44,
-        se11,
-        se12,
-        se44,
-    };
+    let stress = Cij { c11, c12, c44, se11, se12, se44 };
     for (n, v) in [("C11", c11), ("C12", c12), ("C44", c44)] {
         crate::error::ensure_finite("0 K stress route", n, v)?;
     }
     let pts = points
         .iter()
-        .map(|p| {
-            (
-                format!("{:?}", p.mode),
-                p.axis,
-                p.strain,
-                p.volume_m3,
-                p.energy_j,
-            )
-        })
+        .map(|p| (format!("{:?}", p.mode), p.axis, p.strain, p.volume_m3, p.energy_j))
         .collect();
     Ok(ZeroK {
         a0_angstrom: a0,
@@ -445,13 +350,7 @@ pub struct MdOptions {
 
 impl Default for MdOptions {
     fn default() -> Self {
-        Self {
-            dt_ps: 0.002,
-            equil_steps: 2000,
-            deform_steps: 4000,
-            max_strain: 0.015,
-            sample_every: 10,
-        }
+        Self { dt_ps: 0.002, equil_steps: 2000, deform_steps: 4000, max_strain: 0.015, sample_every: 10 }
     }
 }
 
@@ -496,20 +395,9 @@ fn tilt(k: usize) -> (&'static str, &'static str, &'static str) {
 }
 
 /// One replica at temperature `t_k` on the relaxed cell `cell`.
-pub fn replica(
-    job: &Job<'_>,
-    cell: &Cell,
-    t_k: f64,
-    index: usize,
-    seed: u64,
-    o: &MdOptions,
-    name: &str,
-) -> Result<Replica> {
+pub fn replica(job: &Job<'_>, cell: &Cell, t_k: f64, index: usize, seed: u64, o: &MdOptions, name: &str) -> Result<Replica> {
     if !(t_k > 0.0 && t_k < 5000.0) {
-        return Err(Error::invalid(
-            "temperature",
-            format!("{t_k} K: expected 0 < T < 5000 K"),
-        ));
+        return Err(Error::invalid("temperature", format!("{t_k} K: expected 0 < T < 5000 K")));
     }
     let t0 = std::time::Instant::now();
     std::fs::create_dir_all(&job.dir).map_err(|e| Error::io(&job.dir, e))?;
@@ -566,43 +454,22 @@ pub fn replica(
     let log = job.lmp.run(&job.dir, name, &d, job.timeout)?;
     let lf = job.dir.join(format!("log.{name}"));
     let c = parse_replica(&log, k, &lf)?;
-    let tm = log
-        .thermo
-        .iter()
-        .rev()
-        .take(2)
-        .filter_map(|b| b.column("Temp"))
-        .flatten()
-        .collect::<Vec<_>>();
+    let tm = log.thermo.iter().rev().take(2).filter_map(|b| b.column("Temp")).flatten().collect::<Vec<_>>();
     let t_mean_k = mean_se(&tm).0;
     let a_npt_angstrom = npt_lattice_parameter(&log, cell.len(), &lf)?;
-    Ok(Replica {
-        t_k,
-        index,
-        c,
-        t_mean_k,
-        a_npt_angstrom,
-        wall_s: t0.elapsed().as_secs_f64(),
-    })
+    Ok(Replica { t_k, index, c, t_mean_k, a_npt_angstrom, wall_s: t0.elapsed().as_secs_f64() })
 }
 
 /// Lattice parameter of the NPT-averaged box (the `MATPIPE kind=box` record), Å:
 /// a_T = (L_x L_y L_z / (N/4))^(1/3) for N atoms on FCC sites.
 pub fn npt_lattice_parameter(log: &Log, atoms: usize, file: &Path) -> Result<f64> {
-    let r = log.records_of("box").next().ok_or_else(|| {
-        Error::input(
-            file,
-            None,
-            Some(super::lammps::MARKER),
-            "no `kind=box` record of the NPT-averaged box".to_string(),
-        )
-    })?;
+    let r = log
+        .records_of("box")
+        .next()
+        .ok_or_else(|| Error::input(file, None, Some(super::lammps::MARKER), "no `kind=box` record of the NPT-averaged box".to_string()))?;
     let v = field(r, "lx", file)? * field(r, "ly", file)? * field(r, "lz", file)?;
     if atoms == 0 || !(v > 0.0) {
-        return Err(Error::numerical(
-            "NPT box",
-            format!("{}: volume {v} Å³ for {atoms} atoms", file.display()),
-        ));
+        return Err(Error::numerical("NPT box", format!("{}: volume {v} Å³ for {atoms} atoms", file.display())));
     }
     Ok((v / (atoms as f64 / 4.0)).cbrt())
 }
@@ -614,9 +481,7 @@ pub fn parse_replica(log: &Log, k: usize, file: &Path) -> Result<Cij> {
     let (tl, den, pt) = tilt(k);
     let cap = |s: &str| {
         let mut c = s.chars();
-        c.next()
-            .map(|f| f.to_uppercase().collect::<String>() + c.as_str())
-            .unwrap_or_default()
+        c.next().map(|f| f.to_uppercase().collect::<String>() + c.as_str()).unwrap_or_default()
     };
     let lname = format!("L{ax}");
     let find = |need: &[&str]| {
@@ -624,26 +489,14 @@ pub fn parse_replica(log: &Log, k: usize, file: &Path) -> Result<Cij> {
             .iter()
             .rev()
             .find(|b| need.iter().all(|c| b.columns.iter().any(|x| x == c)) && b.rows.len() >= 3)
-            .ok_or_else(|| {
-                Error::input(
-                    file,
-                    None,
-                    Some(need[0]),
-                    format!(
-                        "no deformation run with thermo columns {need:?} ({} blocks)",
-                        log.thermo.len()
-                    ),
-                )
-            })
+            .ok_or_else(|| Error::input(file, None, Some(need[0]), format!("no deformation run with thermo columns {need:?} ({} blocks)", log.thermo.len())))
     };
     let uni = find(&[lname.as_str(), "Pxx", "Pyy", "Pzz"])?;
     let (ct, cd, cp) = (cap(tl), cap(den), cap(pt));
     let sh = find(&[ct.as_str(), cd.as_str(), cp.as_str()])?;
     let (l, m) = ((k + 1) % 3, (k + 2) % 3);
     let col = |b: &super::lammps::ThermoBlock, c: &str| {
-        b.column(c).ok_or_else(|| {
-            Error::input(file, None, Some(c), format!("thermo column `{c}` missing"))
-        })
+        b.column(c).ok_or_else(|| Error::input(file, None, Some(c), format!("thermo column `{c}` missing")))
     };
     let lx = col(uni, &lname)?;
     let l0 = 0.5 * (lx[0] + lx[lx.len() - 1]);
@@ -652,11 +505,7 @@ pub fn parse_replica(log: &Log, k: usize, file: &Path) -> Result<Cij> {
     let skk: Vec<f64> = col(uni, p(k))?.iter().map(|v| -v * BAR).collect();
     let sll = col(uni, p(l))?;
     let smm = col(uni, p(m))?;
-    let strans: Vec<f64> = sll
-        .iter()
-        .zip(&smm)
-        .map(|(a, b)| -0.5 * (a + b) * BAR)
-        .collect();
+    let strans: Vec<f64> = sll.iter().zip(&smm).map(|(a, b)| -0.5 * (a + b) * BAR).collect();
     let f11 = line(&eps, &skk, "MD C11")?;
     let f12 = line(&eps, &strans, "MD C12")?;
     let tilt_v = col(sh, &ct)?;
@@ -664,14 +513,7 @@ pub fn parse_replica(log: &Log, k: usize, file: &Path) -> Result<Cij> {
     let gam: Vec<f64> = tilt_v.iter().zip(&den_v).map(|(t, l)| t / l).collect();
     let sxy: Vec<f64> = col(sh, &cp)?.iter().map(|v| -v * BAR).collect();
     let f44 = line(&gam, &sxy, "MD C44")?;
-    Ok(Cij {
-        c11: f11.b,
-        c12: f12.b,
-        c44: f44.b,
-        se11: f11.se_b,
-        se12: f12.se_b,
-        se44: f44.se_b,
-    })
+    Ok(Cij { c11: f11.b, c12: f12.b, c44: f44.b, se11: f11.se_b, se12: f12.se_b, se44: f44.se_b })
 }
 
 #[cfg(test)]
@@ -683,19 +525,12 @@ mod tests {
         for mode in [StrainMode::Tetragonal, StrainMode::Orthorhombic] {
             for axis in 0..3 {
                 let f = deformation(mode, 0.02, axis);
-                assert!(
-                    (f.determinant() - 1.0).abs() < 1e-6,
-                    "{mode:?} {axis}: {}",
-                    f.determinant()
-                );
+                assert!((f.determinant() - 1.0).abs() < 1e-6, "{mode:?} {axis}: {}", f.determinant());
                 assert!((f - f.transpose()).norm() < 1e-15);
             }
         }
         let f = deformation(StrainMode::Orthorhombic, 0.01, 1);
         assert_eq!(f[(1, 2)], 0.01);
-        assert!(
-            (deformation(StrainMode::Volume, 0.01, 0).determinant() - 1.01f64.powi(3)).abs()
-                < 1e-12
-        );
+        assert!((deformation(StrainMode::Volume, 0.01, 0).determinant() - 1.01f64.powi(3)).abs() < 1e-12);
     }
 }

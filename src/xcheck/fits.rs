@@ -18,14 +18,7 @@ pub struct Line {
 pub fn line(x: &[f64], y: &[f64], context: &str) -> Result<Line> {
     let n = x.len();
     if n != y.len() || n < 2 {
-        return Err(Error::numerical(
-            context,
-            format!(
-                "line fit needs ≥ 2 paired points, got {} and {}",
-                x.len(),
-                y.len()
-            ),
-        ));
+        return Err(Error::numerical(context, format!("line fit needs ≥ 2 paired points, got {} and {}", x.len(), y.len())));
     }
     if x.iter().chain(y).any(|v| !v.is_finite()) {
         return Err(Error::numerical(context, "non-finite value in line fit"));
@@ -34,10 +27,7 @@ pub fn line(x: &[f64], y: &[f64], context: &str) -> Result<Line> {
     let my = y.iter().sum::<f64>() / n as f64;
     let sxx: f64 = x.iter().map(|v| (v - mx).powi(2)).sum();
     if sxx <= 0.0 {
-        return Err(Error::numerical(
-            context,
-            "all strains equal: slope undetermined",
-        ));
+        return Err(Error::numerical(context, "all strains equal: slope undetermined"));
     }
     let sxy: f64 = x.iter().zip(y).map(|(u, v)| (u - mx) * (v - my)).sum();
     let b = sxy / sxx;
@@ -85,7 +75,5 @@ mod tests {
 
 /// The energy–strain fitter of the 0 K energy route: the elastic stage's (seed Eq. 9–18).
 pub mod es {
-    pub use crate::elastic::energy_strain::{
-        fit_cubic, CubicFit, EnergyPoint, Estimate, FitOptions, StrainMode,
-    };
+    pub use crate::elastic::energy_strain::{fit_cubic, CubicFit, EnergyPoint, Estimate, FitOptions, StrainMode};
 }

@@ -53,10 +53,7 @@ impl Lammps {
                 continue;
             }
             let potentials_dir = potentials_dir_for(&exe, root);
-            return Some(Lammps {
-                exe,
-                potentials_dir,
-            });
+            return Some(Lammps { exe, potentials_dir });
         }
         None
     }
@@ -83,12 +80,7 @@ impl Lammps {
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
-            .map_err(|e| {
-                Error::external(
-                    "lammps",
-                    format!("{}: cannot start: {e}", self.exe.display()),
-                )
-            })?;
+            .map_err(|e| Error::external("lammps", format!("{}: cannot start: {e}", self.exe.display())))?;
         let t0 = Instant::now();
         let status = loop {
             match child.try_wait() {
@@ -110,12 +102,7 @@ impl Lammps {
                     }
                     std::thread::sleep(Duration::from_millis(20));
                 }
-                Err(e) => {
-                    return Err(Error::external(
-                        "lammps",
-                        format!("waiting for {}: {e}", self.exe.display()),
-                    ))
-                }
+                Err(e) => return Err(Error::external("lammps", format!("waiting for {}: {e}", self.exe.display()))),
             }
         };
         let mut stderr = String::new();
@@ -123,25 +110,13 @@ impl Lammps {
             let _ = s.read_to_string(&mut stderr);
         }
         let text = std::fs::read_to_string(&log).map_err(|e| {
-            Error::external(
-                "lammps",
-                format!(
-                    "{}: no log written ({e}); stderr: {}",
-                    log.display(),
-                    stderr.trim()
-                ),
-            )
+            Error::external("lammps", format!("{}: no log written ({e}); stderr: {}", log.display(), stderr.trim()))
         })?;
         let parsed = Log::parse(&text, &log)?;
         if !status.success() {
             return Err(Error::external(
                 "lammps",
-                format!(
-                    "{} exited with {status}; last log lines:\n{}\nstderr: {}",
-                    input.display(),
-                    tail(&text, 8),
-                    stderr.trim()
-                ),
+                format!("{} exited with {status}; last log lines:\n{}\nstderr: {}", input.display(), tail(&text, 8), stderr.trim()),
             ));
         }
         let mut parsed = parsed;
@@ -169,9 +144,7 @@ fn starts(exe: &Path) -> bool {
     loop {
         match child.try_wait() {
             Ok(Some(s)) => return s.success(),
-            Ok(None) if t0.elapsed() < Duration::from_secs(30) => {
-                std::thread::sleep(Duration::from_millis(20))
-            }
+            Ok(None) if t0.elapsed() < Duration::from_secs(30) => std::thread::sleep(Duration::from_millis(20)),
             _ => {
                 let _ = child.kill();
                 let _ = child.wait();
@@ -187,10 +160,7 @@ fn potentials_dir_for(exe: &Path, root: &Path) -> Option<PathBuf> {
     if exe.starts_with(root.join(".venv")) {
         if let Ok(rd) = std::fs::read_dir(root.join(".venv/lib")) {
             for e in rd.flatten() {
-                cands.push(
-                    e.path()
-                        .join("site-packages/lammps/share/lammps/potentials"),
-                );
+                cands.push(e.path().join("site-packages/lammps/share/lammps/potentials"));
             }
         }
     }
@@ -257,13 +227,7 @@ impl Log {
                 let from = i.saturating_sub(3);
                 return Err(Error::external(
                     "lammps",
-                    format!(
-                        "{}, line {}: {}\ncontext:\n{}",
-                        file.display(),
-                        i + 1,
-                        line,
-                        lines[from..=i].join("\n")
-                    ),
+                    format!("{}, line {}: {}\ncontext:\n{}", file.display(), i + 1, line, lines[from..=i].join("\n")),
                 ));
             }
             if log.version.is_none() && line.starts_with("LAMMPS (") {
@@ -277,12 +241,7 @@ impl Log {
                 let mut rec = BTreeMap::new();
                 for tok in rest.split_whitespace() {
                     let (k, v) = tok.split_once('=').ok_or_else(|| {
-                        Error::input(
-                            file,
-                            Some(i + 1),
-                            Some(MARKER),
-                            format!("expected key=value, found `{tok}`"),
-                        )
+                        Error::input(file, Some(i + 1), Some(MARKER), format!("expected key=value, found `{tok}`"))
                     })?;
                     rec.insert(k.to_owned(), v.to_owned());
                 }
@@ -291,11 +250,7 @@ impl Log {
             }
             if let Some(b) = cur.as_mut() {
                 if line.starts_with("Loop time of") {
-                    if let Some(t) = line
-                        .split_whitespace()
-                        .nth(3)
-                        .and_then(|s| s.parse::<f64>().ok())
-                    {
+                    if let Some(t) = line.split_whitespace().nth(3).and_then(|s| s.parse::<f64>().ok()) {
                         log.loop_time_s += t;
                     }
                     log.thermo.push(cur.take().unwrap_or_default());
@@ -303,8 +258,7 @@ impl Log {
                 }
                 let toks: Vec<&str> = line.split_whitespace().collect();
                 if toks.len() == b.columns.len() {
-                    let vals: std::result::Result<Vec<f64>, _> =
-                        toks.iter().map(|t| t.parse::<f64>()).collect();
+                    let vals: std::result::Result<Vec<f64>, _> = toks.iter().map(|t| t.parse::<f64>()).collect();
                     match vals {
                         Ok(v) => {
                             for (j, x) in v.iter().enumerate() {
@@ -339,26 +293,16 @@ impl Log {
     }
 
     /// The records whose `kind` is `kind`.
-    pub fn records_of<'a>(
-        &'a self,
-        kind: &'a str,
-    ) -> impl Iterator<Item = &'a BTreeMap<String, String>> + 'a {
-        self.records
-            .iter()
-            .filter(move |r| r.get("kind").map(|k| k == kind).unwrap_or(false))
+    pub fn records_of<'a>(&'a self, kind: &'a str) -> impl Iterator<Item = &'a BTreeMap<String, String>> + 'a {
+        self.records.iter().filter(move |r| r.get("kind").map(|k| k == kind).unwrap_or(false))
     }
 }
 
 /// Read a numeric field of a record, naming it on failure.
 pub fn field(rec: &BTreeMap<String, String>, key: &str, file: &Path) -> Result<f64> {
-    let s = rec.get(key).ok_or_else(|| {
-        Error::input(
-            file,
-            None,
-            Some(key),
-            format!("record lacks `{key}`: {rec:?}"),
-        )
-    })?;
+    let s = rec
+        .get(key)
+        .ok_or_else(|| Error::input(file, None, Some(key), format!("record lacks `{key}`: {rec:?}")))?;
     let x: f64 = s
         .parse()
         .map_err(|_| Error::input(file, None, Some(key), format!("`{s}` is not a number")))?;
@@ -373,10 +317,7 @@ mod tests {
     fn error_line_is_reported_with_context() {
         let t = "LAMMPS (2 Aug 2023)\npair_style eam/alloy\npair_coeff * * missing.eam.alloy Ni\nERROR: Cannot open EAM potential file missing.eam.alloy (src/potential_file_reader.cpp:59)\nLast command: pair_coeff\n";
         let e = Log::parse(t, Path::new("log.x")).unwrap_err().to_string();
-        assert!(
-            e.contains("line 4") && e.contains("Cannot open EAM") && e.contains("pair_coeff * *"),
-            "{e}"
-        );
+        assert!(e.contains("line 4") && e.contains("Cannot open EAM") && e.contains("pair_coeff * *"), "{e}");
     }
 
     #[test]

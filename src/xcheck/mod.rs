@@ -18,6 +18,6 @@ pub mod fits;
 pub mod lammps;
 pub mod potentials;
 pub mod pyscf;
-pub mod stage;
 pub mod symmetry;
+pub mod stage;
 pub use stage::XcheckStage;

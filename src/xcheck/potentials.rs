@@ -16,9 +16,7 @@ use std::path::{Path, PathBuf};
 use crate::error::{Error, Result};
 
 /// Chemical elements used in the cross-checks (LAMMPS atom types in this order).
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
 pub enum Element {
     /// Nickel.
     Ni,
@@ -109,10 +107,7 @@ pub fn by_name(name: &str) -> Result<&'static Potential> {
     ALL.iter().find(|p| p.name == name).ok_or_else(|| {
         Error::invalid(
             "potential",
-            format!(
-                "unknown potential `{name}`; expected one of: {}",
-                ALL.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")
-            ),
+            format!("unknown potential `{name}`; expected one of: {}", ALL.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")),
         )
     })
 }
@@ -155,20 +150,13 @@ impl Potential {
         if !self.covers(types) {
             return Err(Error::invalid(
                 "potential",
-                format!(
-                    "`{}` covers {:?}, not {:?}",
-                    self.name, self.elements, types
-                ),
+                format!("`{}` covers {:?}, not {:?}", self.name, self.elements, types),
             ));
         }
         let syms: Vec<&str> = types.iter().map(|e| e.symbol()).collect();
         let q = |p: &PathBuf| p.display().to_string();
         Ok(match self.style {
-            "eam/alloy" => format!(
-                "pair_style eam/alloy\npair_coeff * * {} {}\n",
-                q(&files[0]),
-                syms.join(" ")
-            ),
+            "eam/alloy" => format!("pair_style eam/alloy\npair_coeff * * {} {}\n", q(&files[0]), syms.join(" ")),
             "eam" => {
                 // Funcfl files: one per type, single-element only.
                 format!("pair_style eam\npair_coeff * * {}\n", q(&files[0]))
@@ -179,12 +167,7 @@ impl Potential {
                 q(&files[1]),
                 syms.join(" ")
             ),
-            s => {
-                return Err(Error::invalid(
-                    "potential",
-                    format!("unsupported style {s}"),
-                ))
-            }
+            s => return Err(Error::invalid("potential", format!("unsupported style {s}"))),
         })
     }
 }
@@ -207,16 +190,9 @@ mod tests {
     #[test]
     fn eam_refuses_an_alloy_it_does_not_cover() {
         let p = by_name("ni99").unwrap();
-        assert!(p
-            .pair_lines(&[PathBuf::from("x")], &[Element::Ni, Element::Cr])
-            .is_err());
+        assert!(p.pair_lines(&[PathBuf::from("x")], &[Element::Ni, Element::Cr]).is_err());
         let m = by_name("meam2nn").unwrap();
-        let s = m
-            .pair_lines(
-                &[PathBuf::from("lib"), PathBuf::from("par")],
-                &[Element::Ni, Element::Cr],
-            )
-            .unwrap();
+        let s = m.pair_lines(&[PathBuf::from("lib"), PathBuf::from("par")], &[Element::Ni, Element::Cr]).unwrap();
         assert!(s.contains("lib Mo Co Ni V Fe Al Cr par Ni Cr"), "{s}");
     }
 }

@@ -45,8 +45,7 @@ pub const HARTREE: f64 = 4.359_744_722_2071e-18;
 pub const BOHR: f64 = 0.529_177_210_903e-10;
 
 /// The one line shown when PySCF is missing.
-pub const MISSING: &str =
-    "PySCF not found in .venv (python -c 'import pyscf' failed); run scripts/setup.sh to enable";
+pub const MISSING: &str = "PySCF not found in .venv (python -c 'import pyscf' failed); run scripts/setup.sh to enable";
 
 /// The Python that has PySCF: `<root>/.venv/bin/python`, else `python3` on PATH.
 pub fn find_python(root: &Path) -> Option<PathBuf> {
@@ -182,28 +181,19 @@ pub fn cache_key(job: &str, script: &[u8]) -> String {
 pub fn cached(dir: &Path, key: &str, n_states: usize) -> Option<CacheEntry> {
     let f = dir.join(format!("{key}.json"));
     let e: CacheEntry = serde_json::from_str(&std::fs::read_to_string(f).ok()?).ok()?;
-    let n = e
-        .output
-        .lines()
-        .filter(|l| serde_json::from_str::<Line_>(l).is_ok())
-        .count();
+    let n = e.output.lines().filter(|l| serde_json::from_str::<Line_>(l).is_ok()).count();
     (e.key == key && n == n_states && e.wall_s.is_finite()).then_some(e)
 }
 
 /// Copy every cache entry of `from` (the previous run's) into `to` (this run's), so a
 /// setting removed from a scene and added back later is still reused. Returns the count.
 pub fn carry_cache(from: &Path, to: &Path) -> Result<usize> {
-    let Ok(rd) = std::fs::read_dir(from) else {
-        return Ok(0);
-    };
+    let Ok(rd) = std::fs::read_dir(from) else { return Ok(0) };
     std::fs::create_dir_all(to).map_err(|e| Error::io(to, e))?;
     let mut n = 0;
     for e in rd {
         let p = e.map_err(|e| Error::io(from, e))?.path();
-        let is_entry = p.extension().is_some_and(|x| x == "json")
-            && p.file_stem().is_some_and(|s| {
-                s.len() == 64 && s.to_string_lossy().bytes().all(|b| b.is_ascii_hexdigit())
-            });
+        let is_entry = p.extension().is_some_and(|x| x == "json") && p.file_stem().is_some_and(|s| s.len() == 64 && s.to_string_lossy().bytes().all(|b| b.is_ascii_hexdigit()));
         if is_entry {
             let dst = to.join(p.file_name().unwrap_or_default());
             if !dst.exists() {
@@ -256,9 +246,7 @@ pub fn omp_threads(s: &Setting) -> usize {
     if s.threads > 0 {
         s.threads
     } else {
-        std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1)
+        std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
     }
 }
 
@@ -276,29 +264,16 @@ pub fn run_setting(
     cache: Option<&Path>,
     mut progress: impl FnMut(usize, usize),
 ) -> Result<DftResult> {
-    if s.strains.is_empty()
-        || s.strains
-            .iter()
-            .any(|e| !(e.is_finite() && *e > 0.0 && *e < 0.1))
-    {
-        return Err(Error::invalid(
-            "strains",
-            format!("{:?}: expected strains 0 < ε < 0.1", s.strains),
-        ));
+    if s.strains.is_empty() || s.strains.iter().any(|e| !(e.is_finite() && *e > 0.0 && *e < 0.1)) {
+        return Err(Error::invalid("strains", format!("{:?}: expected strains 0 < ε < 0.1", s.strains)));
     }
     if let Some(d) = s.bulk_strain {
         if !(d.is_finite() && d > 0.0 && d < 0.05) {
-            return Err(Error::invalid(
-                "bulk_strain",
-                format!("{d}: expected 0 < δ < 0.05"),
-            ));
+            return Err(Error::invalid("bulk_strain", format!("{d}: expected 0 < δ < 0.05")));
         }
     }
     if s.kmesh == 0 || s.kmesh > 12 {
-        return Err(Error::invalid(
-            "kmesh",
-            format!("{}: expected 1 ≤ k ≤ 12", s.kmesh),
-        ));
+        return Err(Error::invalid("kmesh", format!("{}: expected 1 ≤ k ≤ 12", s.kmesh)));
     }
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let st = states(s);
@@ -307,10 +282,7 @@ pub fn run_setting(
     crate::io::atomic_write(&jf, job.as_bytes())?;
     let out_f = dir.join(format!("{name}.out"));
     let key = match cache {
-        Some(_) => Some(cache_key(
-            &job,
-            &std::fs::read(script).map_err(|e| Error::io(script, e))?,
-        )),
+        Some(_) => Some(cache_key(&job, &std::fs::read(script).map_err(|e| Error::io(script, e))?)),
         None => None,
     };
     if let (Some(c), Some(k)) = (cache, &key) {
@@ -337,13 +309,8 @@ pub fn run_setting(
         .stdout(Stdio::piped())
         .stderr(Stdio::from(errfile))
         .spawn()
-        .map_err(|e| {
-            Error::external("pyscf", format!("{}: cannot start: {e}", python.display()))
-        })?;
-    let stdout = child
-        .stdout
-        .take()
-        .ok_or_else(|| Error::external("pyscf", "no stdout"))?;
+        .map_err(|e| Error::external("pyscf", format!("{}: cannot start: {e}", python.display())))?;
+    let stdout = child.stdout.take().ok_or_else(|| Error::external("pyscf", "no stdout"))?;
     // Timeout: a watchdog kills the process; reading ends when it dies.
     let pid = child.id();
     let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
@@ -370,80 +337,41 @@ pub fn run_setting(
             progress(lines.len(), st.len());
         }
     }
-    let status = child
-        .wait()
-        .map_err(|e| Error::external("pyscf", e.to_string()))?;
+    let status = child.wait().map_err(|e| Error::external("pyscf", e.to_string()))?;
     done.store(true, std::sync::atomic::Ordering::Relaxed);
     let killed = watchdog.join().unwrap_or(false);
     crate::io::atomic_write(&out_f, raw.as_bytes())?;
     let wall_s = t0.elapsed().as_secs_f64();
     if killed {
-        return Err(Error::external(
-            "pyscf",
-            format!(
-                "{}: timeout after {:.0} s ({} of {} SCF runs done)",
-                jf.display(),
-                wall_s,
-                lines.len(),
-                st.len()
-            ),
-        ));
+        return Err(Error::external("pyscf", format!("{}: timeout after {:.0} s ({} of {} SCF runs done)", jf.display(), wall_s, lines.len(), st.len())));
     }
     if !status.success() || lines.len() != st.len() {
         let err = std::fs::read_to_string(&err_f).unwrap_or_default();
         let tail: Vec<&str> = err.lines().rev().take(6).collect();
         return Err(Error::external(
             "pyscf",
-            format!(
-                "{} failed ({status}, {} of {} states); last stderr lines:\n{}",
-                jf.display(),
-                lines.len(),
-                st.len(),
-                tail.into_iter().rev().collect::<Vec<_>>().join("\n")
-            ),
+            format!("{} failed ({status}, {} of {} states); last stderr lines:\n{}", jf.display(), lines.len(), st.len(), tail.into_iter().rev().collect::<Vec<_>>().join("\n")),
         ));
     }
     lines.sort_by_key(|l| l.id);
     let r = analyse(s, &st, &lines, wall_s, &out_f)?;
     if let (Some(c), Some(k)) = (cache, key) {
         std::fs::create_dir_all(c).map_err(|e| Error::io(c, e))?;
-        let finished_unix_s = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map(|d| d.as_secs())
-            .unwrap_or(0);
-        let entry = CacheEntry {
-            key: k.clone(),
-            wall_s,
-            threads: omp_threads(s),
-            finished_unix_s,
-            output: raw,
-        };
+        let finished_unix_s = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
+        let entry = CacheEntry { key: k.clone(), wall_s, threads: omp_threads(s), finished_unix_s, output: raw };
         crate::io::write_json(&c.join(format!("{k}.json")), &entry)?;
     }
     Ok(r)
 }
 
 fn parse_lines(raw: &str) -> Vec<Line_> {
-    raw.lines()
-        .filter_map(|l| serde_json::from_str::<Line_>(l).ok())
-        .collect()
+    raw.lines().filter_map(|l| serde_json::from_str::<Line_>(l).ok()).collect()
 }
 
-fn analyse(
-    s: &Setting,
-    st: &[(Option<StrainMode>, usize, f64)],
-    lines: &[Line_],
-    wall_s: f64,
-    file: &Path,
-) -> Result<DftResult> {
+fn analyse(s: &Setting, st: &[(Option<StrainMode>, usize, f64)], lines: &[Line_], wall_s: f64, file: &Path) -> Result<DftResult> {
     for l in lines {
         if !l.energy_hartree.is_finite() {
-            return Err(Error::input(
-                file,
-                Some(l.id + 1),
-                Some("energy_hartree"),
-                "not finite",
-            ));
+            return Err(Error::input(file, Some(l.id + 1), Some("energy_hartree"), "not finite"));
         }
     }
     let e0 = lines[0].energy_hartree * HARTREE;
@@ -463,19 +391,11 @@ fn analyse(
     let cprime = fit(StrainMode::Tetragonal)?;
     let c44 = fit(StrainMode::Orthorhombic)?;
     let e_first = s.strains[0];
-    let i_x = st
-        .iter()
-        .position(|(m, ax, e)| *m == Some(StrainMode::Tetragonal) && *ax == 0 && *e == e_first)
-        .unwrap_or(1);
-    let i_y = st
-        .iter()
-        .position(|(m, ax, _)| *m == Some(StrainMode::Tetragonal) && *ax == 1)
-        .unwrap_or(st.len() - 1);
+    let i_x = st.iter().position(|(m, ax, e)| *m == Some(StrainMode::Tetragonal) && *ax == 0 && *e == e_first).unwrap_or(1);
+    let i_y = st.iter().position(|(m, ax, _)| *m == Some(StrainMode::Tetragonal) && *ax == 1).unwrap_or(st.len() - 1);
     // E(V) through (V−, E−), (V0, E0), (V+, E+): E = E0 + b (V − V0) + c (V − V0)².
     let (mut bulk, mut pressure) = (None, None);
-    let hyd: Vec<usize> = (0..st.len())
-        .filter(|&k| st[k].0 == Some(StrainMode::Volume))
-        .collect();
+    let hyd: Vec<usize> = (0..st.len()).filter(|&k| st[k].0 == Some(StrainMode::Volume)).collect();
     if hyd.len() == 2 {
         let (kp, km) = (hyd[0], hyd[1]);
         let dvp = lines[kp].volume_bohr3 * BOHR.powi(3) - v0;
@@ -485,13 +405,7 @@ fn analyse(
         // Solve [dvp dvp²; dvm dvm²] [b c]ᵀ = [ep em]ᵀ.
         let det = dvp * dvm * dvm - dvm * dvp * dvp;
         if det.abs() < f64::MIN_POSITIVE || !(dvp > 0.0 && dvm < 0.0) {
-            return Err(Error::numerical(
-                "PySCF E(V)",
-                format!(
-                    "{}: hydrostatic states do not bracket V0 (ΔV = {dvp:e}, {dvm:e} m³)",
-                    file.display()
-                ),
-            ));
+            return Err(Error::numerical("PySCF E(V)", format!("{}: hydrostatic states do not bracket V0 (ΔV = {dvp:e}, {dvm:e} m³)", file.display())));
         }
         let b = (ep * dvm * dvm - em * dvp * dvp) / det;
         let c = (dvp * em - dvm * ep) / det;
@@ -543,23 +457,13 @@ mod tests {
         let (b_pa, p_pa) = (200.1e9, 3.0e9);
         let lines: Vec<Line_> = synthetic(&s, p_pa)
             .into_iter()
-            .map(|(id, energy_hartree, volume_bohr3)| Line_ {
-                id,
-                energy_hartree,
-                volume_bohr3,
-                converged: true,
-                moment_bohr_magneton: 0.6,
-            })
+            .map(|(id, energy_hartree, volume_bohr3)| Line_ { id, energy_hartree, volume_bohr3, converged: true, moment_bohr_magneton: 0.6 })
             .collect();
         let r = analyse(&s, &st, &lines, 1.0, Path::new("x")).unwrap();
         assert!((r.cprime.0 / 55.7e9 - 1.0).abs() < 1e-9, "{:?}", r.cprime);
         assert!((r.c44.0 / 128.8e9 - 1.0).abs() < 1e-9);
         assert!((r.bulk.unwrap() / b_pa - 1.0).abs() < 1e-6, "{:?}", r.bulk);
-        assert!(
-            (r.pressure.unwrap() / p_pa - 1.0).abs() < 1e-6,
-            "{:?}",
-            r.pressure
-        );
+        assert!((r.pressure.unwrap() / p_pa - 1.0).abs() < 1e-6, "{:?}", r.pressure);
         assert!(r.symmetry_gap_j < 1e-30);
         assert_eq!(st.len(), 8);
     }
@@ -568,10 +472,7 @@ mod tests {
     fn hydrostatic_states_scale_the_volume_by_one_plus_delta_cubed() {
         let s = setting();
         let st = states(&s);
-        let h: Vec<_> = st
-            .iter()
-            .filter(|x| x.0 == Some(StrainMode::Volume))
-            .collect();
+        let h: Vec<_> = st.iter().filter(|x| x.0 == Some(StrainMode::Volume)).collect();
         assert_eq!(h.len(), 2);
         for (m, ax, e) in h {
             let f = state_gradient(*m, *e, *ax);
@@ -580,16 +481,9 @@ mod tests {
         // The tetragonal strain (Eq. 13) keeps det F = 1 exactly; the orthorhombic one as
         // the seed prints it (Eq. 16, ε²/(1 + ε²)) to O(ε⁴): det F = 1 − 2ε⁴/(1 + ε²),
         // a volume change of 3·10⁻⁷ at ε = 0.02, far below the fit's resolution.
-        for (m, ax, e) in st
-            .iter()
-            .filter(|x| matches!(x.0, Some(StrainMode::Tetragonal | StrainMode::Orthorhombic)))
-        {
+        for (m, ax, e) in st.iter().filter(|x| matches!(x.0, Some(StrainMode::Tetragonal | StrainMode::Orthorhombic))) {
             let d = state_gradient(*m, *e, *ax).determinant();
-            let expect = if *m == Some(StrainMode::Tetragonal) {
-                1.0
-            } else {
-                1.0 - 2.0 * e.powi(4) / (1.0 + e * e)
-            };
+            let expect = if *m == Some(StrainMode::Tetragonal) { 1.0 } else { 1.0 - 2.0 * e.powi(4) / (1.0 + e * e) };
             assert!((d - expect).abs() < 1e-12, "{m:?} ε = {e}: det F = {d}");
         }
     }
@@ -634,44 +528,20 @@ mod tests {
         std::fs::create_dir_all(&cache).unwrap();
         let s = setting();
         let key = cache_key(&job_text(&s).unwrap(), &std::fs::read(&script).unwrap());
-        let entry = CacheEntry {
-            key: key.clone(),
-            wall_s: 608.0,
-            threads: 2,
-            finished_unix_s: 1,
-            output: fake_output(&s),
-        };
+        let entry = CacheEntry { key: key.clone(), wall_s: 608.0, threads: 2, finished_unix_s: 1, output: fake_output(&s) };
         crate::io::write_json(&cache.join(format!("{key}.json")), &entry).unwrap();
         // A hit starts no process: the python path does not exist.
         let py = Path::new("/nonexistent/python");
-        let run = |s: &Setting| {
-            run_setting(
-                py,
-                &script,
-                &d.path().join("work"),
-                "t",
-                s,
-                Duration::from_secs(1),
-                Some(&cache),
-                |_, _| {},
-            )
-        };
+        let run = |s: &Setting| run_setting(py, &script, &d.path().join("work"), "t", s, Duration::from_secs(1), Some(&cache), |_, _| {});
         let r = run(&s).unwrap();
         assert!(r.reused);
         assert_eq!((r.wall_s, r.setting.threads), (608.0, 2));
         assert!((r.cprime.0 / 55.7e9 - 1.0).abs() < 1e-9 && (r.c44.0 / 128.8e9 - 1.0).abs() < 1e-9);
         assert!((r.bulk.unwrap() / 200.1e9 - 1.0).abs() < 1e-6);
         // The job file and the output are written as for a fresh run.
-        assert_eq!(
-            std::fs::read_to_string(d.path().join("work/t.out")).unwrap(),
-            entry.output
-        );
+        assert_eq!(std::fs::read_to_string(d.path().join("work/t.out")).unwrap(), entry.output);
         // Another k-mesh, cutoff or smearing is another key: a miss, so the (missing) python is started.
-        for change in [
-            |s: &mut Setting| s.kmesh = 4,
-            |s: &mut Setting| s.ke_cutoff_hartree = Some(120.0),
-            |s: &mut Setting| s.smearing_hartree = 0.01,
-        ] {
+        for change in [|s: &mut Setting| s.kmesh = 4, |s: &mut Setting| s.ke_cutoff_hartree = Some(120.0), |s: &mut Setting| s.smearing_hartree = 0.01] {
             let mut s2 = s.clone();
             change(&mut s2);
             assert!(run(&s2).unwrap_err().to_string().contains("cannot start"));
@@ -700,14 +570,8 @@ mod tests {
         std::fs::write(from.join("notes.json"), "x").unwrap();
         std::fs::write(to.join(format!("{k2}.json")), "new2").unwrap();
         assert_eq!(carry_cache(&from, &to).unwrap(), 1);
-        assert_eq!(
-            std::fs::read_to_string(to.join(format!("{k1}.json"))).unwrap(),
-            "old1"
-        );
-        assert_eq!(
-            std::fs::read_to_string(to.join(format!("{k2}.json"))).unwrap(),
-            "new2"
-        );
+        assert_eq!(std::fs::read_to_string(to.join(format!("{k1}.json"))).unwrap(), "old1");
+        assert_eq!(std::fs::read_to_string(to.join(format!("{k2}.json"))).unwrap(), "new2");
         assert!(!to.join("notes.json").exists());
         // No previous cache: nothing to carry.
         assert_eq!(carry_cache(&d.path().join("none"), &to).unwrap(), 0);
@@ -717,17 +581,7 @@ mod tests {
     fn bad_settings_are_refused_before_any_run() {
         let mut s = setting();
         s.strains = vec![0.5];
-        let e = run_setting(
-            Path::new("/nonexistent"),
-            Path::new("x"),
-            Path::new("/tmp"),
-            "t",
-            &s,
-            Duration::from_secs(1),
-            None,
-            |_, _| {},
-        )
-        .unwrap_err();
+        let e = run_setting(Path::new("/nonexistent"), Path::new("x"), Path::new("/tmp"), "t", &s, Duration::from_secs(1), None, |_, _| {}).unwrap_err();
         assert!(e.to_string().contains("strains"), "{e}");
     }
 }

@@ -14,9 +14,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
 
 use super::cells::{atomic_fraction_cr, pair_correlations, sqs, sqs_objective, Cell};
-use super::elastic_md::{
-    deformation, replica, zero_k, Cij, Job, MdOptions, Replica, ZeroK, ZeroKOptions,
-};
+use super::elastic_md::{deformation, replica, zero_k, Cij, Job, MdOptions, Replica, ZeroK, ZeroKOptions};
 use super::fits::es::StrainMode;
 use super::fits::{line, mean_se};
 use super::lammps::{Lammps, MISSING};
@@ -141,12 +139,7 @@ pub struct Params {
 }
 
 fn d_pots() -> Vec<String> {
-    vec![
-        "ni99".into(),
-        "ni_u3".into(),
-        "ni_smf7".into(),
-        "meam2nn".into(),
-    ]
+    vec!["ni99".into(), "ni_u3".into(), "ni_smf7".into(), "meam2nn".into()]
 }
 fn d_three() -> usize {
     3
@@ -235,184 +228,56 @@ pub struct XcheckStage;
 
 fn check(scene: &Scene, p: &Params) -> Result<()> {
     for (i, n) in p.potentials.iter().enumerate() {
-        let pot = potentials::by_name(n)
-            .map_err(|e| scene.error(&format!("xcheck.potentials[{i}]"), e.to_string()))?;
+        let pot = potentials::by_name(n).map_err(|e| scene.error(&format!("xcheck.potentials[{i}]"), e.to_string()))?;
         if !pot.covers(&[Element::Ni]) {
-            return Err(scene.error(
-                &format!("xcheck.potentials[{i}]"),
-                format!("`{n}` has no Ni"),
-            ));
+            return Err(scene.error(&format!("xcheck.potentials[{i}]"), format!("`{n}` has no Ni")));
         }
     }
-    let ap = potentials::by_name(&p.alloy_potential)
-        .map_err(|e| scene.error("xcheck.alloy_potential", e.to_string()))?;
+    let ap = potentials::by_name(&p.alloy_potential).map_err(|e| scene.error("xcheck.alloy_potential", e.to_string()))?;
     if !ap.covers(&[Element::Ni, Element::Cr]) {
-        return Err(scene.error(
-            "xcheck.alloy_potential",
-            format!("`{}` does not cover Ni and Cr (use meam2nn)", ap.name),
-        ));
+        return Err(scene.error("xcheck.alloy_potential", format!("`{}` does not cover Ni and Cr (use meam2nn)", ap.name)));
     }
     for (i, n) in p.md_potentials.iter().enumerate() {
-        let pot = potentials::by_name(n)
-            .map_err(|e| scene.error(&format!("xcheck.md_potentials[{i}]"), e.to_string()))?;
+        let pot = potentials::by_name(n).map_err(|e| scene.error(&format!("xcheck.md_potentials[{i}]"), e.to_string()))?;
         if !pot.covers(&[Element::Ni]) {
-            return Err(scene.error(
-                &format!("xcheck.md_potentials[{i}]"),
-                format!("`{n}` has no Ni"),
-            ));
+            return Err(scene.error(&format!("xcheck.md_potentials[{i}]"), format!("`{n}` has no Ni")));
         }
     }
-    scene.check_range(
-        "xcheck.ni_cell",
-        p.ni_cell as f64,
-        1.0,
-        12.0,
-        "conventional cells",
-    )?;
-    scene.check_range(
-        "xcheck.alloy_cr_mass_fraction",
-        p.alloy_cr_mass_fraction,
-        0.0,
-        0.5,
-        "",
-    )?;
+    scene.check_range("xcheck.ni_cell", p.ni_cell as f64, 1.0, 12.0, "conventional cells")?;
+    scene.check_range("xcheck.alloy_cr_mass_fraction", p.alloy_cr_mass_fraction, 0.0, 0.5, "")?;
     for (i, n) in p.alloy_cells.iter().chain(&p.md_cells).enumerate() {
-        scene.check_range(
-            &format!("xcheck cell size [{i}]"),
-            *n as f64,
-            2.0,
-            12.0,
-            "conventional cells",
-        )?;
+        scene.check_range(&format!("xcheck cell size [{i}]"), *n as f64, 2.0, 12.0, "conventional cells")?;
     }
-    scene.check_range(
-        "xcheck.sqs_shells",
-        p.sqs_shells as f64,
-        1.0,
-        4.0,
-        "shells (fit a 3×3×3 cell)",
-    )?;
-    scene.check_range(
-        "xcheck.sqs_sweeps",
-        p.sqs_sweeps as f64,
-        0.0,
-        1e5,
-        "swaps per atom",
-    )?;
-    scene.check_each(
-        "xcheck.md_temperatures_K",
-        p.md_temperatures_K.iter().copied(),
-        1.0,
-        3000.0,
-        "K",
-    )?;
+    scene.check_range("xcheck.sqs_shells", p.sqs_shells as f64, 1.0, 4.0, "shells (fit a 3×3×3 cell)")?;
+    scene.check_range("xcheck.sqs_sweeps", p.sqs_sweeps as f64, 0.0, 1e5, "swaps per atom")?;
+    scene.check_each("xcheck.md_temperatures_K", p.md_temperatures_K.iter().copied(), 1.0, 3000.0, "K")?;
     scene.check_range("xcheck.md_replicas", p.md_replicas as f64, 1.0, 100.0, "")?;
     scene.check_range("xcheck.md_max_strain", p.md_max_strain, 1e-4, 0.05, "")?;
     scene.check_range("xcheck.md_timestep_ps", p.md_timestep_ps, 1e-4, 0.005, "ps")?;
-    scene.check_range(
-        "xcheck.md_equil_steps",
-        p.md_equil_steps as f64,
-        100.0,
-        1e8,
-        "steps",
-    )?;
-    scene.check_range(
-        "xcheck.md_deform_steps",
-        p.md_deform_steps as f64,
-        100.0,
-        1e8,
-        "steps",
-    )?;
+    scene.check_range("xcheck.md_equil_steps", p.md_equil_steps as f64, 100.0, 1e8, "steps")?;
+    scene.check_range("xcheck.md_deform_steps", p.md_deform_steps as f64, 100.0, 1e8, "steps")?;
     scene.check_range("xcheck.lammps_timeout_s", p.lammps_timeout_s, 1.0, 1e6, "s")?;
     scene.check_range("xcheck.pyscf_timeout_s", p.pyscf_timeout_s, 1.0, 1e6, "s")?;
     if !["off", "smoke", "study"].contains(&p.pyscf.as_str()) {
-        return Err(scene.error(
-            "xcheck.pyscf",
-            format!("`{}`: expected \"off\", \"smoke\" or \"study\"", p.pyscf),
-        ));
+        return Err(scene.error("xcheck.pyscf", format!("`{}`: expected \"off\", \"smoke\" or \"study\"", p.pyscf)));
     }
-    scene.check_each(
-        "xcheck.pyscf_kmeshes",
-        p.pyscf_kmeshes.iter().map(|&k| k as f64),
-        1.0,
-        8.0,
-        "k-points per direction",
-    )?;
-    scene.check_each(
-        "xcheck.pyscf_strains",
-        p.pyscf_strains.iter().copied(),
-        1e-4,
-        0.05,
-        "",
-    )?;
-    scene.check_each(
-        "xcheck.pyscf_ke_cutoffs_hartree",
-        p.pyscf_ke_cutoffs_hartree.iter().copied(),
-        5.0,
-        2000.0,
-        "Hartree",
-    )?;
-    scene.check_range(
-        "xcheck.pyscf_base_kmesh",
-        p.pyscf_base_kmesh as f64,
-        1.0,
-        8.0,
-        "k-points per direction",
-    )?;
-    scene.check_range(
-        "xcheck.pyscf_bulk_strain",
-        p.pyscf_bulk_strain,
-        1e-4,
-        0.03,
-        "",
-    )?;
-    scene.check_range(
-        "xcheck.pyscf_smearing_hartree",
-        p.pyscf_smearing_hartree,
-        1e-4,
-        0.1,
-        "Hartree",
-    )?;
-    scene.check_range(
-        "xcheck.pyscf_threads",
-        p.pyscf_threads as f64,
-        0.0,
-        1024.0,
-        "threads",
-    )?;
-    if !p
-        .pyscf_ke_cutoffs_hartree
-        .contains(&p.pyscf_base_ke_cutoff_hartree)
-    {
-        return Err(scene.error(
-            "xcheck.pyscf_base_ke_cutoff_hartree",
-            format!(
-                "{} Ha is not one of xcheck.pyscf_ke_cutoffs_hartree {:?}",
-                p.pyscf_base_ke_cutoff_hartree, p.pyscf_ke_cutoffs_hartree
-            ),
-        ));
+    scene.check_each("xcheck.pyscf_kmeshes", p.pyscf_kmeshes.iter().map(|&k| k as f64), 1.0, 8.0, "k-points per direction")?;
+    scene.check_each("xcheck.pyscf_strains", p.pyscf_strains.iter().copied(), 1e-4, 0.05, "")?;
+    scene.check_each("xcheck.pyscf_ke_cutoffs_hartree", p.pyscf_ke_cutoffs_hartree.iter().copied(), 5.0, 2000.0, "Hartree")?;
+    scene.check_range("xcheck.pyscf_base_kmesh", p.pyscf_base_kmesh as f64, 1.0, 8.0, "k-points per direction")?;
+    scene.check_range("xcheck.pyscf_bulk_strain", p.pyscf_bulk_strain, 1e-4, 0.03, "")?;
+    scene.check_range("xcheck.pyscf_smearing_hartree", p.pyscf_smearing_hartree, 1e-4, 0.1, "Hartree")?;
+    scene.check_range("xcheck.pyscf_threads", p.pyscf_threads as f64, 0.0, 1024.0, "threads")?;
+    if !p.pyscf_ke_cutoffs_hartree.contains(&p.pyscf_base_ke_cutoff_hartree) {
+        return Err(scene.error("xcheck.pyscf_base_ke_cutoff_hartree", format!("{} Ha is not one of xcheck.pyscf_ke_cutoffs_hartree {:?}", p.pyscf_base_ke_cutoff_hartree, p.pyscf_ke_cutoffs_hartree)));
     }
     if p.pyscf_ke_cutoffs_hartree.windows(2).any(|w| w[1] <= w[0]) {
-        return Err(scene.error(
-            "xcheck.pyscf_ke_cutoffs_hartree",
-            format!(
-                "{:?}: expected ascending values (the last is the reference)",
-                p.pyscf_ke_cutoffs_hartree
-            ),
-        ));
+        return Err(scene.error("xcheck.pyscf_ke_cutoffs_hartree", format!("{:?}: expected ascending values (the last is the reference)", p.pyscf_ke_cutoffs_hartree)));
     }
     if p.pyscf == "study" {
-        for (key, n) in [
-            ("pyscf_kmeshes", p.pyscf_kmeshes.len()),
-            ("pyscf_bases", p.pyscf_bases.len()),
-            ("pyscf_ke_cutoffs_hartree", p.pyscf_ke_cutoffs_hartree.len()),
-            ("pyscf_strains", p.pyscf_strains.len()),
-        ] {
+        for (key, n) in [("pyscf_kmeshes", p.pyscf_kmeshes.len()), ("pyscf_bases", p.pyscf_bases.len()), ("pyscf_ke_cutoffs_hartree", p.pyscf_ke_cutoffs_hartree.len()), ("pyscf_strains", p.pyscf_strains.len())] {
             if n == 0 {
-                return Err(scene.error(
-                    &format!("xcheck.{key}"),
-                    "empty: the PySCF study needs at least one value",
-                ));
+                return Err(scene.error(&format!("xcheck.{key}"), "empty: the PySCF study needs at least one value"));
             }
         }
     }
@@ -468,13 +333,7 @@ pub struct Sweep {
 pub fn scf_seconds_estimate(s: &Setting) -> f64 {
     let nk = (s.kmesh.pow(3)) as f64;
     let c = s.ke_cutoff_hartree.unwrap_or(1000.0) / 40.0;
-    let basis = if s.basis.contains("dzvp") {
-        3.4
-    } else if s.basis.contains("tzv") {
-        8.0
-    } else {
-        1.0
-    };
+    let basis = if s.basis.contains("dzvp") { 3.4 } else if s.basis.contains("tzv") { 8.0 } else { 1.0 };
     let t = 6.8 * c.powf(1.71) + 0.31 * nk * c.powf(0.54) * (1.0 + nk * c.powf(1.5) / 716.0);
     t * basis * 2.0 / pyscf::omp_threads(s).max(1) as f64
 }
@@ -497,11 +356,7 @@ pub fn study_plan(p: &Params) -> (Vec<Setting>, Vec<Sweep>) {
         bulk_strain: Some(p.pyscf_bulk_strain),
         threads: p.pyscf_threads,
     };
-    let (b0, c0, k0) = (
-        p.pyscf_bases[0].as_str(),
-        p.pyscf_base_ke_cutoff_hartree,
-        p.pyscf_base_kmesh,
-    );
+    let (b0, c0, k0) = (p.pyscf_bases[0].as_str(), p.pyscf_base_ke_cutoff_hartree, p.pyscf_base_kmesh);
     let mut settings: Vec<Setting> = vec![];
     let mut index = |s: Setting| -> usize {
         match settings.iter().position(|x| *x == s) {
@@ -513,33 +368,12 @@ pub fn study_plan(p: &Params) -> (Vec<Setting>, Vec<Sweep>) {
         }
     };
     let mut sweeps = vec![];
-    let ks: Vec<usize> = p
-        .pyscf_kmeshes
-        .iter()
-        .map(|&k| index(make(k, b0, c0)))
-        .collect();
-    sweeps.push(Sweep {
-        varied: "k-mesh",
-        settings: ks,
-    });
-    let cs: Vec<usize> = p
-        .pyscf_ke_cutoffs_hartree
-        .iter()
-        .map(|&c| index(make(k0, b0, c)))
-        .collect();
-    sweeps.push(Sweep {
-        varied: "cutoff",
-        settings: cs,
-    });
-    let bs: Vec<usize> = p
-        .pyscf_bases
-        .iter()
-        .map(|b| index(make(k0, b, c0)))
-        .collect();
-    sweeps.push(Sweep {
-        varied: "basis",
-        settings: bs,
-    });
+    let ks: Vec<usize> = p.pyscf_kmeshes.iter().map(|&k| index(make(k, b0, c0))).collect();
+    sweeps.push(Sweep { varied: "k-mesh", settings: ks });
+    let cs: Vec<usize> = p.pyscf_ke_cutoffs_hartree.iter().map(|&c| index(make(k0, b0, c))).collect();
+    sweeps.push(Sweep { varied: "cutoff", settings: cs });
+    let bs: Vec<usize> = p.pyscf_bases.iter().map(|b| index(make(k0, b, c0))).collect();
+    sweeps.push(Sweep { varied: "basis", settings: bs });
     sweeps.retain(|s| s.settings.len() > 1);
     (settings, sweeps)
 }
@@ -573,15 +407,11 @@ impl Stage for XcheckStage {
                 inputs.push(init);
             }
         }
-        Ok(Configured {
-            params: normalise(&p),
-            inputs,
-        })
+        Ok(Configured { params: normalise(&p), inputs })
     }
 
     fn run(&self, cfg: &Configured, ctx: &mut RunContext<'_>) -> Result<()> {
-        let p: Params = serde_json::from_value(cfg.params.clone())
-            .map_err(|e| Error::stage("xcheck", e.to_string()))?;
+        let p: Params = serde_json::from_value(cfg.params.clone()).map_err(|e| Error::stage("xcheck", e.to_string()))?;
         let root = ctx.scene.root.clone();
         let out = ctx.out_dir.clone();
         let mut res = serde_json::Map::new();
@@ -593,22 +423,10 @@ impl Stage for XcheckStage {
         let e = 0.01;
         for (label, f) in [
             ("ideal FCC", nalgebra::Matrix3::identity()),
-            (
-                "hydrostatic (Eq. 11)",
-                deformation(StrainMode::Volume, e, 0),
-            ),
-            (
-                "tetragonal (Eq. 13)",
-                deformation(StrainMode::Tetragonal, e, 0),
-            ),
-            (
-                "orthorhombic (Eq. 16)",
-                deformation(StrainMode::Orthorhombic, e, 0),
-            ),
-            (
-                "uniaxial x (stress route)",
-                nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(1.0 + e, 1.0, 1.0)),
-            ),
+            ("hydrostatic (Eq. 11)", deformation(StrainMode::Volume, e, 0)),
+            ("tetragonal (Eq. 13)", deformation(StrainMode::Tetragonal, e, 0)),
+            ("orthorhombic (Eq. 16)", deformation(StrainMode::Orthorhombic, e, 0)),
+            ("uniaxial x (stress route)", nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(1.0 + e, 1.0, 1.0))),
         ] {
             let s = space_group(&ideal.deformed(&f), SYMPREC_A)?;
             sym_rows.push(json!({"cell": label, "atoms": 4, "number": s.number, "symbol": s.symbol, "laue": s.laue, "n_elastic": s.n_elastic, "needs_100_average": s.needs_100_average()}));
@@ -636,13 +454,7 @@ impl Stage for XcheckStage {
                 "pi_target": (1.0 - 2.0 * c).powi(2), "pi_sqs": s.pi, "pi_random_mean": pis.iter().map(|v| mean_se(v).0).collect::<Vec<_>>(),
                 "q_sqs": s.q_end, "q_start": s.q_start, "q_random_mean": qm, "q_random_min": qs.iter().cloned().fold(f64::INFINITY, f64::min),
                 "accepted_swaps": s.accepted}));
-            for (label, cell) in [
-                (format!("SQS {n}³ ({} atoms)", s.cell.len()), s.cell.clone()),
-                (
-                    format!("random {n}³ ({} atoms)", rcell.len()),
-                    rcell.clone(),
-                ),
-            ] {
+            for (label, cell) in [(format!("SQS {n}³ ({} atoms)", s.cell.len()), s.cell.clone()), (format!("random {n}³ ({} atoms)", rcell.len()), rcell.clone())] {
                 let sy = space_group(&cell, SYMPREC_A)?;
                 sym_rows.push(json!({"cell": label, "atoms": cell.len(), "number": sy.number, "symbol": sy.symbol, "laue": sy.laue, "n_elastic": sy.n_elastic, "needs_100_average": sy.needs_100_average()}));
                 alloy_cells.push((label, cell));
@@ -657,35 +469,19 @@ impl Stage for XcheckStage {
         match &lmp {
             None => {
                 ctx.note(MISSING);
-                res.insert(
-                    "lammps".into(),
-                    json!({"available": false, "message": MISSING}),
-                );
+                res.insert("lammps".into(), json!({"available": false, "message": MISSING}));
             }
             Some(l) => {
-                res.insert(
-                    "lammps".into(),
-                    json!({"available": true, "exe": l.exe.display().to_string()}),
-                );
+                res.insert("lammps".into(), json!({"available": true, "exe": l.exe.display().to_string()}));
                 let mut zk = vec![];
                 // 0 K energy-route constants per potential (Ni FCC): the T = 0 anchor of the
                 // Wachtman fits of the MD series.
                 let mut c0: std::collections::BTreeMap<String, [f64; 3]> = Default::default();
-                let pb = ctx.progress(
-                    (p.potentials.len() + if p.alloy_zero_k { alloy_cells.len() } else { 0 })
-                        as u64,
-                    "0 K routes",
-                );
+                let pb = ctx.progress((p.potentials.len() + if p.alloy_zero_k { alloy_cells.len() } else { 0 }) as u64, "0 K routes");
                 for name in &p.potentials {
                     let pot = potentials::by_name(name)?;
                     let files = pot.resolve(&root, l.potentials_dir.as_deref())?;
-                    let job = Job {
-                        lmp: l,
-                        pot,
-                        files,
-                        dir: out.join("lammps").join(format!("zero_k_{name}")),
-                        timeout,
-                    };
+                    let job = Job { lmp: l, pot, files, dir: out.join("lammps").join(format!("zero_k_{name}")), timeout };
                     let cell = Cell::fcc(p.ni_cell, pot.a0_ni)?;
                     let z = zero_k(&job, &cell, "ni", &ZeroKOptions::default())?;
                     zk.push(zero_k_json(name, pot.source, "Ni FCC", cell.len(), &z));
@@ -696,13 +492,7 @@ impl Stage for XcheckStage {
                     let pot = potentials::by_name(&p.alloy_potential)?;
                     let files = pot.resolve(&root, l.potentials_dir.as_deref())?;
                     for (i, (label, cell)) in alloy_cells.iter().enumerate() {
-                        let job = Job {
-                            lmp: l,
-                            pot,
-                            files: files.clone(),
-                            dir: out.join("lammps").join(format!("zero_k_alloy_{i}")),
-                            timeout,
-                        };
+                        let job = Job { lmp: l, pot, files: files.clone(), dir: out.join("lammps").join(format!("zero_k_alloy_{i}")), timeout };
                         let z = zero_k(&job, cell, "alloy", &ZeroKOptions::default())?;
                         zk.push(zero_k_json(pot.name, pot.source, label, cell.len(), &z));
                         pb.inc(1);
@@ -711,9 +501,7 @@ impl Stage for XcheckStage {
                 pb.finish_and_clear();
                 res.insert("zero_k".into(), json!(zk));
                 // Finite temperature (none when the scene lists no MD cells).
-                if !(p.md_potentials.is_empty() || p.md_cells.is_empty())
-                    || (p.md_alloy && !alloy_cells.is_empty())
-                {
+                if !(p.md_potentials.is_empty() || p.md_cells.is_empty()) || (p.md_alloy && !alloy_cells.is_empty()) {
                     let md = run_md(&p, l, &root, &out, &alloy_cells, &c0, ctx, timeout)?;
                     res.insert("md".into(), md);
                 }
@@ -776,37 +564,15 @@ fn run_md(
         let mdpot = potentials::by_name(name)?;
         for &n in &p.md_cells {
             let files = mdpot.resolve(root, l.potentials_dir.as_deref())?;
-            let job = Job {
-                lmp: l,
-                pot: mdpot,
-                files,
-                dir: rel_dir.clone(),
-                timeout,
-            };
+            let job = Job { lmp: l, pot: mdpot, files, dir: rel_dir.clone(), timeout };
             let (cell, _) = job.relax(&Cell::fcc(n, mdpot.a0_ni)?, &format!("ni{n}_{name}"))?;
             let g = format!("Ni {} atoms ({})", cell.len(), mdpot.name);
-            a0.insert(
-                g.clone(),
-                json!((cell.volume() / (cell.len() as f64 / 4.0)).cbrt()),
-            );
+            a0.insert(g.clone(), json!((cell.volume() / (cell.len() as f64 / 4.0)).cbrt()));
             let c = match c0_known.get(name) {
                 Some(c) => *c,
                 None => {
-                    let job = Job {
-                        lmp: l,
-                        pot: mdpot,
-                        files: mdpot.resolve(root, l.potentials_dir.as_deref())?,
-                        dir: out.join("lammps").join(format!("md_zero_k_{name}")),
-                        timeout,
-                    };
-                    zero_k(
-                        &job,
-                        &Cell::fcc(p.ni_cell, mdpot.a0_ni)?,
-                        "ni",
-                        &ZeroKOptions::default(),
-                    )?
-                    .energy
-                    .values()
+                    let job = Job { lmp: l, pot: mdpot, files: mdpot.resolve(root, l.potentials_dir.as_deref())?, dir: out.join("lammps").join(format!("md_zero_k_{name}")), timeout };
+                    zero_k(&job, &Cell::fcc(p.ni_cell, mdpot.a0_ni)?, "ni", &ZeroKOptions::default())?.energy.values()
                 }
             };
             anchor.insert(g.clone(), c);
@@ -817,13 +583,7 @@ fn run_md(
         let apot = potentials::by_name(&p.alloy_potential)?;
         let files = apot.resolve(root, l.potentials_dir.as_deref())?;
         for (i, (label, c)) in alloy.iter().enumerate() {
-            let job = Job {
-                lmp: l,
-                pot: apot,
-                files: files.clone(),
-                dir: rel_dir.clone(),
-                timeout,
-            };
+            let job = Job { lmp: l, pot: apot, files: files.clone(), dir: rel_dir.clone(), timeout };
             let (cell, _) = job.relax(c, &format!("alloy{i}"))?;
             groups.push((format!("Ni-20Cr {label} ({})", apot.name), apot, cell));
         }
@@ -832,23 +592,13 @@ fn run_md(
     for (g, pot, cell) in &groups {
         for &t in &p.md_temperatures_K {
             for r in 0..p.md_replicas {
-                jobs.push(MdJob {
-                    group: g.clone(),
-                    pot,
-                    cell: cell.clone(),
-                    t_k: t,
-                    index: r,
-                });
+                jobs.push(MdJob { group: g.clone(), pot, cell: cell.clone(), t_k: t, index: r });
             }
         }
     }
     let total_steps = opts.steps() as f64 * jobs.iter().map(|j| j.cell.len() as f64).sum::<f64>();
     if !jobs.is_empty() {
-        ctx.note(&format!(
-            "MD: {} runs, {:.2e} atom-steps",
-            jobs.len(),
-            total_steps
-        ));
+        ctx.note(&format!("MD: {} runs, {:.2e} atom-steps", jobs.len(), total_steps));
     }
     let pb = ctx.progress(jobs.len() as u64, "finite-T MD");
     let results: Vec<Result<Replica>> = jobs
@@ -856,13 +606,7 @@ fn run_md(
         .enumerate()
         .map(|(i, j)| {
             let files = j.pot.resolve(root, l.potentials_dir.as_deref())?;
-            let job = Job {
-                lmp: l,
-                pot: j.pot,
-                files,
-                dir: out.join("lammps").join(format!("md_{i:03}")),
-                timeout,
-            };
+            let job = Job { lmp: l, pot: j.pot, files, dir: out.join("lammps").join(format!("md_{i:03}")), timeout };
             let seed = ctx.seed ^ (0x4d44_0000 + i as u64 * 7919);
             let r = replica(&job, &j.cell, j.t_k, j.index, seed, &opts, "md");
             pb.inc(1);
@@ -884,21 +628,12 @@ fn run_md(
         let mut ses_all: [Vec<f64>; 3] = [vec![], vec![], vec![]];
         let mut wall_g = 0.0;
         for &t in &p.md_temperatures_K {
-            let these: Vec<&Replica> = reps
-                .iter()
-                .filter(|(j, _)| &j.group == g && j.t_k == t)
-                .map(|(_, r)| r)
-                .collect();
-            let mut row =
-                json!({"group": g, "atoms": cell.len(), "T_K": t, "replicas": these.len()});
+            let these: Vec<&Replica> = reps.iter().filter(|(j, _)| &j.group == g && j.t_k == t).map(|(_, r)| r).collect();
+            let mut row = json!({"group": g, "atoms": cell.len(), "T_K": t, "replicas": these.len()});
             for (k, name) in ["C11", "C12", "C44"].iter().enumerate() {
                 let v: Vec<f64> = these.iter().map(|r| r.c.values()[k]).collect();
                 let (m, se) = mean_se(&v);
-                let se = if these.len() > 1 {
-                    se
-                } else {
-                    these[0].c.errors()[k]
-                };
+                let se = if these.len() > 1 { se } else { these[0].c.errors()[k] };
                 row[format!("{name}_GPa")] = json!(m / 1e9);
                 row[format!("{name}_se_GPa")] = json!(se / 1e9);
                 cs[k].push(m);
@@ -906,8 +641,7 @@ fn run_md(
             }
             let w: f64 = these.iter().map(|r| r.wall_s).sum();
             wall_g += w;
-            row["T_mean_K"] =
-                json!(mean_se(&these.iter().map(|r| r.t_mean_k).collect::<Vec<_>>()).0);
+            row["T_mean_K"] = json!(mean_se(&these.iter().map(|r| r.t_mean_k).collect::<Vec<_>>()).0);
             let (am, ase) = mean_se(&these.iter().map(|r| r.a_npt_angstrom).collect::<Vec<_>>());
             row["a_npt_angstrom"] = json!(am);
             row["a_npt_se_angstrom"] = json!(ase);
@@ -934,10 +668,7 @@ fn run_md(
             // The 0 K point of the same potential anchors C⁰ (the MD series alone, above the
             // Debye temperature, hardly separates C⁰, B and T_M).
             let (tf, cf): (Vec<f64>, Vec<f64>) = match anchor.get(g) {
-                Some(a) => (
-                    std::iter::once(0.0).chain(ts.iter().cloned()).collect(),
-                    std::iter::once(a[c]).chain(cs[c].iter().cloned()).collect(),
-                ),
+                Some(a) => (std::iter::once(0.0).chain(ts.iter().cloned()).collect(), std::iter::once(a[c]).chain(cs[c].iter().cloned()).collect()),
                 None => (ts.clone(), cs[c].clone()),
             };
             match fit_wachtman(&tf, &cf) {
@@ -955,18 +686,9 @@ fn run_md(
         .iter()
         .map(|(j, r)| json!({"group": j.group, "atoms": j.cell.len(), "T_K": r.t_k, "replica": r.index, "axis": r.index % 3, "T_mean_K": r.t_mean_k, "a_npt_angstrom": r.a_npt_angstrom, "wall_s": r.wall_s, "c": gpa(&r.c)}))
         .collect();
-    let pots: Vec<&str> = p
-        .md_potentials
-        .iter()
-        .map(|n| potentials::by_name(n).map(|x| x.source))
-        .collect::<Result<_>>()?;
-    let anchors: serde_json::Map<String, Value> = anchor
-        .iter()
-        .map(|(g, c)| (g.clone(), json!([c[0] / 1e9, c[1] / 1e9, c[2] / 1e9])))
-        .collect();
-    Ok(
-        json!({"potential": p.md_potentials.join(", "), "source": pots.join("; "), "zero_k_GPa": anchors, "options": opts, "rate_per_s": opts.rate_per_s(), "series": series, "replicas": rep_rows, "cost": cost, "wachtman": wacht}),
-    )
+    let pots: Vec<&str> = p.md_potentials.iter().map(|n| potentials::by_name(n).map(|x| x.source)).collect::<Result<_>>()?;
+    let anchors: serde_json::Map<String, Value> = anchor.iter().map(|(g, c)| (g.clone(), json!([c[0] / 1e9, c[1] / 1e9, c[2] / 1e9]))).collect();
+    Ok(json!({"potential": p.md_potentials.join(", "), "source": pots.join("; "), "zero_k_GPa": anchors, "options": opts, "rate_per_s": opts.rate_per_s(), "series": series, "replicas": rep_rows, "cost": cost, "wachtman": wacht}))
 }
 
 fn run_pyscf(p: &Params, root: &Path, out: &Path, ctx: &RunContext<'_>) -> Result<Value> {
@@ -998,38 +720,15 @@ fn run_pyscf(p: &Params, root: &Path, out: &Path, ctx: &RunContext<'_>) -> Resul
     let mut hits = vec![false; settings.len()];
     if p.pyscf_reuse {
         for (i, s) in settings.iter().enumerate() {
-            hits[i] = pyscf::cached(
-                &cache,
-                &pyscf::cache_key(&pyscf::job_text(s)?, &script_text),
-                pyscf::states(s).len(),
-            )
-            .is_some();
+            hits[i] = pyscf::cached(&cache, &pyscf::cache_key(&pyscf::job_text(s)?, &script_text), pyscf::states(s).len()).is_some();
         }
     }
-    let n_scf: usize = settings
-        .iter()
-        .zip(&hits)
-        .filter(|(_, h)| !**h)
-        .map(|(s, _)| pyscf::states(s).len())
-        .sum();
+    let n_scf: usize = settings.iter().zip(&hits).filter(|(_, h)| !**h).map(|(s, _)| pyscf::states(s).len()).sum();
     let n_reused = hits.iter().filter(|h| **h).count();
     if p.pyscf == "study" {
-        let est: f64 = settings
-            .iter()
-            .zip(&hits)
-            .filter(|(_, h)| !**h)
-            .map(|(s, _)| pyscf::states(s).len() as f64 * scf_seconds_estimate(s))
-            .sum();
-        let reuse = if n_reused > 0 {
-            format!(" ({n_reused} reused from the previous run)")
-        } else {
-            String::new()
-        };
-        ctx.note(&format!(
-            "PySCF study: {} settings{reuse}, {n_scf} SCF runs to do, estimated {:.0} min",
-            settings.len(),
-            est.max(0.0) / 60.0
-        ));
+        let est: f64 = settings.iter().zip(&hits).filter(|(_, h)| !**h).map(|(s, _)| pyscf::states(s).len() as f64 * scf_seconds_estimate(s)).sum();
+        let reuse = if n_reused > 0 { format!(" ({n_reused} reused from the previous run)") } else { String::new() };
+        ctx.note(&format!("PySCF study: {} settings{reuse}, {n_scf} SCF runs to do, estimated {:.0} min", settings.len(), est.max(0.0) / 60.0));
     }
     let pb = ctx.progress(n_scf as u64, "PySCF SCF runs");
     let mut rows = vec![];
@@ -1039,20 +738,11 @@ fn run_pyscf(p: &Params, root: &Path, out: &Path, ctx: &RunContext<'_>) -> Resul
         // cross-check is optional and the other settings still mean something.
         let c = p.pyscf_reuse.then_some(cache.as_path());
         let hit = hits[i];
-        match pyscf::run_setting(
-            &py,
-            &script,
-            &out.join("pyscf"),
-            &format!("setting_{i}"),
-            s,
-            Duration::from_secs_f64(p.pyscf_timeout_s),
-            c,
-            |_, _| {
-                if !hit {
-                    pb.inc(1)
-                }
-            },
-        ) {
+        match pyscf::run_setting(&py, &script, &out.join("pyscf"), &format!("setting_{i}"), s, Duration::from_secs_f64(p.pyscf_timeout_s), c, |_, _| {
+            if !hit {
+                pb.inc(1)
+            }
+        }) {
             Ok(r) => rows.push((i, r)),
             Err(e) => {
                 ctx.note(&format!("PySCF setting {i} failed: {e}"));
@@ -1064,10 +754,7 @@ fn run_pyscf(p: &Params, root: &Path, out: &Path, ctx: &RunContext<'_>) -> Resul
     let gpa = |x: Option<f64>| x.map(|v| v / 1e9);
     let row_json = |i: usize, r: &pyscf::DftResult| {
         let (c11, c12) = match r.bulk {
-            Some(b) => (
-                Some((b + 4.0 * r.cprime.0 / 3.0) / 1e9),
-                Some((b - 2.0 * r.cprime.0 / 3.0) / 1e9),
-            ),
+            Some(b) => (Some((b + 4.0 * r.cprime.0 / 3.0) / 1e9), Some((b - 2.0 * r.cprime.0 / 3.0) / 1e9)),
             None => (None, None),
         };
         json!({"setting": i, "element": r.setting.element, "kmesh": r.setting.kmesh, "basis": r.setting.basis,
@@ -1083,11 +770,7 @@ fn run_pyscf(p: &Params, root: &Path, out: &Path, ctx: &RunContext<'_>) -> Resul
     let sweeps_json: Vec<Value> = sweeps
         .iter()
         .map(|sw| {
-            let done: Vec<(usize, &pyscf::DftResult)> = sw
-                .settings
-                .iter()
-                .filter_map(|&i| by_setting(i).map(|r| (i, r)))
-                .collect();
+            let done: Vec<(usize, &pyscf::DftResult)> = sw.settings.iter().filter_map(|&i| by_setting(i).map(|r| (i, r))).collect();
             let reference = done.last().map(|(_, r)| (r.cprime.0, r.c44.0, r.bulk));
             let rs: Vec<Value> = done
                 .iter()
@@ -1105,10 +788,8 @@ fn run_pyscf(p: &Params, root: &Path, out: &Path, ctx: &RunContext<'_>) -> Resul
         })
         .collect();
     let composite = composite_estimate(&sweeps, &|i| by_setting(i));
-    Ok(
-        json!({"available": true, "mode": p.pyscf, "python": py.display().to_string(), "settings": out_rows, "sweeps": sweeps_json,
-              "composite": composite, "errors": errors, "reuse": p.pyscf_reuse, "reused": rows.iter().filter(|(_, r)| r.reused).count(), "carried_entries": carried}),
-    )
+    Ok(json!({"available": true, "mode": p.pyscf, "python": py.display().to_string(), "settings": out_rows, "sweeps": sweeps_json,
+              "composite": composite, "errors": errors, "reuse": p.pyscf_reuse, "reused": rows.iter().filter(|(_, r)| r.reused).count(), "carried_entries": carried}))
 }
 
 /// Additive (focal-point) estimate of the converged constants from one-factor sweeps:
@@ -1117,17 +798,10 @@ fn run_pyscf(p: &Params, root: &Path, out: &Path, ctx: &RunContext<'_>) -> Resul
 /// depend on the k-mesh (they come from the core region, the k error from the Fermi
 /// surface). Standard errors of C′ and C44 add in quadrature. None unless the k-point
 /// sweep and every other sweep completed.
-fn composite_estimate<'a>(
-    sweeps: &[Sweep],
-    by_setting: &dyn Fn(usize) -> Option<&'a pyscf::DftResult>,
-) -> Value {
-    let Some(ks) = sweeps.iter().find(|s| s.varied == "k-mesh") else {
-        return Value::Null;
-    };
+fn composite_estimate<'a>(sweeps: &[Sweep], by_setting: &dyn Fn(usize) -> Option<&'a pyscf::DftResult>) -> Value {
+    let Some(ks) = sweeps.iter().find(|s| s.varied == "k-mesh") else { return Value::Null };
     let get = |i: usize| by_setting(i);
-    let Some(top) = ks.settings.last().and_then(|&i| get(i)) else {
-        return Value::Null;
-    };
+    let Some(top) = ks.settings.last().and_then(|&i| get(i)) else { return Value::Null };
     let (mut cp, mut c44, mut b) = (top.cprime.0, top.c44.0, top.bulk);
     let (mut vcp, mut v44) = (top.cprime.1.powi(2), top.c44.1.powi(2));
     let mut parts = vec![format!("k = {}", top.setting.kmesh)];
@@ -1138,26 +812,13 @@ fn composite_estimate<'a>(
         }
         // The base setting of this sweep is the one the k-point sweep's settings share
         // (same cutoff and basis as the top k-point setting).
-        let base = sw.settings.iter().filter_map(|&i| get(i)).find(|r| {
-            r.setting.ke_cutoff_hartree == top.setting.ke_cutoff_hartree
-                && r.setting.basis == top.setting.basis
-        });
-        let (Some(first), Some(last)) = (base, sw.settings.last().and_then(|&i| get(i))) else {
-            return Value::Null;
-        };
+        let base = sw.settings.iter().filter_map(|&i| get(i)).find(|r| r.setting.ke_cutoff_hartree == top.setting.ke_cutoff_hartree && r.setting.basis == top.setting.basis);
+        let (Some(first), Some(last)) = (base, sw.settings.last().and_then(|&i| get(i))) else { return Value::Null };
         if std::ptr::eq(first, last) {
             continue;
         }
-        let rel = |d: f64, x: f64| {
-            if x != 0.0 {
-                (d / x).abs()
-            } else {
-                f64::INFINITY
-            }
-        };
-        worst = worst
-            .max(rel(last.cprime.0 - first.cprime.0, top.cprime.0))
-            .max(rel(last.c44.0 - first.c44.0, top.c44.0));
+        let rel = |d: f64, x: f64| if x != 0.0 { (d / x).abs() } else { f64::INFINITY };
+        worst = worst.max(rel(last.cprime.0 - first.cprime.0, top.cprime.0)).max(rel(last.c44.0 - first.c44.0, top.c44.0));
         if let (Some(l), Some(f), Some(t)) = (last.bulk, first.bulk, top.bulk) {
             worst = worst.max(rel(l - f, t));
         }
@@ -1170,19 +831,12 @@ fn composite_estimate<'a>(
         vcp += last.cprime.1.powi(2) + first.cprime.1.powi(2);
         v44 += last.c44.1.powi(2) + first.c44.1.powi(2);
         parts.push(match sw.varied {
-            "cutoff" => format!(
-                "cutoff {} → {} Ha",
-                first.setting.ke_cutoff_hartree.unwrap_or(f64::NAN),
-                last.setting.ke_cutoff_hartree.unwrap_or(f64::NAN)
-            ),
+            "cutoff" => format!("cutoff {} → {} Ha", first.setting.ke_cutoff_hartree.unwrap_or(f64::NAN), last.setting.ke_cutoff_hartree.unwrap_or(f64::NAN)),
             _ => format!("basis {} → {}", first.setting.basis, last.setting.basis),
         });
     }
     let (c11, c12) = match b {
-        Some(b) => (
-            Some((b + 4.0 * cp / 3.0) / 1e9),
-            Some((b - 2.0 * cp / 3.0) / 1e9),
-        ),
+        Some(b) => (Some((b + 4.0 * cp / 3.0) / 1e9), Some((b - 2.0 * cp / 3.0) / 1e9)),
         None => (None, None),
     };
     json!({"Cprime_GPa": cp / 1e9, "Cprime_se_GPa": vcp.sqrt() / 1e9, "C44_GPa": c44 / 1e9, "C44_se_GPa": v44.sqrt() / 1e9,
@@ -1191,22 +845,13 @@ fn composite_estimate<'a>(
 }
 
 fn arr<'a>(v: &'a Value, k: &str) -> &'a [Value] {
-    v.get(k)
-        .and_then(|x| x.as_array())
-        .map(|a| a.as_slice())
-        .unwrap_or(&[])
+    v.get(k).and_then(|x| x.as_array()).map(|a| a.as_slice()).unwrap_or(&[])
 }
 fn num(v: &Value, k: &str) -> f64 {
     v.get(k).and_then(|x| x.as_f64()).unwrap_or(f64::NAN)
 }
 fn text(v: &Value, k: &str) -> String {
-    v.get(k)
-        .map(|x| {
-            x.as_str()
-                .map(str::to_owned)
-                .unwrap_or_else(|| x.to_string())
-        })
-        .unwrap_or_default()
+    v.get(k).map(|x| x.as_str().map(str::to_owned).unwrap_or_else(|| x.to_string())).unwrap_or_default()
 }
 
 /// Largest correction of the additive estimate, relative to the value it corrects, at
@@ -1225,35 +870,18 @@ pub fn read_alers(path: &Path) -> Result<Vec<(f64, [f64; 3])>> {
         }
         if !header {
             if l != "T_K,C11_GPa,C12_GPa,C44_GPa" {
-                return Err(Error::input(
-                    path,
-                    Some(i + 1),
-                    None,
-                    "expected header T_K,C11_GPa,C12_GPa,C44_GPa",
-                ));
+                return Err(Error::input(path, Some(i + 1), None, "expected header T_K,C11_GPa,C12_GPa,C44_GPa"));
             }
             header = true;
             continue;
         }
         let f: Vec<&str> = l.split(',').collect();
         if f.len() != 4 {
-            return Err(Error::input(
-                path,
-                Some(i + 1),
-                None,
-                format!("expected 4 fields, found {}", f.len()),
-            ));
+            return Err(Error::input(path, Some(i + 1), None, format!("expected 4 fields, found {}", f.len())));
         }
         let mut v = [0.0; 4];
         for (k, s) in f.iter().enumerate() {
-            v[k] = s.trim().parse().map_err(|_| {
-                Error::input(
-                    path,
-                    Some(i + 1),
-                    Some(["T_K", "C11_GPa", "C12_GPa", "C44_GPa"][k]),
-                    format!("`{s}` is not a number"),
-                )
-            })?;
+            v[k] = s.trim().parse().map_err(|_| Error::input(path, Some(i + 1), Some(["T_K", "C11_GPa", "C12_GPa", "C44_GPa"][k]), format!("`{s}` is not a number")))?;
         }
         out.push((v[0], [v[1] * 1e9, v[2] * 1e9, v[3] * 1e9]));
     }
@@ -1270,29 +898,13 @@ fn write_tables(v: &Value, out: &Path) -> Result<()> {
     let zk = arr(v, "zero_k");
     if !zk.is_empty() {
         let mut t = Table::new()
-            .str(
-                "potential",
-                zk.iter().map(|r| text(r, "potential")).collect(),
-            )
+            .str("potential", zk.iter().map(|r| text(r, "potential")).collect())
             .str("cell", zk.iter().map(|r| text(r, "cell")).collect())
-            .f64(
-                "a0_angstrom",
-                zk.iter().map(|r| num(r, "a0_angstrom")).collect(),
-            );
+            .f64("a0_angstrom", zk.iter().map(|r| num(r, "a0_angstrom")).collect());
         for route in ["energy", "stress"] {
             for c in ["C11", "C12", "C44"] {
-                t = t.f64(
-                    &format!("{c}_{route}_GPa"),
-                    zk.iter()
-                        .map(|r| num(&r[route], &format!("{c}_GPa")))
-                        .collect(),
-                );
-                t = t.f64(
-                    &format!("{c}_{route}_se_GPa"),
-                    zk.iter()
-                        .map(|r| num(&r[route], &format!("{c}_se_GPa")))
-                        .collect(),
-                );
+                t = t.f64(&format!("{c}_{route}_GPa"), zk.iter().map(|r| num(&r[route], &format!("{c}_GPa"))).collect());
+                t = t.f64(&format!("{c}_{route}_se_GPa"), zk.iter().map(|r| num(&r[route], &format!("{c}_se_GPa"))).collect());
             }
         }
         t = t.f64("wall_s", zk.iter().map(|r| num(r, "wall_s")).collect());
@@ -1303,19 +915,10 @@ fn write_tables(v: &Value, out: &Path) -> Result<()> {
         let mut t = Table::new()
             .str("group", s.iter().map(|r| text(r, "group")).collect())
             .f64("T_K", s.iter().map(|r| num(r, "T_K")).collect())
-            .i64(
-                "replicas",
-                s.iter().map(|r| num(r, "replicas") as i64).collect(),
-            );
+            .i64("replicas", s.iter().map(|r| num(r, "replicas") as i64).collect());
         for c in ["C11", "C12", "C44"] {
-            t = t.f64(
-                &format!("{c}_GPa"),
-                s.iter().map(|r| num(r, &format!("{c}_GPa"))).collect(),
-            );
-            t = t.f64(
-                &format!("{c}_se_GPa"),
-                s.iter().map(|r| num(r, &format!("{c}_se_GPa"))).collect(),
-            );
+            t = t.f64(&format!("{c}_GPa"), s.iter().map(|r| num(r, &format!("{c}_GPa"))).collect());
+            t = t.f64(&format!("{c}_se_GPa"), s.iter().map(|r| num(r, &format!("{c}_se_GPa"))).collect());
         }
         t = t.f64("wall_s", s.iter().map(|r| num(r, "wall_s")).collect());
         write_table(&out.join("md_series"), &t)?;
@@ -1334,108 +937,37 @@ fn write_plots(v: &Value, root: &Path, out: &Path) -> Result<()> {
         g.dedup();
         g
     };
-    let mut p36 = Plot::new(
-        "Elastic constants against temperature (cf. seed Figure 36)",
-        "T (K)",
-        "C (GPa)",
-    );
-    let mut p37a = Plot::new(
-        "Anisotropy ratio 2C44/(C11−C12) (cf. Figure 37)",
-        "T (K)",
-        "A",
-    );
-    let mut p37b = Plot::new(
-        "⟨100⟩ Poisson ratio C12/(C11+C12) (cf. Figure 37)",
-        "T (K)",
-        "ν",
-    );
-    let mut p38 = Plot::new(
-        "Polycrystal Young's modulus, Voigt and Reuss (cf. Figure 38)",
-        "T (K)",
-        "E (GPa)",
-    );
+    let mut p36 = Plot::new("Elastic constants against temperature (cf. seed Figure 36)", "T (K)", "C (GPa)");
+    let mut p37a = Plot::new("Anisotropy ratio 2C44/(C11−C12) (cf. Figure 37)", "T (K)", "A");
+    let mut p37b = Plot::new("⟨100⟩ Poisson ratio C12/(C11+C12) (cf. Figure 37)", "T (K)", "ν");
+    let mut p38 = Plot::new("Polycrystal Young's modulus, Voigt and Reuss (cf. Figure 38)", "T (K)", "E (GPa)");
     for (k, c) in ["C11", "C12", "C44"].iter().enumerate() {
-        p36 = p36.with(Series::thin(
-            &format!("{c} Alers 1960"),
-            at.clone(),
-            alers.iter().map(|a| a.1[k] / 1e9).collect(),
-        ));
+        p36 = p36.with(Series::thin(&format!("{c} Alers 1960"), at.clone(), alers.iter().map(|a| a.1[k] / 1e9).collect()));
     }
     let derived = |c: [f64; 3]| -> Option<(f64, f64, f64, f64)> {
         let cu = Cubic::new(c[0], c[1], c[2]).ok()?;
-        Some((
-            cu.zener(),
-            cu.poisson_100(),
-            cu.voigt().0 / 1e9,
-            cu.reuss().0 / 1e9,
-        ))
+        Some((cu.zener(), cu.poisson_100(), cu.voigt().0 / 1e9, cu.reuss().0 / 1e9))
     };
-    let ad: Vec<_> = alers
-        .iter()
-        .filter_map(|a| derived(a.1).map(|d| (a.0, d)))
-        .collect();
-    p37a = p37a.with(Series::thin(
-        "Ni, Alers 1960",
-        ad.iter().map(|x| x.0).collect(),
-        ad.iter().map(|x| x.1 .0).collect(),
-    ));
-    p37b = p37b.with(Series::thin(
-        "Ni, Alers 1960",
-        ad.iter().map(|x| x.0).collect(),
-        ad.iter().map(|x| x.1 .1).collect(),
-    ));
-    p38 = p38.with(Series::thin(
-        "Voigt, Alers 1960",
-        ad.iter().map(|x| x.0).collect(),
-        ad.iter().map(|x| x.1 .2).collect(),
-    ));
-    p38 = p38.with(Series::thin(
-        "Reuss, Alers 1960",
-        ad.iter().map(|x| x.0).collect(),
-        ad.iter().map(|x| x.1 .3).collect(),
-    ));
+    let ad: Vec<_> = alers.iter().filter_map(|a| derived(a.1).map(|d| (a.0, d))).collect();
+    p37a = p37a.with(Series::thin("Ni, Alers 1960", ad.iter().map(|x| x.0).collect(), ad.iter().map(|x| x.1 .0).collect()));
+    p37b = p37b.with(Series::thin("Ni, Alers 1960", ad.iter().map(|x| x.0).collect(), ad.iter().map(|x| x.1 .1).collect()));
+    p38 = p38.with(Series::thin("Voigt, Alers 1960", ad.iter().map(|x| x.0).collect(), ad.iter().map(|x| x.1 .2).collect()));
+    p38 = p38.with(Series::thin("Reuss, Alers 1960", ad.iter().map(|x| x.0).collect(), ad.iter().map(|x| x.1 .3).collect()));
     for g in &groups {
         let rows: Vec<&Value> = s.iter().filter(|r| &text(r, "group") == g).collect();
         let t: Vec<f64> = rows.iter().map(|r| num(r, "T_K")).collect();
         for c in ["C11", "C12", "C44"] {
-            p36 = p36.with(Series::points(
-                &format!("{c} MD {g}"),
-                t.clone(),
-                rows.iter().map(|r| num(r, &format!("{c}_GPa"))).collect(),
-            ));
+            p36 = p36.with(Series::points(&format!("{c} MD {g}"), t.clone(), rows.iter().map(|r| num(r, &format!("{c}_GPa"))).collect()));
         }
         let d: Vec<_> = rows
             .iter()
-            .filter_map(|r| {
-                derived([
-                    num(r, "C11_GPa") * 1e9,
-                    num(r, "C12_GPa") * 1e9,
-                    num(r, "C44_GPa") * 1e9,
-                ])
-                .map(|d| (num(r, "T_K"), d))
-            })
+            .filter_map(|r| derived([num(r, "C11_GPa") * 1e9, num(r, "C12_GPa") * 1e9, num(r, "C44_GPa") * 1e9]).map(|d| (num(r, "T_K"), d)))
             .collect();
         let tx: Vec<f64> = d.iter().map(|x| x.0).collect();
-        p37a = p37a.with(Series::points(
-            &format!("MD {g}"),
-            tx.clone(),
-            d.iter().map(|x| x.1 .0).collect(),
-        ));
-        p37b = p37b.with(Series::points(
-            &format!("MD {g}"),
-            tx.clone(),
-            d.iter().map(|x| x.1 .1).collect(),
-        ));
-        p38 = p38.with(Series::points(
-            &format!("Voigt MD {g}"),
-            tx.clone(),
-            d.iter().map(|x| x.1 .2).collect(),
-        ));
-        p38 = p38.with(Series::points(
-            &format!("Reuss MD {g}"),
-            tx.clone(),
-            d.iter().map(|x| x.1 .3).collect(),
-        ));
+        p37a = p37a.with(Series::points(&format!("MD {g}"), tx.clone(), d.iter().map(|x| x.1 .0).collect()));
+        p37b = p37b.with(Series::points(&format!("MD {g}"), tx.clone(), d.iter().map(|x| x.1 .1).collect()));
+        p38 = p38.with(Series::points(&format!("Voigt MD {g}"), tx.clone(), d.iter().map(|x| x.1 .2).collect()));
+        p38 = p38.with(Series::points(&format!("Reuss MD {g}"), tx.clone(), d.iter().map(|x| x.1 .3).collect()));
     }
     p36.save(&out.join("fig36_cij_T"))?;
     p37a.save(&out.join("fig37_anisotropy_T"))?;
@@ -1458,11 +990,7 @@ fn write_dft_plots(v: &Value, out: &Path) -> Result<()> {
             continue;
         }
         let x: Vec<f64> = rows.iter().map(|r| num(r, key)).collect();
-        let mut p = Plot::new(
-            &format!("PySCF Ni: convergence against the {varied} (cf. seed Figure 33)"),
-            label,
-            "C (GPa)",
-        );
+        let mut p = Plot::new(&format!("PySCF Ni: convergence against the {varied} (cf. seed Figure 33)"), label, "C (GPa)");
         for (c, k) in [("C′", "Cprime_GPa"), ("C44", "C44_GPa"), ("B", "B_GPa")] {
             let y: Vec<f64> = rows.iter().map(|r| num(r, k)).collect();
             if y.iter().any(|y| y.is_finite()) {
@@ -1508,15 +1036,9 @@ pub fn report_blocks(v: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>>
     }
     // LAMMPS.
     if v["lammps"]["available"].as_bool() != Some(true) {
-        b.push(Block::Warning(format!(
-            "LAMMPS runs skipped: {}",
-            text(&v["lammps"], "message")
-        )));
+        b.push(Block::Warning(format!("LAMMPS runs skipped: {}", text(&v["lammps"], "message"))));
     } else if arr(v, "zero_k").is_empty() && v.get("md").is_none() {
-        b.push(Block::Text(
-            "No LAMMPS runs in this scene (xcheck.potentials and xcheck.md_potentials are empty)."
-                .into(),
-        ));
+        b.push(Block::Text("No LAMMPS runs in this scene (xcheck.potentials and xcheck.md_potentials are empty).".into()));
     } else {
         b.push(Block::Heading("0 K constants from LAMMPS".into()));
         let mut rows = vec![];
@@ -1528,38 +1050,17 @@ pub fn report_blocks(v: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>>
                 let val = num(e, &format!("{c}_GPa"));
                 let se = num(e, &format!("{c}_se_GPa"));
                 let (rf, src) = if pot == "ni99" && cell == "Ni FCC" {
-                    (
-                        Some(NI99_PUBLISHED_GPA[k]),
-                        "Mishin et al. 1999 (published Ni99 value)",
-                    )
+                    (Some(NI99_PUBLISHED_GPA[k]), "Mishin et al. 1999 (published Ni99 value)")
                 } else if cell == "Ni FCC" {
                     (Some(SEED_DFT_NI_GPA[k]), "seed Table 7 (DFT, pure Ni)")
                 } else {
-                    (
-                        Some([284.1, 164.1, 131.7][k]),
-                        "seed Table 7 (DFT, Ni-20Cr SQS)",
-                    )
+                    (Some([284.1, 164.1, 131.7][k]), "seed Table 7 (DFT, Ni-20Cr SQS)")
                 };
-                rows.push(
-                    Comparison::new(
-                        &format!("{c} {pot}, {cell}, energy route"),
-                        "GPa",
-                        val,
-                        rf,
-                        src,
-                    )
-                    .pm(se),
-                );
+                rows.push(Comparison::new(&format!("{c} {pot}, {cell}, energy route"), "GPa", val, rf, src).pm(se));
                 let s = &r["stress"];
                 rows.push(
-                    Comparison::new(
-                        &format!("{c} {pot}, {cell}, stress route"),
-                        "GPa",
-                        num(s, &format!("{c}_GPa")),
-                        Some(val),
-                        "energy route (same potential)",
-                    )
-                    .pm(num(s, &format!("{c}_se_GPa"))),
+                    Comparison::new(&format!("{c} {pot}, {cell}, stress route"), "GPa", num(s, &format!("{c}_GPa")), Some(val), "energy route (same potential)")
+                        .pm(num(s, &format!("{c}_se_GPa"))),
                 );
             }
         }
@@ -1591,23 +1092,12 @@ pub fn report_blocks(v: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>>
     // PySCF.
     let py = &v["pyscf"];
     match py["available"].as_bool() {
-        None => b.push(Block::Text(
-            "PySCF check off in this scene (xcheck.pyscf = \"off\").".into(),
-        )),
-        Some(false) => b.push(Block::Warning(format!(
-            "PySCF check skipped: {}",
-            text(py, "message")
-        ))),
+        None => b.push(Block::Text("PySCF check off in this scene (xcheck.pyscf = \"off\").".into())),
+        Some(false) => b.push(Block::Warning(format!("PySCF check skipped: {}", text(py, "message")))),
         Some(true) => {
-            b.push(Block::Heading(format!(
-                "PySCF DFT check ({})",
-                text(py, "mode")
-            )));
+            b.push(Block::Heading(format!("PySCF DFT check ({})", text(py, "mode"))));
             for e in arr(py, "errors") {
-                b.push(Block::Warning(format!(
-                    "PySCF: {}",
-                    e.as_str().unwrap_or("")
-                )));
+                b.push(Block::Warning(format!("PySCF: {}", e.as_str().unwrap_or(""))));
             }
             let reused = num(py, "reused");
             if reused > 0.0 {
@@ -1616,85 +1106,33 @@ pub fn report_blocks(v: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>>
                     arr(py, "settings").len()
                 )));
             }
-            let opt = |r: &Value, k: &str, d: usize| {
-                if num(r, k).is_finite() {
-                    fmt_sig(num(r, k), d)
-                } else {
-                    "—".into()
-                }
-            };
-            let cut = |r: &Value| {
-                if num(r, "ke_cutoff_hartree").is_finite() {
-                    fmt_sig(num(r, "ke_cutoff_hartree"), 3)
-                } else {
-                    "default".into()
-                }
-            };
+            let opt = |r: &Value, k: &str, d: usize| if num(r, k).is_finite() { fmt_sig(num(r, k), d) } else { "—".into() };
+            let cut = |r: &Value| if num(r, "ke_cutoff_hartree").is_finite() { fmt_sig(num(r, "ke_cutoff_hartree"), 3) } else { "default".into() };
             let row = |r: &Value, with_d: bool| {
                 let mut v = vec![
                     text(r, "element"),
                     format!("{0}×{0}×{0}", text(r, "kmesh")),
                     text(r, "basis"),
                     cut(r),
-                    format!(
-                        "{} ± {}",
-                        fmt_sig(num(r, "Cprime_GPa"), 4),
-                        fmt_sig(num(r, "Cprime_se_GPa"), 2)
-                    ),
-                    format!(
-                        "{} ± {}",
-                        fmt_sig(num(r, "C44_GPa"), 4),
-                        fmt_sig(num(r, "C44_se_GPa"), 2)
-                    ),
+                    format!("{} ± {}", fmt_sig(num(r, "Cprime_GPa"), 4), fmt_sig(num(r, "Cprime_se_GPa"), 2)),
+                    format!("{} ± {}", fmt_sig(num(r, "C44_GPa"), 4), fmt_sig(num(r, "C44_se_GPa"), 2)),
                     opt(r, "B_GPa", 4),
                     opt(r, "C11_GPa", 4),
                     opt(r, "C12_GPa", 4),
                     opt(r, "pressure_GPa", 3),
                 ];
                 if with_d {
-                    v.extend([
-                        opt(r, "dCprime_GPa", 3),
-                        opt(r, "dC44_GPa", 3),
-                        opt(r, "dB_GPa", 3),
-                    ]);
+                    v.extend([opt(r, "dCprime_GPa", 3), opt(r, "dC44_GPa", 3), opt(r, "dB_GPa", 3)]);
                 }
-                v.extend([
-                    fmt_sig(num(r, "symmetry_gap_meV"), 2),
-                    fmt_sig(num(r, "moment_muB"), 3),
-                    text(r, "scf_runs"),
-                    format!(
-                        "{}{}",
-                        fmt_sig(num(r, "wall_s"), 3),
-                        if r["reused"].as_bool() == Some(true) {
-                            " (reused)"
-                        } else {
-                            ""
-                        }
-                    ),
-                ]);
+                v.extend([fmt_sig(num(r, "symmetry_gap_meV"), 2), fmt_sig(num(r, "moment_muB"), 3), text(r, "scf_runs"), format!("{}{}", fmt_sig(num(r, "wall_s"), 3), if r["reused"].as_bool() == Some(true) { " (reused)" } else { "" })]);
                 v
             };
             let head = |with_d: bool| {
-                let mut h: Vec<String> = [
-                    "element",
-                    "k-mesh",
-                    "basis",
-                    "cutoff (Ha)",
-                    "C′ (GPa)",
-                    "C44 (GPa)",
-                    "B (GPa)",
-                    "C11 (GPa)",
-                    "C12 (GPa)",
-                    "P (GPa)",
-                ]
-                .map(String::from)
-                .to_vec();
+                let mut h: Vec<String> = ["element", "k-mesh", "basis", "cutoff (Ha)", "C′ (GPa)", "C44 (GPa)", "B (GPa)", "C11 (GPa)", "C12 (GPa)", "P (GPa)"].map(String::from).to_vec();
                 if with_d {
                     h.extend(["ΔC′ (GPa)", "ΔC44 (GPa)", "ΔB (GPa)"].map(String::from));
                 }
-                h.extend(
-                    ["symmetry gap (meV)", "moment (μB)", "SCF runs", "wall (s)"].map(String::from),
-                );
+                h.extend(["symmetry gap (meV)", "moment (μB)", "SCF runs", "wall (s)"].map(String::from));
                 h
             };
             let sweeps = arr(py, "sweeps");
@@ -1721,8 +1159,7 @@ pub fn report_blocks(v: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>>
                         // cost model of `scf_seconds_estimate`, 8 SCF runs per setting).
                         let mut s = smoke_setting();
                         s.basis = text(last, "basis");
-                        s.ke_cutoff_hartree =
-                            Some(num(last, "ke_cutoff_hartree")).filter(|c| c.is_finite());
+                        s.ke_cutoff_hartree = Some(num(last, "ke_cutoff_hartree")).filter(|c| c.is_finite());
                         s.threads = num(last, "threads").max(1.0) as usize;
                         let runs = num(last, "scf_runs").max(1.0);
                         let k0 = num(last, "kmesh") as usize;
@@ -1730,10 +1167,7 @@ pub fn report_blocks(v: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>>
                             .iter()
                             .map(|&k| {
                                 s.kmesh = k;
-                                format!(
-                                    "{k}×{k}×{k}: {:.1} h",
-                                    runs * scf_seconds_estimate(&s) / 3600.0
-                                )
+                                format!("{k}×{k}×{k}: {:.1} h", runs * scf_seconds_estimate(&s) / 3600.0)
                             })
                             .collect();
                         b.push(Block::Text(format!(
@@ -1744,10 +1178,7 @@ pub fn report_blocks(v: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>>
                 }
                 let f = format!("fig33_{}.png", varied.replace('-', ""));
                 if out.join(&f).is_file() {
-                    b.push(Block::Image {
-                        path: PathBuf::from(f),
-                        caption: format!("C′, C44 and B against the {varied}, cf. seed Figure 33."),
-                    });
+                    b.push(Block::Image { path: PathBuf::from(f), caption: format!("C′, C44 and B against the {varied}, cf. seed Figure 33.") });
                 }
             }
             if text(py, "mode") == "study" {
@@ -1756,52 +1187,16 @@ pub fn report_blocks(v: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>>
                 let compare = |r: &Value, caption: String| Block::Comparisons {
                     caption,
                     rows: vec![
-                        Comparison::new(
-                            "C11 PySCF",
-                            "GPa",
-                            num(r, "C11_GPa"),
-                            Some(SEED_DFT_NI_GPA[0]),
-                            "seed Table 7",
-                        ),
-                        Comparison::new(
-                            "C12 PySCF",
-                            "GPa",
-                            num(r, "C12_GPa"),
-                            Some(SEED_DFT_NI_GPA[1]),
-                            "seed Table 7",
-                        ),
-                        Comparison::new(
-                            "C44 PySCF",
-                            "GPa",
-                            num(r, "C44_GPa"),
-                            Some(SEED_DFT_NI_GPA[2]),
-                            "seed Table 7",
-                        )
-                        .pm(num(r, "C44_se_GPa")),
-                        Comparison::new(
-                            "C′ PySCF",
-                            "GPa",
-                            num(r, "Cprime_GPa"),
-                            Some(cp_seed),
-                            "seed Table 7 (C11 − C12)/2",
-                        )
-                        .pm(num(r, "Cprime_se_GPa")),
-                        Comparison::new(
-                            "B PySCF",
-                            "GPa",
-                            num(r, "B_GPa"),
-                            Some(b_seed),
-                            "seed Table 7 (C11 + 2C12)/3",
-                        ),
+                        Comparison::new("C11 PySCF", "GPa", num(r, "C11_GPa"), Some(SEED_DFT_NI_GPA[0]), "seed Table 7"),
+                        Comparison::new("C12 PySCF", "GPa", num(r, "C12_GPa"), Some(SEED_DFT_NI_GPA[1]), "seed Table 7"),
+                        Comparison::new("C44 PySCF", "GPa", num(r, "C44_GPa"), Some(SEED_DFT_NI_GPA[2]), "seed Table 7").pm(num(r, "C44_se_GPa")),
+                        Comparison::new("C′ PySCF", "GPa", num(r, "Cprime_GPa"), Some(cp_seed), "seed Table 7 (C11 − C12)/2").pm(num(r, "Cprime_se_GPa")),
+                        Comparison::new("B PySCF", "GPa", num(r, "B_GPa"), Some(b_seed), "seed Table 7 (C11 + 2C12)/3"),
                     ],
                 };
                 // The densest k-mesh as run, then the additive estimate with the cutoff and
                 // basis corrections.
-                let best = sweeps
-                    .iter()
-                    .find(|s| text(s, "varied") == "k-mesh")
-                    .and_then(|s| arr(s, "rows").last())
-                    .or_else(|| arr(py, "settings").last());
+                let best = sweeps.iter().find(|s| text(s, "varied") == "k-mesh").and_then(|s| arr(s, "rows").last()).or_else(|| arr(py, "settings").last());
                 if let Some(last) = best {
                     b.push(compare(last, format!("Densest k-mesh of the study as run ({0}×{0}×{0}, {1}, {2} Ha) against the seed's VASP values for pure Ni (Table 7).", text(last, "kmesh"), text(last, "basis"), cut(last))));
                 }
@@ -1830,10 +1225,7 @@ pub fn report_blocks(v: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>>
 }
 
 fn md_blocks(md: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>> {
-    let mut b = vec![Block::Heading(format!(
-        "Finite temperature: NPT then NVE deformation ({})",
-        text(md, "source")
-    ))];
+    let mut b = vec![Block::Heading(format!("Finite temperature: NPT then NVE deformation ({})", text(md, "source")))];
     let o = &md["options"];
     b.push(Block::Text(format!(
         "Each replica: NPT at P = 0 for {} steps of {} ps, then NVE deformation from −{} to +{} strain over {} steps (engineering rate {:.2e} 1/s), uniaxial and shear, axis = replica mod 3. Adiabatic constants; standard errors over replicas.",
@@ -1846,21 +1238,12 @@ fn md_blocks(md: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>> {
         let ex = alers_interp(t);
         for (k, c) in ["C11", "C12", "C44"].iter().enumerate() {
             rows.push(
-                Comparison::new(
-                    &format!("{c} {} at {t} K", text(r, "group")),
-                    "GPa",
-                    num(r, &format!("{c}_GPa")),
-                    ex.map(|e| e[k]),
-                    "Alers et al. 1960 (Ni, experiment)",
-                )
-                .pm(num(r, &format!("{c}_se_GPa"))),
+                Comparison::new(&format!("{c} {} at {t} K", text(r, "group")), "GPa", num(r, &format!("{c}_GPa")), ex.map(|e| e[k]), "Alers et al. 1960 (Ni, experiment)")
+                    .pm(num(r, &format!("{c}_se_GPa"))),
             );
         }
     }
-    b.push(Block::Comparisons {
-        caption: "MD elastic constants against experiment (Alers 1960 data end at 760 K).".into(),
-        rows,
-    });
+    b.push(Block::Comparisons { caption: "MD elastic constants against experiment (Alers 1960 data end at 760 K).".into(), rows });
     // Softening: slope dC/dT of MD against Alers over the common range.
     let mut soft = vec![];
     let groups: Vec<String> = {
@@ -1876,24 +1259,12 @@ fn md_blocks(md: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>> {
         }
         for c in ["C11", "C12", "C44"] {
             let y: Vec<f64> = rr.iter().map(|r| num(r, &format!("{c}_GPa"))).collect();
-            let Ok(fm) = line(&t, &y, "MD softening") else {
-                continue;
-            };
+            let Ok(fm) = line(&t, &y, "MD softening") else { continue };
             let lo = t.iter().cloned().fold(f64::INFINITY, f64::min);
-            let hi = t
-                .iter()
-                .cloned()
-                .fold(f64::NEG_INFINITY, f64::max)
-                .min(760.0);
+            let hi = t.iter().cloned().fold(f64::NEG_INFINITY, f64::max).min(760.0);
             let ta: Vec<f64> = (0..=20).map(|i| lo + (hi - lo) * i as f64 / 20.0).collect();
-            let k = ["C11", "C12", "C44"]
-                .iter()
-                .position(|x| *x == c)
-                .unwrap_or(0);
-            let ya: Vec<f64> = ta
-                .iter()
-                .filter_map(|&x| alers_interp(x).map(|e| e[k]))
-                .collect();
+            let k = ["C11", "C12", "C44"].iter().position(|x| *x == c).unwrap_or(0);
+            let ya: Vec<f64> = ta.iter().filter_map(|&x| alers_interp(x).map(|e| e[k])).collect();
             let verdict = match line(&ta[..ya.len()], &ya, "Alers softening") {
                 Ok(fa) if hi > lo => {
                     let r = fm.b / fa.b;
@@ -1908,21 +1279,9 @@ fn md_blocks(md: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>> {
                     } else {
                         format!("underestimates the softening ({:.1}×)", r)
                     };
-                    vec![
-                        g.clone(),
-                        c.to_string(),
-                        format!("{} ± {}", fmt_sig(fm.b * 1e3, 3), fmt_sig(fm.se_b * 1e3, 2)),
-                        fmt_sig(fa.b * 1e3, 3),
-                        v,
-                    ]
+                    vec![g.clone(), c.to_string(), format!("{} ± {}", fmt_sig(fm.b * 1e3, 3), fmt_sig(fm.se_b * 1e3, 2)), fmt_sig(fa.b * 1e3, 3), v]
                 }
-                _ => vec![
-                    g.clone(),
-                    c.to_string(),
-                    format!("{} ± {}", fmt_sig(fm.b * 1e3, 3), fmt_sig(fm.se_b * 1e3, 2)),
-                    "".into(),
-                    "no experimental overlap".into(),
-                ],
+                _ => vec![g.clone(), c.to_string(), format!("{} ± {}", fmt_sig(fm.b * 1e3, 3), fmt_sig(fm.se_b * 1e3, 2)), "".into(), "no experimental overlap".into()],
             };
             // From 0 K (the potential's static constant) to the lowest MD temperature,
             // against experiment over the same interval.
@@ -1930,15 +1289,9 @@ fn md_blocks(md: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>> {
             let z = md["zero_k_GPa"][g.as_str()][k].as_f64();
             let (d_md, d_ex) = match (z, alers_interp(lo), alers_interp(0.0)) {
                 (Some(z), Some(e1), Some(e0)) => {
-                    let (dm, de) = (
-                        y[t.iter().position(|&x| x == lo).unwrap_or(0)] - z,
-                        e1[k] - e0[k],
-                    );
+                    let (dm, de) = (y[t.iter().position(|&x| x == lo).unwrap_or(0)] - z, e1[k] - e0[k]);
                     if de < 0.0 && dm > 5.0 {
-                        verdict[4] = format!(
-                            "stiffens from 0 K to {lo} K (opposite sign to experiment); {}",
-                            verdict[4]
-                        );
+                        verdict[4] = format!("stiffens from 0 K to {lo} K (opposite sign to experiment); {}", verdict[4]);
                     }
                     (fmt_sig(dm, 3), fmt_sig(de, 3))
                 }
@@ -1956,17 +1309,7 @@ fn md_blocks(md: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>> {
         .map(|r| {
             let a0 = num(r, "a0_angstrom");
             let a = num(r, "a_npt_angstrom");
-            vec![
-                text(r, "group"),
-                text(r, "T_K"),
-                fmt_sig(a0, 5),
-                format!(
-                    "{} ± {}",
-                    fmt_sig(a, 5),
-                    fmt_sig(num(r, "a_npt_se_angstrom"), 2)
-                ),
-                fmt_sig((a / a0 - 1.0) * 100.0, 3),
-            ]
+            vec![text(r, "group"), text(r, "T_K"), fmt_sig(a0, 5), format!("{} ± {}", fmt_sig(a, 5), fmt_sig(num(r, "a_npt_se_angstrom"), 2)), fmt_sig((a / a0 - 1.0) * 100.0, 3)]
         })
         .collect();
     if !arows.is_empty() {
@@ -1994,33 +1337,13 @@ fn md_blocks(md: &Value, out: &Path, t_target: f64) -> Result<Vec<Block>> {
             for c in ["C11", "C12", "C44"] {
                 let x = &cs[c];
                 if let Some(e) = x.get("error") {
-                    wr.push(vec![
-                        g.clone(),
-                        c.into(),
-                        "".into(),
-                        "".into(),
-                        "".into(),
-                        "".into(),
-                        e.as_str().unwrap_or("").into(),
-                    ]);
+                    wr.push(vec![g.clone(), c.into(), "".into(), "".into(), "".into(), "".into(), e.as_str().unwrap_or("").into()]);
                 } else {
                     let c0 = num(x, "C0_GPa");
                     let bb = num(x, "B_GPa_per_K");
                     let tm = num(x, "TM_K");
                     let at = c0 - bb * t_target * (-tm / t_target).exp();
-                    wr.push(vec![
-                        g.clone(),
-                        c.into(),
-                        fmt_sig(c0, 4),
-                        fmt_sig(bb * 1e3, 3),
-                        fmt_sig(tm, 3),
-                        fmt_sig(at, 4),
-                        if x["tm_determined"].as_bool() == Some(true) {
-                            "".into()
-                        } else {
-                            "T_M not determined by the data".into()
-                        },
-                    ]);
+                    wr.push(vec![g.clone(), c.into(), fmt_sig(c0, 4), fmt_sig(bb * 1e3, 3), fmt_sig(tm, 3), fmt_sig(at, 4), if x["tm_determined"].as_bool() == Some(true) { "".into() } else { "T_M not determined by the data".into() }]);
                 }
             }
         }
@@ -2076,72 +1399,21 @@ mod tests {
     #[test]
     fn default_params_are_valid_and_unknown_keys_refused() {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-        let s = Scene::parse(
-            "[scene]\nstages=[\"xcheck\"]\n",
-            Path::new("t.toml"),
-            root,
-            &["xcheck"],
-        )
-        .unwrap();
+        let s = Scene::parse("[scene]\nstages=[\"xcheck\"]\n", Path::new("t.toml"), root, &["xcheck"]).unwrap();
         XcheckStage.configure(&s).unwrap();
-        let s = Scene::parse(
-            "[scene]\nstages=[\"xcheck\"]\n[xcheck]\npotentials=[\"ni00\"]\n",
-            Path::new("t.toml"),
-            root,
-            &["xcheck"],
-        )
-        .unwrap();
+        let s = Scene::parse("[scene]\nstages=[\"xcheck\"]\n[xcheck]\npotentials=[\"ni00\"]\n", Path::new("t.toml"), root, &["xcheck"]).unwrap();
         let e = XcheckStage.configure(&s).unwrap_err().to_string();
         assert!(e.contains("xcheck.potentials[0]"), "{e}");
-        let s = Scene::parse(
-            "[scene]\nstages=[\"xcheck\"]\n[xcheck]\nalloy_potential=\"ni99\"\n",
-            Path::new("t.toml"),
-            root,
-            &["xcheck"],
-        )
-        .unwrap();
-        assert!(XcheckStage
-            .configure(&s)
-            .unwrap_err()
-            .to_string()
-            .contains("Cr"));
-        let s = Scene::parse(
-            "[scene]\nstages=[\"xcheck\"]\n[xcheck]\npyscf=\"maybe\"\n",
-            Path::new("t.toml"),
-            root,
-            &["xcheck"],
-        )
-        .unwrap();
-        assert!(XcheckStage
-            .configure(&s)
-            .unwrap_err()
-            .to_string()
-            .contains("xcheck.pyscf"));
-        let s = Scene::parse(
-            "[scene]\nstages=[\"xcheck\"]\n[xcheck]\npyscf=\"study\"\npyscf_bases=[]\n",
-            Path::new("t.toml"),
-            root,
-            &["xcheck"],
-        )
-        .unwrap();
-        assert!(XcheckStage
-            .configure(&s)
-            .unwrap_err()
-            .to_string()
-            .contains("xcheck.pyscf_bases"));
+        let s = Scene::parse("[scene]\nstages=[\"xcheck\"]\n[xcheck]\nalloy_potential=\"ni99\"\n", Path::new("t.toml"), root, &["xcheck"]).unwrap();
+        assert!(XcheckStage.configure(&s).unwrap_err().to_string().contains("Cr"));
+        let s = Scene::parse("[scene]\nstages=[\"xcheck\"]\n[xcheck]\npyscf=\"maybe\"\n", Path::new("t.toml"), root, &["xcheck"]).unwrap();
+        assert!(XcheckStage.configure(&s).unwrap_err().to_string().contains("xcheck.pyscf"));
+        let s = Scene::parse("[scene]\nstages=[\"xcheck\"]\n[xcheck]\npyscf=\"study\"\npyscf_bases=[]\n", Path::new("t.toml"), root, &["xcheck"]).unwrap();
+        assert!(XcheckStage.configure(&s).unwrap_err().to_string().contains("xcheck.pyscf_bases"));
         // A list entry out of range is named with its index.
-        let s = Scene::parse(
-            "[scene]\nstages=[\"xcheck\"]\n[xcheck]\npyscf_strains=[0.01, 0.5]\n",
-            Path::new("t.toml"),
-            root,
-            &["xcheck"],
-        )
-        .unwrap();
+        let s = Scene::parse("[scene]\nstages=[\"xcheck\"]\n[xcheck]\npyscf_strains=[0.01, 0.5]\n", Path::new("t.toml"), root, &["xcheck"]).unwrap();
         let e = XcheckStage.configure(&s).unwrap_err().to_string();
-        assert!(
-            e.contains("xcheck.pyscf_strains[1]") && e.contains("t.toml"),
-            "{e}"
-        );
+        assert!(e.contains("xcheck.pyscf_strains[1]") && e.contains("t.toml"), "{e}");
     }
 
     #[test]
@@ -2180,18 +1452,9 @@ mod tests {
             res(set(2, 80.0, "dzvp"), 38.0, 110.0, 178.0),
         ];
         let sweeps = [
-            Sweep {
-                varied: "k-mesh",
-                settings: vec![0, 1],
-            },
-            Sweep {
-                varied: "cutoff",
-                settings: vec![0, 2],
-            },
-            Sweep {
-                varied: "basis",
-                settings: vec![0, 3],
-            },
+            Sweep { varied: "k-mesh", settings: vec![0, 1] },
+            Sweep { varied: "cutoff", settings: vec![0, 2] },
+            Sweep { varied: "basis", settings: vec![0, 3] },
         ];
         let c = composite_estimate(&sweeps, &|i| rows.get(i));
         // C′ = 50 + (45 − 40) + (38 − 40) = 53; C44 = 120 − 10 + 10 = 120; B = 190 + 5 − 2 = 193.
@@ -2204,20 +1467,14 @@ mod tests {
         assert!((num(&c, "Cprime_se_GPa") - 5f64.sqrt()).abs() < 1e-9);
         assert_eq!(num(&c, "corrections"), 2.0);
         // The largest correction relative to the densest k-mesh's value: |45 − 40| / 50.
-        assert!(
-            (num(&c, "largest_relative_correction") - 0.1).abs() < 1e-12,
-            "{c}"
-        );
+        assert!((num(&c, "largest_relative_correction") - 0.1).abs() < 1e-12, "{c}");
         assert!(num(&c, "largest_relative_correction") < COMPOSITE_TRUST);
         // A basis correction larger than the value it corrects is flagged (what the Ni
         // study gives at k = 2: the minimal basis's C′ there is not even positive).
         let mut wild = rows.clone();
         wild[3].cprime.0 = 120e9;
         let c = composite_estimate(&sweeps, &|i| wild.get(i));
-        assert!(
-            (num(&c, "largest_relative_correction") - 1.6).abs() < 1e-12,
-            "{c}"
-        );
+        assert!((num(&c, "largest_relative_correction") - 1.6).abs() < 1e-12, "{c}");
         // A failed setting leaves no estimate.
         let c = composite_estimate(&sweeps, &|i| if i == 3 { None } else { rows.get(i) });
         assert!(c.is_null());
@@ -2226,22 +1483,13 @@ mod tests {
     #[test]
     fn figure33_study_varies_one_factor_at_a_time_around_the_base_setting() {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-        let s = Scene::parse(
-            "[scene]\nstages=[\"xcheck\"]\n[xcheck]\npyscf=\"study\"\n",
-            Path::new("t.toml"),
-            root,
-            &["xcheck"],
-        )
-        .unwrap();
+        let s = Scene::parse("[scene]\nstages=[\"xcheck\"]\n[xcheck]\npyscf=\"study\"\n", Path::new("t.toml"), root, &["xcheck"]).unwrap();
         let p: Params = s.section("xcheck").unwrap();
         let (set, sweeps) = study_plan(&p);
         // k sweep 2,4,6,8 at (SZV, 160 Ha); cutoff sweep 80,120,160 Ha at k = 2; basis sweep
         // SZV, DZVP at (k = 2, 160 Ha). The base (k = 2, SZV, 160 Ha) is shared: 4 + 2 + 1 settings.
         assert_eq!(set.len(), 7);
-        assert_eq!(
-            sweeps.iter().map(|s| s.varied).collect::<Vec<_>>(),
-            ["k-mesh", "cutoff", "basis"]
-        );
+        assert_eq!(sweeps.iter().map(|s| s.varied).collect::<Vec<_>>(), ["k-mesh", "cutoff", "basis"]);
         let base = sweeps[0].settings[0];
         assert_eq!(*sweeps[1].settings.last().unwrap(), base);
         assert_eq!(sweeps[2].settings[0], base);
@@ -2249,43 +1497,22 @@ mod tests {
             // exactly one parameter changes along a sweep
             for w in sw.settings.windows(2) {
                 let (a, b) = (&set[w[0]], &set[w[1]]);
-                let changed = [
-                    a.kmesh != b.kmesh,
-                    a.ke_cutoff_hartree != b.ke_cutoff_hartree,
-                    a.basis != b.basis,
-                ];
+                let changed = [a.kmesh != b.kmesh, a.ke_cutoff_hartree != b.ke_cutoff_hartree, a.basis != b.basis];
                 assert_eq!(changed.iter().filter(|c| **c).count(), 1, "{}", sw.varied);
             }
         }
         // The cost model reproduces the measured 2-core timings it was built from (±20 %).
         let mut t = set[base].clone();
         t.threads = 2;
-        for (k, cut, secs) in [
-            (1, 40.0, 6.0),
-            (2, 40.0, 10.5),
-            (4, 40.0, 30.0),
-            (6, 40.0, 84.6),
-            (2, 80.0, 29.1),
-            (2, 120.0, 52.8),
-            (2, 160.0, 76.0),
-            (4, 160.0, 124.1),
-            (6, 160.0, 597.0),
-        ] {
+        for (k, cut, secs) in [(1, 40.0, 6.0), (2, 40.0, 10.5), (4, 40.0, 30.0), (6, 40.0, 84.6), (2, 80.0, 29.1), (2, 120.0, 52.8), (2, 160.0, 76.0), (4, 160.0, 124.1), (6, 160.0, 597.0)] {
             t.kmesh = k;
             t.ke_cutoff_hartree = Some(cut);
             let e = scf_seconds_estimate(&t);
-            assert!(
-                (e / secs - 1.0).abs() < 0.2,
-                "k = {k}, {cut} Ha: {e} s against {secs} s"
-            );
+            assert!((e / secs - 1.0).abs() < 0.2, "k = {k}, {cut} Ha: {e} s against {secs} s");
         }
         // A base cutoff outside the sweep is refused by name.
         let s = Scene::parse("[scene]\nstages=[\"xcheck\"]\n[xcheck]\npyscf=\"study\"\npyscf_base_ke_cutoff_hartree=100.0\n", Path::new("t.toml"), root, &["xcheck"]).unwrap();
-        assert!(XcheckStage
-            .configure(&s)
-            .unwrap_err()
-            .to_string()
-            .contains("xcheck.pyscf_base_ke_cutoff_hartree"));
+        assert!(XcheckStage.configure(&s).unwrap_err().to_string().contains("xcheck.pyscf_base_ke_cutoff_hartree"));
     }
 
     #[test]
@@ -2306,11 +1533,7 @@ mod tests {
 /// `pyscf/__init__.py` inside the project's virtual environment, if installed there.
 fn pyscf_package_marker(root: &Path) -> Option<PathBuf> {
     let lib = root.join(".venv/lib");
-    let mut dirs: Vec<PathBuf> = std::fs::read_dir(&lib)
-        .ok()?
-        .flatten()
-        .map(|e| e.path())
-        .collect();
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(&lib).ok()?.flatten().map(|e| e.path()).collect();
     dirs.sort();
     dirs.into_iter()
         .map(|d| d.join("site-packages/pyscf/__init__.py"))

@@ -55,12 +55,7 @@ pub fn laue_class(n: i32) -> Result<(&'static str, usize)> {
         149..=167 => ("trigonal -3m", 6),
         168..=194 => ("hexagonal 6/mmm", 5),
         195..=230 => ("cubic m-3m", 3),
-        _ => {
-            return Err(Error::invalid(
-                "space group",
-                format!("{n}: expected 1–230"),
-            ))
-        }
+        _ => return Err(Error::invalid("space group", format!("{n}: expected 1–230"))),
     })
 }
 
@@ -82,13 +77,7 @@ pub fn space_group(cell: &Cell, symprec: f64) -> Result<Symmetry> {
     let ds = moyo::MoyoDataset::with_default(&mc, symprec)
         .map_err(|e| Error::numerical("symmetry search (moyo)", format!("{e:?}")))?;
     let (laue, n_elastic) = laue_class(ds.number)?;
-    Ok(Symmetry {
-        number: ds.number,
-        symbol: ds.hm_symbol.clone(),
-        operations: ds.operations.len(),
-        laue,
-        n_elastic,
-    })
+    Ok(Symmetry { number: ds.number, symbol: ds.hm_symbol.clone(), operations: ds.operations.len(), laue, n_elastic })
 }
 
 #[cfg(test)]
@@ -112,32 +101,9 @@ mod tests {
         let e = 0.02;
         let cases = [
             (Matrix3::identity() * (1.0 + e), 225),
-            (
-                Matrix3::from_diagonal(&nalgebra::Vector3::new(
-                    1.0 + e,
-                    1.0 - e,
-                    1.0 + e * e / (1.0 - e * e),
-                )),
-                69,
-            ),
-            (
-                Matrix3::new(
-                    1.0,
-                    e,
-                    0.0,
-                    e,
-                    1.0,
-                    0.0,
-                    0.0,
-                    0.0,
-                    1.0 + e * e / (1.0 + e * e),
-                ),
-                71,
-            ),
-            (
-                Matrix3::from_diagonal(&nalgebra::Vector3::new(1.0 + e, 1.0, 1.0)),
-                139,
-            ),
+            (Matrix3::from_diagonal(&nalgebra::Vector3::new(1.0 + e, 1.0 - e, 1.0 + e * e / (1.0 - e * e))), 69),
+            (Matrix3::new(1.0, e, 0.0, e, 1.0, 0.0, 0.0, 0.0, 1.0 + e * e / (1.0 + e * e)), 71),
+            (Matrix3::from_diagonal(&nalgebra::Vector3::new(1.0 + e, 1.0, 1.0)), 139),
         ];
         for (f, want) in cases {
             let s = space_group(&c.deformed(&f), SYMPREC_A).unwrap();

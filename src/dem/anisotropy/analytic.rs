@@ -86,13 +86,7 @@ pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
                 p0 = p1;
                 p1 = p2;
             }
-            let pn = if n == 0 {
-                1.0
-            } else if n == 1 {
-                z
-            } else {
-                p1
-            };
+            let pn = if n == 0 { 1.0 } else if n == 1 { z } else { p1 };
             let pn1 = if n == 1 { 1.0 } else { p0 };
             dp = n as f64 * (z * pn - pn1) / (z * z - 1.0);
             let dz = pn / dp;
@@ -136,10 +130,7 @@ impl SphereQuadrature {
 fn accumulate(c: &mut Matrix6<f64>, k: &Matrix3<f64>, n: &Vector3<f64>, w: f64) {
     for (al, &(i, j)) in PAIRS.iter().enumerate() {
         for (be, &(kk, l)) in PAIRS.iter().enumerate().skip(al) {
-            let v = k[(i, kk)] * n[j] * n[l]
-                + k[(i, l)] * n[j] * n[kk]
-                + k[(j, kk)] * n[i] * n[l]
-                + k[(j, l)] * n[i] * n[kk];
+            let v = k[(i, kk)] * n[j] * n[l] + k[(i, l)] * n[j] * n[kk] + k[(j, kk)] * n[i] * n[l] + k[(j, l)] * n[i] * n[kk];
             c[(al, be)] += 0.25 * w * v;
         }
     }
@@ -161,10 +152,7 @@ pub fn kn_ks_matrix(n: &Vector3<f64>, kn: f64, ks: f64) -> Matrix3<f64> {
 
 /// Mean-field tensor (1/4π)∮ sym[K_ik n_j n_l] dΩ for any bond stiffness matrix
 /// function `kfun(n)` (n in the assembly frame). Multiply by ρ_b⟨A l²⟩ for Pa.
-pub fn mean_field<F: Fn(&Vector3<f64>) -> Matrix3<f64>>(
-    kfun: F,
-    q: &SphereQuadrature,
-) -> Matrix6<f64> {
+pub fn mean_field<F: Fn(&Vector3<f64>) -> Matrix3<f64>>(kfun: F, q: &SphereQuadrature) -> Matrix6<f64> {
     let mut c = Matrix6::zeros();
     for (n, w) in q.nodes.iter().zip(&q.weights) {
         accumulate(&mut c, &kfun(n), n, *w);
@@ -283,28 +271,16 @@ pub fn analytic(m: &StiffnessModel, q: &SphereQuadrature) -> Result<AnalyticResu
     let c = model_tensor(m, q);
     let cub = Cubic::symmetrise(&c);
     if !(cub.c11 > 0.0) || c.iter().any(|x| !x.is_finite()) {
-        return Err(Error::numerical(
-            "analytic model",
-            "non-positive or non-finite C11",
-        ));
+        return Err(Error::numerical("analytic model", "non-positive or non-finite C11"));
     }
     let c_norm = c / cub.c11;
     let n = cub.scaled(1.0 / cub.c11);
-    Ok(AnalyticResult {
-        c_norm,
-        cubic: n,
-        c12_c11: n.c12,
-        c44_c11: n.c44,
-        zener: n.zener(),
-    })
+    Ok(AnalyticResult { c_norm, cubic: n, c12_c11: n.c12, c44_c11: n.c44, zener: n.zener() })
 }
 
 /// Exact affine stiffness of a bond list: C = (1/V) Σ_b A_b L_b² sym[K_b,ik n_j n_l],
 /// each bond given as (unit direction, area m², length m, K per unit area Pa/m).
-pub fn affine_tensor(
-    bonds: impl Iterator<Item = (Vector3<f64>, f64, f64, Matrix3<f64>)>,
-    volume: f64,
-) -> Matrix6<f64> {
+pub fn affine_tensor(bonds: impl Iterator<Item = (Vector3<f64>, f64, f64, Matrix3<f64>)>, volume: f64) -> Matrix6<f64> {
     let mut c = Matrix6::zeros();
     for (n, a, l, k) in bonds {
         accumulate(&mut c, &k, &n, a * l * l);
@@ -326,8 +302,7 @@ pub fn kernels(theta: f64, phi: f64) -> [f64; 6] {
     let gam_n = 2.0 * st.powi(4) * cp * cp * c2p;
     let gam_s = -2.0 * st * st * cp * cp * (st * st * c2p - 1.0);
     let zeta_n = 2.0 * st * st * sp * sp * (st * st * cp * cp - ct * ct);
-    let zeta_s =
-        0.5 * (st.powi(4) * (-s2p * s2p) + st * st * (2.0 * c2t + 1.0) * sp * sp - ct * ct);
+    let zeta_s = 0.5 * (st.powi(4) * (-s2p * s2p) + st * st * (2.0 * c2t + 1.0) * sp * sp - ct * ct);
     [chi_n, chi_s, gam_n, gam_s, zeta_n, zeta_s]
 }
 
@@ -373,11 +348,7 @@ mod tests {
             let c11 = (1.0 - ak) / 5.0 + ak / 3.0;
             let c12 = (1.0 - ak) / 15.0;
             let c44 = (1.0 - ak) / 15.0 + ak / 6.0;
-            assert!(
-                (c[(0, 0)] - c11).abs() < 1e-12
-                    && (c[(0, 1)] - c12).abs() < 1e-12
-                    && (c[(3, 3)] - c44).abs() < 1e-12
-            );
+            assert!((c[(0, 0)] - c11).abs() < 1e-12 && (c[(0, 1)] - c12).abs() < 1e-12 && (c[(3, 3)] - c44).abs() < 1e-12);
             let r = analytic(&m, &q).unwrap();
             assert!((r.zener - 1.0).abs() < 1e-10, "a_k={ak}: Z={}", r.zener);
         }
@@ -389,12 +360,7 @@ mod tests {
         for fam in [Family::ZGt1, Family::ZLt1] {
             let m = StiffnessModel::new(fam, 3.0, 0.2, 1e-4, 1.0).unwrap();
             let r = analytic(&m, &q).unwrap();
-            assert!(
-                (r.c12_c11 - r.c44_c11).abs() < 2e-4,
-                "{fam:?}: {} vs {}",
-                r.c12_c11,
-                r.c44_c11
-            );
+            assert!((r.c12_c11 - r.c44_c11).abs() < 2e-4, "{fam:?}: {} vs {}", r.c12_c11, r.c44_c11);
         }
     }
 
@@ -422,19 +388,12 @@ mod tests {
         let q512 = SphereQuadrature::new(3 * ACCURATE_N);
         let mut worst: f64 = 0.0;
         for fam in [Family::ZGt1, Family::ZLt1] {
-            for al in [
-                [0.0, 1.0, 0.5],
-                [1.0, 0.0, 0.2],
-                [0.5, 0.5, 1.0],
-                [1.0, 1.0, 0.0],
-            ] {
+            for al in [[0.0, 1.0, 0.5], [1.0, 0.0, 0.2], [0.5, 0.5, 1.0], [1.0, 1.0, 0.0]] {
                 let a = b.from_alpha(al);
                 let m = StiffnessModel::new(fam, a[0], a[1], a[2], 1.0).unwrap();
                 let r1 = analytic(&m, &q128).unwrap();
                 let r2 = analytic(&m, &q512).unwrap();
-                worst = worst
-                    .max((r1.c12_c11 - r2.c12_c11).abs())
-                    .max((r1.c44_c11 - r2.c44_c11).abs());
+                worst = worst.max((r1.c12_c11 - r2.c12_c11).abs()).max((r1.c44_c11 - r2.c44_c11).abs());
             }
         }
         assert!(worst < 1e-4, "worst difference {worst:.2e}");
@@ -444,20 +403,11 @@ mod tests {
     fn octant_fast_path_agrees_with_the_full_sphere() {
         let q = SphereQuadrature::new(ACCURATE_N);
         let o = OctantQuadrature::new(OCTANT_N);
-        for (fam, an, as_, ak) in [
-            (Family::ZGt1, 4.31, 10.0, 0.355),
-            (Family::ZLt1, 0.022, 5.0, 0.1),
-            (Family::ZLt1, 1.3, 0.03, 0.33),
-        ] {
+        for (fam, an, as_, ak) in [(Family::ZGt1, 4.31, 10.0, 0.355), (Family::ZLt1, 0.022, 5.0, 0.1), (Family::ZLt1, 1.3, 0.03, 0.33)] {
             let m = StiffnessModel::new(fam, an, as_, ak, 1.0).unwrap();
             let r = analytic(&m, &q).unwrap();
             let f = ratios_fast(&m, &o);
-            assert!(
-                (f[0] - r.c12_c11).abs() < 1e-4 && (f[1] - r.c44_c11).abs() < 1e-4,
-                "{f:?} vs {} {}",
-                r.c12_c11,
-                r.c44_c11
-            );
+            assert!((f[0] - r.c12_c11).abs() < 1e-4 && (f[1] - r.c44_c11).abs() < 1e-4, "{f:?} vs {} {}", r.c12_c11, r.c44_c11);
             let c = cubic_fast(&m, &o);
             let full = model_tensor(&m, &q)[(0, 0)];
             assert!((c.c11 - full).abs() < 5e-4 * c.c11, "{} vs {full}", c.c11);
@@ -473,11 +423,7 @@ mod tests {
         let c0 = model_tensor(&m0, &q);
         let c = model_tensor(&m, &q);
         let pred = rotate(&c0, &qr);
-        assert!(
-            (c - pred).abs().max() < 1e-4 * c0[(0, 0)],
-            "{}",
-            (c - pred).abs().max()
-        );
+        assert!((c - pred).abs().max() < 1e-4 * c0[(0, 0)], "{}", (c - pred).abs().max());
     }
 
     #[test]
@@ -488,11 +434,7 @@ mod tests {
             let r = analytic(&m, &q).unwrap();
             let (z, d) = appendix_d(&m, &q);
             assert!((z - r.zener).abs() < 1e-4, "{z} vs {}", r.zener);
-            assert!(
-                (d - (r.c12_c11 - r.c44_c11)).abs() < 1e-4,
-                "{d} vs {}",
-                r.c12_c11 - r.c44_c11
-            );
+            assert!((d - (r.c12_c11 - r.c44_c11)).abs() < 1e-4, "{d} vs {}", r.c12_c11 - r.c44_c11);
             assert!(d < 0.0);
         }
         // ζ_s ≤ 0 in every direction
@@ -519,12 +461,7 @@ mod tests {
             let e12 = (r.c12_c11 - (0.20 + d12)).abs();
             let e44 = (r.c44_c11 - (0.35 + d44)).abs();
             worst = worst.max(e12).max(e44);
-            assert!(
-                e12 < 0.005 && e44 < 0.005,
-                "set ({an},{as_},{ak}): {:.4} {:.4}",
-                r.c12_c11,
-                r.c44_c11
-            );
+            assert!(e12 < 0.005 && e44 < 0.005, "set ({an},{as_},{ak}): {:.4} {:.4}", r.c12_c11, r.c44_c11);
         }
         assert!(worst > 0.0);
     }

@@ -159,11 +159,7 @@ fn expand(space: &Space, crit: Criterion, v: &[f64], prolate: bool) -> [f64; 3] 
     match crit {
         Criterion::EqualAnisotropy => {
             // v[0] ∈ [0,1] maps to ln a over [ln 1, ln a_max] (prolate) or the full range
-            let lo = if prolate {
-                1.0f64.max(space.bx.a_n.0)
-            } else {
-                space.bx.a_n.0.max(space.bx.a_s.0)
-            };
+            let lo = if prolate { 1.0f64.max(space.bx.a_n.0) } else { space.bx.a_n.0.max(space.bx.a_s.0) };
             let hi = space.bx.a_n.1.min(space.bx.a_s.1);
             let a = (lo.ln() + v[0] * (hi.ln() - lo.ln())).exp();
             let al = space.bx.to_alpha([a, a, 1.0]);
@@ -194,11 +190,7 @@ pub fn solve_for(
         Criterion::LeastHeterogeneity => &[false],
     };
     for &prolate in passes {
-        let dim = if crit == Criterion::EqualAnisotropy {
-            2
-        } else {
-            3
-        };
+        let dim = if crit == Criterion::EqualAnisotropy { 2 } else { 3 };
         let obj = |v: &[f64]| {
             let al = expand(space, crit, v, prolate);
             match f(al) {
@@ -246,12 +238,7 @@ pub fn solve_for(
 }
 
 /// Analytic-only calibration (no oracle): the mean-field model's best α.
-pub fn analytic_solution(
-    space: &Space,
-    crit: Criterion,
-    target: [f64; 2],
-    q: &OctantQuadrature,
-) -> ([f64; 3], [f64; 2], f64) {
+pub fn analytic_solution(space: &Space, crit: Criterion, target: [f64; 2], q: &OctantQuadrature) -> ([f64; 3], [f64; 2], f64) {
     let f = |al: [f64; 3]| space.model(al, 1.0).ok().map(|m| ratios_fast(&m, q));
     solve_for(space, crit, target, &f)
 }
@@ -298,66 +285,36 @@ pub fn calibrate(
         let m = space.model(alpha, opt.k0_pa_per_m)?;
         let meas = oracle.measure(&m)?;
         noise = noise.max(meas.ratio_sd.min(0.05));
-        let base = mf(alpha).ok_or_else(|| {
-            Error::numerical("calibration", "analytic model failed at the proposed point")
-        })?;
+        let base = mf(alpha).ok_or_else(|| Error::numerical("calibration", "analytic model failed at the proposed point"))?;
         xs.push(alpha);
         ds[0].push(meas.ratios[0] - base[0]);
         ds[1].push(meas.ratios[1] - base[1]);
         let err = dist(meas.ratios, tr);
         let a = space.bx.from_alpha(alpha);
-        let st = Step {
-            run,
-            alpha,
-            params: a,
-            predicted: pred,
-            predicted_sd: pred_sd,
-            measured: meas.ratios,
-            error: err,
-            wall_s: t0.elapsed().as_secs_f64(),
-        };
+        let st = Step { run, alpha, params: a, predicted: pred, predicted_sd: pred_sd, measured: meas.ratios, error: err, wall_s: t0.elapsed().as_secs_f64() };
         progress(&st);
         steps.push(st);
         measurements.push(meas);
         if err <= opt.tol || run + 1 == opt.max_runs {
             // refit for the reported uncertainty
-            gps = Some([
-                Gp::fit(&xs, &ds[0], noise, 0.01)?,
-                Gp::fit(&xs, &ds[1], noise, 0.01)?,
-            ]);
+            gps = Some([Gp::fit(&xs, &ds[0], noise, 0.01)?, Gp::fit(&xs, &ds[1], noise, 0.01)?]);
             break;
         }
-        let g = [
-            Gp::fit(&xs, &ds[0], noise, 0.01)?,
-            Gp::fit(&xs, &ds[1], noise, 0.01)?,
-        ];
-        let sur =
-            |al: [f64; 3]| mf(al).map(|r| [r[0] + g[0].predict(&al).0, r[1] + g[1].predict(&al).0]);
+        let g = [Gp::fit(&xs, &ds[0], noise, 0.01)?, Gp::fit(&xs, &ds[1], noise, 0.01)?];
+        let sur = |al: [f64; 3]| mf(al).map(|r| [r[0] + g[0].predict(&al).0, r[1] + g[1].predict(&al).0]);
         let (al, r, _d) = solve_for(space, crit, tr, &sur);
         pred = r;
         pred_sd = [g[0].predict(&al).1, g[1].predict(&al).1];
         alpha = al;
         gps = Some(g);
     }
-    let best = (0..steps.len())
-        .min_by(|&a, &b| steps[a].error.total_cmp(&steps[b].error))
-        .unwrap_or(0);
+    let best = (0..steps.len()).min_by(|&a, &b| steps[a].error.total_cmp(&steps[b].error)).unwrap_or(0);
     let bm = &measurements[best];
     if !(bm.c11_pa > 0.0 && bm.c11_pa.is_finite()) {
-        return Err(Error::numerical(
-            "calibration",
-            format!("oracle returned C11 = {}", bm.c11_pa),
-        ));
+        return Err(Error::numerical("calibration", format!("oracle returned C11 = {}", bm.c11_pa)));
     }
     let k0 = opt.k0_pa_per_m * target.c11 / bm.c11_pa;
-    let final_sd = gps
-        .map(|g| {
-            [
-                g[0].predict(&steps[best].alpha).1,
-                g[1].predict(&steps[best].alpha).1,
-            ]
-        })
-        .unwrap_or([f64::NAN; 2]);
+    let final_sd = gps.map(|g| [g[0].predict(&steps[best].alpha).1, g[1].predict(&steps[best].alpha).1]).unwrap_or([f64::NAN; 2]);
     Ok(Calibration {
         space: space.name(),
         criterion: crit,
@@ -393,8 +350,7 @@ impl Oracle for AnalyticOracle<'_> {
         Ok(Measurement {
             ratios: [r.c12_c11 + b[0], r.c44_c11 + b[1]],
             // ρ⟨A l²⟩ = 1 m: C11 in Pa equals the dimensionless C11 times k0 (Pa/m · m)
-            c11_pa: crate::dem::anisotropy::analytic::model_tensor(m, self.q)[(0, 0)]
-                * m.k0_pa_per_m,
+            c11_pa: crate::dem::anisotropy::analytic::model_tensor(m, self.q)[(0, 0)] * m.k0_pa_per_m,
             ratio_sd: 1e-3,
             strain_noise: None,
             flags: vec![],
@@ -410,20 +366,13 @@ mod tests {
     #[test]
     fn analytic_first_guess_hits_a_reachable_target_on_both_criteria() {
         let q = OctantQuadrature::new(OCTANT_N);
-        let space = Space {
-            family: Family::ZLt1,
-            w110: 0.0,
-            bx: AlphaBox::seed(),
-        };
+        let space = Space { family: Family::ZLt1, w110: 0.0, bx: AlphaBox::seed() };
         for crit in [Criterion::EqualAnisotropy, Criterion::LeastHeterogeneity] {
             let (al, r, d) = analytic_solution(&space, crit, [0.19, 0.35], &q);
             assert!(d < 1e-3, "{crit:?}: {r:?} at {al:?}, d = {d}");
             let a = space.bx.from_alpha(al);
             if crit == Criterion::EqualAnisotropy {
-                assert!(
-                    (a[0] - a[1]).abs() < 1e-9 * a[0] && a[0] >= 1.0 - 1e-9,
-                    "{a:?}"
-                );
+                assert!((a[0] - a[1]).abs() < 1e-9 * a[0] && a[0] >= 1.0 - 1e-9, "{a:?}");
             }
         }
     }
@@ -434,48 +383,17 @@ mod tests {
         // reports (Appendix C: C12 higher, C44 lower in the DEM).
         let q = OctantQuadrature::new(OCTANT_N);
         let qs = SphereQuadrature::new(FAST_N);
-        let space = Space {
-            family: Family::ZGt1,
-            w110: 0.0,
-            bx: AlphaBox::seed(),
-        };
-        let mut oracle = AnalyticOracle {
-            q: &qs,
-            bias: Box::new(|a: [f64; 3]| [0.04 + 0.03 * a[2], -0.03 - 0.02 * a[2]]),
-            calls: 0,
-        };
-        let target = Cubic {
-            c11: 100e9,
-            c12: 28e9,
-            c44: 38e9,
-        };
-        let opt = Options {
-            tol: 2e-3,
-            max_runs: 6,
-            k0_pa_per_m: 1e13,
-        };
-        let cal = calibrate(
-            &space,
-            Criterion::LeastHeterogeneity,
-            &target,
-            &mut oracle,
-            &q,
-            opt,
-            |_| {},
-        )
-        .unwrap();
-        assert!(
-            cal.reachable,
-            "{:?}",
-            cal.steps.iter().map(|s| s.error).collect::<Vec<_>>()
-        );
+        let space = Space { family: Family::ZGt1, w110: 0.0, bx: AlphaBox::seed() };
+        let mut oracle = AnalyticOracle { q: &qs, bias: Box::new(|a: [f64; 3]| [0.04 + 0.03 * a[2], -0.03 - 0.02 * a[2]]), calls: 0 };
+        let target = Cubic { c11: 100e9, c12: 28e9, c44: 38e9 };
+        let opt = Options { tol: 2e-3, max_runs: 6, k0_pa_per_m: 1e13 };
+        let cal = calibrate(&space, Criterion::LeastHeterogeneity, &target, &mut oracle, &q, opt, |_| {}).unwrap();
+        assert!(cal.reachable, "{:?}", cal.steps.iter().map(|s| s.error).collect::<Vec<_>>());
         assert!(cal.steps.len() <= 4, "needed {} runs", cal.steps.len());
         // the first (uncorrected) run is off by roughly the bias
         assert!(cal.steps[0].error > 0.02);
         // the magnitude is scaled to C11
-        let m = space
-            .model(space.bx.to_alpha(cal.params), cal.k0_pa_per_m)
-            .unwrap();
+        let m = space.model(space.bx.to_alpha(cal.params), cal.k0_pa_per_m).unwrap();
         let c11 = oracle.measure(&m).unwrap().c11_pa;
         assert!((c11 / 100e9 - 1.0).abs() < 1e-9);
     }
@@ -484,13 +402,8 @@ mod tests {
     fn nimonic_target_is_out_of_reach_and_the_nearest_point_is_reported() {
         // Ni-20Cr at 873 K: C12/C11 ≈ 0.64, C44/C11 ≈ 0.47 (Z ≈ 2.6) — far outside.
         let q = OctantQuadrature::new(OCTANT_N);
-        let space = Space {
-            family: Family::ZGt1,
-            w110: 0.0,
-            bx: AlphaBox::seed(),
-        };
-        let (_al, r, d) =
-            analytic_solution(&space, Criterion::LeastHeterogeneity, [0.64, 0.47], &q);
+        let space = Space { family: Family::ZGt1, w110: 0.0, bx: AlphaBox::seed() };
+        let (_al, r, d) = analytic_solution(&space, Criterion::LeastHeterogeneity, [0.64, 0.47], &q);
         assert!(d > 0.1, "{r:?}");
         // C12 ≤ C44 in the mean field: the nearest point lies on or left of the Cauchy line
         assert!(r[0] <= r[1] + 1e-3, "{r:?}");

@@ -39,7 +39,7 @@ use super::calibration::{Measurement, Oracle};
 use super::imposed;
 use super::stiffness::StiffnessModel;
 use super::tensor::{solve21, solve_combined, Path, Record, TensorFit};
-use super::voigt::{strain_to_voigt, stress_to_voigt, Cubic, Uncertainty};
+use super::voigt::{stress_to_voigt, strain_to_voigt, Cubic, Uncertainty};
 use crate::dem::assembly::{Assembly, AssemblyParams};
 use crate::dem::measure::{tensor_stats, MeasurementSpheres};
 use crate::error::{Error, Result};
@@ -71,17 +71,7 @@ pub struct RunConfig {
 
 impl Default for RunConfig {
     fn default() -> Self {
-        RunConfig {
-            max_strain: 1e-3,
-            steps: 1500,
-            max_steps: 40_000,
-            samples: 16,
-            skip: 0.3,
-            spheres: 200,
-            sphere_radius_rel: 6.0,
-            seed: 1,
-            use_spheres: true,
-        }
+        RunConfig { max_strain: 1e-3, steps: 1500, max_steps: 40_000, samples: 16, skip: 0.3, spheres: 200, sphere_radius_rel: 6.0, seed: 1, use_spheres: true }
     }
 }
 
@@ -126,24 +116,13 @@ pub fn assign(asm: &mut Assembly, bm: &BondModel) -> Result<(f64, Vec<String>)> 
         BondModel::Imposed(c, q) => {
             // validate the constants once (the closure below cannot fail)
             imposed::k_local_shape(0.3, 0.2, c)?;
-            let rc_mean =
-                asm.sim.bonds.radius.iter().sum::<f64>() / asm.sim.bonds.len().max(1) as f64;
+            let rc_mean = asm.sim.bonds.radius.iter().sum::<f64>() / asm.sim.bonds.len().max(1) as f64;
             asm.sim.bonds.set_matrix_with(|n0| {
                 let kg = imposed_k(n0, c, q, rc_mean).unwrap_or_else(|_| Matrix3::zeros());
                 let kn = (n0.transpose() * kg * n0)[(0, 0)];
                 (kg, (kn, kn * c.c44 / c.c11))
             })?;
-            let m = asm
-                .sim
-                .bonds
-                .matrices
-                .as_ref()
-                .map(|m| {
-                    m.k.iter()
-                        .map(|k| k.symmetric_eigenvalues().max())
-                        .collect::<Vec<_>>()
-                })
-                .unwrap_or_default();
+            let m = asm.sim.bonds.matrices.as_ref().map(|m| m.k.iter().map(|k| k.symmetric_eigenvalues().max()).collect::<Vec<_>>()).unwrap_or_default();
             let kmax = m.iter().copied().fold(0.0, f64::max);
             let mean = m.iter().sum::<f64>() / m.len().max(1) as f64;
             Ok((kmax / mean.max(f64::MIN_POSITIVE), flags))
@@ -220,16 +199,8 @@ fn block_se(blocks: &[Cubic]) -> (Cubic, [f64; 3]) {
         (blocks.iter().map(|c| (v(c) - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt() / n.sqrt()
     };
     (
-        Cubic {
-            c11: se(&|c| c.c11),
-            c12: se(&|c| c.c12),
-            c44: se(&|c| c.c44),
-        },
-        [
-            se(&|c| c.c12 / c.c11),
-            se(&|c| c.c44 / c.c11),
-            se(&|c| c.zener()),
-        ],
+        Cubic { c11: se(&|c| c.c11), c12: se(&|c| c.c12), c44: se(&|c| c.c44) },
+        [se(&|c| c.c12 / c.c11), se(&|c| c.c44 / c.c11), se(&|c| c.zener())],
     )
 }
 
@@ -241,12 +212,7 @@ fn imposed_k(n0: &Vector3<f64>, c: &Cubic, q: &Matrix3<f64>, rc: f64) -> Result<
 }
 
 /// Run `paths` on `asm` with bond model `bm` and return the stiffness.
-pub fn measure(
-    asm: &mut Assembly,
-    bm: &BondModel,
-    paths: &[Path],
-    cfg: &RunConfig,
-) -> Result<DemResult> {
+pub fn measure(asm: &mut Assembly, bm: &BondModel, paths: &[Path], cfg: &RunConfig) -> Result<DemResult> {
     let t0 = Instant::now();
     let (contrast, flags) = assign(asm, bm)?;
     let steps = ((cfg.steps as f64) * contrast.sqrt().max(1.0)).ceil() as u64;
@@ -262,22 +228,12 @@ pub fn measure(
     }
     let sim0 = asm.sim.clone();
     let rbar = asm.sim.elements.mean_radius();
-    let mut spheres0 = MeasurementSpheres::random(
-        &asm.sim,
-        cfg.spheres,
-        cfg.sphere_radius_rel * rbar,
-        asm.lo,
-        asm.hi,
-        cfg.seed,
-    )
-    .or_else(|_| {
-        let side = (asm.hi - asm.lo).min();
-        MeasurementSpheres::random(&asm.sim, cfg.spheres, 0.35 * side, asm.lo, asm.hi, cfg.seed)
-    })?;
-    spheres0
-        .strain
-        .iter_mut()
-        .for_each(|s| *s = Matrix3::zeros());
+    let mut spheres0 = MeasurementSpheres::random(&asm.sim, cfg.spheres, cfg.sphere_radius_rel * rbar, asm.lo, asm.hi, cfg.seed)
+        .or_else(|_| {
+            let side = (asm.hi - asm.lo).min();
+            MeasurementSpheres::random(&asm.sim, cfg.spheres, 0.35 * side, asm.lo, asm.hi, cfg.seed)
+        })?;
+    spheres0.strain.iter_mut().for_each(|s| *s = Matrix3::zeros());
     let grips = asm.all_face_grips();
     let centre = asm.centre();
     // integrate sphere strains every `ie` steps; sample every `every` steps (a multiple of `ie`)
@@ -292,12 +248,10 @@ pub fn measure(
     let mut dt = 0.0;
     for &path in paths {
         asm.sim = sim0.clone();
-        asm.sim
-            .set_loading(Matrix3::zeros(), centre, grips.clone())?;
+        asm.sim.set_loading(Matrix3::zeros(), centre, grips.clone())?;
         dt = asm.sim.update_dt()?;
         let rate = cfg.max_strain / (steps as f64 * dt);
-        asm.sim
-            .set_loading(path.gradient() * rate, centre, grips.clone())?;
+        asm.sim.set_loading(path.gradient() * rate, centre, grips.clone())?;
         let mut sp = spheres0.clone();
         let mut rec = Record::default();
         let mut brec: [Record; BLOCKS] = Default::default();
@@ -314,10 +268,7 @@ pub fn measure(
                     (sim.stress(), sim.grip_strain())
                 };
                 if !s.iter().chain(e.iter()).all(|v| v.is_finite()) {
-                    err = Some(Error::numerical(
-                        "DEM stiffness run",
-                        "non-finite stress or strain",
-                    ));
+                    err = Some(Error::numerical("DEM stiffness run", "non-finite stress or strain"));
                 }
                 let t = sim.time() - t_start;
                 let ev = strain_to_voigt(&e);
@@ -337,13 +288,7 @@ pub fn measure(
         }
         // Table 10 noise: the driven normal and shear components
         let (m, sd) = tensor_stats(&sp.strain);
-        let comp = |i: usize, j: usize| {
-            if m[(i, j)].abs() > 0.0 {
-                sd[(i, j)] / m[(i, j)].abs()
-            } else {
-                0.0
-            }
-        };
+        let comp = |i: usize, j: usize| if m[(i, j)].abs() > 0.0 { sd[(i, j)] / m[(i, j)].abs() } else { 0.0 };
         match path {
             Path::Six(0) => noise[0] = comp(0, 0),
             Path::Six(3) => noise[1] = comp(1, 2),
@@ -360,12 +305,7 @@ pub fn measure(
             (0..b.len()).map(|k| {
                 let n = b.n0[k];
                 let a = std::f64::consts::PI * b.radius[k] * b.radius[k];
-                (
-                    n,
-                    a,
-                    b.len0[k],
-                    super::analytic::kn_ks_matrix(&n, b.kn[k], b.ks[k]),
-                )
+                (n, a, b.len0[k], super::analytic::kn_ks_matrix(&n, b.kn[k], b.ks[k]))
             }),
             asm.sim.reference_volume,
         ),
@@ -375,12 +315,7 @@ pub fn measure(
                 (0..b.len()).map(|k| {
                     let n = b.n0[k];
                     let a = std::f64::consts::PI * b.radius[k] * b.radius[k];
-                    (
-                        n,
-                        a,
-                        b.len0[k],
-                        imposed_k(&n, c, q, rc_mean).unwrap_or_else(|_| Matrix3::zeros()),
-                    )
+                    (n, a, b.len0[k], imposed_k(&n, c, q, rc_mean).unwrap_or_else(|_| Matrix3::zeros()))
                 }),
                 asm.sim.reference_volume,
             )
@@ -434,13 +369,7 @@ pub fn measure(
         Ok(DemResult {
             c: cub.matrix(),
             cubic: cub,
-            uncertainty: Uncertainty {
-                c11: u,
-                c12: u,
-                c44: u,
-                zero_terms: f64::NAN,
-                zero_terms_max: f64::NAN,
-            },
+            uncertainty: Uncertainty { c11: u, c12: u, c44: u, zero_terms: f64::NAN, zero_terms_max: f64::NAN },
             residual_rel: res,
             fit: None,
             affine,
@@ -453,10 +382,7 @@ pub fn measure(
             ratio_se,
         })
     } else {
-        Err(Error::invalid(
-            "paths",
-            "give the six paths or the combined path",
-        ))
+        Err(Error::invalid("paths", "give the six paths or the combined path"))
     }
 }
 
@@ -479,17 +405,8 @@ pub struct DemOracle {
 
 impl Oracle for DemOracle {
     fn measure(&mut self, m: &StiffnessModel) -> Result<Measurement> {
-        let paths = if self.six {
-            six_paths()
-        } else {
-            vec![Path::Combined]
-        };
-        let r = measure(
-            &mut self.asm,
-            &BondModel::Spheroid(m.clone()),
-            &paths,
-            &self.cfg,
-        )?;
+        let paths = if self.six { six_paths() } else { vec![Path::Combined] };
+        let r = measure(&mut self.asm, &BondModel::Spheroid(m.clone()), &paths, &self.cfg)?;
         let c11 = r.cubic.c11;
         let sd = (r.uncertainty.c12.max(r.uncertainty.c44)) / c11;
         let out = Measurement {
@@ -507,9 +424,6 @@ impl Oracle for DemOracle {
 /// Generate an assembly for stiffness runs (the engine's generation with the seed's
 /// gap 0.17 R̄ by default).
 pub fn generate(elements: usize, seed: u64) -> Result<Assembly> {
-    let p = AssemblyParams {
-        elements,
-        ..AssemblyParams::default()
-    };
+    let p = AssemblyParams { elements, ..AssemblyParams::default() };
     Assembly::generate(&p, seed, |_| {})
 }

@@ -45,10 +45,7 @@ pub fn frame(theta: f64, phi: f64) -> Matrix3<f64> {
 /// constants `c` (only the ratios α, β of Eq. 25 enter).
 pub fn k_local_shape(theta: f64, phi: f64, c: &Cubic) -> Result<Matrix3<f64>> {
     if !(c.c11 > 0.0 && c.c44 > 0.0 && c.c11 > c.c12) {
-        return Err(Error::invalid(
-            "imposed C*",
-            format!("need C11* > C12*, C11* > 0, C44* > 0 (got {c:?})"),
-        ));
+        return Err(Error::invalid("imposed C*", format!("need C11* > C12*, C11* > 0, C44* > 0 (got {c:?})")));
     }
     let al = 2.0 * c.c44 / (c.c11 - c.c12);
     let be = c.c44 / c.c11;
@@ -56,21 +53,12 @@ pub fn k_local_shape(theta: f64, phi: f64, c: &Cubic) -> Result<Matrix3<f64>> {
     let c4p = (4.0 * phi).cos();
     let s4p = (4.0 * phi).sin();
     let am1 = al - 1.0;
-    let a = (-am1 * be * (8.0 * st.powi(4) * c4p + 4.0 * (2.0 * theta).cos())
-        + 11.0 * am1 * be
-        + 16.0 * al)
-        / (16.0 * al);
-    let b = be
-        * (-8.0 * am1 * st * st * ct * ct * c4p + 7.0 * am1 * (4.0 * theta).cos() + 9.0 * al + 7.0)
-        / (16.0 * al);
-    let cc =
-        be * (2.0 * am1 * st * st * c4p + am1 * (2.0 * theta).cos() + 3.0 * al + 1.0) / (4.0 * al);
+    let a = (-am1 * be * (8.0 * st.powi(4) * c4p + 4.0 * (2.0 * theta).cos()) + 11.0 * am1 * be + 16.0 * al) / (16.0 * al);
+    let b = be * (-8.0 * am1 * st * st * ct * ct * c4p + 7.0 * am1 * (4.0 * theta).cos() + 9.0 * al + 7.0) / (16.0 * al);
+    let cc = be * (2.0 * am1 * st * st * c4p + am1 * (2.0 * theta).cos() + 3.0 * al + 1.0) / (4.0 * al);
     let d = am1 * be * st * st * ct * s4p / (2.0 * al);
     let e = -am1 * be * st.powi(3) * s4p / (2.0 * al);
-    let f = am1
-        * be
-        * (8.0 * st.powi(3) * ct * c4p - 2.0 * (2.0 * theta).sin() - 7.0 * (4.0 * theta).sin())
-        / (16.0 * al);
+    let f = am1 * be * (8.0 * st.powi(3) * ct * c4p - 2.0 * (2.0 * theta).sin() - 7.0 * (4.0 * theta).sin()) / (16.0 * al);
     Ok(Matrix3::new(a, f, e, f, b, d, e, d, cc))
 }
 
@@ -97,11 +85,7 @@ mod tests {
 
     #[test]
     fn isotropic_constants_give_normal_c11_and_shear_c44() {
-        let c = Cubic {
-            c11: 3.0,
-            c12: 1.0,
-            c44: 1.0,
-        }; // α = 1
+        let c = Cubic { c11: 3.0, c12: 1.0, c44: 1.0 }; // α = 1
         for (t, p) in [(0.3, 0.2), (1.2, 2.5), (2.8, -1.0)] {
             let k = k_local_shape(t, p, &c).unwrap();
             let want = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0 / 3.0, 1.0 / 3.0));
@@ -111,20 +95,11 @@ mod tests {
 
     #[test]
     fn k_is_symmetric_positive_definite_for_nickel_like_constants() {
-        let c = Cubic {
-            c11: 246.5,
-            c12: 147.3,
-            c44: 124.7,
-        };
+        let c = Cubic { c11: 246.5, c12: 147.3, c44: 124.7 };
         for i in 0..20 {
             for j in 0..20 {
                 let k = k_global_per_area(
-                    &Vector3::new(
-                        (i as f64 * 0.3).sin() * (j as f64 * 0.3).cos(),
-                        (i as f64 * 0.3).sin() * (j as f64 * 0.3).sin(),
-                        (i as f64 * 0.3).cos(),
-                    )
-                    .normalize(),
+                    &Vector3::new((i as f64 * 0.3).sin() * (j as f64 * 0.3).cos(), (i as f64 * 0.3).sin() * (j as f64 * 0.3).sin(), (i as f64 * 0.3).cos()).normalize(),
                     1.0,
                     &c,
                 )
@@ -133,15 +108,6 @@ mod tests {
                 assert!(k.symmetric_eigenvalues().min() > 0.0);
             }
         }
-        assert!(k_local_shape(
-            0.1,
-            0.1,
-            &Cubic {
-                c11: 1.0,
-                c12: 2.0,
-                c44: 1.0
-            }
-        )
-        .is_err());
+        assert!(k_local_shape(0.1, 0.1, &Cubic { c11: 1.0, c12: 2.0, c44: 1.0 }).is_err());
     }
 }

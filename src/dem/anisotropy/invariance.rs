@@ -100,11 +100,7 @@ mod tests {
         let m = m0.clone().with_orientation(qrot).unwrap();
         let inv = compare(&model_tensor(&m0, &q), &model_tensor(&m, &q), &qrot);
         let c11 = inv.summary.unrotated.c11;
-        assert!(
-            inv.summary.max_abs_diff < 1e-4 * c11,
-            "{}",
-            inv.summary.max_abs_diff / c11
-        );
+        assert!(inv.summary.max_abs_diff < 1e-4 * c11, "{}", inv.summary.max_abs_diff / c11);
         assert!(inv.summary.delta().iter().all(|d| *d < 1e-4 * c11));
         // the rotated tensor is far from cubic in the assembly axes (Eq. 52 has |C15| ≈ 3 GPa of 80)
         assert!(Uncertainty::of(&inv.measured).zero_terms_max > 0.01 * c11);

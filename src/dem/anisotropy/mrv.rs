@@ -66,40 +66,24 @@ pub fn jobs(sizes: &[usize], base: u64, repro_size: usize, repro_seeds: usize) -
     let mut out = Vec::new();
     let extra = |out: &mut Vec<Job>| {
         for k in 1..repro_seeds {
-            out.push(Job {
-                elements: repro_size,
-                seed: seed_k(base, k),
-                sweep: false,
-            });
+            out.push(Job { elements: repro_size, seed: seed_k(base, k), sweep: false });
         }
     };
     let mut done_extra = repro_seeds <= 1;
     for &n in &s {
         if !done_extra && n > repro_size {
-            out.push(Job {
-                elements: repro_size,
-                seed: base,
-                sweep: false,
-            });
+            out.push(Job { elements: repro_size, seed: base, sweep: false });
             extra(&mut out);
             done_extra = true;
         }
-        out.push(Job {
-            elements: n,
-            seed: base,
-            sweep: true,
-        });
+        out.push(Job { elements: n, seed: base, sweep: true });
         if !done_extra && n == repro_size {
             extra(&mut out);
             done_extra = true;
         }
     }
     if !done_extra {
-        out.push(Job {
-            elements: repro_size,
-            seed: base,
-            sweep: false,
-        });
+        out.push(Job { elements: repro_size, seed: base, sweep: false });
         extra(&mut out);
     }
     out
@@ -135,10 +119,7 @@ pub struct Row {
 impl Row {
     /// (C12/C11, C44/C11).
     pub fn ratios(&self) -> [f64; 2] {
-        [
-            self.cubic.c12 / self.cubic.c11,
-            self.cubic.c44 / self.cubic.c11,
-        ]
+        [self.cubic.c12 / self.cubic.c11, self.cubic.c44 / self.cubic.c11]
     }
     /// Total wall time, s.
     pub fn wall_s(&self) -> f64 {
@@ -147,13 +128,7 @@ impl Row {
 }
 
 /// Measure `model` on one assembly (generated here unless `asm` is given).
-pub fn run_job(
-    job: Job,
-    asm: Option<&mut Assembly>,
-    model: &StiffnessModel,
-    paths: &[Path],
-    cfg: &RunConfig,
-) -> Result<Row> {
+pub fn run_job(job: Job, asm: Option<&mut Assembly>, model: &StiffnessModel, paths: &[Path], cfg: &RunConfig) -> Result<Row> {
     let mut own;
     let a = match asm {
         Some(a) => a,
@@ -162,15 +137,7 @@ pub fn run_job(
             &mut own
         }
     };
-    let r = measure(
-        a,
-        &BondModel::Spheroid(model.clone()),
-        paths,
-        &RunConfig {
-            seed: job.seed,
-            ..cfg.clone()
-        },
-    )?;
+    let r = measure(a, &BondModel::Spheroid(model.clone()), paths, &RunConfig { seed: job.seed, ..cfg.clone() })?;
     Ok(Row {
         job,
         elements: a.report.elements,
@@ -198,18 +165,7 @@ pub fn normalised(rows: &[Row]) -> Vec<(usize, [f64; 3])> {
     let s = sweep(rows);
     let Some(last) = s.last() else { return vec![] };
     let l = last.cubic;
-    s.iter()
-        .map(|r| {
-            (
-                r.job.elements,
-                [
-                    r.cubic.c11 / l.c11,
-                    r.cubic.c12 / l.c12,
-                    r.cubic.c44 / l.c44,
-                ],
-            )
-        })
-        .collect()
+    s.iter().map(|r| (r.job.elements, [r.cubic.c11 / l.c11, r.cubic.c12 / l.c12, r.cubic.c44 / l.c44])).collect()
 }
 
 /// The MRV N* for tolerance `tol` (see the module documentation), `None` when fewer
@@ -267,8 +223,7 @@ pub fn reproducibility(rows: &[Row], elements: usize) -> Option<Reproducibility>
         let v: Vec<f64> = set.iter().map(|r| f(r)).collect();
         let m = v.iter().sum::<f64>() / n;
         let sd = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
-        let sp = v.iter().copied().fold(f64::NEG_INFINITY, f64::max)
-            - v.iter().copied().fold(f64::INFINITY, f64::min);
+        let sp = v.iter().copied().fold(f64::NEG_INFINITY, f64::max) - v.iter().copied().fold(f64::INFINITY, f64::min);
         (m, sd, sp)
     };
     let (m11, s11, p11) = stats(&|r| r.cubic.c11);
@@ -281,29 +236,13 @@ pub fn reproducibility(rows: &[Row], elements: usize) -> Option<Reproducibility>
         elements,
         seeds: set.iter().map(|r| r.job.seed).collect(),
         ratios: set.iter().map(|r| r.ratios()).collect(),
-        mean: Cubic {
-            c11: m11,
-            c12: m12,
-            c44: m44,
-        },
-        sd: Cubic {
-            c11: s11,
-            c12: s12,
-            c44: s44,
-        },
-        spread: Cubic {
-            c11: p11,
-            c12: p12,
-            c44: p44,
-        },
+        mean: Cubic { c11: m11, c12: m12, c44: m44 },
+        sd: Cubic { c11: s11, c12: s12, c44: s44 },
+        spread: Cubic { c11: p11, c12: p12, c44: p44 },
         ratio_mean: [r12, r44],
         ratio_sd: [q12, q44],
         ratio_spread: [w12, w44],
-        mean_se: Cubic {
-            c11: mean_of(&|r| r.se.c11),
-            c12: mean_of(&|r| r.se.c12),
-            c44: mean_of(&|r| r.se.c44),
-        },
+        mean_se: Cubic { c11: mean_of(&|r| r.se.c11), c12: mean_of(&|r| r.se.c12), c44: mean_of(&|r| r.se.c44) },
         mean_ratio_se: [mean_of(&|r| r.ratio_se[0]), mean_of(&|r| r.ratio_se[1])],
     })
 }
@@ -311,10 +250,7 @@ pub fn reproducibility(rows: &[Row], elements: usize) -> Option<Reproducibility>
 /// Check a list of sizes (each ≥ 100 elements).
 pub fn check_sizes(sizes: &[usize]) -> Result<()> {
     if let Some(n) = sizes.iter().find(|&&n| n < 100) {
-        return Err(Error::invalid(
-            "MRV sizes",
-            format!("{n} elements: need at least 100"),
-        ));
+        return Err(Error::invalid("MRV sizes", format!("{n} elements: need at least 100")));
     }
     Ok(())
 }
@@ -325,24 +261,12 @@ mod tests {
 
     fn row(n: usize, seed: u64, sweep: bool, c: [f64; 3]) -> Row {
         Row {
-            job: Job {
-                elements: n,
-                seed,
-                sweep,
-            },
+            job: Job { elements: n, seed, sweep },
             elements: n,
             bonds: 3 * n,
             coordination: 6.0,
-            cubic: Cubic {
-                c11: c[0],
-                c12: c[1],
-                c44: c[2],
-            },
-            se: Cubic {
-                c11: 1.0,
-                c12: 0.5,
-                c44: 0.5,
-            },
+            cubic: Cubic { c11: c[0], c12: c[1], c44: c[2] },
+            se: Cubic { c11: 1.0, c12: 0.5, c44: 0.5 },
             ratio_se: [0.01, 0.01, 0.02],
             steps_per_path: 100,
             generation_s: 1.0,
@@ -355,30 +279,12 @@ mod tests {
     fn jobs_put_the_small_sizes_and_table9_first() {
         let j = jobs(&[20, 5, 10, 80], 7, 10, 3);
         let e: Vec<(usize, bool)> = j.iter().map(|j| (j.elements, j.sweep)).collect();
-        assert_eq!(
-            e,
-            vec![
-                (5, true),
-                (10, true),
-                (10, false),
-                (10, false),
-                (20, true),
-                (80, true)
-            ]
-        );
+        assert_eq!(e, vec![(5, true), (10, true), (10, false), (10, false), (20, true), (80, true)]);
         assert_eq!(j[2].seed, seed_k(7, 1));
         // a reproducibility size outside the sweep gets its own base-seed assembly
         let j = jobs(&[5, 80], 7, 30, 2);
         let e: Vec<(usize, u64, bool)> = j.iter().map(|j| (j.elements, j.seed, j.sweep)).collect();
-        assert_eq!(
-            e,
-            vec![
-                (5, 7, true),
-                (30, 7, false),
-                (30, seed_k(7, 1), false),
-                (80, 7, true)
-            ]
-        );
+        assert_eq!(e, vec![(5, 7, true), (30, 7, false), (30, seed_k(7, 1), false), (80, 7, true)]);
         assert_eq!(jobs(&[5], 7, 5, 1).len(), 1);
     }
 
@@ -414,11 +320,7 @@ mod tests {
         ];
         let r = reproducibility(&rows, 100).unwrap();
         assert_eq!(r.seeds, vec![1, 2, 3]);
-        assert!(
-            (r.mean.c11 - 100.0).abs() < 1e-12
-                && (r.sd.c11 - 2.0).abs() < 1e-12
-                && (r.spread.c11 - 4.0).abs() < 1e-12
-        );
+        assert!((r.mean.c11 - 100.0).abs() < 1e-12 && (r.sd.c11 - 2.0).abs() < 1e-12 && (r.spread.c11 - 4.0).abs() < 1e-12);
         assert!((r.ratio_spread[0] - (30.0 / 98.0 - 0.3)).abs() < 1e-12);
         assert!((r.mean_se.c12 - 0.5).abs() < 1e-12);
         assert!(reproducibility(&rows, 200).is_none());

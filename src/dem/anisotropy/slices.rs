@@ -41,18 +41,11 @@ pub struct Surrogate {
 impl Surrogate {
     /// Fit to DEM samples `(α, (C12/C11, C44/C11))` of `space` with noise standard
     /// deviation `noise_sd` (the DEM's statistical error of the ratios).
-    pub fn fit(
-        space: Space,
-        samples: &[([f64; 3], [f64; 2])],
-        noise_sd: f64,
-        q: OctantQuadrature,
-    ) -> Result<Surrogate> {
+    pub fn fit(space: Space, samples: &[([f64; 3], [f64; 2])], noise_sd: f64, q: OctantQuadrature) -> Result<Surrogate> {
         let mut xs = Vec::new();
         let mut d = [Vec::new(), Vec::new()];
         for (al, r) in samples {
-            let Ok(m) = space.model(*al, 1.0) else {
-                continue;
-            };
+            let Ok(m) = space.model(*al, 1.0) else { continue };
             let mf = ratios_fast(&m, &q);
             xs.push(*al);
             d[0].push(r[0] - mf[0]);
@@ -61,22 +54,10 @@ impl Surrogate {
         let gp = if xs.is_empty() {
             None
         } else {
-            let noise = if noise_sd.is_finite() && noise_sd > 0.0 {
-                noise_sd
-            } else {
-                5e-3
-            };
-            Some([
-                Gp::fit(&xs, &d[0], noise, 0.01)?,
-                Gp::fit(&xs, &d[1], noise, 0.01)?,
-            ])
+            let noise = if noise_sd.is_finite() && noise_sd > 0.0 { noise_sd } else { 5e-3 };
+            Some([Gp::fit(&xs, &d[0], noise, 0.01)?, Gp::fit(&xs, &d[1], noise, 0.01)?])
         };
-        Ok(Surrogate {
-            space,
-            gp,
-            samples: xs.len(),
-            q,
-        })
+        Ok(Surrogate { space, gp, samples: xs.len(), q })
     }
 
     /// Ratios and their standard deviations at α (`None` where the model is not
@@ -129,11 +110,7 @@ pub fn slices(sur: &Surrogate, alpha_k: &[f64], n: usize) -> Vec<Slice> {
                     }
                 })
                 .collect();
-            Slice {
-                alpha_k: ak,
-                n,
-                values,
-            }
+            Slice { alpha_k: ak, n, values }
         })
         .collect()
 }
@@ -147,16 +124,8 @@ fn colour(t: f64) -> RGBColor {
         (0.75, [94.0, 201.0, 98.0]),
         (1.0, [253.0, 231.0, 37.0]),
     ];
-    let t = if t.is_finite() {
-        t.clamp(0.0, 1.0)
-    } else {
-        return RGBColor(220, 220, 220);
-    };
-    let k = STOPS
-        .iter()
-        .rposition(|s| s.0 <= t)
-        .unwrap_or(0)
-        .min(STOPS.len() - 2);
+    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { return RGBColor(220, 220, 220) };
+    let k = STOPS.iter().rposition(|s| s.0 <= t).unwrap_or(0).min(STOPS.len() - 2);
     let (t0, c0) = STOPS[k];
     let (t1, c1) = STOPS[k + 1];
     let u = (t - t0) / (t1 - t0);
@@ -165,11 +134,7 @@ fn colour(t: f64) -> RGBColor {
 }
 
 /// The quantities drawn, one per row: (value index, name, contour step).
-const ROWS: [(usize, &str, f64); 3] = [
-    (0, "C12/C11", 0.05),
-    (1, "C44/C11", 0.05),
-    (2, "Zener ratio", 0.1),
-];
+const ROWS: [(usize, &str, f64); 3] = [(0, "C12/C11", 0.05), (1, "C44/C11", 0.05), (2, "Zener ratio", 0.1)];
 
 fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, title: &str, sl: &[Slice]) -> Result<()>
 where
@@ -177,27 +142,18 @@ where
 {
     let err = |e: &dyn std::fmt::Display| Error::invalid("slice plot", format!("{title}: {e}"));
     root.fill(&WHITE).map_err(|e| err(&e))?;
-    let root = root
-        .titled(title, ("sans-serif", 20))
-        .map_err(|e| err(&e))?;
+    let root = root.titled(title, ("sans-serif", 20)).map_err(|e| err(&e))?;
     let cols = sl.len().max(1);
     let panels = root.split_evenly((ROWS.len(), cols));
     for (r, &(k, name, step)) in ROWS.iter().enumerate() {
         // one colour scale per row
-        let vals: Vec<f64> = sl
-            .iter()
-            .flat_map(|s| s.values.iter().map(move |v| v[k]))
-            .filter(|v| v.is_finite())
-            .collect();
+        let vals: Vec<f64> = sl.iter().flat_map(|s| s.values.iter().map(move |v| v[k])).filter(|v| v.is_finite()).collect();
         let lo = vals.iter().copied().fold(f64::INFINITY, f64::min);
         let hi = vals.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let span = if hi > lo { hi - lo } else { 1.0 };
         for (c, s) in sl.iter().enumerate() {
             let area = &panels[r * cols + c];
-            let cap = format!(
-                "{name}, α_k = {:.2}  [{:.3} dark … {:.3} light; contours every {step}]",
-                s.alpha_k, lo, hi
-            );
+            let cap = format!("{name}, α_k = {:.2}  [{:.3} dark … {:.3} light; contours every {step}]", s.alpha_k, lo, hi);
             let mut chart = ChartBuilder::on(area)
                 .caption(cap, ("sans-serif", 12))
                 .margin(6)
@@ -218,39 +174,22 @@ where
             let n = s.n;
             let h = 1.0 / n as f64;
             chart
-                .draw_series(
-                    (0..=n)
-                        .flat_map(|i| (0..=n).map(move |j| (i, j)))
-                        .map(|(i, j)| {
-                            let (x, y) = (i as f64 * h, j as f64 * h);
-                            let v = s.at(i, j, k);
-                            Rectangle::new(
-                                [
-                                    ((x - 0.5 * h).max(0.0), (y - 0.5 * h).max(0.0)),
-                                    ((x + 0.5 * h).min(1.0), (y + 0.5 * h).min(1.0)),
-                                ],
-                                colour((v - lo) / span).filled(),
-                            )
-                        }),
-                )
+                .draw_series((0..=n).flat_map(|i| (0..=n).map(move |j| (i, j))).map(|(i, j)| {
+                    let (x, y) = (i as f64 * h, j as f64 * h);
+                    let v = s.at(i, j, k);
+                    Rectangle::new(
+                        [((x - 0.5 * h).max(0.0), (y - 0.5 * h).max(0.0)), ((x + 0.5 * h).min(1.0), (y + 0.5 * h).min(1.0))],
+                        colour((v - lo) / span).filled(),
+                    )
+                }))
                 .map_err(|e| err(&e))?;
-            let grid = |x: f64, y: f64| {
-                s.at(
-                    ((x * n as f64).round() as usize).min(n),
-                    ((y * n as f64).round() as usize).min(n),
-                    k,
-                )
-            };
+            let grid = |x: f64, y: f64| s.at(((x * n as f64).round() as usize).min(n), ((y * n as f64).round() as usize).min(n), k);
             let first = (lo / step).ceil() as i64;
             let last = (hi / step).floor() as i64;
             for lv in first..=last.min(first + 40) {
                 let (xs, ys) = contour_points(&grid, lv as f64 * step, n);
                 chart
-                    .draw_series(
-                        xs.into_iter()
-                            .zip(ys)
-                            .map(|p| Circle::new(p, 1, BLACK.filled())),
-                    )
+                    .draw_series(xs.into_iter().zip(ys).map(|p| Circle::new(p, 1, BLACK.filled())))
                     .map_err(|e| err(&e))?;
             }
         }
@@ -280,50 +219,32 @@ mod tests {
     #[test]
     fn surrogate_without_dem_data_is_the_mean_field_and_a_discrepancy_is_learned() {
         let q = OctantQuadrature::new(16);
-        let space = Space {
-            family: Family::ZGt1,
-            w110: 0.0,
-            bx: AlphaBox::seed(),
-        };
+        let space = Space { family: Family::ZGt1, w110: 0.0, bx: AlphaBox::seed() };
         let s0 = Surrogate::fit(space, &[], 1e-3, q.clone()).unwrap();
         let al = [0.3, 0.6, 0.5];
         let mf = ratios_fast(&space.model(al, 1.0).unwrap(), &q);
         assert_eq!(s0.predict(al).unwrap().0, mf);
         // DEM data with a constant offset (+0.03, −0.02): the surrogate carries it
-        let data: Vec<([f64; 3], [f64; 2])> = [
-            [0.2, 0.2, 0.3],
-            [0.8, 0.4, 0.6],
-            [0.5, 0.9, 0.2],
-            [0.4, 0.5, 0.8],
-        ]
-        .iter()
-        .map(|a| {
-            let r = ratios_fast(&space.model(*a, 1.0).unwrap(), &q);
-            (*a, [r[0] + 0.03, r[1] - 0.02])
-        })
-        .collect();
+        let data: Vec<([f64; 3], [f64; 2])> = [[0.2, 0.2, 0.3], [0.8, 0.4, 0.6], [0.5, 0.9, 0.2], [0.4, 0.5, 0.8]]
+            .iter()
+            .map(|a| {
+                let r = ratios_fast(&space.model(*a, 1.0).unwrap(), &q);
+                (*a, [r[0] + 0.03, r[1] - 0.02])
+            })
+            .collect();
         let s1 = Surrogate::fit(space, &data, 1e-3, q.clone()).unwrap();
         let (r, sd) = s1.predict(data[1].0).unwrap();
-        assert!(
-            (r[0] - data[1].1[0]).abs() < 2e-3 && (r[1] - data[1].1[1]).abs() < 2e-3,
-            "{r:?}"
-        );
+        assert!((r[0] - data[1].1[0]).abs() < 2e-3 && (r[1] - data[1].1[1]).abs() < 2e-3, "{r:?}");
         assert!(sd[0] < 0.005);
         // isotropic bonds (a_n = a_s = 1, α ≈ 0.703) give Z = 1 in the mean-field slice
         let a1 = AlphaBox::seed().to_alpha([1.0, 1.0, 0.3]);
         let sl = slices(&s0, &[a1[2]], 4);
         assert_eq!(sl[0].values.len(), 25);
-        let z = s0
-            .predict(a1)
-            .map(|(r, _)| 2.0 * r[1] / (1.0 - r[0]))
-            .unwrap();
+        let z = s0.predict(a1).map(|(r, _)| 2.0 * r[1] / (1.0 - r[0])).unwrap();
         assert!((z - 1.0).abs() < 1e-6, "{z}");
         let d = tempfile::tempdir().unwrap();
         save_png(&d.path().join("s"), "test", &sl).unwrap();
-        assert_eq!(
-            &std::fs::read(d.path().join("s.png")).unwrap()[1..4],
-            b"PNG"
-        );
+        assert_eq!(&std::fs::read(d.path().join("s.png")).unwrap()[1..4], b"PNG");
     }
 
     #[test]

@@ -123,10 +123,7 @@ impl Family {
         match s {
             "z-gt-1" | "zgt1" | "Z>1" => Ok(Family::ZGt1),
             "z-lt-1" | "zlt1" | "Z<1" => Ok(Family::ZLt1),
-            _ => Err(Error::invalid(
-                "family",
-                format!("`{s}`: expected `z-gt-1` or `z-lt-1`"),
-            )),
+            _ => Err(Error::invalid("family", format!("`{s}`: expected `z-gt-1` or `z-lt-1`"))),
         }
     }
     /// Canonical name.
@@ -168,15 +165,7 @@ pub struct StiffnessModel {
 impl StiffnessModel {
     /// The basic (no ⟨110⟩ term) model with the crystal aligned to the assembly.
     pub fn new(family: Family, a_n: f64, a_s: f64, a_k: f64, k0_pa_per_m: f64) -> Result<Self> {
-        let m = Self {
-            family,
-            a_n,
-            a_s,
-            a_k,
-            k0_pa_per_m,
-            w110: 0.0,
-            orientation: Matrix3::identity(),
-        };
+        let m = Self { family, a_n, a_s, a_k, k0_pa_per_m, w110: 0.0, orientation: Matrix3::identity() };
         m.validate()?;
         Ok(m)
     }
@@ -208,32 +197,17 @@ impl StiffnessModel {
     pub fn validate(&self) -> Result<()> {
         for (name, a) in [("a_n", self.a_n), ("a_s", self.a_s)] {
             if !(a.is_finite() && (0.01..=100.0).contains(&a)) {
-                return Err(Error::invalid(
-                    name,
-                    format!("{a}: expected 0.01 ≤ a ≤ 100"),
-                ));
+                return Err(Error::invalid(name, format!("{a}: expected 0.01 ≤ a ≤ 100")));
             }
         }
         if !(self.a_k.is_finite() && (1e-4..=1.0).contains(&self.a_k)) {
-            return Err(Error::invalid(
-                "a_k",
-                format!("{}: expected 1e-4 ≤ k_s/k_n ≤ 1", self.a_k),
-            ));
+            return Err(Error::invalid("a_k", format!("{}: expected 1e-4 ≤ k_s/k_n ≤ 1", self.a_k)));
         }
         if !(self.k0_pa_per_m.is_finite() && self.k0_pa_per_m > 0.0) {
-            return Err(Error::invalid(
-                "k0",
-                format!(
-                    "{}: expected a positive stiffness in Pa/m",
-                    self.k0_pa_per_m
-                ),
-            ));
+            return Err(Error::invalid("k0", format!("{}: expected a positive stiffness in Pa/m", self.k0_pa_per_m)));
         }
         if !(self.w110.is_finite() && (0.0..1.0).contains(&self.w110)) {
-            return Err(Error::invalid(
-                "w110",
-                format!("{}: expected 0 ≤ w < 1", self.w110),
-            ));
+            return Err(Error::invalid("w110", format!("{}: expected 0 ≤ w < 1", self.w110)));
         }
         if self.w110 > 0.0 {
             // k_s = r_S − w r⟨110⟩ must stay positive: check its minimum on a fine grid
@@ -247,8 +221,7 @@ impl StiffnessModel {
                     let t = i as f64 / m as f64; // 0 → [001], 1 → edge [101]–[111]
                     let u = if i == 0 { 0.0 } else { j as f64 / i as f64 };
                     let n = Vector3::new(t, t * u, 1.0).normalize();
-                    let ks =
-                        envelope(&n, sa, self.a_s) - self.w110 * envelope(&n, Axes::A110, self.a_s);
+                    let ks = envelope(&n, sa, self.a_s) - self.w110 * envelope(&n, Axes::A110, self.a_s);
                     min_ks = min_ks.min(ks);
                 }
             }
@@ -309,11 +282,7 @@ pub struct AlphaBox {
 impl AlphaBox {
     /// The seed's ranges (section 2.2.5.3.1): a_n, a_s ∈ [0.022, 5], a_k ∈ [0.005, 1].
     pub fn seed() -> Self {
-        Self {
-            a_n: (0.022, 5.0),
-            a_s: (0.022, 5.0),
-            a_k: (0.005, 1.0),
-        }
+        Self { a_n: (0.022, 5.0), a_s: (0.022, 5.0), a_k: (0.005, 1.0) }
     }
     fn norm(x: f64, (lo, hi): (f64, f64)) -> f64 {
         (x.ln() - lo.ln()) / (hi.ln() - lo.ln())
@@ -323,19 +292,11 @@ impl AlphaBox {
     }
     /// α of Eq. 36 for (a_n, a_s, a_k).
     pub fn to_alpha(&self, a: [f64; 3]) -> [f64; 3] {
-        [
-            Self::norm(a[0], self.a_n),
-            Self::norm(a[1], self.a_s),
-            Self::norm(a[2], self.a_k),
-        ]
+        [Self::norm(a[0], self.a_n), Self::norm(a[1], self.a_s), Self::norm(a[2], self.a_k)]
     }
     /// (a_n, a_s, a_k) for α.
     pub fn from_alpha(&self, al: [f64; 3]) -> [f64; 3] {
-        [
-            Self::denorm(al[0], self.a_n),
-            Self::denorm(al[1], self.a_s),
-            Self::denorm(al[2], self.a_k),
-        ]
+        [Self::denorm(al[0], self.a_n), Self::denorm(al[1], self.a_s), Self::denorm(al[2], self.a_k)]
     }
 }
 
@@ -344,10 +305,7 @@ pub fn check_rotation(r: &Matrix3<f64>) -> Result<()> {
     let e = (r.transpose() * r - Matrix3::identity()).abs().max();
     let d = r.determinant();
     if !(e < 1e-6 && (d - 1.0).abs() < 1e-6) {
-        return Err(Error::invalid(
-            "orientation",
-            format!("not a rotation: |RᵀR − I| = {e:.2e}, det = {d:.6}"),
-        ));
+        return Err(Error::invalid("orientation", format!("not a rotation: |RᵀR − I| = {e:.2e}, det = {d:.6}")));
     }
     Ok(())
 }
@@ -365,15 +323,10 @@ pub fn rotation_xyz(ax: f64, ay: f64, az: f64) -> Matrix3<f64> {
 
 /// The seed's rotation matrix of Eq. 51 (rows as printed, 4 decimals), re-orthonormalised.
 pub fn seed_rotation_eq51() -> Matrix3<f64> {
-    let m = Matrix3::new(
-        -0.3062, -0.9186, 0.2500, 0.8839, -0.1768, 0.4330, -0.3536, 0.3536, 0.8660,
-    );
+    let m = Matrix3::new(-0.3062, -0.9186, 0.2500, 0.8839, -0.1768, 0.4330, -0.3536, 0.3536, 0.8660);
     // nearest rotation by polar decomposition (SVD)
     let svd = m.svd(true, true);
-    let (u, vt) = (
-        svd.u.unwrap_or_else(Matrix3::identity),
-        svd.v_t.unwrap_or_else(Matrix3::identity),
-    );
+    let (u, vt) = (svd.u.unwrap_or_else(Matrix3::identity), svd.v_t.unwrap_or_else(Matrix3::identity));
     u * vt
 }
 
@@ -401,10 +354,7 @@ mod tests {
             let a: f64 = 2.7;
             let (x, y, z) = (n.x, n.y, n.z);
             let eq32 = a.powf(2.0 / 3.0)
-                / ((1.0 / 3.0)
-                    * ((x - y + z).powi(2)
-                        + 2.0 * (x * x + x * y + y * y - x * z + y * z + z * z) * a * a))
-                    .sqrt();
+                / ((1.0 / 3.0) * ((x - y + z).powi(2) + 2.0 * (x * x + x * y + y * y - x * z + y * z + z * z) * a * a)).sqrt();
             let r = spheroid_radius(&n, &Axes::A111.axes()[0], a);
             assert!((eq32 - r).abs() < 1e-12 * r, "{eq32} vs {r}");
         }
@@ -422,10 +372,7 @@ mod tests {
                 v += r.powi(3) * 2.0 / m as f64;
             }
             v *= 2.0 * std::f64::consts::PI / 3.0;
-            assert!(
-                (v - 4.0 * std::f64::consts::PI / 3.0).abs() < 1e-4,
-                "a={a}: V={v}"
-            );
+            assert!((v - 4.0 * std::f64::consts::PI / 3.0).abs() < 1e-4, "a={a}: V={v}");
         }
     }
 
@@ -439,9 +386,7 @@ mod tests {
                 let r1 = envelope(&(l * n), ax, 3.3);
                 let r2 = envelope(&Vector3::new(-n.x, n.y, n.z), ax, 3.3);
                 let r3 = envelope(&Vector3::new(n.y, n.x, n.z), ax, 3.3);
-                assert!(
-                    (r0 - r1).abs() < 1e-12 && (r0 - r2).abs() < 1e-12 && (r0 - r3).abs() < 1e-12
-                );
+                assert!((r0 - r1).abs() < 1e-12 && (r0 - r2).abs() < 1e-12 && (r0 - r3).abs() < 1e-12);
             }
         }
     }
@@ -486,31 +431,20 @@ mod tests {
 
     #[test]
     fn extreme_parameters_are_refused_with_a_reason() {
-        assert!(StiffnessModel::new(Family::ZGt1, 0.001, 1.0, 0.3, 1.0)
-            .unwrap_err()
-            .to_string()
-            .contains("a_n"));
-        assert!(StiffnessModel::new(Family::ZGt1, 1.0, 1.0, 2.0, 1.0)
-            .unwrap_err()
-            .to_string()
-            .contains("a_k"));
+        assert!(StiffnessModel::new(Family::ZGt1, 0.001, 1.0, 0.3, 1.0).unwrap_err().to_string().contains("a_n"));
+        assert!(StiffnessModel::new(Family::ZGt1, 1.0, 1.0, 2.0, 1.0).unwrap_err().to_string().contains("a_k"));
         assert!(StiffnessModel::new(Family::ZGt1, 1.0, 1.0, 0.5, f64::NAN).is_err());
         // ⟨110⟩ subtraction that makes the shear stiffness negative is refused
         let m = StiffnessModel::new(Family::ZGt1, 1.0, 0.02, 0.5, 1.0).unwrap();
         assert!(m.clone().with_110(0.5).is_err() || m.with_110(0.99).is_err());
-        assert!(StiffnessModel::new(Family::ZGt1, 1.0, 1.0, 0.5, 1.0)
-            .unwrap()
-            .with_110(0.5)
-            .is_ok());
+        assert!(StiffnessModel::new(Family::ZGt1, 1.0, 1.0, 0.5, 1.0).unwrap().with_110(0.5).is_ok());
     }
 
     #[test]
     fn seed_rotation_is_60_30_45() {
         let r = seed_rotation_eq51();
         check_rotation(&r).unwrap();
-        let m = Matrix3::new(
-            -0.3062, -0.9186, 0.2500, 0.8839, -0.1768, 0.4330, -0.3536, 0.3536, 0.8660,
-        );
+        let m = Matrix3::new(-0.3062, -0.9186, 0.2500, 0.8839, -0.1768, 0.4330, -0.3536, 0.3536, 0.8660);
         assert!((r - m).abs().max() < 2e-4);
     }
 }

@@ -44,13 +44,7 @@ impl Gp {
     pub fn fit(x: &[[f64; 3]], y: &[f64], noise_sd: f64, min_signal_sd: f64) -> Result<Gp> {
         let n = x.len();
         if n == 0 || y.len() != n {
-            return Err(Error::invalid(
-                "surrogate",
-                format!(
-                    "need matching, non-empty samples ({n} inputs, {} outputs)",
-                    y.len()
-                ),
-            ));
+            return Err(Error::invalid("surrogate", format!("need matching, non-empty samples ({n} inputs, {} outputs)", y.len())));
         }
         if y.iter().chain(x.iter().flatten()).any(|v| !v.is_finite()) {
             return Err(Error::numerical("surrogate", "non-finite training data"));
@@ -59,47 +53,27 @@ impl Gp {
         let var = y.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n as f64;
         let signal_var = var.max(min_signal_sd * min_signal_sd);
         let noise_var = (noise_sd * noise_sd).max(1e-12 * signal_var);
-        let lengths: &[f64] = if n < 3 {
-            &[0.4]
-        } else {
-            &[0.15, 0.25, 0.4, 0.6, 1.0]
-        };
+        let lengths: &[f64] = if n < 3 { &[0.4] } else { &[0.15, 0.25, 0.4, 0.6, 1.0] };
         let mut best: Option<(f64, Gp)> = None;
         for &l in lengths {
-            let k = DMatrix::from_fn(n, n, |i, j| {
-                signal_var * kern(&x[i], &x[j], l) + if i == j { noise_var } else { 0.0 }
-            });
+            let k = DMatrix::from_fn(n, n, |i, j| signal_var * kern(&x[i], &x[j], l) + if i == j { noise_var } else { 0.0 });
             let Some(chol) = k.cholesky() else { continue };
             let r = DVector::from_iterator(n, y.iter().map(|v| v - mean));
             let alpha = chol.solve(&r);
             let logdet: f64 = (0..n).map(|i| chol.l_dirty()[(i, i)].ln()).sum::<f64>() * 2.0;
             let lml = -0.5 * r.dot(&alpha) - 0.5 * logdet;
-            let gp = Gp {
-                x: x.to_vec(),
-                alpha,
-                chol,
-                mean,
-                signal_var,
-                length: l,
-                noise_var,
-            };
+            let gp = Gp { x: x.to_vec(), alpha, chol, mean, signal_var, length: l, noise_var };
             if best.as_ref().map_or(true, |(b, _)| lml > *b) {
                 best = Some((lml, gp));
             }
         }
-        best.map(|b| b.1)
-            .ok_or_else(|| Error::numerical("surrogate", "covariance matrix not positive definite"))
+        best.map(|b| b.1).ok_or_else(|| Error::numerical("surrogate", "covariance matrix not positive definite"))
     }
 
     /// Posterior mean and standard deviation at `x`.
     pub fn predict(&self, x: &[f64; 3]) -> (f64, f64) {
         let n = self.x.len();
-        let ks = DVector::from_iterator(
-            n,
-            self.x
-                .iter()
-                .map(|xi| self.signal_var * kern(xi, x, self.length)),
-        );
+        let ks = DVector::from_iterator(n, self.x.iter().map(|xi| self.signal_var * kern(xi, x, self.length)));
         let mu = self.mean + ks.dot(&self.alpha);
         let v = self.chol.solve(&ks);
         let var = (self.signal_var - ks.dot(&v)).max(0.0);
@@ -119,12 +93,7 @@ impl Gp {
 
 /// Bounded Nelder–Mead minimisation of `f` over the unit box [0,1]^d (d ≤ 3), started
 /// from `x0` with initial step `step`. Returns (x, f(x)).
-pub fn nelder_mead(
-    f: &dyn Fn(&[f64]) -> f64,
-    x0: &[f64],
-    step: f64,
-    iters: usize,
-) -> (Vec<f64>, f64) {
+pub fn nelder_mead(f: &dyn Fn(&[f64]) -> f64, x0: &[f64], step: f64, iters: usize) -> (Vec<f64>, f64) {
     let d = x0.len();
     let clamp = |v: &mut Vec<f64>| v.iter_mut().for_each(|x| *x = x.clamp(0.0, 1.0));
     let mut simplex: Vec<Vec<f64>> = vec![x0.to_vec()];
@@ -141,26 +110,13 @@ pub fn nelder_mead(
         simplex = idx.iter().map(|&i| simplex[i].clone()).collect();
         vals = idx.iter().map(|&i| vals[i]).collect();
         let spread = (vals[d] - vals[0]).abs();
-        let size = simplex
-            .iter()
-            .skip(1)
-            .map(|p| {
-                p.iter()
-                    .zip(&simplex[0])
-                    .map(|(a, b)| (a - b).abs())
-                    .fold(0.0, f64::max)
-            })
-            .fold(0.0, f64::max);
+        let size = simplex.iter().skip(1).map(|p| p.iter().zip(&simplex[0]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)).fold(0.0, f64::max);
         if size < 1e-7 || (spread < 1e-14 && size < 1e-4) {
             break;
         }
-        let centroid: Vec<f64> = (0..d)
-            .map(|k| simplex[..d].iter().map(|p| p[k]).sum::<f64>() / d as f64)
-            .collect();
+        let centroid: Vec<f64> = (0..d).map(|k| simplex[..d].iter().map(|p| p[k]).sum::<f64>() / d as f64).collect();
         let along = |t: f64| {
-            let mut p: Vec<f64> = (0..d)
-                .map(|k| centroid[k] + t * (simplex[d][k] - centroid[k]))
-                .collect();
+            let mut p: Vec<f64> = (0..d).map(|k| centroid[k] + t * (simplex[d][k] - centroid[k])).collect();
             clamp(&mut p);
             p
         };
@@ -187,18 +143,14 @@ pub fn nelder_mead(
                 vals[d] = fc;
             } else {
                 for i in 1..=d {
-                    let p: Vec<f64> = (0..d)
-                        .map(|k| simplex[0][k] + 0.5 * (simplex[i][k] - simplex[0][k]))
-                        .collect();
+                    let p: Vec<f64> = (0..d).map(|k| simplex[0][k] + 0.5 * (simplex[i][k] - simplex[0][k])).collect();
                     vals[i] = f(&p);
                     simplex[i] = p;
                 }
             }
         }
     }
-    let i = (0..=d)
-        .min_by(|&a, &b| vals[a].total_cmp(&vals[b]))
-        .unwrap_or(0);
+    let i = (0..=d).min_by(|&a, &b| vals[a].total_cmp(&vals[b])).unwrap_or(0);
     (simplex[i].clone(), vals[i])
 }
 
@@ -209,26 +161,14 @@ mod tests {
     #[test]
     fn gp_interpolates_and_its_uncertainty_grows_away_from_data() {
         let f = |x: &[f64; 3]| (3.0 * x[0]).sin() + 0.5 * x[2];
-        let xs: Vec<[f64; 3]> = (0..20)
-            .map(|i| {
-                [
-                    (i as f64 * 0.37) % 1.0,
-                    (i as f64 * 0.61) % 1.0,
-                    (i as f64 * 0.83) % 1.0,
-                ]
-            })
-            .collect();
+        let xs: Vec<[f64; 3]> = (0..20).map(|i| [(i as f64 * 0.37) % 1.0, (i as f64 * 0.61) % 1.0, (i as f64 * 0.83) % 1.0]).collect();
         let ys: Vec<f64> = xs.iter().map(f).collect();
         let gp = Gp::fit(&xs, &ys, 1e-4, 1e-3).unwrap();
         let (m, s) = gp.predict(&xs[3]);
         assert!((m - ys[3]).abs() < 1e-3 && s < 1e-2, "{m} {s}");
         let p = [0.52, 0.33, 0.41];
         let (m, s) = gp.predict(&p);
-        assert!(
-            (m - f(&p)).abs() < 0.05 && (m - f(&p)).abs() < 4.0 * s + 1e-3,
-            "{m} vs {} ± {s}",
-            f(&p)
-        );
+        assert!((m - f(&p)).abs() < 0.05 && (m - f(&p)).abs() < 4.0 * s + 1e-3, "{m} vs {} ± {s}", f(&p));
         // one point: the constant mean, with the prior uncertainty far away
         let gp1 = Gp::fit(&[[0.5, 0.5, 0.5]], &[0.02], 1e-3, 0.01).unwrap();
         let (m1, s1) = gp1.predict(&[0.0, 1.0, 0.0]);
@@ -243,13 +183,9 @@ mod tests {
 
     #[test]
     fn nelder_mead_finds_a_bounded_minimum() {
-        let f =
-            |x: &[f64]| (x[0] - 0.3).powi(2) + 2.0 * (x[1] - 0.8).powi(2) + (x[2] + 0.5).powi(2);
+        let f = |x: &[f64]| (x[0] - 0.3).powi(2) + 2.0 * (x[1] - 0.8).powi(2) + (x[2] + 0.5).powi(2);
         let (x, v) = nelder_mead(&f, &[0.5, 0.5, 0.5], 0.2, 500);
-        assert!(
-            (x[0] - 0.3).abs() < 1e-3 && (x[1] - 0.8).abs() < 1e-3 && x[2].abs() < 1e-3,
-            "{x:?}"
-        );
+        assert!((x[0] - 0.3).abs() < 1e-3 && (x[1] - 0.8).abs() < 1e-3 && x[2].abs() < 1e-3, "{x:?}");
         assert!((v - 0.25).abs() < 1e-5);
     }
 }

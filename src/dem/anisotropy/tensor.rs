@@ -85,10 +85,7 @@ pub struct Record {
 pub fn slope(t: &[f64], y: &[f64]) -> Result<(f64, f64)> {
     let n = t.len();
     if n < 2 || y.len() != n {
-        return Err(Error::numerical(
-            "slope fit",
-            format!("need ≥ 2 matching samples, have {n} and {}", y.len()),
-        ));
+        return Err(Error::numerical("slope fit", format!("need ≥ 2 matching samples, have {n} and {}", y.len())));
     }
     let tm = t.iter().sum::<f64>() / n as f64;
     let ym = y.iter().sum::<f64>() / n as f64;
@@ -98,10 +95,7 @@ pub fn slope(t: &[f64], y: &[f64]) -> Result<(f64, f64)> {
         sty += (a - tm) * (b - ym);
     }
     if !(stt > 0.0) {
-        return Err(Error::numerical(
-            "slope fit",
-            "all samples at the same time",
-        ));
+        return Err(Error::numerical("slope fit", "all samples at the same time"));
     }
     let s = sty / stt;
     let r = (s, ym - s * tm);
@@ -170,23 +164,13 @@ pub fn solve21(a: &[Vector6<f64>; 6], b: &[Vector6<f64>; 6]) -> Result<TensorFit
             row += 1;
         }
     }
-    if a.iter()
-        .chain(b.iter())
-        .any(|v| v.iter().any(|x| !x.is_finite()))
-    {
-        return Err(Error::numerical(
-            "stiffness tensor",
-            "non-finite stress or strain slope",
-        ));
+    if a.iter().chain(b.iter()).any(|v| v.iter().any(|x| !x.is_finite())) {
+        return Err(Error::numerical("stiffness tensor", "non-finite stress or strain slope"));
     }
     let sv = m.singular_values();
     let smax = sv.iter().copied().fold(0.0, f64::max);
     let smin = sv.iter().copied().fold(f64::INFINITY, f64::min);
-    let condition = if smin > 0.0 {
-        smax / smin
-    } else {
-        f64::INFINITY
-    };
+    let condition = if smin > 0.0 { smax / smin } else { f64::INFINITY };
     if !(condition < 1e10) {
         return Err(Error::numerical(
             "stiffness tensor (Eq. 47)",
@@ -203,10 +187,7 @@ pub fn solve21(a: &[Vector6<f64>; 6], b: &[Vector6<f64>; 6]) -> Result<TensorFit
         }
     }
     if c.iter().any(|v| !v.is_finite()) {
-        return Err(Error::numerical(
-            "stiffness tensor (Eq. 47)",
-            "non-finite solution",
-        ));
+        return Err(Error::numerical("stiffness tensor (Eq. 47)", "non-finite solution"));
     }
     let (mut rr, mut aa) = (0.0, 0.0);
     for k in 0..6 {
@@ -214,18 +195,8 @@ pub fn solve21(a: &[Vector6<f64>; 6], b: &[Vector6<f64>; 6]) -> Result<TensorFit
         rr += r.norm_squared();
         aa += a[k].norm_squared();
     }
-    let residual_rel = if aa > 0.0 {
-        (rr / aa).sqrt()
-    } else {
-        f64::INFINITY
-    };
-    Ok(TensorFit {
-        c,
-        residual_rel,
-        condition,
-        uncertainty: Uncertainty::of(&c),
-        cubic: Cubic::symmetrise(&c),
-    })
+    let residual_rel = if aa > 0.0 { (rr / aa).sqrt() } else { f64::INFINITY };
+    Ok(TensorFit { c, residual_rel, condition, uncertainty: Uncertainty::of(&c), cubic: Cubic::symmetrise(&c) })
 }
 
 /// Cubic constants from one combined run's slopes (Eq. 48), by least squares on the
@@ -253,18 +224,11 @@ pub fn solve_combined(a: &Vector6<f64>, b: &Vector6<f64>) -> Result<(Cubic, f64)
         ));
     }
     let x = m.col_piv_qr().solve_lstsq(&rhs);
-    let cub = Cubic {
-        c11: x.read(0, 0),
-        c12: x.read(1, 0),
-        c44: x.read(2, 0),
-    };
+    let cub = Cubic { c11: x.read(0, 0), c12: x.read(1, 0), c44: x.read(2, 0) };
     let pred = cub.matrix() * b;
     let res = (a - pred).norm() / a.norm().max(f64::MIN_POSITIVE);
     if ![cub.c11, cub.c12, cub.c44].iter().all(|v| v.is_finite()) {
-        return Err(Error::numerical(
-            "combined deformation (Eq. 48)",
-            "non-finite constants",
-        ));
+        return Err(Error::numerical("combined deformation (Eq. 48)", "non-finite constants"));
     }
     Ok((cub, res))
 }
@@ -318,12 +282,7 @@ mod tests {
 
     #[test]
     fn known_tensor_recovered_from_six_synthetic_paths() {
-        let mut c = Cubic {
-            c11: 76.0e9,
-            c12: 30.6e9,
-            c44: 28.6e9,
-        }
-        .matrix();
+        let mut c = Cubic { c11: 76.0e9, c12: 30.6e9, c44: 28.6e9 }.matrix();
         c[(0, 4)] = 0.3e9;
         c[(4, 0)] = 0.3e9;
         let recs = synthetic(&c, 0.0, 1);
@@ -333,23 +292,14 @@ mod tests {
             (a[k], b[k]) = recs[k].slopes(0.1).unwrap();
         }
         let fit = solve21(&a, &b).unwrap();
-        assert!(
-            (fit.c - c).abs().max() < 1e-3 * 76e9 * 1e-6,
-            "{}",
-            fit.c / 1e9
-        );
+        assert!((fit.c - c).abs().max() < 1e-3 * 76e9 * 1e-6, "{}", fit.c / 1e9);
         assert!(fit.residual_rel < 1e-10);
         assert!((fit.uncertainty.zero_terms_max - 0.3e9).abs() < 1e3);
     }
 
     #[test]
     fn noisy_paths_give_residual_and_uncertainty_of_the_noise_size() {
-        let c = Cubic {
-            c11: 76.0e9,
-            c12: 30.6e9,
-            c44: 28.6e9,
-        }
-        .matrix();
+        let c = Cubic { c11: 76.0e9, c12: 30.6e9, c44: 28.6e9 }.matrix();
         let recs = synthetic(&c, 2e4, 3); // stress noise ±20 kPa at stresses of ~1.5 MPa
         let mut a = [Vector6::zeros(); 6];
         let mut b = [Vector6::zeros(); 6];
@@ -367,30 +317,19 @@ mod tests {
     fn identical_paths_are_a_singular_system() {
         let a = [Vector6::new(1.0, 0.0, 0.0, 0.0, 0.0, 0.0); 6];
         let b = [Vector6::new(1.0, 0.0, 0.0, 0.0, 0.0, 0.0); 6];
-        assert!(solve21(&a, &b)
-            .unwrap_err()
-            .to_string()
-            .contains("singular"));
+        assert!(solve21(&a, &b).unwrap_err().to_string().contains("singular"));
     }
 
     #[test]
     fn combined_path_recovers_cubic_constants() {
-        let cub = Cubic {
-            c11: 246.5e9,
-            c12: 147.3e9,
-            c44: 124.7e9,
-        };
+        let cub = Cubic { c11: 246.5e9, c12: 147.3e9, c44: 124.7e9 };
         let l = Path::Combined.gradient();
         let g = super::super::voigt::strain_to_voigt(&(0.5 * (l + l.transpose())));
         // the grips give ε_yy = γ̇/2 and γ_xz = 2γ̇; lateral normal strains free (small)
         let b = g + Vector6::new(-0.1, 0.0, -0.12, 0.0, 0.0, 0.0);
         let a = cub.matrix() * b;
         let (c, res) = solve_combined(&a, &b).unwrap();
-        assert!(
-            (c.c11 - cub.c11).abs() < 1e-3
-                && (c.c12 - cub.c12).abs() < 1e-3
-                && (c.c44 - cub.c44).abs() < 1e-3
-        );
+        assert!((c.c11 - cub.c11).abs() < 1e-3 && (c.c12 - cub.c12).abs() < 1e-3 && (c.c44 - cub.c44).abs() < 1e-3);
         assert!(res < 1e-12);
         // without a shear component C44 is undetermined
         let b2 = Vector6::new(0.0, 0.5, 0.0, 0.0, 0.0, 0.0);

@@ -27,26 +27,12 @@ pub fn voigt_index(i: usize, j: usize) -> usize {
 
 /// Stress tensor → Voigt 6-vector.
 pub fn stress_to_voigt(s: &Matrix3<f64>) -> Vector6<f64> {
-    Vector6::new(
-        s[(0, 0)],
-        s[(1, 1)],
-        s[(2, 2)],
-        0.5 * (s[(1, 2)] + s[(2, 1)]),
-        0.5 * (s[(0, 2)] + s[(2, 0)]),
-        0.5 * (s[(0, 1)] + s[(1, 0)]),
-    )
+    Vector6::new(s[(0, 0)], s[(1, 1)], s[(2, 2)], 0.5 * (s[(1, 2)] + s[(2, 1)]), 0.5 * (s[(0, 2)] + s[(2, 0)]), 0.5 * (s[(0, 1)] + s[(1, 0)]))
 }
 
 /// Strain tensor (symmetric part used) → Voigt 6-vector with engineering shears.
 pub fn strain_to_voigt(e: &Matrix3<f64>) -> Vector6<f64> {
-    Vector6::new(
-        e[(0, 0)],
-        e[(1, 1)],
-        e[(2, 2)],
-        e[(1, 2)] + e[(2, 1)],
-        e[(0, 2)] + e[(2, 0)],
-        e[(0, 1)] + e[(1, 0)],
-    )
+    Vector6::new(e[(0, 0)], e[(1, 1)], e[(2, 2)], e[(1, 2)] + e[(2, 1)], e[(0, 2)] + e[(2, 0)], e[(0, 1)] + e[(1, 0)])
 }
 
 /// Full 4th-order tensor element C_ijkl of a Voigt matrix.
@@ -137,22 +123,12 @@ impl Cubic {
     }
     /// Scaled by `f`.
     pub fn scaled(&self, f: f64) -> Cubic {
-        Cubic {
-            c11: self.c11 * f,
-            c12: self.c12 * f,
-            c44: self.c44 * f,
-        }
+        Cubic { c11: self.c11 * f, c12: self.c12 * f, c44: self.c44 * f }
     }
     /// Mechanical stability (Born): C11 > |C12|, C11 + 2C12 > 0, C44 > 0.
     pub fn check_stable(&self, what: &str) -> Result<()> {
         if !(self.c11 > self.c12.abs() && self.c11 + 2.0 * self.c12 > 0.0 && self.c44 > 0.0) {
-            return Err(Error::numerical(
-                what,
-                format!(
-                    "not positive definite: C11={:.4e}, C12={:.4e}, C44={:.4e}",
-                    self.c11, self.c12, self.c44
-                ),
-            ));
+            return Err(Error::numerical(what, format!("not positive definite: C11={:.4e}, C12={:.4e}, C44={:.4e}", self.c11, self.c12, self.c44)));
         }
         Ok(())
     }
@@ -180,16 +156,9 @@ impl Uncertainty {
     /// Metrics of `c` (which should be symmetric; its upper triangle is used).
     pub fn of(c: &Matrix6<f64>) -> Uncertainty {
         let s = Cubic::symmetrise(c);
-        let d11 = (0..3)
-            .map(|i| (c[(i, i)] - s.c11).abs())
-            .fold(0.0, f64::max);
-        let d12 = [(0, 1), (0, 2), (1, 2)]
-            .iter()
-            .map(|&(i, j)| (c[(i, j)] - s.c12).abs())
-            .fold(0.0, f64::max);
-        let d44 = (3..6)
-            .map(|i| (c[(i, i)] - s.c44).abs())
-            .fold(0.0, f64::max);
+        let d11 = (0..3).map(|i| (c[(i, i)] - s.c11).abs()).fold(0.0, f64::max);
+        let d12 = [(0, 1), (0, 2), (1, 2)].iter().map(|&(i, j)| (c[(i, j)] - s.c12).abs()).fold(0.0, f64::max);
+        let d44 = (3..6).map(|i| (c[(i, i)] - s.c44).abs()).fold(0.0, f64::max);
         let z = vanishing_terms(c);
         Uncertainty {
             c11: d11,
@@ -201,20 +170,11 @@ impl Uncertainty {
     }
     /// The largest of the four figures.
     pub fn max(&self) -> f64 {
-        self.c11
-            .max(self.c12)
-            .max(self.c44)
-            .max(self.zero_terms_max)
+        self.c11.max(self.c12).max(self.c44).max(self.zero_terms_max)
     }
     /// Scaled by `f`.
     pub fn scaled(&self, f: f64) -> Uncertainty {
-        Uncertainty {
-            c11: self.c11 * f,
-            c12: self.c12 * f,
-            c44: self.c44 * f,
-            zero_terms: self.zero_terms * f,
-            zero_terms_max: self.zero_terms_max * f,
-        }
+        Uncertainty { c11: self.c11 * f, c12: self.c12 * f, c44: self.c44 * f, zero_terms: self.zero_terms * f, zero_terms_max: self.zero_terms_max * f }
     }
 }
 
@@ -234,20 +194,12 @@ pub fn vanishing_terms(c: &Matrix6<f64>) -> Vec<f64> {
 
 /// Format a 6×6 matrix as rows of strings with `dec` decimals (for reports).
 pub fn rows_str(c: &Matrix6<f64>, scale: f64, dec: usize) -> Vec<Vec<String>> {
-    (0..6)
-        .map(|i| {
-            (0..6)
-                .map(|j| format!("{:.*}", dec, c[(i, j)] * scale))
-                .collect()
-        })
-        .collect()
+    (0..6).map(|i| (0..6).map(|j| format!("{:.*}", dec, c[(i, j)] * scale)).collect()).collect()
 }
 
 /// A 6×6 matrix as nested `Vec`s (JSON output).
 pub fn to_nested(c: &Matrix6<f64>, scale: f64) -> Vec<Vec<f64>> {
-    (0..6)
-        .map(|i| (0..6).map(|j| c[(i, j)] * scale).collect())
-        .collect()
+    (0..6).map(|i| (0..6).map(|j| c[(i, j)] * scale).collect()).collect()
 }
 
 #[cfg(test)]
@@ -257,38 +209,21 @@ mod tests {
 
     #[test]
     fn isotropic_tensor_is_rotation_invariant_and_cubic_is_not() {
-        let iso = Cubic {
-            c11: 3.0,
-            c12: 1.0,
-            c44: 1.0,
-        }
-        .matrix();
+        let iso = Cubic { c11: 3.0, c12: 1.0, c44: 1.0 }.matrix();
         let q = rotation_xyz(0.4, 1.0, -0.3);
         assert!((rotate(&iso, &q) - iso).abs().max() < 1e-12);
-        let ni = Cubic {
-            c11: 246.5,
-            c12: 147.3,
-            c44: 124.7,
-        }
-        .matrix();
+        let ni = Cubic { c11: 246.5, c12: 147.3, c44: 124.7 }.matrix();
         let r = rotate(&ni, &q);
         assert!((r - ni).abs().max() > 1.0);
         // rotating back recovers it; the invariants C11+C22+C33+2(C12+C13+C23) are kept
         assert!((rotate(&r, &q.transpose()) - ni).abs().max() < 1e-9);
-        let inv = |c: &Matrix6<f64>| {
-            c[(0, 0)] + c[(1, 1)] + c[(2, 2)] + 2.0 * (c[(0, 1)] + c[(0, 2)] + c[(1, 2)])
-        };
+        let inv = |c: &Matrix6<f64>| c[(0, 0)] + c[(1, 1)] + c[(2, 2)] + 2.0 * (c[(0, 1)] + c[(0, 2)] + c[(1, 2)]);
         assert!((inv(&r) - inv(&ni)).abs() < 1e-9);
     }
 
     #[test]
     fn ninety_degree_rotation_about_a_cube_axis_keeps_a_cubic_tensor() {
-        let ni = Cubic {
-            c11: 246.5,
-            c12: 147.3,
-            c44: 124.7,
-        }
-        .matrix();
+        let ni = Cubic { c11: 246.5, c12: 147.3, c44: 124.7 }.matrix();
         let q = rotation_xyz(0.0, 0.0, std::f64::consts::FRAC_PI_2);
         assert!((rotate(&ni, &q) - ni).abs().max() < 1e-9);
     }
@@ -296,12 +231,7 @@ mod tests {
     #[test]
     fn uniaxial_stiffness_along_111_for_z_gt_1() {
         // E⟨111⟩ > E⟨100⟩ when Z > 1: check through the rotated compliance.
-        let ni = Cubic {
-            c11: 246.5,
-            c12: 147.3,
-            c44: 124.7,
-        }
-        .matrix();
+        let ni = Cubic { c11: 246.5, c12: 147.3, c44: 124.7 }.matrix();
         let e100 = 1.0 / ni.try_inverse().unwrap()[(0, 0)];
         // rotate so that [111] becomes x
         let a = nalgebra::Vector3::new(1.0, 1.0, 1.0).normalize();
@@ -310,32 +240,20 @@ mod tests {
         let q = Matrix3::from_rows(&[a.transpose(), b.transpose(), c.transpose()]);
         let e111 = 1.0 / rotate(&ni, &q).try_inverse().unwrap()[(0, 0)];
         // Ni: E100 ≈ 136 GPa, E111 ≈ 303 GPa
-        assert!(
-            (e100 - 136.0).abs() < 3.0 && (e111 - 303.0).abs() < 5.0,
-            "{e100} {e111}"
-        );
+        assert!((e100 - 136.0).abs() < 3.0 && (e111 - 303.0).abs() < 5.0, "{e100} {e111}");
     }
 
     #[test]
     fn eq49_uncertainties_match_the_seed() {
         // The seed's Eq. 49 tensor gives C11, C12 spread ≈ 0.3–0.5 GPa, C44 ≈ 0.1, zero terms ≈ 0.15.
         let c = Matrix6::from_row_slice(&[
-            75.5, 30.4, 30.4, 0.05, -0.3, 0.4, 30.4, 76.3, 30.9, 0.2, 0.05, 0.2, 30.4, 30.9, 76.1,
-            0.2, 0.05, 0.0, 0.05, 0.2, 0.2, 28.7, 0.0, 0.05, -0.3, 0.05, 0.05, 0.0, 28.5, 0.05,
-            0.4, 0.2, 0.0, 0.05, 0.05, 28.6,
+            75.5, 30.4, 30.4, 0.05, -0.3, 0.4, 30.4, 76.3, 30.9, 0.2, 0.05, 0.2, 30.4, 30.9, 76.1, 0.2, 0.05, 0.0, 0.05,
+            0.2, 0.2, 28.7, 0.0, 0.05, -0.3, 0.05, 0.05, 0.0, 28.5, 0.05, 0.4, 0.2, 0.0, 0.05, 0.05, 28.6,
         ]);
         let s = Cubic::symmetrise(&c);
-        assert!(
-            (s.c11 - 76.0).abs() < 0.05
-                && (s.c12 - 30.6).abs() < 0.05
-                && (s.c44 - 28.6).abs() < 0.05,
-            "{s:?}"
-        );
+        assert!((s.c11 - 76.0).abs() < 0.05 && (s.c12 - 30.6).abs() < 0.05 && (s.c44 - 28.6).abs() < 0.05, "{s:?}");
         let u = Uncertainty::of(&c);
-        assert!(
-            u.c11 <= 0.5 && u.c12 <= 0.35 && (u.c44 - 0.1).abs() < 0.01 + 1e-9,
-            "{u:?}"
-        );
+        assert!(u.c11 <= 0.5 && u.c12 <= 0.35 && (u.c44 - 0.1).abs() < 0.01 + 1e-9, "{u:?}");
         assert!((u.zero_terms - 0.15).abs() < 0.03, "{u:?}");
     }
 }

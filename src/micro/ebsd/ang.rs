@@ -46,9 +46,7 @@ pub fn parse(text: &str, path: &Path) -> Result<EbsdMap> {
     let mut data_start_line = 0usize;
     let mut lines = text.lines().enumerate().peekable();
     while let Some((ln, line)) = lines.peek().copied() {
-        let Some(h) = line.trim_start().strip_prefix('#') else {
-            break;
-        };
+        let Some(h) = line.trim_start().strip_prefix('#') else { break };
         lines.next();
         data_start_line = ln + 1;
         let h = h.trim();
@@ -57,27 +55,14 @@ pub fn parse(text: &str, path: &Path) -> Result<EbsdMap> {
             None => (h, ""),
         };
         let num = |v: &str, what: &str| -> Result<f64> {
-            v.split_whitespace()
-                .next()
-                .and_then(|s| s.parse::<f64>().ok())
-                .ok_or_else(|| {
-                    Error::input(
-                        path,
-                        Some(ln + 1),
-                        Some(what),
-                        format!("expected a number, found `{v}`"),
-                    )
-                })
+            v.split_whitespace().next().and_then(|s| s.parse::<f64>().ok()).ok_or_else(|| {
+                Error::input(path, Some(ln + 1), Some(what), format!("expected a number, found `{v}`"))
+            })
         };
         match key {
             "Phase" => {
                 let id = num(val, "Phase")? as u32;
-                phases.push(Phase {
-                    id,
-                    name: String::new(),
-                    symmetry: Symmetry::Other("?".into()),
-                    lattice: None,
-                });
+                phases.push(Phase { id, name: String::new(), symmetry: Symmetry::Other("?".into()), lattice: None });
             }
             "MaterialName" => {
                 if let Some(p) = phases.last_mut() {
@@ -87,19 +72,12 @@ pub fn parse(text: &str, path: &Path) -> Result<EbsdMap> {
             "Symmetry" => {
                 if let Some(p) = phases.last_mut() {
                     let code = val.split_whitespace().next().unwrap_or("");
-                    p.symmetry = if code == "43" || code == "432" {
-                        Symmetry::Cubic
-                    } else {
-                        Symmetry::Other(code.into())
-                    };
+                    p.symmetry = if code == "43" || code == "432" { Symmetry::Cubic } else { Symmetry::Other(code.into()) };
                 }
             }
             "LatticeConstants" => {
                 if let Some(p) = phases.last_mut() {
-                    let v: Vec<f64> = val
-                        .split_whitespace()
-                        .filter_map(|s| s.parse().ok())
-                        .collect();
+                    let v: Vec<f64> = val.split_whitespace().filter_map(|s| s.parse().ok()).collect();
                     if v.len() == 6 {
                         p.lattice = Some([v[0], v[1], v[2], v[3], v[4], v[5]]);
                     }
@@ -110,12 +88,7 @@ pub fn parse(text: &str, path: &Path) -> Result<EbsdMap> {
                     "SqrGrid" => Grid::Square,
                     "HexGrid" => Grid::Hex,
                     other => {
-                        return Err(Error::input(
-                            path,
-                            Some(ln + 1),
-                            Some("GRID"),
-                            format!("unknown grid `{other}`; expected SqrGrid or HexGrid"),
-                        ))
+                        return Err(Error::input(path, Some(ln + 1), Some("GRID"), format!("unknown grid `{other}`; expected SqrGrid or HexGrid")))
                     }
                 })
             }
@@ -128,34 +101,22 @@ pub fn parse(text: &str, path: &Path) -> Result<EbsdMap> {
         }
     }
     let need = |v: Option<f64>, k: &str| {
-        v.filter(|x| *x > 0.0 && x.is_finite()).ok_or_else(|| {
-            Error::input(path, None, Some(k), "missing or non-positive in the header")
-        })
+        v.filter(|x| *x > 0.0 && x.is_finite())
+            .ok_or_else(|| Error::input(path, None, Some(k), "missing or non-positive in the header"))
     };
-    let grid =
-        grid.ok_or_else(|| Error::input(path, None, Some("GRID"), "missing in the header"))?;
+    let grid = grid.ok_or_else(|| Error::input(path, None, Some("GRID"), "missing in the header"))?;
     let xstep = need(xstep, "XSTEP")?;
     let ystep = need(ystep, "YSTEP")?;
     let nrows = need(nrows.map(|v| v as f64), "NROWS")? as usize;
     let ncols_odd = need(ncols_odd.map(|v| v as f64), "NCOLS_ODD")? as usize;
     let ncols_even = ncols_even.unwrap_or(ncols_odd);
     if phases.is_empty() {
-        return Err(Error::input(
-            path,
-            None,
-            Some("Phase"),
-            "no `# Phase` block in the header",
-        ));
+        return Err(Error::input(path, None, Some("Phase"), "no `# Phase` block in the header"));
     }
     let row_start = match grid {
         Grid::Square => {
             if ncols_even != ncols_odd {
-                return Err(Error::input(
-                    path,
-                    None,
-                    Some("NCOLS_EVEN"),
-                    "differs from NCOLS_ODD on a square grid",
-                ));
+                return Err(Error::input(path, None, Some("NCOLS_EVEN"), "differs from NCOLS_ODD on a square grid"));
             }
             square_rows(nrows, ncols_odd)
         }
@@ -165,12 +126,7 @@ pub fn parse(text: &str, path: &Path) -> Result<EbsdMap> {
     let single = phases.len() == 1;
     let known: Vec<u32> = phases.iter().map(|p| p.id).collect();
     let rot = tsl_frame_rotation();
-    let (mut x, mut y, mut q, mut ph) = (
-        Vec::with_capacity(n),
-        Vec::with_capacity(n),
-        Vec::with_capacity(n),
-        Vec::with_capacity(n),
-    );
+    let (mut x, mut y, mut q, mut ph) = (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
     let (mut iq, mut ci) = (Vec::with_capacity(n), Vec::with_capacity(n));
     const NAMES: [&str; 8] = ["phi1", "Phi", "phi2", "x", "y", "IQ", "CI", "phase"];
     for (ln, line) in lines {
@@ -190,21 +146,9 @@ pub fn parse(text: &str, path: &Path) -> Result<EbsdMap> {
         let mut it = t.split_ascii_whitespace();
         for (k, slot) in v.iter_mut().enumerate() {
             let s = it.next().ok_or_else(|| {
-                Error::input(
-                    path,
-                    Some(ln + 1),
-                    Some(NAMES[k]),
-                    format!("line has {k} columns; expected at least 8 (truncated file?)"),
-                )
+                Error::input(path, Some(ln + 1), Some(NAMES[k]), format!("line has {k} columns; expected at least 8 (truncated file?)"))
             })?;
-            *slot = s.parse().map_err(|_| {
-                Error::input(
-                    path,
-                    Some(ln + 1),
-                    Some(NAMES[k]),
-                    format!("not a number: `{s}`"),
-                )
-            })?;
+            *slot = s.parse().map_err(|_| Error::input(path, Some(ln + 1), Some(NAMES[k]), format!("not a number: `{s}`")))?;
         }
         let mut p = v[7] as i64;
         if p == 0 && single {
@@ -220,18 +164,9 @@ pub fn parse(text: &str, path: &Path) -> Result<EbsdMap> {
         }
         let unindexed = v[6] < 0.0 || (v[0] > 12.0 && v[1] > 12.0 && v[2] > 12.0);
         if !unindexed && !(v[0].is_finite() && v[1].is_finite() && v[2].is_finite()) {
-            return Err(Error::input(
-                path,
-                Some(ln + 1),
-                Some("phi1"),
-                "non-finite Euler angle",
-            ));
+            return Err(Error::input(path, Some(ln + 1), Some("phi1"), "non-finite Euler angle"));
         }
-        q.push(if unindexed {
-            Quat::IDENTITY
-        } else {
-            from_bunge(v[0], v[1], v[2]).mul(&rot).positive()
-        });
+        q.push(if unindexed { Quat::IDENTITY } else { from_bunge(v[0], v[1], v[2]).mul(&rot).positive() });
         ph.push(if unindexed { 0 } else { p as u32 });
         x.push(v[3]);
         y.push(v[4]);
@@ -261,7 +196,6 @@ pub fn parse(text: &str, path: &Path) -> Result<EbsdMap> {
         phase: ph,
         fields,
         phases,
-        frame_note:
-            "TSL .ang: Euler frame rotated by 90° about the sample normal into the map frame".into(),
+        frame_note: "TSL .ang: Euler frame rotated by 90° about the sample normal into the map frame".into(),
     })
 }

@@ -42,9 +42,7 @@ fn parse_ini(text: &str) -> Ini {
             sec = s.to_owned();
             out.entry(sec.clone()).or_default();
         } else if let Some((k, v)) = t.split_once('=') {
-            out.entry(sec.clone())
-                .or_default()
-                .insert(k.trim().to_owned(), (ln + 1, v.trim().to_owned()));
+            out.entry(sec.clone()).or_default().insert(k.trim().to_owned(), (ln + 1, v.trim().to_owned()));
         }
     }
     out
@@ -81,43 +79,23 @@ pub fn read(path: &Path) -> Result<EbsdMap> {
 pub fn parse(cpr_text: &str, cpr: &Path, data: &[u8], crc: &Path) -> Result<EbsdMap> {
     let ini = parse_ini(cpr_text);
     let get = |sec: &str, key: &str| -> Result<(usize, String)> {
-        ini.get(sec)
-            .and_then(|s| s.get(key))
-            .cloned()
-            .ok_or_else(|| {
-                Error::input(
-                    cpr,
-                    None,
-                    Some(&format!("[{sec}] {key}")),
-                    "missing from the header",
-                )
-            })
+        ini.get(sec).and_then(|s| s.get(key)).cloned().ok_or_else(|| {
+            Error::input(cpr, None, Some(&format!("[{sec}] {key}")), "missing from the header")
+        })
     };
     let num = |sec: &str, key: &str| -> Result<f64> {
         let (ln, v) = get(sec, key)?;
         v.parse::<f64>()
             .ok()
             .filter(|x| x.is_finite())
-            .ok_or_else(|| {
-                Error::input(
-                    cpr,
-                    Some(ln),
-                    Some(key),
-                    format!("expected a number, found `{v}`"),
-                )
-            })
+            .ok_or_else(|| Error::input(cpr, Some(ln), Some(key), format!("expected a number, found `{v}`")))
     };
     let nx = num("Job", "xCells")? as usize;
     let ny = num("Job", "yCells")? as usize;
     let dx = num("Job", "GridDistX")?;
     let dy = num("Job", "GridDistY")?;
     if nx == 0 || ny == 0 || dx <= 0.0 || dy <= 0.0 {
-        return Err(Error::input(
-            cpr,
-            None,
-            Some("[Job]"),
-            "xCells, yCells, GridDistX and GridDistY must be positive",
-        ));
+        return Err(Error::input(cpr, None, Some("[Job]"), "xCells, yCells, GridDistX and GridDistY must be positive"));
     }
     let np = num("Phases", "Count")? as usize;
     let mut phases = Vec::new();
@@ -125,10 +103,7 @@ pub fn parse(cpr_text: &str, cpr: &Path, data: &[u8], crc: &Path) -> Result<Ebsd
         let sec = format!("Phase{k}");
         let name = get(&sec, "StructureName")?.1;
         let laue = get(&sec, "LaueGroup")?.1;
-        let lat: Vec<f64> = ["a", "b", "c", "alpha", "beta", "gamma"]
-            .iter()
-            .filter_map(|key| num(&sec, key).ok())
-            .collect();
+        let lat: Vec<f64> = ["a", "b", "c", "alpha", "beta", "gamma"].iter().filter_map(|key| num(&sec, key).ok()).collect();
         phases.push(Phase {
             id: k as u32,
             name,
@@ -137,33 +112,16 @@ pub fn parse(cpr_text: &str, cpr: &Path, data: &[u8], crc: &Path) -> Result<Ebsd
         });
     }
     if phases.is_empty() {
-        return Err(Error::input(
-            cpr,
-            None,
-            Some("[Phases] Count"),
-            "no phases declared",
-        ));
+        return Err(Error::input(cpr, None, Some("[Phases] Count"), "no phases declared"));
     }
     let nf = num("Fields", "Count")? as usize;
     let mut layout = Vec::new(); // (offset, size, name)
     let mut off = 1usize;
     for k in 1..=nf {
         let (ln, v) = get("Fields", &format!("Field{k}"))?;
-        let id: u32 = v.parse().map_err(|_| {
-            Error::input(
-                cpr,
-                Some(ln),
-                Some(&format!("Field{k}")),
-                format!("not a field id: `{v}`"),
-            )
-        })?;
+        let id: u32 = v.parse().map_err(|_| Error::input(cpr, Some(ln), Some(&format!("Field{k}")), format!("not a field id: `{v}`")))?;
         let (size, name) = field_spec(id).ok_or_else(|| {
-            Error::input(
-                cpr,
-                Some(ln),
-                Some(&format!("Field{k}")),
-                format!("field id {id} is not supported (known: 3–12)"),
-            )
+            Error::input(cpr, Some(ln), Some(&format!("Field{k}")), format!("field id {id} is not supported (known: 3–12)"))
         })?;
         layout.push((off, size, name));
         off += size;
@@ -171,12 +129,7 @@ pub fn parse(cpr_text: &str, cpr: &Path, data: &[u8], crc: &Path) -> Result<Ebsd
     let rec = off;
     for e in ["Euler1", "Euler2", "Euler3"] {
         if !layout.iter().any(|l| l.2 == e) {
-            return Err(Error::input(
-                cpr,
-                None,
-                Some("[Fields]"),
-                format!("no {e} field listed"),
-            ));
+            return Err(Error::input(cpr, None, Some("[Fields]"), format!("no {e} field listed")));
         }
     }
     let n = nx * ny;
@@ -197,12 +150,7 @@ pub fn parse(cpr_text: &str, cpr: &Path, data: &[u8], crc: &Path) -> Result<Ebsd
     let f32_at = |b: &[u8], o: usize| f32::from_le_bytes([b[o], b[o + 1], b[o + 2], b[o + 3]]);
     let euler = |name: &str| {
         pos(name).map(|p| p.0).ok_or_else(|| {
-            Error::input(
-                cpr,
-                None,
-                Some(name),
-                "the [Fields] list has no such field; a .crc needs Euler1, Euler2 and Euler3",
-            )
+            Error::input(cpr, None, Some(name), "the [Fields] list has no such field; a .crc needs Euler1, Euler2 and Euler3")
         })
     };
     let (e1, e2, e3) = (euler("Euler1")?, euler("Euler2")?, euler("Euler3")?);
@@ -213,44 +161,21 @@ pub fn parse(cpr_text: &str, cpr: &Path, data: &[u8], crc: &Path) -> Result<Ebsd
             fields.insert(l.2.to_owned(), Vec::with_capacity(n));
         }
     }
-    let (mut x, mut y, mut q, mut ph) = (
-        Vec::with_capacity(n),
-        Vec::with_capacity(n),
-        Vec::with_capacity(n),
-        Vec::with_capacity(n),
-    );
+    let (mut x, mut y, mut q, mut ph) = (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
     for i in 0..n {
         let b = &data[i * rec..(i + 1) * rec];
         let p = b[0] as u32;
         if p as usize > phases.len() {
-            return Err(Error::input(
-                crc,
-                None,
-                Some("phase"),
-                format!(
-                    "point {i} (byte {}) has phase {p}, but the header lists {} phases",
-                    i * rec,
-                    phases.len()
-                ),
-            ));
+            return Err(Error::input(crc, None, Some("phase"), format!("point {i} (byte {}) has phase {p}, but the header lists {} phases", i * rec, phases.len())));
         }
         let err = perr.map(|(o, _)| b[o]).unwrap_or(0);
         let bands = pbands.map(|(o, _)| b[o]).unwrap_or(1);
         let e = [f32_at(b, e1), f32_at(b, e2), f32_at(b, e3)].map(|v| v as f64);
         let indexed = p > 0 && err == 0 && bands > 0;
         if indexed && !e.iter().all(|v| v.is_finite()) {
-            return Err(Error::input(
-                crc,
-                None,
-                Some("Euler1"),
-                format!("point {i}: non-finite Euler angle"),
-            ));
+            return Err(Error::input(crc, None, Some("Euler1"), format!("point {i}: non-finite Euler angle")));
         }
-        q.push(if indexed {
-            from_bunge(e[0], e[1], e[2])
-        } else {
-            Quat::IDENTITY
-        });
+        q.push(if indexed { from_bunge(e[0], e[1], e[2]) } else { Quat::IDENTITY });
         ph.push(if indexed { p } else { 0 });
         x.push((i % nx) as f64 * dx);
         y.push((i / nx) as f64 * dy);

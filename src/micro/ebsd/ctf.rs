@@ -43,17 +43,9 @@ pub fn parse(text: &str, path: &Path) -> Result<EbsdMap> {
     while let Some((ln, line)) = lines.next() {
         let parts: Vec<&str> = line.split('\t').map(str::trim).collect();
         let num = |i: usize, what: &str| -> Result<f64> {
-            parts
-                .get(i)
-                .and_then(|s| s.parse::<f64>().ok())
-                .ok_or_else(|| {
-                    Error::input(
-                        path,
-                        Some(ln + 1),
-                        Some(what),
-                        format!("expected a number after `{what}`"),
-                    )
-                })
+            parts.get(i).and_then(|s| s.parse::<f64>().ok()).ok_or_else(|| {
+                Error::input(path, Some(ln + 1), Some(what), format!("expected a number after `{what}`"))
+            })
         };
         match parts[0] {
             "XCells" => xc = Some(num(1, "XCells")? as usize),
@@ -64,38 +56,16 @@ pub fn parse(text: &str, path: &Path) -> Result<EbsdMap> {
                 let np = num(1, "Phases")? as usize;
                 for k in 0..np {
                     let (pl, pline) = lines.next().ok_or_else(|| {
-                        Error::input(
-                            path,
-                            Some(ln + 2 + k),
-                            Some("Phases"),
-                            format!("header declares {np} phases, file ends after {k}"),
-                        )
+                        Error::input(path, Some(ln + 2 + k), Some("Phases"), format!("header declares {np} phases, file ends after {k}"))
                     })?;
                     let f: Vec<&str> = pline.split('\t').map(str::trim).collect();
                     if f.len() < 4 {
-                        return Err(Error::input(
-                            path,
-                            Some(pl + 1),
-                            Some("Phases"),
-                            "phase line needs `a;b;c`, `α;β;γ`, name and Laue group",
-                        ));
+                        return Err(Error::input(path, Some(pl + 1), Some("Phases"), "phase line needs `a;b;c`, `α;β;γ`, name and Laue group"));
                     }
-                    let abc: Vec<f64> = f[0]
-                        .split(';')
-                        .filter_map(|s| s.trim().parse().ok())
-                        .collect();
-                    let ang: Vec<f64> = f[1]
-                        .split(';')
-                        .filter_map(|s| s.trim().parse().ok())
-                        .collect();
-                    let lattice = (abc.len() == 3 && ang.len() == 3)
-                        .then(|| [abc[0], abc[1], abc[2], ang[0], ang[1], ang[2]]);
-                    phases.push(Phase {
-                        id: k as u32 + 1,
-                        name: f[2].to_owned(),
-                        symmetry: laue_symmetry(f[3]),
-                        lattice,
-                    });
+                    let abc: Vec<f64> = f[0].split(';').filter_map(|s| s.trim().parse().ok()).collect();
+                    let ang: Vec<f64> = f[1].split(';').filter_map(|s| s.trim().parse().ok()).collect();
+                    let lattice = (abc.len() == 3 && ang.len() == 3).then(|| [abc[0], abc[1], abc[2], ang[0], ang[1], ang[2]]);
+                    phases.push(Phase { id: k as u32 + 1, name: f[2].to_owned(), symmetry: laue_symmetry(f[3]), lattice });
                 }
             }
             "Phase" => {
@@ -106,65 +76,32 @@ pub fn parse(text: &str, path: &Path) -> Result<EbsdMap> {
             _ => {}
         }
     }
-    let cols = columns.ok_or_else(|| {
-        Error::input(
-            path,
-            None,
-            Some("Phase"),
-            "no data column header (`Phase\\tX\\tY\\t...`) found",
-        )
-    })?;
+    let cols = columns.ok_or_else(|| Error::input(path, None, Some("Phase"), "no data column header (`Phase\\tX\\tY\\t...`) found"))?;
     let need = |v: Option<f64>, k: &str| {
-        v.filter(|x| *x > 0.0 && x.is_finite()).ok_or_else(|| {
-            Error::input(path, None, Some(k), "missing or non-positive in the header")
-        })
+        v.filter(|x| *x > 0.0 && x.is_finite()).ok_or_else(|| Error::input(path, None, Some(k), "missing or non-positive in the header"))
     };
     let nx = need(xc.map(|v| v as f64), "XCells")? as usize;
     let ny = need(yc.map(|v| v as f64), "YCells")? as usize;
     let dx = need(xs, "XStep")?;
     let dy = need(ys, "YStep")?;
     if phases.is_empty() {
-        return Err(Error::input(
-            path,
-            None,
-            Some("Phases"),
-            "no phases declared",
-        ));
+        return Err(Error::input(path, None, Some("Phases"), "no phases declared"));
     }
     let idx = |name: &str| cols.iter().position(|c| c.eq_ignore_ascii_case(name));
     let ie = [idx("Euler1"), idx("Euler2"), idx("Euler3")];
     let (ip, ix, iy) = (idx("Phase"), idx("X"), idx("Y"));
     let col = |i: Option<usize>, name: &str| {
-        i.ok_or_else(|| {
-            Error::input(
-                path,
-                Some(header_line + 1),
-                Some(name),
-                "column missing from the data header",
-            )
-        })
+        i.ok_or_else(|| Error::input(path, Some(header_line + 1), Some(name), "column missing from the data header"))
     };
-    let (ie0, ie1, ie2) = (
-        col(ie[0], "Euler1")?,
-        col(ie[1], "Euler2")?,
-        col(ie[2], "Euler3")?,
-    );
+    let (ie0, ie1, ie2) = (col(ie[0], "Euler1")?, col(ie[1], "Euler2")?, col(ie[2], "Euler3")?);
     let (ixc, iyc) = (col(ix, "X")?, col(iy, "Y")?);
     let extra: Vec<(String, usize)> = ["Bands", "Error", "MAD", "BC", "BS"]
         .iter()
         .filter_map(|n| idx(n).map(|i| (n.to_string(), i)))
         .collect();
     let n = nx * ny;
-    let (mut x, mut y, mut q, mut ph) = (
-        Vec::with_capacity(n),
-        Vec::with_capacity(n),
-        Vec::with_capacity(n),
-        Vec::with_capacity(n),
-    );
-    let mut fields: BTreeMap<String, Vec<f32>> = extra
-        .iter()
-        .map(|(k, _)| (k.clone(), Vec::with_capacity(n)))
-        .collect();
+    let (mut x, mut y, mut q, mut ph) = (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
+    let mut fields: BTreeMap<String, Vec<f32>> = extra.iter().map(|(k, _)| (k.clone(), Vec::with_capacity(n))).collect();
     let ncol = cols.len();
     let mut buf = vec![0.0f64; ncol];
     for (ln, line) in lines {
@@ -172,66 +109,26 @@ pub fn parse(text: &str, path: &Path) -> Result<EbsdMap> {
             continue;
         }
         if q.len() == n {
-            return Err(Error::input(
-                path,
-                Some(ln + 1),
-                None,
-                format!("more data than the header declares (XCells×YCells = {n})"),
-            ));
+            return Err(Error::input(path, Some(ln + 1), None, format!("more data than the header declares (XCells×YCells = {n})")));
         }
-        let mut it = line
-            .split(|c: char| c == '\t' || c == ' ')
-            .filter(|s| !s.is_empty());
+        let mut it = line.split(|c: char| c == '\t' || c == ' ').filter(|s| !s.is_empty());
         for (k, slot) in buf.iter_mut().enumerate() {
             let s = it.next().ok_or_else(|| {
-                Error::input(
-                    path,
-                    Some(ln + 1),
-                    Some(&cols[k]),
-                    format!("line has {k} columns; expected {ncol} (truncated file?)"),
-                )
+                Error::input(path, Some(ln + 1), Some(&cols[k]), format!("line has {k} columns; expected {ncol} (truncated file?)"))
             })?;
-            *slot = s.parse().map_err(|_| {
-                Error::input(
-                    path,
-                    Some(ln + 1),
-                    Some(&cols[k]),
-                    format!("not a number: `{s}`"),
-                )
-            })?;
+            *slot = s.parse().map_err(|_| Error::input(path, Some(ln + 1), Some(&cols[k]), format!("not a number: `{s}`")))?;
         }
         let p = buf[ip.unwrap_or(0)] as i64;
         if p < 0 || p as usize > phases.len() {
-            return Err(Error::input(
-                path,
-                Some(ln + 1),
-                Some("Phase"),
-                format!(
-                    "phase id {p} is not declared (the header lists {} phases)",
-                    phases.len()
-                ),
-            ));
+            return Err(Error::input(path, Some(ln + 1), Some("Phase"), format!("phase id {p} is not declared (the header lists {} phases)", phases.len())));
         }
-        let err_code = extra
-            .iter()
-            .find(|(k, _)| k == "Error")
-            .map(|(_, i)| buf[*i])
-            .unwrap_or(0.0);
+        let err_code = extra.iter().find(|(k, _)| k == "Error").map(|(_, i)| buf[*i]).unwrap_or(0.0);
         let indexed = p > 0 && err_code == 0.0;
         let e = [buf[ie0], buf[ie1], buf[ie2]].map(f64::to_radians);
         if indexed && !e.iter().all(|v| v.is_finite()) {
-            return Err(Error::input(
-                path,
-                Some(ln + 1),
-                Some("Euler1"),
-                "non-finite Euler angle",
-            ));
+            return Err(Error::input(path, Some(ln + 1), Some("Euler1"), "non-finite Euler angle"));
         }
-        q.push(if indexed {
-            from_bunge(e[0], e[1], e[2])
-        } else {
-            Quat::IDENTITY
-        });
+        q.push(if indexed { from_bunge(e[0], e[1], e[2]) } else { Quat::IDENTITY });
         ph.push(if indexed { p as u32 } else { 0 });
         x.push(buf[ixc]);
         y.push(buf[iyc]);

@@ -150,11 +150,7 @@ impl EbsdMap {
                             let n2 = e2 - s2;
                             // unshifted row r: below are (c−1, c) of the shifted row;
                             // shifted row r: below are (c, c+1) of the unshifted row.
-                            let (a, b) = if shifted {
-                                (c as i64, c as i64 + 1)
-                            } else {
-                                (c as i64 - 1, c as i64)
-                            };
+                            let (a, b) = if shifted { (c as i64, c as i64 + 1) } else { (c as i64 - 1, c as i64) };
                             for cc in [a, b] {
                                 if cc >= 0 && (cc as usize) < n2 {
                                     f(i, s2 + cc as usize, edge);

@@ -19,21 +19,13 @@ use crate::error::{Error, Result};
 
 /// Read a map, choosing the reader from the extension (`.ang`, `.ctf`, `.cpr`, `.crc`).
 pub fn read(path: &Path) -> Result<EbsdMap> {
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase())
-        .unwrap_or_default();
+    let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
     let map = match ext.as_str() {
         "ang" => ang::read(path)?,
         "ctf" => ctf::read(path)?,
         "cpr" | "crc" => cpr::read(path)?,
         _ => {
-            return Err(Error::input(
-                path,
-                None,
-                None,
-                "unknown EBSD format; expected a .ang, .ctf, .cpr or .crc file",
-            ))
+            return Err(Error::input(path, None, None, "unknown EBSD format; expected a .ang, .ctf, .cpr or .crc file"))
         }
     };
     if map.is_empty() {

@@ -20,10 +20,10 @@ use std::collections::BTreeMap;
 
 use rand::{Rng, SeedableRng};
 
-use crate::error::{Error, Result};
 use crate::micro::orientation::{crystal_direction, disorientation_angle, reduce_to_triangle};
 use crate::micro::quat::Quat;
 use crate::micro::stats;
+use crate::error::{Error, Result};
 
 /// Result of the assignment.
 #[derive(Debug, Clone, serde::Serialize)]
@@ -55,10 +55,7 @@ pub fn odf_proxy(qs: &[Quat], w: &[f64]) -> Vec<f64> {
     let mut h = vec![0.0; 108];
     let tot: f64 = w.iter().sum();
     for (q, &wi) in qs.iter().zip(w) {
-        for (a, axis) in [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
-            .iter()
-            .enumerate()
-        {
+        for (a, axis) in [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]].iter().enumerate() {
             let d = reduce_to_triangle(crystal_direction(q, *axis));
             // (h, k, l) with h ≤ k ≤ l: coordinates k/l, h/l in [0, 1]
             let u = ((d[1] / d[2]) * 6.0).floor().clamp(0.0, 5.0) as usize;
@@ -81,10 +78,7 @@ pub fn assign(
 ) -> Result<Assignment> {
     let n = volumes.len();
     if measured.is_empty() || measured.len() != measured_area.len() {
-        return Err(Error::invalid(
-            "orientations",
-            "no measured orientations to sample from",
-        ));
+        return Err(Error::invalid("orientations", "no measured orientations to sample from"));
     }
     if target_mdf.len() != 26 {
         return Err(Error::invalid("target_mdf", "expected 26 bins of 2.5°"));
@@ -109,10 +103,7 @@ pub fn assign(
     // MDF as raw area per bin
     let total_area: f64 = faces.iter().flat_map(|f| f.values()).sum::<f64>() / 2.0;
     if total_area <= 0.0 {
-        return Err(Error::invalid(
-            "faces",
-            "the tessellation has no internal faces",
-        ));
+        return Err(Error::invalid("faces", "the tessellation has no internal faces"));
     }
     let mut raw = vec![0.0; 26];
     for (i, f) in faces.iter().enumerate() {
@@ -122,13 +113,7 @@ pub fn assign(
             }
         }
     }
-    let err = |raw: &[f64]| -> f64 {
-        raw.iter()
-            .zip(target_mdf)
-            .map(|(r, t)| (r / total_area - t).powi(2))
-            .sum::<f64>()
-            .sqrt()
-    };
+    let err = |raw: &[f64]| -> f64 { raw.iter().zip(target_mdf).map(|(r, t)| (r / total_area - t).powi(2)).sum::<f64>().sqrt() };
     let mdf_before: Vec<f64> = raw.iter().map(|r| r / total_area).collect();
     let before = err(&raw);
     let mut cur = before;
@@ -142,15 +127,7 @@ pub fn assign(
         }
         delta.iter_mut().for_each(|d| *d = 0.0);
         let (oi, oj) = (ori[i], ori[j]);
-        let new_of = |k: usize| {
-            if k == i {
-                oj
-            } else if k == j {
-                oi
-            } else {
-                ori[k]
-            }
-        };
+        let new_of = |k: usize| if k == i { oj } else if k == j { oi } else { ori[k] };
         for (g, og) in [(i, oi), (j, oj)] {
             for (&k, &a) in &faces[g] {
                 let k = k as usize;

@@ -55,24 +55,15 @@ impl Target {
         match self {
             Target::Sample(v) => {
                 if v.len() < 2 || v.iter().any(|d| !(d.is_finite() && *d > 0.0)) {
-                    return Err(Error::invalid(
-                        "target",
-                        "needs at least 2 positive, finite diameters",
-                    ));
+                    return Err(Error::invalid("target", "needs at least 2 positive, finite diameters"));
                 }
                 Ok(v.clone())
             }
             Target::LogNormal(ln) => {
-                if !(ln.mu.is_finite() && ln.sigma.is_finite() && ln.sigma > 0.0 && ln.sigma < 3.0)
-                {
-                    return Err(Error::invalid(
-                        "ecd_lognormal",
-                        format!("expected finite μ and 0 < σ < 3, got {ln:?}"),
-                    ));
+                if !(ln.mu.is_finite() && ln.sigma.is_finite() && ln.sigma > 0.0 && ln.sigma < 3.0) {
+                    return Err(Error::invalid("ecd_lognormal", format!("expected finite μ and 0 < σ < 3, got {ln:?}")));
                 }
-                Ok((0..2000)
-                    .map(|i| (ln.mu + ln.sigma * normal_quantile((i as f64 + 0.5) / 2000.0)).exp())
-                    .collect())
+                Ok((0..2000).map(|i| (ln.mu + ln.sigma * normal_quantile((i as f64 + 0.5) / 2000.0)).exp()).collect())
             }
         }
     }
@@ -80,45 +71,18 @@ impl Target {
 
 /// Standard-normal quantile (Acklam's rational approximation, |rel. error| < 1.2e-9).
 pub fn normal_quantile(p: f64) -> f64 {
-    let a = [
-        -3.969683028665376e1,
-        2.209460984245205e2,
-        -2.759285104469687e2,
-        1.383577518672690e2,
-        -3.066479806614716e1,
-        2.506628277459239,
-    ];
-    let b = [
-        -5.447609879822406e1,
-        1.615858368580409e2,
-        -1.556989798598866e2,
-        6.680131188771972e1,
-        -1.328068155288572e1,
-    ];
-    let c = [
-        -7.784894002430293e-3,
-        -3.223964580411365e-1,
-        -2.400758277161838,
-        -2.549732539343734,
-        4.374664141464968,
-        2.938163982698783,
-    ];
-    let d = [
-        7.784695709041462e-3,
-        3.224671290700398e-1,
-        2.445134137142996,
-        3.754408661907416,
-    ];
+    let a = [-3.969683028665376e1, 2.209460984245205e2, -2.759285104469687e2, 1.383577518672690e2, -3.066479806614716e1, 2.506628277459239];
+    let b = [-5.447609879822406e1, 1.615858368580409e2, -1.556989798598866e2, 6.680131188771972e1, -1.328068155288572e1];
+    let c = [-7.784894002430293e-3, -3.223964580411365e-1, -2.400758277161838, -2.549732539343734, 4.374664141464968, 2.938163982698783];
+    let d = [7.784695709041462e-3, 3.224671290700398e-1, 2.445134137142996, 3.754408661907416];
     let pl = 0.02425;
     if p < pl {
         let q = (-2.0 * p.ln()).sqrt();
-        (((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5])
-            / ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1.0)
+        (((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5]) / ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1.0)
     } else if p <= 1.0 - pl {
         let q = p - 0.5;
         let r = q * q;
-        (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q
-            / (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1.0)
+        (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q / (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1.0)
     } else {
         -normal_quantile(1.0 - p)
     }
@@ -143,14 +107,7 @@ pub struct FitParams {
 
 impl Default for FitParams {
     fn default() -> Self {
-        Self {
-            grains: 200,
-            periodic: true,
-            voxels_per_grain: 400,
-            iterations: 24,
-            min_section_px: 5,
-            seed: 1,
-        }
+        Self { grains: 200, periodic: true, voxels_per_grain: 400, iterations: 24, min_section_px: 5, seed: 1 }
     }
 }
 
@@ -198,10 +155,7 @@ struct State {
 fn sphere_start(vt: &[f64], periodic: bool, rng: &mut rand_chacha::ChaCha8Rng) -> State {
     let n = vt.len();
     let phi = 0.3;
-    let r: Vec<f64> = vt
-        .iter()
-        .map(|v| (3.0 * phi * v / (4.0 * std::f64::consts::PI)).cbrt())
-        .collect();
+    let r: Vec<f64> = vt.iter().map(|v| (3.0 * phi * v / (4.0 * std::f64::consts::PI)).cbrt()).collect();
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by(|&a, &b| r[b].total_cmp(&r[a]).then(a.cmp(&b)));
     let mut seeds = vec![[0.0; 3]; n];
@@ -222,10 +176,7 @@ fn sphere_start(vt: &[f64], periodic: bool, rng: &mut rand_chacha::ChaCha8Rng) -
         for _ in 0..400 {
             let c = [rng.gen::<f64>(), rng.gen::<f64>(), rng.gen::<f64>()];
             // largest overlap with the spheres already placed
-            let ov = placed
-                .iter()
-                .map(|&j| r[i] + r[j] - d2(&c, &seeds[j]).sqrt())
-                .fold(0.0f64, f64::max);
+            let ov = placed.iter().map(|&j| r[i] + r[j] - d2(&c, &seeds[j]).sqrt()).fold(0.0f64, f64::max);
             if ov < best.1 {
                 best = (c, ov);
                 if ov <= 0.0 {
@@ -237,41 +188,26 @@ fn sphere_start(vt: &[f64], periodic: bool, rng: &mut rand_chacha::ChaCha8Rng) -
         placed.push(i);
     }
     let wmax = r.iter().fold(0.0f64, |m, v| m.max(v * v));
-    State {
-        seeds,
-        weights: r.iter().map(|v| v * v - wmax).collect(),
-    }
+    State { seeds, weights: r.iter().map(|v| v * v - wmax).collect() }
 }
 
 /// Fit a tessellation of `p.grains` cells to `target`.
 pub fn fit(p: &FitParams, target: &Target, mut progress: impl FnMut(usize)) -> Result<Fitted> {
     let t0 = Instant::now();
     if p.grains < 2 || p.grains > 200_000 {
-        return Err(Error::invalid(
-            "grains",
-            format!("{} is out of range; expected 2 ≤ grains ≤ 200000", p.grains),
-        ));
+        return Err(Error::invalid("grains", format!("{} is out of range; expected 2 ≤ grains ≤ 200000", p.grains)));
     }
     if p.iterations == 0 || p.voxels_per_grain < 27 {
-        return Err(Error::invalid(
-            "iterations/voxels_per_grain",
-            "need ≥ 1 iteration and ≥ 27 voxels per grain",
-        ));
+        return Err(Error::invalid("iterations/voxels_per_grain", "need ≥ 1 iteration and ≥ 27 voxels per grain"));
     }
     let tgt = target.sample()?;
     let tln = LogNormal::fit(&tgt).map_err(|e| Error::invalid("target", e.to_string()))?;
     let med = stats::median(&tgt);
-    let edges = stats::edges(
-        0.0,
-        tgt.iter().copied().fold(0.0, f64::max).max(2.5 * med),
-        20,
-    );
+    let edges = stats::edges(0.0, tgt.iter().copied().fold(0.0, f64::max).max(2.5 * med), 20);
     let h_t = stats::histogram(&tgt, None, &edges);
     let n = p.grains;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(p.seed ^ 0x7e55_e11a);
-    let mut z: Vec<f64> = (0..n)
-        .map(|i| normal_quantile((i as f64 + 0.5) / n as f64))
-        .collect();
+    let mut z: Vec<f64> = (0..n).map(|i| normal_quantile((i as f64 + 0.5) / n as f64)).collect();
     z.shuffle(&mut rng);
     // sections of equal cells already spread (σ ≈ 0.45 in ln d for foam-like
     // cells): start from the difference in quadrature
@@ -300,15 +236,9 @@ pub fn fit(p: &FitParams, target: &Target, mut progress: impl FnMut(usize)) -> R
         let vox = Voxels::new(&tess, n_long);
         let (vols, cents) = vox.volumes_centroids(&tess);
         let areas = vox.section_areas(every, p.min_section_px);
-        let ecd: Vec<f64> = areas
-            .iter()
-            .map(|a| 2.0 * (a / std::f64::consts::PI).sqrt())
-            .collect();
+        let ecd: Vec<f64> = areas.iter().map(|a| 2.0 * (a / std::f64::consts::PI).sqrt()).collect();
         if ecd.len() < 2 {
-            return Err(Error::numerical(
-                "tessellation fit",
-                "fewer than 2 sections are resolved; raise voxels_per_grain",
-            ));
+            return Err(Error::numerical("tessellation fit", "fewer than 2 sections are resolved; raise voxels_per_grain"));
         }
         let lns: Vec<f64> = ecd.iter().map(|d| d.ln()).collect();
         let m_s = stats::mean(&lns);
@@ -317,31 +247,11 @@ pub fn fit(p: &FitParams, target: &Target, mut progress: impl FnMut(usize)) -> R
         let scaled: Vec<f64> = ecd.iter().map(|d| d * scale).collect();
         let ks = stats::ks_two_sample(&scaled, &tgt);
         let l2 = stats::l2(&stats::histogram(&scaled, None, &edges), &h_t);
-        let verr = vols
-            .iter()
-            .zip(&vt)
-            .map(|(v, t)| (v - t).abs() / t)
-            .sum::<f64>()
-            / n as f64;
-        history.push(FitStep {
-            iteration: it,
-            wall_s: t0.elapsed().as_secs_f64(),
-            ks_distance: ks,
-            l2_distance: l2,
-            volume_error: verr,
-            sigma3,
-        });
+        let verr = vols.iter().zip(&vt).map(|(v, t)| (v - t).abs() / t).sum::<f64>() / n as f64;
+        history.push(FitStep { iteration: it, wall_s: t0.elapsed().as_secs_f64(), ks_distance: ks, l2_distance: l2, volume_error: verr, sigma3 });
         let has_empty = vols.iter().any(|v| *v == 0.0);
         if !has_empty && best.as_ref().map_or(true, |b| ks < b.0) {
-            best = Some((
-                ks,
-                l2,
-                tess.clone(),
-                vox.clone(),
-                vols.clone(),
-                scaled.clone(),
-                scale,
-            ));
+            best = Some((ks, l2, tess.clone(), vox.clone(), vols.clone(), scaled.clone(), scale));
         }
         if it + 1 == p.iterations {
             break;
@@ -351,11 +261,7 @@ pub fn fit(p: &FitParams, target: &Target, mut progress: impl FnMut(usize)) -> R
             vt = target_vols(sigma3);
         }
         for i in 0..n {
-            let dw = if vols[i] == 0.0 {
-                dw_max
-            } else {
-                (0.3 * (vt[i].powf(2.0 / 3.0) - vols[i].powf(2.0 / 3.0))).clamp(-dw_max, dw_max)
-            };
+            let dw = if vols[i] == 0.0 { dw_max } else { (0.3 * (vt[i].powf(2.0 / 3.0) - vols[i].powf(2.0 / 3.0))).clamp(-dw_max, dw_max) };
             st.weights[i] += dw;
             for k in 0..3 {
                 let mut d = cents[i][k] - st.seeds[i][k];
@@ -363,11 +269,7 @@ pub fn fit(p: &FitParams, target: &Target, mut progress: impl FnMut(usize)) -> R
                     d -= (d).round();
                 }
                 let mut v = st.seeds[i][k] + 0.5 * d;
-                v = if p.periodic {
-                    v.rem_euclid(1.0)
-                } else {
-                    v.clamp(0.0, 1.0)
-                };
+                v = if p.periodic { v.rem_euclid(1.0) } else { v.clamp(0.0, 1.0) };
                 st.seeds[i][k] = v;
             }
         }
@@ -383,11 +285,7 @@ pub fn fit(p: &FitParams, target: &Target, mut progress: impl FnMut(usize)) -> R
         )
     })?;
     let box_um = [s; 3];
-    let seeds: Vec<[f64; 3]> = tess
-        .seeds
-        .iter()
-        .map(|p| p.map(|v| (v * s).min(s)))
-        .collect();
+    let seeds: Vec<[f64; 3]> = tess.seeds.iter().map(|p| p.map(|v| (v * s).min(s))).collect();
     let weights: Vec<f64> = tess.weights.iter().map(|w| w * s * s).collect();
     let tess = Laguerre::new(box_um, p.periodic, seeds, weights)?;
     vox.h = vox.h.map(|h| h * s);

@@ -59,11 +59,7 @@ const LEAF: u32 = u32::MAX;
 impl KdTree {
     fn new(pts: Vec<[f64; 4]>) -> Self {
         let n = pts.len();
-        let mut t = KdTree {
-            pts,
-            idx: (0..n as u32).collect(),
-            nodes: Vec::with_capacity(2 * n / 8 + 2),
-        };
+        let mut t = KdTree { pts, idx: (0..n as u32).collect(), nodes: Vec::with_capacity(2 * n / 8 + 2) };
         if n > 0 {
             t.build(0, n);
         }
@@ -80,23 +76,12 @@ impl KdTree {
             }
         }
         let id = self.nodes.len() as u32;
-        self.nodes.push(KdNode {
-            lo,
-            hi,
-            start: start as u32,
-            end: end as u32,
-            left: LEAF,
-            right: LEAF,
-        });
+        self.nodes.push(KdNode { lo, hi, start: start as u32, end: end as u32, left: LEAF, right: LEAF });
         if end - start > 8 {
-            let dim = (0..4)
-                .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))
-                .unwrap_or(0);
+            let dim = (0..4).max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b]))).unwrap_or(0);
             let mid = (start + end) / 2;
             let pts = &self.pts;
-            self.idx[start..end].select_nth_unstable_by(mid - start, |a, b| {
-                pts[*a as usize][dim].total_cmp(&pts[*b as usize][dim])
-            });
+            self.idx[start..end].select_nth_unstable_by(mid - start, |a, b| pts[*a as usize][dim].total_cmp(&pts[*b as usize][dim]));
             let l = self.build(start, mid);
             let r = self.build(mid, end);
             self.nodes[id as usize].left = l;
@@ -108,13 +93,7 @@ impl KdTree {
     fn box_d2(n: &KdNode, q: &[f64; 4]) -> f64 {
         let mut d = 0.0;
         for k in 0..4 {
-            let v = if q[k] < n.lo[k] {
-                n.lo[k] - q[k]
-            } else if q[k] > n.hi[k] {
-                q[k] - n.hi[k]
-            } else {
-                0.0
-            };
+            let v = if q[k] < n.lo[k] { n.lo[k] - q[k] } else if q[k] > n.hi[k] { q[k] - n.hi[k] } else { 0.0 };
             d += v * v;
         }
         d
@@ -135,10 +114,7 @@ impl KdTree {
             return;
         }
         let (a, b) = (n.left, n.right);
-        let (da, db) = (
-            Self::box_d2(&self.nodes[a as usize], q),
-            Self::box_d2(&self.nodes[b as usize], q),
-        );
+        let (da, db) = (Self::box_d2(&self.nodes[a as usize], q), Self::box_d2(&self.nodes[b as usize], q));
         if da <= db {
             self.nearest(a, q, best);
             self.nearest(b, q, best);
@@ -155,55 +131,29 @@ impl Laguerre {
     /// closer than 10⁻⁹ of the box size: their cells would be undefined).
     /// Zero weights are allowed (Voronoi); coplanar seeds are allowed (the cells are
     /// then prisms).
-    pub fn new(
-        box_um: [f64; 3],
-        periodic: bool,
-        seeds: Vec<[f64; 3]>,
-        weights: Vec<f64>,
-    ) -> Result<Self> {
+    pub fn new(box_um: [f64; 3], periodic: bool, seeds: Vec<[f64; 3]>, weights: Vec<f64>) -> Result<Self> {
         if seeds.is_empty() {
-            return Err(Error::invalid(
-                "seeds",
-                "a tessellation needs at least one seed",
-            ));
+            return Err(Error::invalid("seeds", "a tessellation needs at least one seed"));
         }
         if !box_um.iter().all(|l| l.is_finite() && *l > 0.0) {
-            return Err(Error::invalid(
-                "box_um",
-                format!("box edges must be positive, got {box_um:?}"),
-            ));
+            return Err(Error::invalid("box_um", format!("box edges must be positive, got {box_um:?}")));
         }
         if weights.len() != seeds.len() {
-            return Err(Error::invalid(
-                "weights",
-                format!("{} weights for {} seeds", weights.len(), seeds.len()),
-            ));
+            return Err(Error::invalid("weights", format!("{} weights for {} seeds", weights.len(), seeds.len())));
         }
         for (i, s) in seeds.iter().enumerate() {
             for k in 0..3 {
                 if !s[k].is_finite() || s[k] < 0.0 || s[k] > box_um[k] {
-                    return Err(Error::invalid(
-                        "seeds",
-                        format!("seed {i} at {s:?} is outside the box {box_um:?}"),
-                    ));
+                    return Err(Error::invalid("seeds", format!("seed {i} at {s:?} is outside the box {box_um:?}")));
                 }
             }
             if !weights[i].is_finite() {
-                return Err(Error::invalid(
-                    "weights",
-                    format!("weight of seed {i} is not finite ({})", weights[i]),
-                ));
+                return Err(Error::invalid("weights", format!("weight of seed {i} is not finite ({})", weights[i])));
             }
         }
         let wmax = weights.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let weights: Vec<f64> = weights.iter().map(|w| w - wmax).collect();
-        let mut t = Laguerre {
-            box_um,
-            periodic,
-            seeds,
-            weights,
-            tree: KdTree::default(),
-        };
+        let mut t = Laguerre { box_um, periodic, seeds, weights, tree: KdTree::default() };
         t.rebuild();
         t.check_coincident()?;
         Ok(t)
@@ -211,40 +161,24 @@ impl Laguerre {
 
     /// Rebuild the search tree (after deserialising, or after moving seeds).
     pub fn rebuild(&mut self) {
-        let pts = self
-            .seeds
-            .iter()
-            .zip(&self.weights)
-            .map(|(s, w)| [s[0], s[1], s[2], (-w).max(0.0).sqrt()])
-            .collect();
+        let pts = self.seeds.iter().zip(&self.weights).map(|(s, w)| [s[0], s[1], s[2], (-w).max(0.0).sqrt()]).collect();
         self.tree = KdTree::new(pts);
     }
 
     fn check_coincident(&self) -> Result<()> {
         let tol = 1e-9 * self.box_um.iter().copied().fold(0.0, f64::max);
         let mut order: Vec<usize> = (0..self.seeds.len()).collect();
-        order.sort_by(|&a, &b| {
-            self.seeds[a][0]
-                .total_cmp(&self.seeds[b][0])
-                .then(a.cmp(&b))
-        });
+        order.sort_by(|&a, &b| self.seeds[a][0].total_cmp(&self.seeds[b][0]).then(a.cmp(&b)));
         for (k, &i) in order.iter().enumerate() {
             for &j in &order[k + 1..] {
                 if self.seeds[j][0] - self.seeds[i][0] > tol {
                     break;
                 }
-                let d2: f64 = (0..3)
-                    .map(|c| (self.seeds[i][c] - self.seeds[j][c]).powi(2))
-                    .sum();
+                let d2: f64 = (0..3).map(|c| (self.seeds[i][c] - self.seeds[j][c]).powi(2)).sum();
                 if d2 <= tol * tol {
                     return Err(Error::invalid(
                         "seeds",
-                        format!(
-                            "seeds {} and {} coincide at {:?}; their cells are undefined",
-                            i.min(j),
-                            i.max(j),
-                            self.seeds[i]
-                        ),
+                        format!("seeds {} and {} coincide at {:?}; their cells are undefined", i.min(j), i.max(j), self.seeds[i]),
                     ));
                 }
             }
@@ -289,11 +223,7 @@ impl Laguerre {
         let mut q = p;
         for k in 0..3 {
             let l = self.box_um[k];
-            q[k] = if self.periodic {
-                q[k].rem_euclid(l)
-            } else {
-                q[k].clamp(0.0, l)
-            };
+            q[k] = if self.periodic { q[k].rem_euclid(l) } else { q[k].clamp(0.0, l) };
         }
         let mut best = (f64::INFINITY, u32::MAX);
         self.tree.nearest(0, &[q[0], q[1], q[2], 0.0], &mut best);
@@ -311,13 +241,7 @@ impl Laguerre {
                         let mut qi = [0.0; 4];
                         for k in 0..3 {
                             qi[k] = q[k] - s[k] as f64 * l[k];
-                            let v = if qi[k] < 0.0 {
-                                -qi[k]
-                            } else if qi[k] > l[k] {
-                                qi[k] - l[k]
-                            } else {
-                                0.0
-                            };
+                            let v = if qi[k] < 0.0 { -qi[k] } else if qi[k] > l[k] { qi[k] - l[k] } else { 0.0 };
                             d2 += v * v;
                         }
                         if d2 <= best.0 {
@@ -337,9 +261,7 @@ mod tests {
     use rand::{Rng, SeedableRng};
 
     fn brute(t: &Laguerre, p: [f64; 3]) -> usize {
-        (0..t.len())
-            .min_by(|&a, &b| t.power(&p, a).total_cmp(&t.power(&p, b)).then(a.cmp(&b)))
-            .unwrap()
+        (0..t.len()).min_by(|&a, &b| t.power(&p, a).total_cmp(&t.power(&p, b)).then(a.cmp(&b))).unwrap()
     }
 
     #[test]
@@ -348,23 +270,11 @@ mod tests {
         for periodic in [false, true] {
             let n = 300;
             let l = [10.0, 12.0, 8.0];
-            let seeds: Vec<[f64; 3]> = (0..n)
-                .map(|_| {
-                    [
-                        rng.gen::<f64>() * l[0],
-                        rng.gen::<f64>() * l[1],
-                        rng.gen::<f64>() * l[2],
-                    ]
-                })
-                .collect();
+            let seeds: Vec<[f64; 3]> = (0..n).map(|_| [rng.gen::<f64>() * l[0], rng.gen::<f64>() * l[1], rng.gen::<f64>() * l[2]]).collect();
             let w: Vec<f64> = (0..n).map(|_| rng.gen::<f64>() * 2.0).collect();
             let t = Laguerre::new(l, periodic, seeds, w).unwrap();
             for _ in 0..3000 {
-                let p = [
-                    rng.gen::<f64>() * l[0],
-                    rng.gen::<f64>() * l[1],
-                    rng.gen::<f64>() * l[2],
-                ];
+                let p = [rng.gen::<f64>() * l[0], rng.gen::<f64>() * l[1], rng.gen::<f64>() * l[2]];
                 assert_eq!(t.grain_at(p), brute(&t, p));
             }
         }
@@ -372,24 +282,9 @@ mod tests {
 
     #[test]
     fn coincident_seeds_are_refused_and_coplanar_seeds_work() {
-        let e = Laguerre::new(
-            [1.0; 3],
-            false,
-            vec![[0.5; 3], [0.2; 3], [0.5; 3]],
-            vec![0.0; 3],
-        )
-        .unwrap_err()
-        .to_string();
+        let e = Laguerre::new([1.0; 3], false, vec![[0.5; 3], [0.2; 3], [0.5; 3]], vec![0.0; 3]).unwrap_err().to_string();
         assert!(e.contains("seeds 0 and 2 coincide"), "{e}");
-        let seeds: Vec<[f64; 3]> = (0..16)
-            .map(|i| {
-                [
-                    (i % 4) as f64 * 0.25 + 0.1,
-                    (i / 4) as f64 * 0.25 + 0.1,
-                    0.5,
-                ]
-            })
-            .collect();
+        let seeds: Vec<[f64; 3]> = (0..16).map(|i| [(i % 4) as f64 * 0.25 + 0.1, (i / 4) as f64 * 0.25 + 0.1, 0.5]).collect();
         let t = Laguerre::new([1.0; 3], false, seeds, vec![0.0; 16]).unwrap();
         // prism cells: the z coordinate does not matter
         assert_eq!(t.grain_at([0.12, 0.37, 0.0]), t.grain_at([0.12, 0.37, 1.0]));
@@ -401,13 +296,7 @@ mod tests {
     #[test]
     fn larger_weight_takes_the_bisector_away() {
         // two seeds on x; power bisector at x = (d² + w1 − w2)/(2d) from seed 1
-        let t = Laguerre::new(
-            [4.0, 1.0, 1.0],
-            false,
-            vec![[1.0, 0.5, 0.5], [3.0, 0.5, 0.5]],
-            vec![1.0, 0.0],
-        )
-        .unwrap();
+        let t = Laguerre::new([4.0, 1.0, 1.0], false, vec![[1.0, 0.5, 0.5], [3.0, 0.5, 0.5]], vec![1.0, 0.0]).unwrap();
         let xb = 1.0 + (4.0 + 1.0) / 4.0;
         assert_eq!(t.grain_at([xb - 1e-6, 0.5, 0.5]), 0);
         assert_eq!(t.grain_at([xb + 1e-6, 0.5, 0.5]), 1);

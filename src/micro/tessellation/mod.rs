@@ -56,30 +56,12 @@ pub struct Polycrystal {
 
 impl Polycrystal {
     /// Check that the parts agree.
-    pub fn new(
-        tess: Laguerre,
-        orientations: Vec<Quat>,
-        volumes_um3: Vec<f64>,
-        neighbours: Vec<Vec<u32>>,
-    ) -> Result<Self> {
+    pub fn new(tess: Laguerre, orientations: Vec<Quat>, volumes_um3: Vec<f64>, neighbours: Vec<Vec<u32>>) -> Result<Self> {
         let n = tess.len();
         if orientations.len() != n || volumes_um3.len() != n || neighbours.len() != n {
-            return Err(Error::invalid(
-                "polycrystal",
-                format!(
-                    "{n} seeds but {} orientations, {} volumes, {} neighbour lists",
-                    orientations.len(),
-                    volumes_um3.len(),
-                    neighbours.len()
-                ),
-            ));
+            return Err(Error::invalid("polycrystal", format!("{n} seeds but {} orientations, {} volumes, {} neighbour lists", orientations.len(), volumes_um3.len(), neighbours.len())));
         }
-        Ok(Polycrystal {
-            tess,
-            orientations,
-            volumes_um3,
-            neighbours,
-        })
+        Ok(Polycrystal { tess, orientations, volumes_um3, neighbours })
     }
 
     /// Grain containing the point `p` (µm).
@@ -100,27 +82,17 @@ impl Polycrystal {
     /// Load from JSON written by [`Polycrystal::save`].
     pub fn load(path: &Path) -> Result<Self> {
         let mut pc: Polycrystal = crate::io::read_json(path)?;
-        let t = Laguerre::new(
-            pc.tess.box_um,
-            pc.tess.periodic,
-            pc.tess.seeds.clone(),
-            pc.tess.weights.clone(),
-        )
-        .map_err(|e| Error::input(path, None, Some("tess"), e.to_string()))?;
+        let t = Laguerre::new(pc.tess.box_um, pc.tess.periodic, pc.tess.seeds.clone(), pc.tess.weights.clone())
+            .map_err(|e| Error::input(path, None, Some("tess"), e.to_string()))?;
         pc.tess = t;
-        Polycrystal::new(pc.tess, pc.orientations, pc.volumes_um3, pc.neighbours)
-            .map_err(|e| Error::input(path, None, None, e.to_string()))
+        Polycrystal::new(pc.tess, pc.orientations, pc.volumes_um3, pc.neighbours).map_err(|e| Error::input(path, None, None, e.to_string()))
     }
 
     /// The grain table.
     pub fn table(&self) -> Table {
         let n = self.tess.len();
         let col = |f: &dyn Fn(usize) -> f64| (0..n).map(f).collect::<Vec<f64>>();
-        let e: Vec<[f64; 3]> = self
-            .orientations
-            .iter()
-            .map(|q| to_bunge(q).map(f64::to_degrees))
-            .collect();
+        let e: Vec<[f64; 3]> = self.orientations.iter().map(|q| to_bunge(q).map(f64::to_degrees)).collect();
         Table::new()
             .i64("id", (0..n as i64).collect())
             .f64("seed_x_um", col(&|i| self.tess.seeds[i][0]))
@@ -135,21 +107,10 @@ impl Polycrystal {
             .f64("Phi_deg", col(&|i| e[i][1]))
             .f64("phi2_deg", col(&|i| e[i][2]))
             .f64("volume_um3", col(&|i| self.volumes_um3[i]))
-            .f64(
-                "esd_um",
-                col(&|i| (6.0 * self.volumes_um3[i] / std::f64::consts::PI).cbrt()),
-            )
+            .f64("esd_um", col(&|i| (6.0 * self.volumes_um3[i] / std::f64::consts::PI).cbrt()))
             .str(
                 "neighbours",
-                self.neighbours
-                    .iter()
-                    .map(|v| {
-                        v.iter()
-                            .map(|j| j.to_string())
-                            .collect::<Vec<_>>()
-                            .join(";")
-                    })
-                    .collect(),
+                self.neighbours.iter().map(|v| v.iter().map(|j| j.to_string()).collect::<Vec<_>>().join(";")).collect(),
             )
     }
 }

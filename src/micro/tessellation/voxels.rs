@@ -37,23 +37,14 @@ impl Voxels {
                 let mut out = Vec::with_capacity(n[0] * n[1]);
                 for y in 0..n[1] {
                     for x in 0..n[0] {
-                        let p = [
-                            (x as f64 + 0.5) * h[0],
-                            (y as f64 + 0.5) * h[1],
-                            (z as f64 + 0.5) * h[2],
-                        ];
+                        let p = [(x as f64 + 0.5) * h[0], (y as f64 + 0.5) * h[1], (z as f64 + 0.5) * h[2]];
                         out.push(t.grain_at(p) as u32);
                     }
                 }
                 out.into_iter()
             })
             .collect();
-        Voxels {
-            n,
-            h,
-            labels,
-            periodic: t.periodic,
-        }
+        Voxels { n, h, labels, periodic: t.periodic }
     }
 
     #[inline]
@@ -76,11 +67,7 @@ impl Voxels {
             for y in 0..self.n[1] {
                 for x in 0..self.n[0] {
                     let l = self.labels[self.idx(x, y, z)] as usize;
-                    let p = [
-                        (x as f64 + 0.5) * self.h[0],
-                        (y as f64 + 0.5) * self.h[1],
-                        (z as f64 + 0.5) * self.h[2],
-                    ];
+                    let p = [(x as f64 + 0.5) * self.h[0], (y as f64 + 0.5) * self.h[1], (z as f64 + 0.5) * self.h[2]];
                     let s = t.seeds[l];
                     cnt[l] += 1;
                     for k in 0..3 {
@@ -104,11 +91,7 @@ impl Voxels {
                 let mut c = [0.0; 3];
                 for k in 0..3 {
                     c[k] = t.seeds[i][k] + acc[i][k] / cnt[i] as f64;
-                    c[k] = if self.periodic {
-                        c[k].rem_euclid(t.box_um[k])
-                    } else {
-                        c[k].clamp(0.0, t.box_um[k])
-                    };
+                    c[k] = if self.periodic { c[k].rem_euclid(t.box_um[k]) } else { c[k].clamp(0.0, t.box_um[k]) };
                 }
                 c
             })
@@ -119,11 +102,7 @@ impl Voxels {
     /// Face-sharing neighbours of every cell with the shared area (µm²).
     pub fn neighbours(&self, m: usize) -> Vec<BTreeMap<u32, f64>> {
         let mut nb: Vec<BTreeMap<u32, f64>> = vec![BTreeMap::new(); m];
-        let fa = [
-            self.h[1] * self.h[2],
-            self.h[0] * self.h[2],
-            self.h[0] * self.h[1],
-        ];
+        let fa = [self.h[1] * self.h[2], self.h[0] * self.h[2], self.h[0] * self.h[1]];
         for z in 0..self.n[2] {
             for y in 0..self.n[1] {
                 for x in 0..self.n[0] {
