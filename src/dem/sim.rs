@@ -655,6 +655,15 @@ fn element_chunk_generic(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], 
         // (A) gather.
         for k in 0..cnt {
             let el = off + lo + k;
+            // The records of element el + PREFETCH lie scattered over the end-load
+            // array (its `j` ends; its `i` ends in sequence): ask for their cache lines
+            // now, so that their loads, PREFETCH elements later, find them in L1.
+            if el + PREFETCH < bi.start.len() - 1 {
+                let p = el + PREFETCH;
+                for &code in &bi.list[bi.start[p] as usize..bi.start[p + 1] as usize] {
+                    prefetch(&bends[code as usize]);
+                }
+            }
             let m = mass[el];
             let mut f = g * m;
             let mut t = Vector3::zeros();
@@ -738,6 +747,26 @@ fn element_chunk_generic(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], 
         }
         lo += cnt;
     }
+}
+
+/// How many elements ahead the element pass prefetches the end-load records.
+const PREFETCH: usize = 8;
+
+/// Bring the cache lines of the 48-byte record `r` into L1 (a hint: no effect on results).
+#[inline(always)]
+fn prefetch(r: &crate::dem::bonds::EndLoad) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let p = r as *const _ as *const i8;
+        // SAFETY: prefetching has no side effect; both addresses lie in `r`.
+        unsafe {
+            _mm_prefetch::<_MM_HINT_T0>(p);
+            _mm_prefetch::<_MM_HINT_T0>(p.add(47));
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = r;
 }
 
 /// −1, 0 or +1 (branch-free; 0 for ±0 and NaN).
