@@ -57,6 +57,8 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::bond_state::{self, BondStates};
 #[cfg(target_arch = "x86_64")]
+use super::bonds_avx2;
+#[cfg(target_arch = "x86_64")]
 use super::bonds_avx512;
 use super::elements::Elements;
 use super::par;
@@ -514,7 +516,9 @@ unsafe fn scalar_chunk_avx512(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [f64
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn scalar_chunk_avx2(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [f64], oi: &mut [EndLoad], oj: &mut [EndLoad]) {
-    scalar_chunk_generic(e, c, dt, st, oi, oj)
+    // SAFETY: the CPU supports AVX2 and FMA (this function's contract); the body has
+    // checked the indices and the lengths `bonds_avx2::groups` needs.
+    scalar_chunk_body(e, c, dt, st, oi, oj, |p, sf, ti, tj, h, dt| unsafe { bonds_avx2::groups(p, sf, ti, tj, h, dt) })
 }
 
 /// Flat view of a slice of vectors (nalgebra's `Vector3<f64>` is `repr(C)` `[f64; 3]`).

@@ -81,6 +81,7 @@ pub mod assembly;
 pub mod bench;
 pub mod bond_state;
 pub mod bonds;
+mod bonds_avx2;
 mod bonds_avx512;
 pub mod contacts;
 pub mod elements;
