@@ -92,6 +92,26 @@ fn bench_gives_the_same_bits_at_every_simd_level() {
     assert_eq!(fallback, best);
 }
 
+/// `MATPIPE_PREFETCH` switches the element pass's prefetch of the load records on or
+/// off; a hint only, so the bench's final stress has the same bits either way.
+#[test]
+fn bench_gives_the_same_bits_with_and_without_prefetch() {
+    let run = |on: &str| {
+        let out = Command::new(env!("CARGO_BIN_EXE_matpipe"))
+            .args(["dem", "bench", "--elements", "3000", "--steps", "30", "--threads", "2", "--json"])
+            .env("MATPIPE_PREFETCH", on)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        (v["prefetch"].as_bool().unwrap(), v["stress_zz_Pa"].as_f64().unwrap())
+    };
+    let ((p1, s1), (p0, s0)) = (run("1"), run("0"));
+    assert!(p1 && !p0, "the JSON reports the switch");
+    assert!(s1 != 0.0, "the bench loads the assembly");
+    assert_eq!(s1.to_bits(), s0.to_bits(), "prefetch on {s1:e}, off {s0:e}");
+}
+
 #[test]
 fn bench_refuses_a_malformed_assembly_naming_file_and_line() {
     let d = tempfile::tempdir().unwrap();

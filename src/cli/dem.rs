@@ -85,7 +85,7 @@ pub struct BenchArgs {
     /// after the run (used by scripts/bench_vs_lammps.sh).
     #[arg(long)]
     pub lammps_data: Option<PathBuf>,
-    /// Print JSON (keys elements, bonds, threads, ns_per_bond_step, steps_per_s, wall_s, simd).
+    /// Print JSON (keys elements, bonds, threads, ns_per_bond_step, steps_per_s, wall_s, simd, prefetch).
     #[arg(long)]
     pub json: bool,
 }
@@ -173,6 +173,7 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
                     "dt_s": r.dt_s,
                     "stress_zz_Pa": r.stress_zz_pa,
                     "simd": simd_name(),
+                    "prefetch": matpipe::dem::simd::prefetch_records(),
                 }))?;
             } else {
                 println!(

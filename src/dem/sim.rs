@@ -649,30 +649,36 @@ fn element_chunk_generic(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], 
     let mut tb = [[0.0f64; EB]; 3];
     let mut vb = [[0.0f64; EB]; 3];
     let mut wb = [[0.0f64; EB]; 3];
+    let pf = simd::prefetch_records();
     let mut lo = 0;
     while lo < n {
         let cnt = EB.min(n - lo);
         // (A) gather.
         for k in 0..cnt {
             let el = off + lo + k;
-            // The records of element el + PREFETCH lie scattered over the end-load
-            // array (its `j` ends; its `i` ends in sequence): ask for their cache lines
-            // now, so that their loads, PREFETCH elements later, find them in L1.
-            if el + PREFETCH < bi.start.len() - 1 {
-                let p = el + PREFETCH;
-                for &code in &bi.list[bi.start[p] as usize..bi.start[p + 1] as usize] {
-                    prefetch(&bends[code as usize]);
-                }
-            }
             let m = mass[el];
             let mut f = g * m;
             let mut t = Vector3::zeros();
             // Fixed-order sum over the element's bonds; the incidence code is the index
             // of the bond's load record for this end (`Bonds::end_code`, branch-free).
-            for &code in &bi.list[bi.start[el] as usize..bi.start[el + 1] as usize] {
-                let r = &bends[code as usize];
-                f += r[0];
-                t += r[1];
+            let (q0, q1) = (bi.start[el] as usize, bi.start[el + 1] as usize);
+            if pf {
+                // The records PREFETCH incidences on (about eight elements) lie scattered
+                // over the end-load array (their `j` ends; the `i` ends in sequence):
+                // ask for their cache lines now, so that their loads find them in L1.
+                let last = bi.list.len().saturating_sub(1);
+                for q in q0..q1 {
+                    prefetch(&bends[bi.list[(q + PREFETCH).min(last)] as usize]);
+                    let r = &bends[bi.list[q] as usize];
+                    f += r[0];
+                    t += r[1];
+                }
+            } else {
+                for &code in &bi.list[q0..q1] {
+                    let r = &bends[code as usize];
+                    f += r[0];
+                    t += r[1];
+                }
             }
             if let Some(ci) = ci {
                 for &code in &ci.list[ci.start[el] as usize..ci.start[el + 1] as usize] {
@@ -749,8 +755,11 @@ fn element_chunk_generic(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], 
     }
 }
 
-/// How many elements ahead the element pass prefetches the end-load records.
-const PREFETCH: usize = 8;
+/// How many incidences ahead the element pass prefetches the end-load records (when
+/// [`simd::prefetch_records`]): about eight elements. (A separate loop over the
+/// records of the element eight places on, measured first, was 9 % slower: one more
+/// loop exit to mispredict per element.)
+const PREFETCH: usize = 64;
 
 /// Bring the cache lines of the 48-byte record `r` into L1 (a hint: no effect on results).
 #[inline(always)]

@@ -7,6 +7,10 @@
 //! (`portable`, `avx2` or `avx512`) caps it, to time or cross-check a variant on one
 //! machine; a level the CPU lacks, or an unknown value, is refused with a warning and
 //! the detected level used.
+//!
+//! [`prefetch_records`] says whether the element pass prefetches the bonds' end-load
+//! records ahead of use: on AMD CPUs by default, where it pays, and not elsewhere;
+//! `MATPIPE_PREFETCH=1|0` overrides. A prefetch is a hint: the results are the same.
 
 use std::sync::OnceLock;
 
@@ -72,6 +76,42 @@ pub fn level() -> Level {
             },
         }
     })
+}
+
+/// Whether the element pass prefetches the end-load records of the element a few
+/// places on. Measured on bench30k: the element pass 18–25 % faster with it on an AMD
+/// EPYC (Zen 3, 512 KB of L2 per core), and 40 % slower on an Intel Xeon (Emerald
+/// Rapids, 2 MB of L2 per core), so it is on for AMD CPUs only, unless
+/// `MATPIPE_PREFETCH` is `1` (on) or `0` (off).
+pub fn prefetch_records() -> bool {
+    static ON: OnceLock<bool> = OnceLock::new();
+    *ON.get_or_init(|| match std::env::var("MATPIPE_PREFETCH").as_deref().map(str::trim) {
+        Ok("1") => true,
+        Ok("0") => false,
+        Ok(v) => {
+            let d = amd();
+            tracing::warn!("MATPIPE_PREFETCH={v} is neither 1 nor 0; prefetching {}", if d { "on (AMD CPU)" } else { "off" });
+            d
+        }
+        Err(_) => amd(),
+    })
+}
+
+/// `true` on an AMD CPU (CPUID vendor `AuthenticAMD`).
+fn amd() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        // SAFETY: CPUID leaf 0 exists on every x86-64 CPU.
+        #[allow(unused_unsafe)]
+        let r = unsafe { std::arch::x86_64::__cpuid(0) };
+        let mut v = [0u8; 12];
+        v[..4].copy_from_slice(&r.ebx.to_le_bytes());
+        v[4..8].copy_from_slice(&r.edx.to_le_bytes());
+        v[8..].copy_from_slice(&r.ecx.to_le_bytes());
+        &v == b"AuthenticAMD"
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    false
 }
 
 #[cfg(test)]
