@@ -100,32 +100,20 @@ unsafe fn load_group(p: &Inputs<'_>, k: usize) -> Group {
     g
 }
 
-type V = __m512d;
-
-#[inline(always)]
-unsafe fn dot3(a: [V; 3], b: [V; 3]) -> V {
-    _mm512_fmadd_pd(
-        a[0],
-        b[0],
-        _mm512_fmadd_pd(a[1], b[1], _mm512_mul_pd(a[2], b[2])),
-    )
-}
-
-#[inline(always)]
-unsafe fn cross3(a: [V; 3], b: [V; 3]) -> [V; 3] {
-    [
-        _mm512_fmsub_pd(a[1], b[2], _mm512_mul_pd(a[2], b[1])),
-        _mm512_fmsub_pd(a[2], b[0], _mm512_mul_pd(a[0], b[2])),
-        _mm512_fmsub_pd(a[0], b[1], _mm512_mul_pd(a[1], b[0])),
-    ]
-}
-
-#[inline(always)]
-unsafe fn cayley3(x: [V; 3], t: [V; 3], sc: V) -> [V; 3] {
-    let a = cross3(t, x);
-    let b = cross3(t, a);
-    std::array::from_fn(|c| _mm512_fmadd_pd(_mm512_add_pd(a[c], b[c]), sc, x[c]))
-}
+bond_update!(
+    __m512d,
+    set1: _mm512_set1_pd,
+    loadu: _mm512_loadu_pd,
+    storeu: _mm512_storeu_pd,
+    add: _mm512_add_pd,
+    sub: _mm512_sub_pd,
+    mul: _mm512_mul_pd,
+    div: _mm512_div_pd,
+    sqrt: _mm512_sqrt_pd,
+    fmadd: _mm512_fmadd_pd,
+    fnmadd: _mm512_fnmadd_pd,
+    fmsub: _mm512_fmsub_pd,
+);
 
 #[inline(always)]
 unsafe fn neg(x: V) -> V {
@@ -172,125 +160,6 @@ unsafe fn store_records(out: *mut f64, r: [V; 6]) {
         _mm512_storeu_pd(out.add(8 * o), _mm512_shuffle_f64x2::<0x44>(t, u));
         _mm512_storeu_pd(out.add(24 + 8 * o), _mm512_shuffle_f64x2::<0xEE>(t, u));
     }
-}
-
-/// Phase 2 for the group of bonds `k..k + 8`: rotate and update the state, write the
-/// end loads.
-///
-/// # Safety
-/// The CPU supports AVX-512F; `k + 8 ≤` every column's length and `≤ CHUNK`; `sf`
-/// holds `6·CHUNK` values, `ti`, `tj` `6·(k + 8)`.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-unsafe fn update_group(
-    p: &Inputs<'_>,
-    k: usize,
-    g: &Group,
-    sf: *mut f64,
-    ti: *mut f64,
-    tj: *mut f64,
-    h: f64,
-    dt: f64,
-) {
-    const C: usize = par::CHUNK;
-    let s = |x: f64| _mm512_set1_pd(x);
-    let ld = |a: &[f64]| _mm512_loadu_pd(a.as_ptr().add(k));
-    let d = [g.v[0], g.v[1], g.v[2]];
-    let u = [g.v[3], g.v[4], g.v[5]];
-    let pi = [g.v[6], g.v[7], g.v[8]];
-    let pj = [g.v[9], g.v[10], g.v[11]];
-    let (ri, rj) = (g.v[12], g.v[13]);
-    let sv = |c: usize| _mm512_loadu_pd(sf.add(c * C + k));
-    let hv = s(h);
-    let len2 = dot3(d, d);
-    let len = _mm512_sqrt_pd(len2);
-    let r: [V; 3] = std::array::from_fn(|c| _mm512_fnmadd_pd(u[c], hv, d[c]));
-    let spin = _mm512_mul_pd(
-        s(0.5),
-        dot3(std::array::from_fn(|c| _mm512_add_pd(pi[c], pj[c])), r),
-    );
-    let e = cross3(d, u);
-    let t: [V; 3] = std::array::from_fn(|c| _mm512_fmadd_pd(r[c], spin, e[c]));
-    let l4 = _mm512_mul_pd(len2, len2);
-    let pp = _mm512_fmadd_pd(s(h * h), dot3(t, t), l4);
-    let q = _mm512_div_pd(s(1.0), _mm512_mul_pd(len, pp));
-    let inv = _mm512_mul_pd(q, pp);
-    let ht = _mm512_mul_pd(hv, _mm512_mul_pd(inv, inv));
-    let t: [V; 3] = std::array::from_fn(|c| _mm512_mul_pd(t[c], ht));
-    let sc = _mm512_mul_pd(_mm512_mul_pd(s(2.0), l4), _mm512_mul_pd(len, q));
-    let n: [V; 3] = std::array::from_fn(|c| _mm512_mul_pd(d[c], inv));
-    let m: [V; 3] = std::array::from_fn(|c| _mm512_mul_pd(r[c], inv));
-    let gap = _mm512_sub_pd(_mm512_sub_pd(len, ri), rj);
-    let ai = _mm512_fmadd_pd(s(0.5), gap, ri);
-    let aj = _mm512_fmadd_pd(s(0.5), gap, rj);
-    let a: [V; 3] = std::array::from_fn(|c| _mm512_mul_pd(m[c], ai));
-    let b: [V; 3] = std::array::from_fn(|c| _mm512_mul_pd(m[c], aj));
-    let wb = cross3(pj, b);
-    let wa = cross3(pi, a);
-    let dtv = s(dt);
-    let du: [V; 3] = std::array::from_fn(|c| {
-        _mm512_mul_pd(_mm512_sub_pd(_mm512_sub_pd(u[c], wb[c]), wa[c]), dtv)
-    });
-    let hh: [V; 3] = std::array::from_fn(|c| _mm512_mul_pd(_mm512_sub_pd(pj[c], pi[c]), dtv));
-    // The state is loaded only here, where it is rotated (fewer values live at once).
-    let f = cayley3([sv(0), sv(1), sv(2)], t, sc);
-    let qv = cayley3([sv(3), sv(4), sv(5)], t, sc);
-    let rb = ld(p.rad);
-    let area = _mm512_mul_pd(_mm512_mul_pd(s(std::f64::consts::PI), rb), rb);
-    let ib = _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(s(0.25), area), rb), rb);
-    let jb = _mm512_mul_pd(s(2.0), ib);
-    let (kn, ks) = (ld(p.kn), ld(p.ks));
-    let dl = _mm512_sub_pd(len, ld(p.l0));
-    let dun = dot3(du, n);
-    let fnn = dot3(n, f);
-    let ksa = _mm512_mul_pd(ks, area);
-    let kna = _mm512_mul_pd(_mm512_mul_pd(kn, area), dl);
-    // F − n(n·F) − (Δu − n(n·Δu))·kₛA − n·kₙA·Δℓ
-    let f: [V; 3] = std::array::from_fn(|c| {
-        let inner = _mm512_fnmadd_pd(
-            _mm512_fnmadd_pd(n[c], dun, du[c]),
-            ksa,
-            _mm512_fnmadd_pd(n[c], fnn, f[c]),
-        );
-        _mm512_fnmadd_pd(n[c], kna, inner)
-    });
-    let htn = dot3(hh, n);
-    let ksj = _mm512_mul_pd(_mm512_mul_pd(ks, jb), htn);
-    let kni = _mm512_mul_pd(kn, ib);
-    // M − n·kₛJ(n·Δθ) − (Δθ − n(n·Δθ))·kₙI
-    let qv: [V; 3] = std::array::from_fn(|c| {
-        _mm512_sub_pd(
-            qv[c],
-            _mm512_fmadd_pd(
-                n[c],
-                ksj,
-                _mm512_mul_pd(_mm512_fnmadd_pd(n[c], htn, hh[c]), kni),
-            ),
-        )
-    });
-    for c in 0..3 {
-        _mm512_storeu_pd(sf.add(c * C + k), f[c]);
-        _mm512_storeu_pd(sf.add((3 + c) * C + k), qv[c]);
-    }
-    let cc = cross3(n, f);
-    let li = [
-        neg(f[0]),
-        neg(f[1]),
-        neg(f[2]),
-        neg(_mm512_fmadd_pd(cc[0], ai, qv[0])),
-        neg(_mm512_fmadd_pd(cc[1], ai, qv[1])),
-        neg(_mm512_fmadd_pd(cc[2], ai, qv[2])),
-    ];
-    let lj = [
-        f[0],
-        f[1],
-        f[2],
-        _mm512_fnmadd_pd(cc[0], aj, qv[0]),
-        _mm512_fnmadd_pd(cc[1], aj, qv[1]),
-        _mm512_fnmadd_pd(cc[2], aj, qv[2]),
-    ];
-    store_records(ti.add(6 * k), li);
-    store_records(tj.add(6 * k), lj);
 }
 
 /// The whole groups of eight bonds of a chunk; returns how many bonds it did (the rest

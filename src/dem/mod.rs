@@ -81,6 +81,8 @@ pub mod assembly;
 pub mod bench;
 pub mod bond_state;
 pub mod bonds;
+#[macro_use]
+mod bond_update;
 mod bonds_avx2;
 mod bonds_avx512;
 pub mod contacts;
