@@ -9,7 +9,8 @@
 //! the detected level used.
 //!
 //! [`prefetch_records`] says whether the element pass prefetches the bonds' end-load
-//! records ahead of use: on AMD CPUs by default, where it pays, and not elsewhere;
+//! records ahead of use, and the AVX2 kernel the elements' state: on AMD CPUs by
+//! default, where it pays, and not elsewhere;
 //! `MATPIPE_PREFETCH=1|0` overrides. A prefetch is a hint: the results are the same.
 
 use std::sync::OnceLock;
@@ -78,11 +79,12 @@ pub fn level() -> Level {
     })
 }
 
-/// Whether the element pass prefetches the end-load records of the element a few
-/// places on. Measured on bench30k: the element pass 18–25 % faster with it on an AMD
-/// EPYC (Zen 3, 512 KB of L2 per core), and 40 % slower on an Intel Xeon (Emerald
-/// Rapids, 2 MB of L2 per core), so it is on for AMD CPUs only, unless
-/// `MATPIPE_PREFETCH` is `1` (on) or `0` (off).
+/// Whether the element pass prefetches the end-load records of the elements a few
+/// places on, and the AVX2 bond kernel the `j` ends' element state. Measured on
+/// bench30k: the element pass 25–30 % and the AVX2 kernel 10–15 % faster with it on an
+/// AMD EPYC (Zen 3, 512 KB of L2 per core), and the element pass 40 % slower on an
+/// Intel Xeon (Emerald Rapids, 2 MB of L2 per core), so it is on for AMD CPUs only,
+/// unless `MATPIPE_PREFETCH` is `1` (on) or `0` (off).
 pub fn prefetch_records() -> bool {
     static ON: OnceLock<bool> = OnceLock::new();
     *ON.get_or_init(|| match std::env::var("MATPIPE_PREFETCH").as_deref().map(str::trim) {
