@@ -757,8 +757,8 @@ fn element_chunk_generic(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], 
 
 /// How many incidences ahead the element pass prefetches the end-load records (when
 /// [`simd::prefetch_records`]): about eight elements. (A separate loop over the
-/// records of the element eight places on, measured first, was 9 % slower: one more
-/// loop exit to mispredict per element.)
+/// records of the element eight places on, measured first, was 9 % slower, likely
+/// for its extra loop exit per element.)
 const PREFETCH: usize = 64;
 
 /// Bring the cache lines of the 48-byte record `r` into L1 (a hint: no effect on results).

@@ -82,9 +82,11 @@ pub fn level() -> Level {
 /// Whether the element pass prefetches the end-load records of the elements a few
 /// places on, and the AVX2 bond kernel the `j` ends' element state. Measured on
 /// bench30k: the element pass 25–30 % and the AVX2 kernel 10–15 % faster with it on an
-/// AMD EPYC (Zen 3, 512 KB of L2 per core), and the element pass 40 % slower on an
-/// Intel Xeon (Emerald Rapids, 2 MB of L2 per core), so it is on for AMD CPUs only,
-/// unless `MATPIPE_PREFETCH` is `1` (on) or `0` (off).
+/// AMD EPYC (Zen 3, 512 KB of L2 per core); on an Intel Xeon (Emerald Rapids, 2 MB of
+/// L2 per core) an earlier form of the element-pass prefetch (a loop of its own,
+/// before the hand-written kernels) made that pass 40 % slower, and this form has not
+/// been timed there. So it is on for AMD CPUs only, unless `MATPIPE_PREFETCH` is `1`
+/// (on) or `0` (off).
 pub fn prefetch_records() -> bool {
     static ON: OnceLock<bool> = OnceLock::new();
     *ON.get_or_init(|| match std::env::var("MATPIPE_PREFETCH").as_deref().map(str::trim) {
