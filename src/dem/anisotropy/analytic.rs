@@ -418,7 +418,7 @@ mod tests {
     fn mean_field_is_rotation_covariant() {
         let q = SphereQuadrature::new(128);
         let m0 = StiffnessModel::new(Family::ZGt1, 2.0, 0.3, 0.3, 1.0).unwrap();
-        let qr = rotation_xyz(1.0472, 0.5236, 0.7854);
+        let qr = rotation_xyz(1.1, 0.45, 0.8);
         let m = m0.clone().with_orientation(qr).unwrap();
         let c0 = model_tensor(&m0, &q);
         let c = model_tensor(&m, &q);
