@@ -634,124 +634,93 @@ unsafe fn element_chunk_avx2(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64
     element_chunk_generic(cx, off, xs, vs, ws)
 }
 
-/// Elements per block of the element pass.
-const EB: usize = 64;
-
-/// The element pass over one chunk, [`EB`] elements at a time: (A) gather each
-/// element's force and torque in a fixed order (bonds, contacts, walls); (B) damping
-/// and the velocity update in a branch-free loop that vectorises; (C) grip
-/// constraints and the position update.
+/// The element pass over one chunk, one element after the other: (A) gather its force
+/// and torque in a fixed order (bonds, contacts, walls); (B) local and viscous damping
+/// and the velocity update; (C) grip constraints and the position update. (B) and (C)
+/// in the same loop as (A), on the element's values in registers: against a second
+/// and third loop over blocks of 64 elements through by-component buffers (where (B)
+/// vectorised four elements wide), the pass is 6–8 % faster (AMD EPYC, Zen 3) and simpler.
 #[inline(always)]
 fn element_chunk_generic(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], vs: &mut [Vector3<f64>], ws: &mut [Vector3<f64>]) {
     let StepCtx { radius, mass, inertia, bi, bends, ci, cforce, ctq, walls, mask, gvel, l, centre, spin, alpha, visc, g, dt } = *cx;
     let n = xs.len();
-    let mut fb = [[0.0f64; EB]; 3];
-    let mut tb = [[0.0f64; EB]; 3];
-    let mut vb = [[0.0f64; EB]; 3];
-    let mut wb = [[0.0f64; EB]; 3];
     let pf = simd::prefetch_records();
-    let mut lo = 0;
-    while lo < n {
-        let cnt = EB.min(n - lo);
+    for k in 0..n {
+        let el = off + k;
         // (A) gather.
-        for k in 0..cnt {
-            let el = off + lo + k;
-            let m = mass[el];
-            let mut f = g * m;
-            let mut t = Vector3::zeros();
-            // Fixed-order sum over the element's bonds; the incidence code is the index
-            // of the bond's load record for this end (`Bonds::end_code`, branch-free).
-            let (q0, q1) = (bi.start[el] as usize, bi.start[el + 1] as usize);
-            if pf {
-                // The records PREFETCH incidences on (about eight elements) lie scattered
-                // over the end-load array (their `j` ends; the `i` ends in sequence):
-                // ask for their cache lines now, so that their loads find them in L1.
-                let last = bi.list.len().saturating_sub(1);
-                for q in q0..q1 {
-                    prefetch(&bends[bi.list[(q + PREFETCH).min(last)] as usize]);
-                    let r = &bends[bi.list[q] as usize];
-                    f += r[0];
-                    t += r[1];
-                }
-            } else {
-                for &code in &bi.list[q0..q1] {
-                    let r = &bends[code as usize];
-                    f += r[0];
-                    t += r[1];
-                }
+        let m = mass[el];
+        let mut f = g * m;
+        let mut t = Vector3::zeros();
+        // Fixed-order sum over the element's bonds; the incidence code is the index
+        // of the bond's load record for this end (`Bonds::end_code`, branch-free).
+        let (q0, q1) = (bi.start[el] as usize, bi.start[el + 1] as usize);
+        if pf {
+            // The records PREFETCH incidences on (about eight elements) lie scattered
+            // over the end-load array (their `j` ends; the `i` ends in sequence):
+            // ask for their cache lines now, so that their loads find them in L1.
+            let last = bi.list.len().saturating_sub(1);
+            for q in q0..q1 {
+                prefetch(&bends[bi.list[(q + PREFETCH).min(last)] as usize]);
+                let r = &bends[bi.list[q] as usize];
+                f += r[0];
+                t += r[1];
             }
-            if let Some(ci) = ci {
-                for &code in &ci.list[ci.start[el] as usize..ci.start[el + 1] as usize] {
-                    let b = (code >> 1) as usize;
-                    let end = (code & 1) as usize;
-                    f += cforce[b] * SIGN[end];
-                    t += ctq[b][end];
-                }
-            }
-            for w in walls {
-                let ov = w.overlap(&xs[lo + k], radius[el]);
-                if ov > 0.0 {
-                    f += w.normal * (w.kn * ov);
-                }
-            }
-            for a in 0..3 {
-                fb[a][k] = f[a];
-                tb[a][k] = t[a];
-                vb[a][k] = vs[lo + k][a];
-                wb[a][k] = ws[lo + k][a];
+        } else {
+            for &code in &bi.list[q0..q1] {
+                let r = &bends[code as usize];
+                f += r[0];
+                t += r[1];
             }
         }
-        // (B) damping and velocity update, lane by lane. Local damping
+        if let Some(ci) = ci {
+            for &code in &ci.list[ci.start[el] as usize..ci.start[el + 1] as usize] {
+                let b = (code >> 1) as usize;
+                let end = (code & 1) as usize;
+                f += cforce[b] * SIGN[end];
+                t += ctq[b][end];
+            }
+        }
+        for w in walls {
+            let ov = w.overlap(&xs[k], radius[el]);
+            if ov > 0.0 {
+                f += w.normal * (w.kn * ov);
+            }
+        }
+        // (B) damping and the velocity update, axis by axis. Local damping
         // F_a −= α·|F_a|·sign(v_a) with sign(0) = 0 (no damping of a component at rest).
-        let (ms, is) = (&mass[off + lo..off + lo + cnt], &inertia[off + lo..off + lo + cnt]);
-        // Δt/m and Δt/I once per element (the same quotients for the three axes).
-        let (mut dtm, mut dti) = ([0.0f64; EB], [0.0f64; EB]);
-        for k in 0..cnt {
-            dtm[k] = dt / ms[k];
-            dti[k] = dt / is[k];
-        }
+        let (dtm, dti) = (dt / m, dt / inertia[el]);
+        let (mut v, mut om) = (vs[k], ws[k]);
         for a in 0..3 {
-            let (f, t, v, w) = (&fb[a][..cnt], &tb[a][..cnt], &mut vb[a][..cnt], &mut wb[a][..cnt]);
-            let (v, w) = (&mut v[..cnt], &mut w[..cnt]);
-            let (dtm, dti) = (&dtm[..cnt], &dti[..cnt]);
-            for k in 0..cnt {
-                let (mut fk, mut tk) = (f[k], t[k]);
-                let (vk, wk) = (v[k], w[k]);
-                if alpha > 0.0 {
-                    fk -= alpha * fk.abs() * sign(vk);
-                    tk -= alpha * tk.abs() * sign(wk);
-                }
-                if visc > 0.0 {
-                    fk -= vk * (visc * ms[k]);
-                    tk -= wk * (visc * is[k]);
-                }
-                v[k] = vk + fk * dtm[k];
-                w[k] = wk + tk * dti[k];
+            let (mut fk, mut tk) = (f[a], t[a]);
+            let (vk, wk) = (v[a], om[a]);
+            if alpha > 0.0 {
+                fk -= alpha * fk.abs() * sign(vk);
+                tk -= alpha * tk.abs() * sign(wk);
             }
+            if visc > 0.0 {
+                fk -= vk * (visc * m);
+                tk -= wk * (visc * inertia[el]);
+            }
+            v[a] = vk + fk * dtm;
+            om[a] = wk + tk * dti;
         }
         // (C) grips and positions.
-        for k in 0..cnt {
-            let el = off + lo + k;
-            let x = xs[lo + k];
-            let mut v = Vector3::new(vb[0][k], vb[1][k], vb[2][k]);
-            let mut om = Vector3::new(wb[0][k], wb[1][k], wb[2][k]);
-            let gm = mask[el];
-            if gm != 0 {
-                let (vp, sp) = if gm & OWN_VELOCITY != 0 { (gvel[el], Vector3::zeros()) } else { (l * (x - centre), spin) };
-                for a in 0..3 {
-                    if gm & (1 << a) != 0 {
-                        v[a] = vp[a];
-                    }
-                }
-                if gm & FIX_ROTATION != 0 {
-                    om = sp;
+        let x = xs[k];
+        let gm = mask[el];
+        if gm != 0 {
+            let (vp, sp) = if gm & OWN_VELOCITY != 0 { (gvel[el], Vector3::zeros()) } else { (l * (x - centre), spin) };
+            for a in 0..3 {
+                if gm & (1 << a) != 0 {
+                    v[a] = vp[a];
                 }
             }
-            xs[lo + k] = x + v * dt;
-            vs[lo + k] = v;
-            ws[lo + k] = om;
+            if gm & FIX_ROTATION != 0 {
+                om = sp;
+            }
         }
-        lo += cnt;
+        xs[k] = x + v * dt;
+        vs[k] = v;
+        ws[k] = om;
     }
 }
 
