@@ -639,7 +639,7 @@ unsafe fn element_chunk_avx2(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64
 /// and the velocity update; (C) grip constraints and the position update. (B) and (C)
 /// in the same loop as (A), on the element's values in registers: against a second
 /// and third loop over blocks of 64 elements through by-component buffers (where (B)
-/// vectorised four elements wide), the pass is 6–8 % faster (AMD EPYC, Zen 3) and simpler.
+/// vectorised four elements wide), the pass is about 6 % faster (AMD EPYC, Zen 3) and simpler.
 #[inline(always)]
 fn element_chunk_generic(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], vs: &mut [Vector3<f64>], ws: &mut [Vector3<f64>]) {
     let StepCtx { radius, mass, inertia, bi, bends, ci, cforce, ctq, walls, mask, gvel, l, centre, spin, alpha, visc, g, dt } = *cx;
