@@ -7,7 +7,7 @@
 //! so it is written here once, as a macro over the vector type and its intrinsics.
 //! Each kernel module invokes it and supplies `Group` (the loaded data), `Inputs`
 //! (the chunk's columns), `neg` (sign flip) and `store_records` (six rows → stride-6
-//! records).
+//! records, rounded to single precision: [`super::bonds::EndLoad`]).
 
 /// Defines `V`, `dot3`, `cross3`, `cayley3` and `update_group` for the vector type
 /// `$v` with the given intrinsics (`set1`, `loadu`, `storeu`, `add`, `sub`, `mul`,
@@ -68,8 +68,8 @@ macro_rules! bond_update {
             k: usize,
             g: &Group,
             sf: *mut f64,
-            ti: *mut f64,
-            tj: *mut f64,
+            ti: *mut f32,
+            tj: *mut f32,
             h: f64,
             dt: f64,
         ) {

@@ -126,7 +126,7 @@ pub struct Bonds {
     /// `[force, torque]`, per chunk of [`par::CHUNK`] bonds first on `i` for each of its
     /// bonds, then on `j`, so bond `b`'s end `e` is record `(b / C)·2C + e·C + b mod C`
     /// — the code the element → bond incidence stores ([`Bonds::end_code`]) — and the
-    /// element pass reads one contiguous 48-byte record per incidence. A chunk's
+    /// element pass reads one contiguous 24-byte record per incidence. A chunk's
     /// records are one piece, handed to its kernel task with the chunk's state block
     /// (no per-step list of slices). Two stride-6 streams rather than one
     /// stride-12 record per bond: the vectorised kernel stores stride 6 with contiguous
@@ -134,8 +134,26 @@ pub struct Bonds {
     pub(crate) ends: Vec<EndLoad>,
 }
 
-/// Force and torque a bond applies to one of its ends (N, N·m).
-pub(crate) type EndLoad = [Vector3<f64>; 2];
+/// Force and torque a bond applies to one of its ends (N, N·m), each component
+/// rounded once to single precision (a relative error of at most 2⁻²⁴ on this
+/// bond's load; the element pass sums an element's loads in double precision).
+///
+/// The load is a step's transient, not state: the bonds' forces and moments, the
+/// positions, velocities and every sum stay in double precision, the rounding is the
+/// same IEEE conversion in every kernel variant (so every variant and thread count
+/// still gives the same bits), and the two ends' forces are exact negatives of each
+/// other (Newton's third law holds to the bit). Half the bytes of double-precision
+/// records, which the kernel writes and the element pass waits on: bench30k 5–20 %
+/// faster (AMD EPYC, Zen 3), the step's results moved by about 10⁻⁷ relative
+/// (ARCHITECTURE.md, item (ee)).
+pub(crate) type EndLoad = [[f32; 3]; 2];
+
+/// An end load from its force and torque in double precision (rounded to nearest).
+#[inline(always)]
+pub(crate) fn end_load(force: &Vector3<f64>, torque: &Vector3<f64>) -> EndLoad {
+    [force.map(|a| a as f32).into(), torque.map(|a| a as f32).into()]
+}
+
 
 /// Geometry of a bond disc of radius `r`: (A, I, J).
 #[inline(always)]
@@ -407,7 +425,7 @@ impl Bonds {
         const C: usize = par::CHUNK;
         let nrec = 2 * C * par::chunks(n);
         if self.ends.len() != nrec {
-            self.ends.resize(nrec, [Vector3::zeros(); 2]);
+            self.ends.resize(nrec, [[0.0; 3]; 2]);
         }
         assert_eq!(self.state.len(), n, "one force and moment per bond");
         let (ii, jj, rad, kn, ks, l0) = (&self.i, &self.j, &self.radius, &self.kn, &self.ks, &self.len0);
@@ -436,8 +454,8 @@ impl Bonds {
                         let mut s = bond_state::block_get(st, k);
                         let [ti, tj] = kernel::<true>(e, ctx, rad[b], l0[b], kn[b], ks[b], dt, &mut s, Some((&mut fr[k], &kk[b])));
                         bond_state::block_set(st, k, &s);
-                        oi[k] = [-s.force, ti];
-                        oj[k] = [s.force, tj];
+                        oi[k] = end_load(&-s.force, &ti);
+                        oj[k] = end_load(&s.force, &tj);
                     }
                 });
             }
@@ -530,10 +548,10 @@ fn flat(v: &[Vector3<f64>]) -> &[f64] {
 }
 
 #[inline(always)]
-fn flat_ends(v: &mut [EndLoad]) -> &mut [f64] {
-    const _: () = assert!(std::mem::size_of::<EndLoad>() == 48);
-    // SAFETY: [Vector3<f64>; 2] is six contiguous f64.
-    unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr() as *mut f64, 6 * v.len()) }
+fn flat_ends(v: &mut [EndLoad]) -> &mut [f32] {
+    const _: () = assert!(std::mem::size_of::<EndLoad>() == 24);
+    // SAFETY: [[f32; 3]; 2] is six contiguous f32.
+    unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr() as *mut f32, 6 * v.len()) }
 }
 
 /// Bonds per block of the kernel's two phases.
@@ -615,7 +633,7 @@ fn scalar_chunk_body(
     st: &mut [f64],
     oi: &mut [EndLoad],
     oj: &mut [EndLoad],
-    fast: impl FnOnce(&KernelInputs<'_>, &mut [f64], &mut [f64], &mut [f64], f64, f64) -> usize,
+    fast: impl FnOnce(&KernelInputs<'_>, &mut [f64], &mut [f32], &mut [f32], f64, f64) -> usize,
 ) {
     let n = oi.len();
     let ne = e.len();
@@ -671,8 +689,8 @@ fn phase2(
     ckn: &[f64],
     cks: &[f64],
     sf: &mut [f64],
-    ti: &mut [f64],
-    tj: &mut [f64],
+    ti: &mut [f32],
+    tj: &mut [f32],
     h: f64,
     dt: f64,
 ) {
@@ -772,9 +790,10 @@ fn phase2(
                 fma(-cy, aj, qy),
                 fma(-cz, aj, qz),
             ];
+            // The loads rounded to single precision (`EndLoad`).
             for o in 0..6 {
-                *ti.get_unchecked_mut(s6 + o) = li[o];
-                *tj.get_unchecked_mut(s6 + o) = lj[o];
+                *ti.get_unchecked_mut(s6 + o) = li[o] as f32;
+                *tj.get_unchecked_mut(s6 + o) = lj[o] as f32;
             }
         }
     }
@@ -901,6 +920,11 @@ fn kernel<const MAT: bool>(
 mod tests {
     use super::*;
 
+    /// An end load's force and torque, widened to double precision (exactly).
+    fn widen(r: &EndLoad) -> [Vector3<f64>; 2] {
+        r.map(|v| Vector3::new(v[0] as f64, v[1] as f64, v[2] as f64))
+    }
+
     #[test]
     fn cayley_rotation_keeps_length_and_turns_by_twice_atan() {
         let axis = Vector3::new(1.0, 0.2, -0.3).normalize();
@@ -952,8 +976,16 @@ mod tests {
             assert!(close(&s.moment, &reference[k].moment), "moment of bond {k}");
             let l = b.end_loads();
             let (li, lj) = (&l[Bonds::end_code(k, 0) as usize], &l[Bonds::end_code(k, 1) as usize]);
-            assert!(close(&li[1], &torques[k][0]) && close(&lj[1], &torques[k][1]), "torques of bond {k}");
-            assert!(li[0] == -s.force && lj[0] == s.force);
+            // The end loads are the double-precision loads rounded once to single
+            // precision: each component within 2⁻²⁴ of its value (and exactly the
+            // rounded force, with the two ends' forces exact negatives).
+            let (wi, wj) = (widen(li), widen(lj));
+            let rounded = |a: &Vector3<f64>, c: &Vector3<f64>| {
+                (0..3).all(|m| (a[m] - c[m]).abs() <= 2f64.powi(-24) * c[m].abs() + 1e-12 * (1.0 + c.norm()))
+            };
+            assert!(rounded(&wi[1], &torques[k][0]) && rounded(&wj[1], &torques[k][1]), "torques of bond {k}");
+            assert!(*li == end_load(&-s.force, &wi[1]) && *lj == end_load(&s.force, &wj[1]), "forces of bond {k}");
+            assert!(wi[0] == -wj[0] && wj[0] != Vector3::zeros(), "Newton's third law for bond {k}");
         }
     }
 
@@ -1008,7 +1040,7 @@ mod tests {
             let n = idx.len();
             let run = |level: Level| {
                 let mut st = vec![0.0; bond_state::BLOCK];
-                let mut oi = vec![[Vector3::zeros(); 2]; n];
+                let mut oi = vec![[[0.0f32; 3]; 2]; n];
                 let mut oj = oi.clone();
                 for _ in 0..3 {
                     match level {

@@ -119,20 +119,29 @@ unsafe fn neg(x: V) -> V {
     _mm256_xor_pd(x, _mm256_set1_pd(-0.0))
 }
 
-/// Rows `a..f` (lane l = bond l) → four stride-6 records `[a_l b_l c_l d_l e_l f_l]`,
-/// stored at `out[0..24]`: 6 unpacks and 6 lane permutes.
+/// Rows `a..f` (lane l = bond l) → four stride-6 records `[a_l b_l c_l d_l e_l f_l]`
+/// rounded to single precision ([`super::bonds::EndLoad`]), stored at `out[0..24]`:
+/// 6 conversions, 6 unpacks, 8 shuffles and 3 inserts, three 256-bit stores.
 #[inline(always)]
-unsafe fn store_records(out: *mut f64, r: [V; 6]) {
-    // [a0 b0 a2 b2], [a1 b1 a3 b3], and alike for (c, d) and (e, f).
-    let (abl, abh) = (_mm256_unpacklo_pd(r[0], r[1]), _mm256_unpackhi_pd(r[0], r[1]));
-    let (cdl, cdh) = (_mm256_unpacklo_pd(r[2], r[3]), _mm256_unpackhi_pd(r[2], r[3]));
-    let (efl, efh) = (_mm256_unpacklo_pd(r[4], r[5]), _mm256_unpackhi_pd(r[4], r[5]));
-    _mm256_storeu_pd(out, _mm256_permute2f128_pd::<0x20>(abl, cdl));
-    _mm256_storeu_pd(out.add(4), _mm256_permute2f128_pd::<0x20>(efl, abh));
-    _mm256_storeu_pd(out.add(8), _mm256_permute2f128_pd::<0x20>(cdh, efh));
-    _mm256_storeu_pd(out.add(12), _mm256_permute2f128_pd::<0x31>(abl, cdl));
-    _mm256_storeu_pd(out.add(16), _mm256_permute2f128_pd::<0x31>(efl, abh));
-    _mm256_storeu_pd(out.add(20), _mm256_permute2f128_pd::<0x31>(cdh, efh));
+unsafe fn store_records(out: *mut f32, r: [V; 6]) {
+    let q: [__m128; 6] = std::array::from_fn(|c| _mm256_cvtpd_ps(r[c]));
+    // [a0 b0 a1 b1], [a2 b2 a3 b3], and alike for (c, d) and (e, f).
+    let (ab01, ab23) = (_mm_unpacklo_ps(q[0], q[1]), _mm_unpackhi_ps(q[0], q[1]));
+    let (cd01, cd23) = (_mm_unpacklo_ps(q[2], q[3]), _mm_unpackhi_ps(q[2], q[3]));
+    let (ef01, ef23) = (_mm_unpacklo_ps(q[4], q[5]), _mm_unpackhi_ps(q[4], q[5]));
+    // The first four values of each record: [a_l b_l c_l d_l].
+    let h0 = _mm_movelh_ps(ab01, cd01);
+    let h1 = _mm_movehl_ps(cd01, ab01);
+    let h2 = _mm_movelh_ps(ab23, cd23);
+    let h3 = _mm_movehl_ps(cd23, ab23);
+    // [e0 f0 a1 b1], [c1 d1 e1 f1], and alike for bonds 2, 3.
+    let m1 = _mm_shuffle_ps::<0x44>(ef01, h1);
+    let m2 = _mm_shuffle_ps::<0xEE>(h1, ef01);
+    let m4 = _mm_shuffle_ps::<0x44>(ef23, h3);
+    let m5 = _mm_shuffle_ps::<0xEE>(h3, ef23);
+    _mm256_storeu_ps(out, _mm256_set_m128(m1, h0));
+    _mm256_storeu_ps(out.add(8), _mm256_set_m128(h2, m2));
+    _mm256_storeu_ps(out.add(16), _mm256_set_m128(m5, m4));
 }
 
 /// The whole groups of four bonds of a chunk; returns how many bonds it did (the rest
@@ -143,7 +152,7 @@ unsafe fn store_records(out: *mut f64, r: [V; 6]) {
 /// `x`, `v`, `w` hold three values per element; the columns hold at least `ci.len()`
 /// values, `ci.len() ≤ CHUNK`; `sf` holds `6·CHUNK` values, `ti`, `tj` `6·ci.len()`.
 #[target_feature(enable = "avx2,fma")]
-pub(super) unsafe fn groups(p: &Inputs<'_>, sf: &mut [f64], ti: &mut [f64], tj: &mut [f64], h: f64, dt: f64) -> usize {
+pub(super) unsafe fn groups(p: &Inputs<'_>, sf: &mut [f64], ti: &mut [f32], tj: &mut [f32], h: f64, dt: f64) -> usize {
     let n = p.ci.len();
     assert!(
         n <= par::CHUNK && sf.len() >= 6 * par::CHUNK && ti.len() >= 6 * n && tj.len() >= 6 * n,
@@ -168,4 +177,33 @@ pub(super) unsafe fn groups(p: &Inputs<'_>, sf: &mut [f64], ti: &mut [f64], tj: 
         update_group(p, 4 * g, &cur, sfp, tip, tjp, h, dt);
     }
     4 * full
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[target_feature(enable = "avx")]
+    unsafe fn records_of(rows: &[[f64; 4]; 6]) -> [f32; 24] {
+        let mut out = [0.0f32; 24];
+        store_records(out.as_mut_ptr(), rows.map(|r| _mm256_loadu_pd(r.as_ptr())));
+        out
+    }
+
+    /// The AVX2 kernel's record transpose: value `c` of record `l` is lane `l` of row `c`,
+    /// rounded to the nearest single-precision value.
+    #[test]
+    fn four_rows_become_four_rounded_stride_six_records() {
+        if !std::arch::is_x86_feature_detected!("avx") {
+            return;
+        }
+        let rows: [[f64; 4]; 6] = std::array::from_fn(|c| std::array::from_fn(|l| (10 * c + l) as f64 + 0.1));
+        // SAFETY: the CPU supports AVX (checked above).
+        let out = unsafe { records_of(&rows) };
+        for l in 0..4 {
+            for c in 0..6 {
+                assert_eq!(out[6 * l + c], rows[c][l] as f32, "record {l}, value {c}");
+            }
+        }
+    }
 }

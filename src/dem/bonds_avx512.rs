@@ -123,43 +123,39 @@ unsafe fn neg(x: V) -> V {
     ))
 }
 
-/// Rows `a..f` (lane l = bond l) → eight stride-6 records `[a_l b_l c_l d_l e_l f_l]`,
-/// stored at `out[0..48]`: 6 unpacks, 6 two-source permutes, 6 lane shuffles.
+/// Rows `a..f` (lane l = bond l) → eight stride-6 records `[a_l b_l c_l d_l e_l f_l]`
+/// rounded to single precision ([`super::bonds::EndLoad`]), stored at `out[0..48]`:
+/// 6 conversions, then in 256-bit registers (bonds 0–3 in the low 128-bit halves,
+/// 4–7 in the high) 6 unpacks and 8 shuffles, and 6 lane permutes for six stores.
 #[inline(always)]
-unsafe fn store_records(out: *mut f64, r: [V; 6]) {
-    let (abl, abh) = (
-        _mm512_unpacklo_pd(r[0], r[1]),
-        _mm512_unpackhi_pd(r[0], r[1]),
-    );
-    let (cdl, cdh) = (
-        _mm512_unpacklo_pd(r[2], r[3]),
-        _mm512_unpackhi_pd(r[2], r[3]),
-    );
-    let (efl, efh) = (
-        _mm512_unpacklo_pd(r[4], r[5]),
-        _mm512_unpackhi_pd(r[4], r[5]),
-    );
-    // 128-bit units 0 and 2 (even) or 1 and 3 (odd) of the first source, then of the second.
-    let even = _mm512_setr_epi64(0, 1, 8, 9, 4, 5, 12, 13);
-    let odd = _mm512_setr_epi64(2, 3, 10, 11, 6, 7, 14, 15);
-    let pairs = [
-        (
-            _mm512_permutex2var_pd(abl, even, cdl),
-            _mm512_permutex2var_pd(efl, even, abh),
-        ),
-        (
-            _mm512_permutex2var_pd(cdh, even, efh),
-            _mm512_permutex2var_pd(abl, odd, cdl),
-        ),
-        (
-            _mm512_permutex2var_pd(efl, odd, abh),
-            _mm512_permutex2var_pd(cdh, odd, efh),
-        ),
-    ];
-    for (o, (t, u)) in pairs.into_iter().enumerate() {
-        _mm512_storeu_pd(out.add(8 * o), _mm512_shuffle_f64x2::<0x44>(t, u));
-        _mm512_storeu_pd(out.add(24 + 8 * o), _mm512_shuffle_f64x2::<0xEE>(t, u));
-    }
+unsafe fn store_records(out: *mut f32, r: [V; 6]) {
+    store_records8(out, std::array::from_fn(|c| _mm512_cvtpd_ps(r[c])));
+}
+
+/// Single-precision rows `a..f` (lane l = bond l) → eight stride-6 records at
+/// `out[0..48]`, with AVX instructions only (so tested on any AVX CPU).
+#[inline(always)]
+unsafe fn store_records8(out: *mut f32, q: [__m256; 6]) {
+    // Per half: [a0 b0 a1 b1], [a2 b2 a3 b3], and alike for (c, d) and (e, f).
+    let (ab01, ab23) = (_mm256_unpacklo_ps(q[0], q[1]), _mm256_unpackhi_ps(q[0], q[1]));
+    let (cd01, cd23) = (_mm256_unpacklo_ps(q[2], q[3]), _mm256_unpackhi_ps(q[2], q[3]));
+    let (ef01, ef23) = (_mm256_unpacklo_ps(q[4], q[5]), _mm256_unpackhi_ps(q[4], q[5]));
+    // [a_l b_l c_l d_l] for each record, then [e0 f0 a1 b1], [c1 d1 e1 f1], ….
+    let h0 = _mm256_shuffle_ps::<0x44>(ab01, cd01);
+    let h1 = _mm256_shuffle_ps::<0xEE>(ab01, cd01);
+    let h2 = _mm256_shuffle_ps::<0x44>(ab23, cd23);
+    let h3 = _mm256_shuffle_ps::<0xEE>(ab23, cd23);
+    let m1 = _mm256_shuffle_ps::<0x44>(ef01, h1);
+    let m2 = _mm256_shuffle_ps::<0xEE>(h1, ef01);
+    let m4 = _mm256_shuffle_ps::<0x44>(ef23, h3);
+    let m5 = _mm256_shuffle_ps::<0xEE>(h3, ef23);
+    // The low halves are bonds 0–3's 24 values, the high halves bonds 4–7's.
+    _mm256_storeu_ps(out, _mm256_permute2f128_ps::<0x20>(h0, m1));
+    _mm256_storeu_ps(out.add(8), _mm256_permute2f128_ps::<0x20>(m2, h2));
+    _mm256_storeu_ps(out.add(16), _mm256_permute2f128_ps::<0x20>(m4, m5));
+    _mm256_storeu_ps(out.add(24), _mm256_permute2f128_ps::<0x31>(h0, m1));
+    _mm256_storeu_ps(out.add(32), _mm256_permute2f128_ps::<0x31>(m2, h2));
+    _mm256_storeu_ps(out.add(40), _mm256_permute2f128_ps::<0x31>(m4, m5));
 }
 
 /// The whole groups of eight bonds of a chunk; returns how many bonds it did (the rest
@@ -173,8 +169,8 @@ unsafe fn store_records(out: *mut f64, r: [V; 6]) {
 pub(super) unsafe fn groups(
     p: &Inputs<'_>,
     sf: &mut [f64],
-    ti: &mut [f64],
-    tj: &mut [f64],
+    ti: &mut [f32],
+    tj: &mut [f32],
     h: f64,
     dt: f64,
 ) -> usize {
@@ -192,4 +188,33 @@ pub(super) unsafe fn groups(
         update_group(p, 8 * g, &cur, sfp, tip, tjp, h, dt);
     }
     8 * full
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[target_feature(enable = "avx")]
+    unsafe fn records_of(rows: &[[f32; 8]; 6]) -> [f32; 48] {
+        let mut out = [0.0f32; 48];
+        store_records8(out.as_mut_ptr(), rows.map(|r| _mm256_loadu_ps(r.as_ptr())));
+        out
+    }
+
+    /// The record transpose of the AVX-512 kernel: value `c` of record `l` is lane `l` of
+    /// row `c` (distinct values, so any misplaced one is caught).
+    #[test]
+    fn eight_rows_become_eight_stride_six_records() {
+        if !std::arch::is_x86_feature_detected!("avx") {
+            return;
+        }
+        let rows: [[f32; 8]; 6] = std::array::from_fn(|c| std::array::from_fn(|l| (10 * c + l) as f32 + 0.5));
+        // SAFETY: the CPU supports AVX (checked above).
+        let out = unsafe { records_of(&rows) };
+        for l in 0..8 {
+            for c in 0..6 {
+                assert_eq!(out[6 * l + c], rows[c][l], "record {l}, value {c}");
+            }
+        }
+    }
 }

@@ -28,7 +28,7 @@
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 
-use super::bonds::Bonds;
+use super::bonds::{Bonds, EndLoad};
 use super::contacts::{Contacts, Wall};
 use super::elements::Elements;
 use super::loading::{spin_of, Grip, FIX_ROTATION, OWN_VELOCITY};
@@ -649,8 +649,10 @@ fn element_chunk_generic(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], 
         let el = off + k;
         // (A) gather.
         let m = mass[el];
-        let mut f = g * m;
-        let mut t = Vector3::zeros();
+        let gm = g * m;
+        // Force and torque as one row of six sums, so that the widening and the adds
+        // vectorise (four and two lanes); each component's sum keeps its order.
+        let mut s = [gm[0], gm[1], gm[2], 0.0, 0.0, 0.0];
         // Fixed-order sum over the element's bonds; the incidence code is the index
         // of the bond's load record for this end (`Bonds::end_code`, branch-free).
         let (q0, q1) = (bi.start[el] as usize, bi.start[el + 1] as usize);
@@ -661,17 +663,15 @@ fn element_chunk_generic(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], 
             let last = bi.list.len().saturating_sub(1);
             for q in q0..q1 {
                 prefetch(&bends[bi.list[(q + PREFETCH).min(last)] as usize]);
-                let r = &bends[bi.list[q] as usize];
-                f += r[0];
-                t += r[1];
+                add_load(&mut s, &bends[bi.list[q] as usize]);
             }
         } else {
             for &code in &bi.list[q0..q1] {
-                let r = &bends[code as usize];
-                f += r[0];
-                t += r[1];
+                add_load(&mut s, &bends[code as usize]);
             }
         }
+        let mut f = Vector3::new(s[0], s[1], s[2]);
+        let mut t = Vector3::new(s[3], s[4], s[5]);
         if let Some(ci) = ci {
             for &code in &ci.list[ci.start[el] as usize..ci.start[el + 1] as usize] {
                 let b = (code >> 1) as usize;
@@ -730,7 +730,17 @@ fn element_chunk_generic(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], 
 /// for its extra loop exit per element.)
 const PREFETCH: usize = 64;
 
-/// Bring the cache lines of the 48-byte record `r` into L1 (a hint: no effect on results).
+/// `s += r`, the record widened to double precision (exactly).
+#[inline(always)]
+fn add_load(s: &mut [f64; 6], r: &EndLoad) {
+    let v = [r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2]];
+    for c in 0..6 {
+        s[c] += v[c] as f64;
+    }
+}
+
+/// Bring the cache lines of the 24-byte record `r` (one or two) into L1 (a hint: no
+/// effect on results).
 #[inline(always)]
 fn prefetch(r: &crate::dem::bonds::EndLoad) {
     #[cfg(target_arch = "x86_64")]
@@ -740,7 +750,7 @@ fn prefetch(r: &crate::dem::bonds::EndLoad) {
         // SAFETY: prefetching has no side effect; both addresses lie in `r`.
         unsafe {
             _mm_prefetch::<_MM_HINT_T0>(p);
-            _mm_prefetch::<_MM_HINT_T0>(p.add(47));
+            _mm_prefetch::<_MM_HINT_T0>(p.add(23));
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
