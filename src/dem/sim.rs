@@ -618,20 +618,20 @@ fn element_chunk(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], vs: &mut
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as above (AVX2).
         Level::Avx2 => unsafe { element_chunk_avx2(cx, off, xs, vs, ws) },
-        _ => element_chunk_generic(cx, off, xs, vs, ws),
+        _ => element_chunk_generic::<false>(cx, off, xs, vs, ws),
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 unsafe fn element_chunk_avx512(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], vs: &mut [Vector3<f64>], ws: &mut [Vector3<f64>]) {
-    element_chunk_generic(cx, off, xs, vs, ws)
+    element_chunk_generic::<true>(cx, off, xs, vs, ws)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn element_chunk_avx2(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], vs: &mut [Vector3<f64>], ws: &mut [Vector3<f64>]) {
-    element_chunk_generic(cx, off, xs, vs, ws)
+    element_chunk_generic::<true>(cx, off, xs, vs, ws)
 }
 
 /// The element pass over one chunk, one element after the other: (A) gather its force
@@ -640,8 +640,10 @@ unsafe fn element_chunk_avx2(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64
 /// in the same loop as (A), on the element's values in registers: against a second
 /// and third loop over blocks of 64 elements through by-component buffers (where (B)
 /// vectorised four elements wide), the pass is about 6 % faster (AMD EPYC, Zen 3) and simpler.
+/// `AVX`: the caller runs with AVX enabled (the records are then widened and summed
+/// four and two lanes at a time, [`add_load_avx`]; the same bits).
 #[inline(always)]
-fn element_chunk_generic(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], vs: &mut [Vector3<f64>], ws: &mut [Vector3<f64>]) {
+fn element_chunk_generic<const AVX: bool>(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], vs: &mut [Vector3<f64>], ws: &mut [Vector3<f64>]) {
     let StepCtx { radius, mass, inertia, bi, bends, ci, cforce, ctq, walls, mask, gvel, l, centre, spin, alpha, visc, g, dt } = *cx;
     let n = xs.len();
     let pf = simd::prefetch_records();
@@ -650,8 +652,7 @@ fn element_chunk_generic(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], 
         // (A) gather.
         let m = mass[el];
         let gm = g * m;
-        // Force and torque as one row of six sums, so that the widening and the adds
-        // vectorise (four and two lanes); each component's sum keeps its order.
+        // Force and torque as one row of six sums; each component's sum keeps its order.
         let mut s = [gm[0], gm[1], gm[2], 0.0, 0.0, 0.0];
         // Fixed-order sum over the element's bonds; the incidence code is the index
         // of the bond's load record for this end (`Bonds::end_code`, branch-free).
@@ -661,10 +662,20 @@ fn element_chunk_generic(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], 
             // over the end-load array (their `j` ends; the `i` ends in sequence):
             // ask for their cache lines now, so that their loads find them in L1.
             let last = bi.list.len().saturating_sub(1);
-            for q in q0..q1 {
-                prefetch(&bends[bi.list[(q + PREFETCH).min(last)] as usize]);
-                add_load(&mut s, &bends[bi.list[q] as usize]);
+            if AVX {
+                // SAFETY: AVX is enabled (this instance's contract).
+                unsafe {
+                    s = add_loads_avx::<true>(s, &bi.list, q0, q1, bends);
+                }
+            } else {
+                for q in q0..q1 {
+                    prefetch(&bends[bi.list[(q + PREFETCH).min(last)] as usize]);
+                    add_load(&mut s, &bends[bi.list[q] as usize]);
+                }
             }
+        } else if AVX {
+            // SAFETY: as above.
+            unsafe { s = add_loads_avx::<false>(s, &bi.list, q0, q1, bends) };
         } else {
             for &code in &bi.list[q0..q1] {
                 add_load(&mut s, &bends[code as usize]);
@@ -733,10 +744,58 @@ const PREFETCH: usize = 64;
 /// `s += r`, the record widened to double precision (exactly).
 #[inline(always)]
 fn add_load(s: &mut [f64; 6], r: &EndLoad) {
-    let v = [r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2]];
-    for c in 0..6 {
-        s[c] += v[c] as f64;
+    let (a, b) = ([r[0][0], r[0][1], r[0][2], r[1][0]], [r[1][1], r[1][2]]);
+    let (s4, s2) = s.split_at_mut(4);
+    for c in 0..4 {
+        s4[c] += a[c] as f64;
     }
+    for c in 0..2 {
+        s2[c] += b[c] as f64;
+    }
+}
+
+/// `s` plus the records `bends[list[q]]`, `q0 ≤ q < q1`, in that order, widened and
+/// added four and two lanes at a time (a 128-bit and a 64-bit load, two conversions,
+/// two adds per record: the bits of [`add_load`]'s six scalar sums); with `PF`, each
+/// prefetching the record [`PREFETCH`] incidences on.
+///
+/// # Safety
+/// The CPU supports AVX and the caller runs with it enabled.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn add_loads_avx<const PF: bool>(s: [f64; 6], list: &[u32], q0: usize, q1: usize, bends: &[EndLoad]) -> [f64; 6] {
+    use std::arch::x86_64::*;
+    let mut a = _mm256_loadu_pd(s.as_ptr());
+    let mut b = _mm_loadu_pd(s.as_ptr().add(4));
+    let last = list.len().saturating_sub(1);
+    assert!(q0 <= q1 && q1 <= list.len());
+    for q in q0..q1 {
+        if PF {
+            // No bounds check: a prefetch reads nothing and cannot fault.
+            let ahead = *list.get_unchecked((q + PREFETCH).min(last)) as usize;
+            let r = bends.as_ptr().wrapping_add(ahead) as *const i8;
+            _mm_prefetch::<_MM_HINT_T0>(r);
+            _mm_prefetch::<_MM_HINT_T0>(r.wrapping_add(23));
+        }
+        // SAFETY (the list index): q < q1 ≤ list.len() (asserted above).
+        let p = bends[*list.get_unchecked(q) as usize].as_ptr() as *const f32;
+        a = _mm256_add_pd(a, _mm256_cvtps_pd(_mm_loadu_ps(p)));
+        b = _mm_add_pd(b, _mm_cvtps_pd(_mm_castsi128_ps(_mm_loadl_epi64(p.add(4) as *const __m128i))));
+    }
+    let mut out = [0.0; 6];
+    _mm256_storeu_pd(out.as_mut_ptr(), a);
+    _mm_storeu_pd(out.as_mut_ptr().add(4), b);
+    out
+}
+
+/// The portable [`add_load`] loop where there is no AVX (never called there).
+#[cfg(not(target_arch = "x86_64"))]
+#[inline(always)]
+unsafe fn add_loads_avx<const PF: bool>(mut s: [f64; 6], list: &[u32], q0: usize, q1: usize, bends: &[EndLoad]) -> [f64; 6] {
+    for &code in &list[q0..q1] {
+        add_load(&mut s, &bends[code as usize]);
+    }
+    s
 }
 
 /// Bring the cache lines of the 24-byte record `r` (one or two) into L1 (a hint: no
@@ -796,7 +855,7 @@ mod tests {
                 let hi = (off + par::CHUNK).min(n);
                 let (xs, vs, ws) = (&mut x[off..hi], &mut v[off..hi], &mut w[off..hi]);
                 match variant {
-                    0 => element_chunk_generic(&cx, off, xs, vs, ws),
+                    0 => element_chunk_generic::<false>(&cx, off, xs, vs, ws),
                     #[cfg(target_arch = "x86_64")]
                     // SAFETY: called only when the CPU has the feature (checked below).
                     1 => unsafe { element_chunk_avx2(&cx, off, xs, vs, ws) },
