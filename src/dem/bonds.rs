@@ -154,7 +154,6 @@ pub(crate) fn end_load(force: &Vector3<f64>, torque: &Vector3<f64>) -> EndLoad {
     [force.map(|a| a as f32).into(), torque.map(|a| a as f32).into()]
 }
 
-
 /// Geometry of a bond disc of radius `r`: (A, I, J).
 #[inline(always)]
 pub fn disc(r: f64) -> (f64, f64, f64) {

@@ -641,7 +641,7 @@ unsafe fn element_chunk_avx2(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64
 /// and third loop over blocks of 64 elements through by-component buffers (where (B)
 /// vectorised four elements wide), the pass is about 6 % faster (AMD EPYC, Zen 3) and simpler.
 /// `AVX`: the caller runs with AVX enabled (the records are then widened and summed
-/// four and two lanes at a time, [`add_load_avx`]; the same bits).
+/// four and two lanes at a time, [`add_loads_avx`]; the same bits).
 #[inline(always)]
 fn element_chunk_generic<const AVX: bool>(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], vs: &mut [Vector3<f64>], ws: &mut [Vector3<f64>]) {
     let StepCtx { radius, mass, inertia, bi, bends, ci, cforce, ctq, walls, mask, gvel, l, centre, spin, alpha, visc, g, dt } = *cx;
@@ -744,13 +744,8 @@ const PREFETCH: usize = 64;
 /// `s += r`, the record widened to double precision (exactly).
 #[inline(always)]
 fn add_load(s: &mut [f64; 6], r: &EndLoad) {
-    let (a, b) = ([r[0][0], r[0][1], r[0][2], r[1][0]], [r[1][1], r[1][2]]);
-    let (s4, s2) = s.split_at_mut(4);
-    for c in 0..4 {
-        s4[c] += a[c] as f64;
-    }
-    for c in 0..2 {
-        s2[c] += b[c] as f64;
+    for c in 0..6 {
+        s[c] += r[c / 3][c % 3] as f64;
     }
 }
 
@@ -777,7 +772,8 @@ unsafe fn add_loads_avx<const PF: bool>(s: [f64; 6], list: &[u32], q0: usize, q1
             _mm_prefetch::<_MM_HINT_T0>(r);
             _mm_prefetch::<_MM_HINT_T0>(r.wrapping_add(23));
         }
-        // SAFETY (the list index): q < q1 ≤ list.len() (asserted above).
+        // SAFETY: q < q1 ≤ list.len() (asserted above); the two loads read the
+        // record's values 0–3 and 4–5, inside its 24 bytes (unaligned loads).
         let p = bends[*list.get_unchecked(q) as usize].as_ptr() as *const f32;
         a = _mm256_add_pd(a, _mm256_cvtps_pd(_mm_loadu_ps(p)));
         b = _mm_add_pd(b, _mm_cvtps_pd(_mm_castsi128_ps(_mm_loadl_epi64(p.add(4) as *const __m128i))));
