@@ -4,7 +4,7 @@
 //! ([`super::bonds_avx512`]) does eight at a time. Against the portable code's two
 //! phases through a buffer in L1, compiled for AVX2, it saves the buffer's 14 scalar
 //! stores per bond and their reloads; with 16 vector registers it still spills (about
-//! 140 stack accesses per group), and it is about 7 % faster (AMD EPYC, Zen 3).
+//! 105 stack accesses per group), and it is about 7 % faster (AMD EPYC, Zen 3).
 //!
 //! Every operation is the one the portable kernel performs ([`super::bonds`], phase 2),
 //! in the same order, with the same fused multiply-adds: the result is bitwise the
