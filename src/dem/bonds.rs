@@ -143,9 +143,10 @@ pub struct Bonds {
 /// same IEEE conversion in every kernel variant (so every variant and thread count
 /// still gives the same bits), and the two ends' forces are exact negatives of each
 /// other (Newton's third law holds to the bit). Half the bytes of double-precision
-/// records, which the kernel writes and the element pass waits on: bench30k 5–20 %
-/// faster (AMD EPYC, Zen 3), the step's results moved by about 10⁻⁷ relative
-/// (ARCHITECTURE.md, item (ee)).
+/// records, which the kernel writes and the element pass waits on: bench30k at one
+/// thread 16 % faster (best of 9), at two the same at best and 12 % faster in the
+/// median (AMD EPYC, Zen 3, a slow spell); the step's results moved by about 10⁻⁷
+/// relative (ARCHITECTURE.md, item (ee)).
 pub(crate) type EndLoad = [[f32; 3]; 2];
 
 /// An end load from its force and torque in double precision (rounded to nearest).
