@@ -98,7 +98,7 @@ fn measurement_spheres_see_the_applied_strain_and_stress() {
     let (eps, eps_sd) = tensor_stats(&sp.strain);
     assert!((eps[(2, 2)] - strain).abs() < 0.1 * strain, "sphere strain {} ± {}", eps[(2, 2)], eps_sd[(2, 2)]);
     assert!(eps[(0, 0)].abs() < 0.1 * strain, "lateral strain held at zero: {}", eps[(0, 0)]);
-    let (sig, _) = tensor_stats(&sp.stress(&sim));
+    let (sig, _) = tensor_stats(&sp.stress(&sim).unwrap());
     let whole = sim.stress();
     assert!(sig[(2, 2)] > 0.0 && (sig[(2, 2)] - whole[(2, 2)]).abs() < 0.25 * whole[(2, 2)], "sphere σzz {} vs assembly {}", sig[(2, 2)], whole[(2, 2)]);
 }

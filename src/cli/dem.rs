@@ -95,7 +95,6 @@ fn simd_name() -> &'static str {
     match matpipe::dem::simd::level() {
         matpipe::dem::simd::Level::Portable => "portable",
         matpipe::dem::simd::Level::Avx2 => "avx2",
-        matpipe::dem::simd::Level::Avx512 => "avx512",
     }
 }
 

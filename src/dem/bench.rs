@@ -173,11 +173,12 @@ pub fn load_dir(dir: &Path) -> Result<(Simulation, BenchCase)> {
 
 fn build(e: Elements, pairs: &[(u32, u32)], case: &BenchCase) -> Result<Simulation> {
     let mut bonds = Bonds::from_pairs(&e, pairs, case.lambda, 1.0, 1.0)?;
-    for b in 0..bonds.len() {
-        let kn = case.e_pa / (e.radius[bonds.i[b] as usize] + e.radius[bonds.j[b] as usize]);
-        bonds.kn[b] = kn;
-        bonds.ks[b] = case.ks_over_kn * kn;
-    }
+    // kₙ = E/(Rᵢ + Rⱼ): a value per bond (not a law of the direction).
+    let (bi, bj) = (bonds.i.clone(), bonds.j.clone());
+    bonds.set_stiffness_per_bond(|b| {
+        let kn = case.e_pa / (e.radius[bi[b] as usize] + e.radius[bj[b] as usize]);
+        (kn, case.ks_over_kn * kn)
+    })?;
     let (lo, hi) = e.bounds();
     let mut sim = Simulation::new(e, bonds, SimParams { dt: case.dt, reduce_dt: true, ..SimParams::default() });
     sim.reference_volume = (hi - lo).product();

@@ -1,14 +1,10 @@
-//! The scalar-law bond kernel written for AVX2 + FMA, four bonds per group: load the
-//! group's element data straight into registers (phase 1), then rotate and update its
-//! bonds and write their end loads (phase 2), as the AVX-512 kernel
-//! ([`super::bonds_avx512`]) does eight at a time. Against the portable code's two
-//! phases through a buffer in L1, compiled for AVX2, it saves the buffer's 14 scalar
-//! stores per bond and their reloads; with 16 vector registers it still spills (about
-//! 105 stack accesses per group), and it is about 7 % faster (AMD EPYC, Zen 3).
-//!
-//! Every operation is the one the portable kernel performs ([`super::bonds`], phase 2),
-//! in the same order, with the same fused multiply-adds: the result is bitwise the
-//! same (tested).
+//! The scalar-law bond kernel for AVX2 + FMA, four bonds per group: load the group's
+//! element data straight into registers (phase 1), then run the four-lane instance of
+//! the law ([`super::bond_law::parallel_bond`] over [`super::lane::F64x4`]) and store
+//! its state and end loads (phase 2). Only the loads and stores are written here; the
+//! law is the one every path runs, so the result is bitwise that of the portable
+//! `f64` instance (tested). Against the portable code's two phases through a buffer in
+//! L1 it saves the buffer's stores and reloads (docs/performance.md, item (v)).
 //!
 //! Phase 1 reads each element's `x`, `v`, `ω` as one 256-bit row `[a b c ·]` (the
 //! fourth value belongs to the next element and is dropped) and transposes the four
@@ -20,14 +16,15 @@
 
 use std::arch::x86_64::*;
 
+use super::bond_law;
 use super::bonds::KernelInputs as Inputs;
+use super::lane::F64x4;
 use super::par;
 use super::simd;
 
 /// How many bonds ahead the kernel prefetches the `j` ends' x, v, ω (when
-/// [`simd::prefetch_records`], i.e. on AMD CPUs): the kernel 10–15 % faster on an AMD
-/// EPYC (Zen 3, 512 KB of L2 per core, where bench30k's 2.2 MB of element state does
-/// not fit).
+/// [`simd::prefetch_records`], i.e. on AMD CPUs, where the element state does not fit
+/// in L2: docs/performance.md, item (w)).
 const PREFETCH: usize = 32;
 
 /// What phase 1 hands to phase 2 for one group: `d = xⱼ − xᵢ` (3), `Δv = vⱼ − vᵢ` (3),
@@ -99,31 +96,44 @@ unsafe fn load_group(p: &Inputs<'_>, k: usize) -> Group {
     g
 }
 
-bond_update!(
-    __m256d,
-    set1: _mm256_set1_pd,
-    loadu: _mm256_loadu_pd,
-    storeu: _mm256_storeu_pd,
-    add: _mm256_add_pd,
-    sub: _mm256_sub_pd,
-    mul: _mm256_mul_pd,
-    div: _mm256_div_pd,
-    sqrt: _mm256_sqrt_pd,
-    fmadd: _mm256_fmadd_pd,
-    fnmadd: _mm256_fnmadd_pd,
-    fmsub: _mm256_fmsub_pd,
-);
-
+/// Phase 2 for the group of bonds `k..k + 4`: the AVX2 instance of the law
+/// ([`bond_law::parallel_bond`] over [`F64x4`]), its state stored by component and its
+/// end loads as records.
+///
+/// # Safety
+/// The CPU supports AVX2 and FMA; `k + 4 ≤` every column's length and `≤ CHUNK`; `sf`
+/// holds `6·CHUNK` values, `ti`, `tj` `6·(k + 4)`.
 #[inline(always)]
-unsafe fn neg(x: V) -> V {
-    _mm256_xor_pd(x, _mm256_set1_pd(-0.0))
+#[allow(clippy::too_many_arguments)]
+unsafe fn update_group(p: &Inputs<'_>, k: usize, g: &Group, sf: *mut f64, ti: *mut f32, tj: *mut f32, h: f64, dt: f64) {
+    const C: usize = par::CHUNK;
+    let v = |c: usize| F64x4(g.v[c]);
+    let geo = bond_law::Geometry {
+        d: [v(0), v(1), v(2)],
+        u: [v(3), v(4), v(5)],
+        wi: [v(6), v(7), v(8)],
+        wj: [v(9), v(10), v(11)],
+        ri: v(12),
+        rj: v(13),
+    };
+    let ld = |a: &[f64]| F64x4(_mm256_loadu_pd(a.as_ptr().add(k)));
+    let sv = |c: usize| F64x4(_mm256_loadu_pd(sf.add(c * C + k)));
+    let params = || bond_law::Params { radius: ld(p.rad), len0: ld(p.l0), kn: ld(p.kn), ks: ld(p.ks) };
+    let state = || ([sv(0), sv(1), sv(2)], [sv(3), sv(4), sv(5)]);
+    let u = bond_law::parallel_bond(&geo, params, state, h, dt);
+    for c in 0..3 {
+        _mm256_storeu_pd(sf.add(c * C + k), u.force[c].0);
+        _mm256_storeu_pd(sf.add((3 + c) * C + k), u.moment[c].0);
+    }
+    store_records(ti.add(6 * k), u.li.map(|x| x.0));
+    store_records(tj.add(6 * k), u.lj.map(|x| x.0));
 }
 
 /// Rows `a..f` (lane l = bond l) → four stride-6 records `[a_l b_l c_l d_l e_l f_l]`
 /// rounded to single precision ([`super::bonds::EndLoad`]), stored at `out[0..24]`:
 /// 6 conversions, 6 unpacks, 8 shuffles and 3 inserts, three 256-bit stores.
 #[inline(always)]
-unsafe fn store_records(out: *mut f32, r: [V; 6]) {
+unsafe fn store_records(out: *mut f32, r: [__m256d; 6]) {
     let q: [__m128; 6] = std::array::from_fn(|c| _mm256_cvtpd_ps(r[c]));
     // [a0 b0 a1 b1], [a2 b2 a3 b3], and alike for (c, d) and (e, f).
     let (ab01, ab23) = (_mm_unpacklo_ps(q[0], q[1]), _mm_unpackhi_ps(q[0], q[1]));

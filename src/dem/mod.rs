@@ -7,11 +7,18 @@
 //! | module | concept |
 //! |---|---|
 //! | [`elements`] | spheres as a structure of arrays (x, v, ω, R, m, I = 2/5 mR²) |
-//! | [`bonds`] | the parallel-bond law (scalar kₙ/kₛ or optional 3×3 per bond), bond stresses |
+//! | [`lane`] | the arithmetic the bond law is written in: `f64` and four AVX2 lanes |
+//! | [`bond_law`] | the parallel-bond law, written once (generic over [`lane::Lane`]) |
+//! | [`bonds`] | the bond table, the kernel over all bonds, bond stresses (Eq. 56–57) |
+//! | [`laws`] | stored stiffness and strength laws of bond materials |
+//! | [`topology`] | breaking, re-forming and forming bonds; compaction; generations |
 //! | [`contacts`] | linear frictional element contacts and planar walls (packing) |
+//! | [`pairs`] | pair forces: Verlet list and the Lennard-Jones-like law (Eq. 71–74) |
+//! | [`manybody`] | the interface of per-element many-body terms |
 //! | [`neighbor`] | cell lists, Morton ordering |
-//! | [`timestep`] | critical time step |
+//! | [`timestep`] | critical time step of every interaction list |
 //! | [`sim`] | the simulation: stepping, damping, grips, stability guard, Love–Weber stress |
+//! | [`hooks`] | the phases of a step and the drivers called at them |
 //! | [`loading`] | grip sets and velocity fields (uniaxial, shear) |
 //! | [`measure`] | measurement spheres: local stress, velocity gradient, strain |
 //! | [`assembly`] | assembly generation (placement, radius expansion, bonding, grips) |
@@ -31,8 +38,8 @@
 //! let p = AssemblyParams { elements: 3000, ..AssemblyParams::default() };
 //! let mut asm = Assembly::generate(&p, 42, |_| {})?;
 //!
-//! // 2. Per-bond stiffness from the initial direction: kₙ, kₛ per unit area (Pa/m) …
-//! asm.sim.bonds.set_stiffness_with(|n0| (1e12 * (1.0 + n0.x * n0.x), 3e11))?;
+//! // 2. Bond stiffness as a stored law of the direction: kₙ, kₛ per unit area (Pa/m) …
+//! asm.sim.bonds.set_material(matpipe::dem::BondMaterial::isotropic(1e12, 3e11, 1.0))?;
 //! // … or a full 3×3 translational stiffness (global frame at the bond's initial
 //! // orientation; stored in the bond frame and rotating with it) plus (kₙ, kₛ) for the
 //! // bending and twisting moments:
@@ -54,7 +61,7 @@
 //! // 4. Stress and strain as nalgebra Matrix3<f64>.
 //! let sigma: Matrix3<f64> = asm.sim.stress();           // Love–Weber, whole assembly, Pa
 //! let eps: Matrix3<f64> = asm.sim.grip_strain();        // least-squares fit of the grips
-//! let (sig_mean, sig_sd) = tensor_stats(&spheres.stress(&asm.sim)); // per sphere
+//! let (sig_mean, sig_sd) = tensor_stats(&spheres.stress(&asm.sim)?); // per sphere
 //! let (eps_mean, _) = tensor_stats(&spheres.strain);   // ∫ sym(L) dt per sphere
 //! # let _ = (sigma, eps, sig_mean, sig_sd, eps_mean);
 //! # Ok(()) }
@@ -62,45 +69,54 @@
 //!
 //! Loops of [`sim::Simulation::run_with`] call back every `n` steps: integrate the
 //! measurement spheres there ([`measure::MeasurementSpheres::integrate`] with `n·Δt`).
-//! Stiffnesses may be changed between runs (the time step is recomputed at each
-//! `run`); after adding or removing bonds call [`sim::Simulation::bonds_changed`].
+//! A [`Driver`] given to [`sim::Simulation::run_driven`] gets `&mut` access at the
+//! phases of each step ([`hooks`]): after the forces (bond failure) and every `K`
+//! steps (rescans, re-formation).
 //!
-//! # Design for later issues
+//! # Extension points
 //!
-//! * Per-bond parameters are plain arrays (`kn`, `ks`, `radius`, `len0`, `n0`); a bond
-//!   law that needs more (anisotropic functions, strengths, hardening state) adds its
-//!   own optional array, as the 3×3 law does ([`bonds::BondMatrices`]), so that the
-//!   plain case pays nothing.
-//! * Breakage and re-formation remove and add bonds ([`bonds::Bonds::retain`],
-//!   [`bonds::Bonds::push`], then `bonds_changed`); the step never tests a flag.
-//! * Extra pairwise terms (a pair potential) are another interaction list with its own
-//!   kernel and incidence gather, as [`contacts::Contacts`] are.
+//! * A bond law: a [`laws::StiffnessLaw`] or [`laws::StrengthLaw`] variant (data: a
+//!   bond formed mid-run evaluates it at its direction).
+//! * Changing networks: one [`TopologyEdit`] per phase ([`topology`]); bond indices
+//!   change only at compaction and formation, which bump the topology generation that
+//!   index holders check.
+//! * A pair force: a [`PairLaw`] variant. A volumetric or other many-body term: a
+//!   [`ManyBody`] in [`sim::Simulation::many_body`].
 
 pub mod anisotropy;
 pub mod assembly;
 pub mod bench;
+pub mod bond_law;
 pub mod bond_state;
 pub mod bonds;
-#[macro_use]
-mod bond_update;
 mod bonds_avx2;
-mod bonds_avx512;
 pub mod contacts;
 pub mod elements;
+pub mod hooks;
 pub mod isotropic;
+pub mod lane;
+pub mod laws;
 pub mod loading;
+pub mod manybody;
 pub mod measure;
 pub mod neighbor;
 pub mod output;
+pub mod pairs;
 pub mod par;
 pub mod sim;
 pub mod simd;
 mod stage;
 pub mod timestep;
+pub mod topology;
 
 pub use bond_state::BondStates;
 pub use bonds::{BondLaw, BondMatrices, BondState, Bonds};
 pub use contacts::{ContactModel, Contacts, Wall};
+pub use hooks::Driver;
+pub use laws::{BondMaterial, StiffnessLaw, StrengthLaw};
+pub use manybody::ManyBody;
+pub use pairs::{PairForces, PairLaw};
+pub use topology::{Rest, TopologyEdit};
 pub use elements::Elements;
 pub use loading::Grip;
 pub use sim::{SimParams, Simulation};

@@ -13,11 +13,14 @@
 //! Spheres have isotropic inertia, so the rotational equation has no gyroscopic term.
 //!
 //! **One step** = (1) every bond's force and moment in parallel ([`Bonds::compute`]),
-//! (2) contacts, if any, likewise, (3) one parallel pass over elements that gathers
-//! the forces of its bonds and contacts *in a fixed order* (CSR of element → bond
-//! incidences, sorted by bond), adds wall forces and damping, applies the grip
-//! constraints and integrates. Nothing is allocated in the step, no atomics are used,
-//! and the result is bitwise identical for any number of threads.
+//! then the other interaction lists: contacts, pair forces ([`PairForces`]) and
+//! many-body terms ([`ManyBody`]), if any; (2) one parallel pass over elements that
+//! gathers the loads of its bonds, contacts, pairs and many-body terms *in that fixed
+//! order* (CSR incidences per list, sorted by interaction), adds wall forces and
+//! damping, applies the grip constraints and integrates. Nothing is allocated in the
+//! step (except when the topology changes), no atomics are used, and the result is
+//! bitwise identical for any number of threads. [`Simulation::run_driven`] runs the
+//! step in named phases with hooks for a [`Driver`] ([`super::hooks`]).
 //!
 //! **Stability** — the step is `safety·Δt_crit` ([`super::timestep`]) unless the user
 //! asks for one; a requested step above `Δt_crit` is refused. Every
@@ -31,7 +34,10 @@ use rayon::prelude::*;
 use super::bonds::{Bonds, EndLoad};
 use super::contacts::{Contacts, Wall};
 use super::elements::Elements;
+use super::hooks::{Driver, Every};
 use super::loading::{spin_of, Grip, FIX_ROTATION, OWN_VELOCITY};
+use super::manybody::ManyBody;
+use super::pairs::PairForces;
 use super::par;
 use super::simd::{self, Level};
 use super::timestep;
@@ -54,11 +60,22 @@ pub struct SimParams {
     /// Reduce a requested step above the critical step to `dt_safety·Δt_crit` (with a
     /// warning) instead of refusing it.
     pub reduce_dt: bool,
+    /// Steps between two compactions of dead bonds in [`Simulation::run_driven`]
+    /// (0: never).
+    pub compact_every: u64,
 }
 
 impl Default for SimParams {
     fn default() -> Self {
-        SimParams { local_damping: 0.7, viscous_per_s: 0.0, gravity: Vector3::zeros(), dt_safety: 0.8, dt: None, reduce_dt: false }
+        SimParams {
+            local_damping: 0.7,
+            viscous_per_s: 0.0,
+            gravity: Vector3::zeros(),
+            dt_safety: 0.8,
+            dt: None,
+            reduce_dt: false,
+            compact_every: 100,
+        }
     }
 }
 
@@ -116,6 +133,10 @@ pub struct Simulation {
     pub bonds: Bonds,
     /// Element–element contacts (packing only; `None` = zero element stiffness).
     pub contacts: Option<Contacts>,
+    /// Pair forces (a Verlet list and a pair law; `None` = none).
+    pub pairs: Option<PairForces>,
+    /// Many-body terms, gathered in this order.
+    pub many_body: Vec<Box<dyn ManyBody>>,
     /// Planar walls.
     pub walls: Vec<Wall>,
     /// Integration parameters.
@@ -132,6 +153,11 @@ pub struct Simulation {
     grip_ref: Vec<(u32, Vector3<f64>)>,
     bond_inc: Incidence,
     contact_inc: Incidence,
+    pair_inc: Incidence,
+    mb_loads: Vec<[f64; 6]>,
+    dt_stale: bool,
+    in_step: bool,
+    queued: Vec<(u32, u32, u16, super::topology::Rest)>,
     dt: f64,
     dt_crit: f64,
     time: f64,
@@ -159,6 +185,8 @@ impl Simulation {
             elements,
             bonds,
             contacts: None,
+            pairs: None,
+            many_body: vec![],
             walls: vec![],
             params,
             velocity_gradient: Matrix3::zeros(),
@@ -170,6 +198,11 @@ impl Simulation {
             grip_ref: vec![],
             bond_inc: Incidence::default(),
             contact_inc: Incidence::default(),
+            pair_inc: Incidence::default(),
+            mb_loads: vec![],
+            dt_stale: true,
+            in_step: false,
+            queued: vec![],
             dt: 0.0,
             dt_crit: f64::INFINITY,
             time: 0.0,
@@ -182,9 +215,34 @@ impl Simulation {
         s
     }
 
-    /// Call after adding or removing bonds (not needed after changing stiffnesses).
+    /// Call after editing the bond table by hand (adding or removing bonds outside
+    /// [`Simulation::edit_topology`]): rebuilds the incidence and marks the time step
+    /// for recomputation.
     pub fn bonds_changed(&mut self) {
+        self.topology_changed();
+    }
+
+    /// Bond indices changed: rebuild the incidence, recompute the time step before the
+    /// next step.
+    pub(crate) fn topology_changed(&mut self) {
         self.bond_inc = Incidence::build_bonds(self.elements.len(), &self.bonds.i, &self.bonds.j);
+        self.dt_stale = true;
+    }
+
+    /// Stiffness changed (a bond broke, re-formed or stiffened): recompute the time step
+    /// before the next step of [`Simulation::run_driven`].
+    pub fn stiffness_changed(&mut self) {
+        self.dt_stale = true;
+    }
+
+    /// Whether a step is between its force phase and its element pass.
+    pub(crate) fn in_step(&self) -> bool {
+        self.in_step
+    }
+
+    /// Queue formations for the start of the next step.
+    pub(crate) fn queue_forms(&mut self, f: &[(u32, u32, u16, super::topology::Rest)]) {
+        self.queued.extend_from_slice(f);
     }
 
     /// Simulated time, s.
@@ -220,7 +278,8 @@ impl Simulation {
     /// Recompute the critical step and choose the step (refusing a requested step
     /// above the limit). Called by [`Simulation::run`].
     pub fn update_dt(&mut self) -> Result<f64> {
-        let crit = timestep::critical(&self.elements, &self.bonds, self.contacts.as_ref(), &self.walls);
+        self.refresh_pairs();
+        let crit = timestep::critical_of(self);
         self.dt_crit = crit.map(|c| c.0).unwrap_or(f64::INFINITY);
         let dt = match self.params.dt {
             Some(req) => {
@@ -256,6 +315,7 @@ impl Simulation {
             }
         };
         self.dt = dt;
+        self.dt_stale = false;
         Ok(dt)
     }
 
@@ -347,11 +407,19 @@ impl Simulation {
         if let Some(c) = &self.contacts {
             s += chunked(c.len(), &|k| (c.force[k], c.i[k] as usize, c.j[k] as usize));
         }
-        (s + s.transpose()) * 0.5
+        if let Some(p) = &self.pairs {
+            s += chunked(p.len(), &|k| (p.force[k], p.i[k] as usize, p.j[k] as usize));
+        }
+        let mut s = (s + s.transpose()) * 0.5;
+        for m in &self.many_body {
+            s += m.stress_moment(&self.elements, &self.bonds);
+        }
+        s
     }
 
     /// Love–Weber average stress of the whole assembly, Pa (tension positive):
-    /// `σ = −(1/V)·Σ_c sym(F_c ⊗ d_c)` over bonds and contacts, `V` = [`Simulation::volume`].
+    /// `σ = −(1/V)·Σ_c sym(F_c ⊗ d_c)` over bonds, contacts and pair forces, plus the
+    /// many-body terms' own moments, `V` = [`Simulation::volume`].
     pub fn stress(&self) -> Matrix3<f64> {
         self.stress_moment() / self.volume()
     }
@@ -364,6 +432,19 @@ impl Simulation {
     /// Elastic energy in the bonds, J.
     pub fn bond_energy(&self) -> f64 {
         self.bonds.total_energy(&self.elements)
+    }
+
+    /// Potential energy of every interaction list: bonds, pair forces and many-body
+    /// terms, J (contacts are frictional: their elastic part is not tracked).
+    pub fn potential_energy(&self) -> f64 {
+        let mut u = self.bond_energy();
+        if let Some(p) = &self.pairs {
+            u += p.energy(&self.elements);
+        }
+        for m in &self.many_body {
+            u += m.energy(&self.elements, &self.bonds);
+        }
+        u
     }
 
     /// Inertial number `I = γ̇·d/√(P/ρ)` (seed §2.2.4.2) of the current loading: γ̇ the
@@ -417,6 +498,9 @@ impl Simulation {
         if let Some(c) = &mut self.contacts {
             c.invalidate();
         }
+        if let Some(p) = &mut self.pairs {
+            p.invalidate();
+        }
         self.bonds_changed();
     }
 
@@ -427,20 +511,45 @@ impl Simulation {
 
     /// Advance `steps` steps, calling `every_fn(self)` after every `every` steps
     /// (0 = never), e.g. to integrate measurement-sphere strains or record a series.
-    pub fn run_with(&mut self, steps: u64, every: u64, mut every_fn: impl FnMut(&Simulation) -> Result<()>) -> Result<()> {
+    pub fn run_with(&mut self, steps: u64, every: u64, every_fn: impl FnMut(&Simulation) -> Result<()>) -> Result<()> {
+        self.run_driven(steps, &mut Every { every, f: every_fn })
+    }
+
+    /// Advance `steps` steps in the phases of [`super::hooks`], calling `driver` at them.
+    pub fn run_driven(&mut self, steps: u64, driver: &mut dyn Driver) -> Result<()> {
         self.update_dt()?;
         if self.bond_inc.built_for != self.bonds.len() || self.bond_inc.start.len() != self.elements.len() + 1 {
             self.bonds_changed();
         }
+        let period = driver.period();
         for s in 1..=steps {
-            self.step();
+            // (1) queued formations, then the time step if stiffness or topology changed.
+            self.apply_queued()?;
+            if self.dt_stale {
+                self.update_dt()?;
+            }
+            // (2) forces, (3) the driver's bond events.
+            let dt = self.dt;
+            self.forces(dt);
+            self.in_step = true;
+            let r = driver.after_forces(self);
+            self.in_step = false;
+            r?;
+            // (4) the element pass.
+            self.advance(dt);
             if self.steps % Self::CHECK_EVERY == 0 || s == steps {
                 self.check_health()?;
             }
-            if every > 0 && s % every == 0 {
-                every_fn(self)?;
+            // (5) between steps.
+            if period > 0 && s % period == 0 {
+                driver.periodic(self)?;
+            }
+            let ce = self.params.compact_every;
+            if ce > 0 && self.steps % ce == 0 && self.bonds.dead() > 0 {
+                self.compact_bonds();
             }
         }
+        self.apply_queued()?;
         if steps > 0 && self.velocity_gradient != Matrix3::zeros() {
             self.inertial = self.inertial_number();
             if let Some(i) = self.inertial.filter(|&i| i > Self::QUASI_STATIC) {
@@ -457,15 +566,32 @@ impl Simulation {
         Ok(())
     }
 
+    /// Form the bonds queued inside the last step.
+    fn apply_queued(&mut self) -> Result<()> {
+        if !self.queued.is_empty() {
+            let q = std::mem::take(&mut self.queued);
+            self.bonds.form(&self.elements, &q)?;
+            self.topology_changed();
+        }
+        Ok(())
+    }
+
     /// The inertial number at the end of the last [`Simulation::run`] with a
     /// deformation applied (`None` before any).
     pub fn last_inertial_number(&self) -> Option<f64> {
         self.inertial
     }
 
-    /// One step (no health check; [`Simulation::run`] is the safe entry point).
+    /// One step with the time step in use: no hooks, no health check, no recomputation
+    /// of the time step ([`Simulation::run_driven`] is the safe entry point).
     pub fn step(&mut self) {
         let dt = self.dt;
+        self.forces(dt);
+        self.advance(dt);
+    }
+
+    /// Phase (2) of a step: every interaction list's forces.
+    fn forces(&mut self, dt: f64) {
         self.bonds.compute(&self.elements, dt);
         if let Some(c) = &mut self.contacts {
             if c.refresh(&self.elements) {
@@ -473,6 +599,39 @@ impl Simulation {
             }
             c.compute(&self.elements, dt);
         }
+        if self.refresh_pairs() {
+            // Pairs came and went: their stiffness enters the next step's guard.
+            self.dt_stale = true;
+        }
+        if let Some(p) = &mut self.pairs {
+            p.compute(&self.elements);
+        }
+        if !self.many_body.is_empty() {
+            self.mb_loads.clear();
+            self.mb_loads.resize(self.elements.len(), [0.0; 6]);
+            for m in &mut self.many_body {
+                m.compute(&self.elements, &self.bonds, &mut self.mb_loads);
+            }
+        }
+    }
+
+    /// Rebuild the pair list and its incidence if the elements moved enough or the
+    /// bonded pairs changed; `true` when rebuilt.
+    fn refresh_pairs(&mut self) -> bool {
+        match &mut self.pairs {
+            Some(p) => {
+                let rebuilt = p.refresh(&self.elements, &self.bonds);
+                if rebuilt || self.pair_inc.built_for != p.len() || self.pair_inc.start.len() != self.elements.len() + 1 {
+                    self.pair_inc = Incidence::build(self.elements.len(), &p.i, &p.j);
+                }
+                rebuilt
+            }
+            None => false,
+        }
+    }
+
+    /// Phase (4): the element pass, then time and applied strain.
+    fn advance(&mut self, dt: f64) {
         self.integrate(dt);
         self.time += dt;
         self.steps += 1;
@@ -497,6 +656,11 @@ impl Simulation {
             Some(c) => (Some(&self.contact_inc), &c.force[..], &c.torque[..]),
             None => (None, &[][..], &[][..]),
         };
+        let (pi, pforce) = match &self.pairs {
+            Some(p) => (Some(&self.pair_inc), &p.force[..]),
+            None => (None, &[][..]),
+        };
+        let mb = if self.many_body.is_empty() { None } else { Some(&self.mb_loads[..]) };
         let l = self.velocity_gradient;
         StepCtx {
             radius: &e.radius,
@@ -507,6 +671,9 @@ impl Simulation {
             ci,
             cforce,
             ctq,
+            pi,
+            pforce,
+            mb,
             walls: &self.walls,
             mask: &self.grip_mask,
             gvel: &self.grip_vel,
@@ -595,6 +762,9 @@ struct StepCtx<'a> {
     ci: Option<&'a Incidence>,
     cforce: &'a [Vector3<f64>],
     ctq: &'a [[Vector3<f64>; 2]],
+    pi: Option<&'a Incidence>,
+    pforce: &'a [Vector3<f64>],
+    mb: Option<&'a [[f64; 6]]>,
     walls: &'a [Wall],
     mask: &'a [u8],
     gvel: &'a [Vector3<f64>],
@@ -608,24 +778,14 @@ struct StepCtx<'a> {
 }
 
 /// The element pass over one chunk (gather, damping, constraints, integration); also
-/// compiled for AVX-512 and AVX2 and picked at run time (same results: no fused
-/// multiply-add).
+/// compiled for AVX2 and picked at run time (same results: no fused multiply-add).
 fn element_chunk(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], vs: &mut [Vector3<f64>], ws: &mut [Vector3<f64>]) {
     match simd::level() {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: the level is never above what the CPU supports (`simd::level`).
-        Level::Avx512 => unsafe { element_chunk_avx512(cx, off, xs, vs, ws) },
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: as above (AVX2).
         Level::Avx2 => unsafe { element_chunk_avx2(cx, off, xs, vs, ws) },
         _ => element_chunk_generic::<false>(cx, off, xs, vs, ws),
     }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn element_chunk_avx512(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], vs: &mut [Vector3<f64>], ws: &mut [Vector3<f64>]) {
-    element_chunk_generic::<true>(cx, off, xs, vs, ws)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -635,16 +795,15 @@ unsafe fn element_chunk_avx2(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64
 }
 
 /// The element pass over one chunk, one element after the other: (A) gather its force
-/// and torque in a fixed order (bonds, contacts, walls); (B) local and viscous damping
-/// and the velocity update; (C) grip constraints and the position update. (B) and (C)
-/// in the same loop as (A), on the element's values in registers: against a second
-/// and third loop over blocks of 64 elements through by-component buffers (where (B)
-/// vectorised four elements wide), the pass is about 6 % faster (AMD EPYC, Zen 3) and simpler.
+/// and torque in a fixed order (bonds, contacts, pair forces, many-body terms, walls);
+/// (B) local and viscous damping and the velocity update; (C) grip constraints and the
+/// position update. (B) and (C) run in the same loop as (A), on the element's values
+/// in registers (docs/performance.md, item (dd)).
 /// `AVX`: the caller runs with AVX enabled (the records are then widened and summed
 /// four and two lanes at a time, [`add_loads_avx`]; the same bits).
 #[inline(always)]
 fn element_chunk_generic<const AVX: bool>(cx: &StepCtx<'_>, off: usize, xs: &mut [Vector3<f64>], vs: &mut [Vector3<f64>], ws: &mut [Vector3<f64>]) {
-    let StepCtx { radius, mass, inertia, bi, bends, ci, cforce, ctq, walls, mask, gvel, l, centre, spin, alpha, visc, g, dt } = *cx;
+    let StepCtx { radius, mass, inertia, bi, bends, ci, cforce, ctq, pi, pforce, mb, walls, mask, gvel, l, centre, spin, alpha, visc, g, dt } = *cx;
     let n = xs.len();
     let pf = simd::prefetch_records();
     for k in 0..n {
@@ -690,6 +849,16 @@ fn element_chunk_generic<const AVX: bool>(cx: &StepCtx<'_>, off: usize, xs: &mut
                 f += cforce[b] * SIGN[end];
                 t += ctq[b][end];
             }
+        }
+        if let Some(pi) = pi {
+            for &code in &pi.list[pi.start[el] as usize..pi.start[el + 1] as usize] {
+                f += pforce[(code >> 1) as usize] * SIGN[(code & 1) as usize];
+            }
+        }
+        if let Some(mb) = mb {
+            let q = &mb[el];
+            f += Vector3::new(q[0], q[1], q[2]);
+            t += Vector3::new(q[3], q[4], q[5]);
         }
         for w in walls {
             let ov = w.overlap(&xs[k], radius[el]);
@@ -828,7 +997,7 @@ fn sign(x: f64) -> f64 {
 mod tests {
     use super::*;
 
-    /// The element pass compiled for AVX-512, for AVX2 and portably gives the same bits.
+    /// The element pass compiled for AVX2 and portably gives the same bits.
     #[test]
     fn element_pass_variants_agree_bitwise() {
         use rand::{Rng, SeedableRng};
@@ -855,9 +1024,6 @@ mod tests {
                     #[cfg(target_arch = "x86_64")]
                     // SAFETY: called only when the CPU has the feature (checked below).
                     1 => unsafe { element_chunk_avx2(&cx, off, xs, vs, ws) },
-                    #[cfg(target_arch = "x86_64")]
-                    // SAFETY: as above.
-                    2 => unsafe { element_chunk_avx512(&cx, off, xs, vs, ws) },
                     _ => element_chunk(&cx, off, xs, vs, ws),
                 }
             }
@@ -870,9 +1036,6 @@ mod tests {
         {
             if std::arch::is_x86_feature_detected!("avx2") {
                 assert!(run(1) == reference, "AVX2 variant differs");
-            }
-            if std::arch::is_x86_feature_detected!("avx512f") {
-                assert!(run(2) == reference, "AVX-512 variant differs");
             }
         }
     }

@@ -1,10 +1,11 @@
 //! Which instruction set the DEM kernels run with.
 //!
-//! The bond kernel and the element pass are compiled three times — portable, AVX2
-//! (+ FMA) and AVX-512 — and every variant performs the same IEEE operations, so all
-//! three give bitwise the same result (tests compare them). The best level the CPU
-//! supports is detected once per process. The environment variable `MATPIPE_SIMD`
-//! (`portable`, `avx2` or `avx512`) caps it, to time or cross-check a variant on one
+//! The bond kernel and the element pass are compiled twice — portable and AVX2
+//! (+ FMA) — and both variants perform the same IEEE operations, so they give bitwise
+//! the same result (tests compare them). The best level the CPU supports is detected
+//! once per process. (No AVX-512 path is kept: none of the machines the project builds
+//! and tests on executes it.) The environment variable `MATPIPE_SIMD` (`portable` or
+//! `avx2`) caps it, to time or cross-check a variant on one
 //! machine; a level the CPU lacks, or an unknown value, is refused with a warning and
 //! the detected level used.
 //!
@@ -22,8 +23,6 @@ pub enum Level {
     Portable,
     /// AVX2 with FMA.
     Avx2,
-    /// AVX-512F.
-    Avx512,
 }
 
 impl Level {
@@ -31,9 +30,6 @@ impl Level {
     pub fn detected() -> Level {
         #[cfg(target_arch = "x86_64")]
         {
-            if std::arch::is_x86_feature_detected!("avx512f") {
-                return Level::Avx512;
-            }
             if std::arch::is_x86_feature_detected!("avx2")
                 && std::arch::is_x86_feature_detected!("fma")
             {
@@ -47,7 +43,6 @@ impl Level {
         match s.trim().to_ascii_lowercase().as_str() {
             "portable" => Some(Level::Portable),
             "avx2" => Some(Level::Avx2),
-            "avx512" => Some(Level::Avx512),
             _ => None,
         }
     }
@@ -70,7 +65,7 @@ pub fn level() -> Level {
                 }
                 None => {
                     tracing::warn!(
-                        "MATPIPE_SIMD={v} is not one of portable, avx2, avx512; using {best:?}"
+                        "MATPIPE_SIMD={v} is not one of portable, avx2; using {best:?}"
                     );
                     best
                 }
@@ -80,13 +75,10 @@ pub fn level() -> Level {
 }
 
 /// Whether the element pass prefetches the end-load records of the elements a few
-/// places on, and the AVX2 bond kernel the `j` ends' element state. Measured on
-/// bench30k: the element pass 25–30 % and the AVX2 kernel 10–15 % faster with it on an
-/// AMD EPYC (Zen 3, 512 KB of L2 per core); on an Intel Xeon (Emerald Rapids, 2 MB of
-/// L2 per core) an earlier form of the element-pass prefetch (a loop of its own,
-/// before the hand-written kernels) made that pass 40 % slower, and this form has not
-/// been timed there. So it is on for AMD CPUs only, unless `MATPIPE_PREFETCH` is `1`
-/// (on) or `0` (off).
+/// places on, and the AVX2 bond kernel the `j` ends' element state. It pays on AMD
+/// EPYC (Zen 3) and an earlier form of it cost time on an Intel Xeon
+/// (docs/performance.md, items (g), (g′), (w)), so it is on for AMD CPUs only, unless
+/// `MATPIPE_PREFETCH` is `1` (on) or `0` (off).
 pub fn prefetch_records() -> bool {
     static ON: OnceLock<bool> = OnceLock::new();
     *ON.get_or_init(|| match std::env::var("MATPIPE_PREFETCH").as_deref().map(str::trim) {
@@ -125,10 +117,10 @@ mod tests {
     #[test]
     fn levels_parse_and_order() {
         assert_eq!(Level::parse(" AVX2 "), Some(Level::Avx2));
-        assert_eq!(Level::parse("avx512"), Some(Level::Avx512));
+        assert_eq!(Level::parse("avx512"), None);
         assert_eq!(Level::parse("portable"), Some(Level::Portable));
         assert_eq!(Level::parse("sse"), None);
-        assert!(Level::Portable < Level::Avx2 && Level::Avx2 < Level::Avx512);
+        assert!(Level::Portable < Level::Avx2);
         assert!(level() <= Level::detected());
     }
 }

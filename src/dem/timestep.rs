@@ -5,9 +5,12 @@
 //!
 //! ```text
 //!     kₜ = Σ_bonds A·max(kₙ, kₛ)   (3×3 law: A·‖K‖∞, the row-sum norm bounding its eigenvalues)
-//!        + Σ_contacts max(kₙᶜ, kₛᶜ) + Σ_walls kₙʷ
+//!        + Σ_contacts max(kₙᶜ, kₛᶜ) + Σ_pairs |df/dr| + Σ_walls kₙʷ + many-body terms
 //!     k_r = Σ_bonds [max(kₙI, kₛJ) + A·kₛ·a²] + Σ_contacts kₛᶜ·a²     (a: arm to the contact point)
 //! ```
+//!
+//! (pair stiffness as [`super::pairs::PairLaw::stiffness`]; many-body terms report
+//! their own, [`super::manybody::ManyBody::stiffness`]); dead bonds have zero stiffness.
 //!
 //! and the critical step is `Δt_crit = minₑ min(√(m/kₜ), √(I/k_r))`. For a chain of
 //! equal masses the exact limit is `√(2m/kₜ)`, so the estimate already has a margin of
@@ -17,6 +20,7 @@
 use super::bonds::{disc, Bonds};
 use super::contacts::{Contacts, Wall};
 use super::elements::Elements;
+use super::sim::Simulation;
 
 /// Per-element stiffness sums (kₜ, k_r).
 pub fn element_stiffness(e: &Elements, bonds: &Bonds, contacts: Option<&Contacts>, walls: &[Wall]) -> Vec<(f64, f64)> {
@@ -64,10 +68,38 @@ pub fn element_stiffness(e: &Elements, bonds: &Bonds, contacts: Option<&Contacts
     k
 }
 
+/// Per-element stiffness sums (kₜ, k_r) of every interaction list of `sim`.
+pub fn simulation_stiffness(sim: &Simulation) -> Vec<(f64, f64)> {
+    let e = &sim.elements;
+    let mut k = element_stiffness(e, &sim.bonds, sim.contacts.as_ref(), &sim.walls);
+    if let Some(p) = &sim.pairs {
+        for q in 0..p.len() {
+            let (i, j) = (p.i[q] as usize, p.j[q] as usize);
+            let kp = p.law.stiffness((e.x[j] - e.x[i]).norm());
+            k[i].0 += kp;
+            k[j].0 += kp;
+        }
+    }
+    for m in &sim.many_body {
+        m.stiffness(e, &sim.bonds, &mut k);
+    }
+    k
+}
+
+/// Critical time step of everything acting in `sim` (bonds, contacts, pair forces,
+/// many-body terms, walls) and the element that sets it.
+pub fn critical_of(sim: &Simulation) -> Option<(f64, usize)> {
+    from_stiffness(&sim.elements, &simulation_stiffness(sim))
+}
+
 /// Critical time step `Δt_crit` (s) and the element that sets it; `None` when nothing
 /// is connected (no stiffness: any step is stable).
 pub fn critical(e: &Elements, bonds: &Bonds, contacts: Option<&Contacts>, walls: &[Wall]) -> Option<(f64, usize)> {
-    let k = element_stiffness(e, bonds, contacts, walls);
+    from_stiffness(e, &element_stiffness(e, bonds, contacts, walls))
+}
+
+/// `minₑ min(√(m/kₜ), √(I/k_r))` and its element.
+fn from_stiffness(e: &Elements, k: &[(f64, f64)]) -> Option<(f64, usize)> {
     let mut best: Option<(f64, usize)> = None;
     for (el, &(kt, kr)) in k.iter().enumerate() {
         let mut t = f64::INFINITY;

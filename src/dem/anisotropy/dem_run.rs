@@ -263,7 +263,7 @@ pub fn measure(asm: &mut Assembly, bm: &BondModel, paths: &[Path], cfg: &RunConf
             sp.integrate(sim, integrate_every as f64 * sim.dt());
             if k % every == 0 {
                 let (s, e) = if use_spheres {
-                    (tensor_stats(&sp.stress(sim)).0, tensor_stats(&sp.strain).0)
+                    (tensor_stats(&sp.stress(sim)?).0, tensor_stats(&sp.strain).0)
                 } else {
                     (sim.stress(), sim.grip_strain())
                 };
