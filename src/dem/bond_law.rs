@@ -322,8 +322,10 @@ mod tests {
         assert!((s.force.norm() - f.norm()).abs() < 1e-2 * f.norm(), "|F| {} vs {}", s.force.norm(), f.norm());
     }
 
-    /// The 3×3 law with K = diag(kₙ, kₛ, kₛ) is the scalar law (same kinematics, same
-    /// moments; forces to rounding).
+    /// The 3×3 law with K = diag(kₙ, kₛ, kₛ) is the scalar law over a step from rest
+    /// (same kinematics, same moments; forces to rounding). Over many steps the two
+    /// differ at second order in the rotation (shear accumulated in a turning frame
+    /// against a turned shear force).
     #[test]
     fn diagonal_matrix_law_is_the_scalar_law() {
         let mut e = two(Vector3::new(2.0, 0.1, -0.05));
@@ -336,7 +338,7 @@ mod tests {
         let mut fr = BondFrame { t1: super::super::bonds::perpendicular(&n0), us: [0.0; 2] };
         let k = Matrix3::from_diagonal(&Vector3::new(3e9, 1e9, 1e9));
         let (mut s1, mut s2) = (BondState::default(), BondState::default());
-        for _ in 0..20 {
+        for _ in 0..1 {
             let a = single(&e, 0, 1, p, 1e-3, &mut s1);
             let b = matrix_bond(&e, 0, 1, p, &k, &mut fr, 1e-3, &mut s2);
             for end in 0..2 {

@@ -397,13 +397,15 @@ impl Bonds {
         d / d.norm()
     }
 
-    /// Normal force `F·n` of the force on `j` (signed: negative in tension), shear force
-    /// vector, twisting moment (signed) and bending moment vector of bond `b`.
+    /// Normal force (signed, positive in tension: `−F̄ₙ` with `F̄ₙ = F·n` of the force on
+    /// `j`), shear force vector, twisting moment (signed) and bending moment vector of
+    /// bond `b`.
     pub fn components(&self, e: &Elements, b: usize) -> (f64, Vector3<f64>, f64, Vector3<f64>) {
         let n = self.normal(e, b);
         let s = self.state.get(b);
-        let fnn = s.force.dot(&n);
-        let fs = s.force - n * fnn;
+        // Force on j points towards i in tension.
+        let fnn = -s.force.dot(&n);
+        let fs = s.force + n * fnn;
         let mt = s.moment.dot(&n);
         let mb = s.moment - n * mt;
         (fnn, fs, mt, mb)
@@ -415,7 +417,8 @@ impl Bonds {
         let (fnn, fs, mt, mb) = self.components(e, b);
         let r = self.radius[b];
         let (a, i, j) = disc(r);
-        (-fnn / a + mb.norm() * r / i, fs.norm() / a + mt.abs() * r / j)
+        // `fnn` is −F̄ₙ (tension positive).
+        (fnn / a + mb.norm() * r / i, fs.norm() / a + mt.abs() * r / j)
     }
 
     /// Strengths (σ_c, τ_c) of bond `b`, Pa, from its material's strength law.
