@@ -4,10 +4,10 @@
 //! rotational invariance (seed Eq. 51–54), reproducibility over assembly seeds
 //! (Table 9), the Table 10 contour, isotropy, the imposed 3×3 bonds, and the extremes.
 
-use matpipe::dem::anisotropy::dem_run::{generate, measure, six_paths, BondModel, RunConfig};
-use matpipe::dem::anisotropy::invariance::compare;
+use matpipe::calibrate::cubic::dem_run::{generate, measure, six_paths, BondModel, RunConfig};
+use matpipe::calibrate::cubic::invariance::compare;
+use matpipe::calibrate::cubic::tensor::Path;
 use matpipe::dem::anisotropy::stiffness::seed_rotation_eq51;
-use matpipe::dem::anisotropy::tensor::Path;
 use matpipe::dem::anisotropy::{Cubic, Family, StiffnessModel};
 
 fn cfg(seed: u64) -> RunConfig {
@@ -72,7 +72,7 @@ fn six_path_tensor_is_cubic_and_rotation_invariant() {
     let s = inv.summary;
     // Eq. 52 vs 53: the rotated tensor is far from cubic in the assembly axes, yet the
     // measured and predicted tensors agree within the statistical error of two runs
-    assert!(matpipe::dem::anisotropy::Uncertainty::of(&inv.measured).zero_terms_max > 2.0 * u.zero_terms);
+    assert!(matpipe::calibrate::cubic::Uncertainty::of(&inv.measured).zero_terms_max > 2.0 * u.zero_terms);
     let se1 = r1.standard_error;
     let pair = |a: f64, b: f64| K_SE * (a * a + b * b).sqrt();
     // (rotating back mixes all constants, so each delta is measured against the largest se)
@@ -144,7 +144,7 @@ fn table10_all_eight_sets_land_on_the_seed_contour() {
     // C44/C11 0.302–0.323.
     let mut asm = generate(1000, 1).unwrap();
     let mut got = vec![];
-    for (an, as_, ak, _, _) in matpipe::dem::anisotropy::analytic::TABLE10 {
+    for (an, as_, ak, _, _) in matpipe::calibrate::cubic::analytic::TABLE10 {
         let m = StiffnessModel::new(Family::ZLt1, an, as_, ak, 1e14).unwrap();
         let r = measure(&mut asm, &BondModel::Spheroid(m), &[Path::Combined], &whole(1)).unwrap();
         got.push((r.cubic.c12 / r.cubic.c11, r.cubic.c44 / r.cubic.c11, r.ratio_se));

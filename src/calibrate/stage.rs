@@ -7,13 +7,13 @@
 //! 2. mean-field nearest solution of each model family (Z > 1, Z < 1, both with the
 //!    ⟨110⟩ extension) and of the imposed approach (`families.csv`);
 //! 3. surrogate-corrected DEM calibration of the best family
-//!    ([`crate::dem::anisotropy::calibration`]): error against DEM runs and wall time
+//!    ([`super::cubic::calibration`]): error against DEM runs and wall time
 //!    (`calibration_steps.csv`, `calibration_error.png`), one DEM run at the mean-field
 //!    optimum of the ⟨110⟩ extension and one with the imposed 3×3 bonds at C* = target;
 //! 4. the full tensor from six strain paths at the seed's MRV parameter set (a_n = 4.31,
 //!    a_s = 10, a_k = 0.355; Eq. 49–50), its uncertainty, and the rotational-invariance
 //!    test with the seed's rotation (Eq. 51–54) (`tensor.csv`, `invariance.csv`);
-//! 5. the minimum-representative-volume study ([`crate::dem::anisotropy::mrv`]):
+//! 5. the minimum-representative-volume study ([`super::cubic::mrv`]):
 //!    constants against element count with wall time, normalised by the largest
 //!    assembly (`mrv.csv`, `mrv.png`, Figure 48a), and reproducibility over assembly
 //!    seeds at the calibration size (Table 9);
@@ -31,19 +31,19 @@ use nalgebra::Matrix6;
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
 
-use crate::dem::anisotropy::analytic::{mean_field, OctantQuadrature, SphereQuadrature, ACCURATE_N, OCTANT_N};
-use crate::dem::anisotropy::calibration::{analytic_solution, calibrate, Calibration, Criterion, Options, Space};
-use crate::dem::anisotropy::dem_run::{generate, measure, six_paths, BondModel, DemOracle, RunConfig};
-use crate::dem::anisotropy::domain::{contour_points, domain_plot, read_crystals, sample_analytic, sample_dem, DemSample};
-use crate::dem::anisotropy::slices::{save_png as save_slices, slices, Surrogate};
+use super::cubic::analytic::{mean_field, OctantQuadrature, SphereQuadrature, ACCURATE_N, OCTANT_N};
+use super::cubic::calibration::{analytic_solution, calibrate, Calibration, Criterion, Options, Space};
+use super::cubic::dem_run::{generate, measure, six_paths, BondModel, DemOracle, RunConfig};
+use super::cubic::domain::{contour_points, domain_plot, read_crystals, sample_analytic, sample_dem, DemSample};
+use super::cubic::invariance::compare;
+use super::cubic::mrv;
+use super::cubic::slices::{save_png as save_slices, slices, Surrogate};
+use super::cubic::surrogate::Gp;
+use super::cubic::tensor::Path as StrainPath;
+use super::cubic::voigt::{rows_str, to_nested};
 use crate::dem::anisotropy::imposed;
-use crate::dem::anisotropy::invariance::compare;
-use crate::dem::anisotropy::mrv;
 use crate::dem::anisotropy::stiffness::seed_rotation_eq51;
-use crate::dem::anisotropy::surrogate::Gp;
-use crate::dem::anisotropy::tensor::Path as StrainPath;
-use crate::dem::anisotropy::voigt::{rows_str, to_nested, Cubic};
-use crate::dem::anisotropy::{AlphaBox, Family, StiffnessModel};
+use crate::dem::anisotropy::{AlphaBox, Cubic, Family, StiffnessModel};
 use crate::error::{Error, Result};
 use crate::io::{read_json, write_json, write_table, Table};
 use crate::pipeline::{normalise, Configured, Dep, ReportContext, RunContext, Scene, Stage};
@@ -250,7 +250,7 @@ impl Stage for CalibrateStage {
         };
         let mut imp_best = (vec![0.5, 0.5], f64::INFINITY);
         for s0 in [[0.3, 0.3], [0.7, 0.3], [0.5, 0.7], [0.8, 0.6]] {
-            let r = crate::dem::anisotropy::surrogate::nelder_mead(&imp_f, &s0, 0.15, 200);
+            let r = super::cubic::surrogate::nelder_mead(&imp_f, &s0, 0.15, 200);
             if r.1 < imp_best.1 {
                 imp_best = r;
             }
@@ -318,7 +318,7 @@ impl Stage for CalibrateStage {
             let r1 = measure(&mut asm_t, &BondModel::Spheroid(m0.clone().with_orientation(q)?), &six_paths(), &run_cfg(&p, seed))?;
             pb.finish_and_clear();
             let inv = compare(&r0.c, &r1.c, &q);
-            let mf = crate::dem::anisotropy::analytic::analytic(&m0, &SphereQuadrature::new(ACCURATE_N))?;
+            let mf = super::cubic::analytic::analytic(&m0, &SphereQuadrature::new(ACCURATE_N))?;
             let tab = |c: &Matrix6<f64>| (0..6).map(|i| (0..6).map(|j| c[(i, j)] * 1e-9).collect::<Vec<_>>()).collect::<Vec<_>>();
             let mut t = Table::new();
             for (name, c) in [("C_Eq49", &r0.c), ("C_rotated_predicted_Eq52", &inv.predicted), ("C_rotated_measured_Eq53", &inv.measured)] {
@@ -564,15 +564,15 @@ impl Stage for CalibrateStage {
         let domain_s = t_dom.elapsed().as_secs_f64();
         // surrogate on the a_n = a_s plane: mean field + GP discrepancy from the DEM runs
         let xs: Vec<[f64; 3]> = cal.steps.iter().map(|s| s.alpha).collect();
-        let d12: Vec<f64> = cal.steps.iter().map(|s| s.measured[0] - crate::dem::anisotropy::analytic::ratios_fast(&best_space.model(s.alpha, 1.0).unwrap_or_else(|_| final_model.clone()), &oq)[0]).collect();
-        let d44: Vec<f64> = cal.steps.iter().map(|s| s.measured[1] - crate::dem::anisotropy::analytic::ratios_fast(&best_space.model(s.alpha, 1.0).unwrap_or_else(|_| final_model.clone()), &oq)[1]).collect();
+        let d12: Vec<f64> = cal.steps.iter().map(|s| s.measured[0] - super::cubic::analytic::ratios_fast(&best_space.model(s.alpha, 1.0).unwrap_or_else(|_| final_model.clone()), &oq)[0]).collect();
+        let d44: Vec<f64> = cal.steps.iter().map(|s| s.measured[1] - super::cubic::analytic::ratios_fast(&best_space.model(s.alpha, 1.0).unwrap_or_else(|_| final_model.clone()), &oq)[1]).collect();
         let g12 = Gp::fit(&xs, &d12, 5e-3, 0.01)?;
         let g44 = Gp::fit(&xs, &d44, 5e-3, 0.01)?;
         let oq24 = OctantQuadrature::new(24);
         let sur = |u: f64, v: f64, which: usize| -> f64 {
             let al = [u, u, v];
             let Ok(m) = best_space.model(al, 1.0) else { return f64::NAN };
-            let r = crate::dem::anisotropy::analytic::ratios_fast(&m, &oq24);
+            let r = super::cubic::analytic::ratios_fast(&m, &oq24);
             if which == 0 {
                 r[0] + g12.predict(&al).0
             } else {

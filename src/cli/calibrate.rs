@@ -5,8 +5,8 @@ use std::process::ExitCode;
 use clap::Subcommand;
 use serde_json::json;
 
-use matpipe::dem::anisotropy::analytic::{OctantQuadrature, OCTANT_N};
-use matpipe::dem::anisotropy::calibration::{analytic_solution, Criterion, Space};
+use matpipe::calibrate::cubic::analytic::{OctantQuadrature, OCTANT_N};
+use matpipe::calibrate::cubic::calibration::{analytic_solution, Criterion, Space};
 use matpipe::dem::anisotropy::{AlphaBox, Cubic, Family};
 
 #[derive(Subcommand, Debug)]

@@ -5,11 +5,11 @@ use std::process::ExitCode;
 use clap::{Args, Subcommand};
 use serde_json::json;
 
-use matpipe::dem::anisotropy::analytic::{analytic, appendix_d, SphereQuadrature, ACCURATE_N};
-use matpipe::dem::anisotropy::dem_run::{generate, measure, six_paths, BondModel, RunConfig};
-use matpipe::dem::anisotropy::mrv;
-use matpipe::dem::anisotropy::tensor::Path;
-use matpipe::dem::anisotropy::voigt::to_nested;
+use matpipe::calibrate::cubic::analytic::{analytic, appendix_d, SphereQuadrature, ACCURATE_N};
+use matpipe::calibrate::cubic::dem_run::{generate, measure, six_paths, BondModel, RunConfig};
+use matpipe::calibrate::cubic::mrv;
+use matpipe::calibrate::cubic::tensor::Path;
+use matpipe::calibrate::cubic::voigt::to_nested;
 use matpipe::dem::anisotropy::{Family, StiffnessModel};
 
 /// The model parameters shared by both commands.

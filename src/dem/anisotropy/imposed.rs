@@ -28,7 +28,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::voigt::Cubic;
+use super::cubic::Cubic;
 use crate::error::{Error, Result};
 
 /// The bond frame (v_n, v_p, v_e) of Eq. 22 as the columns of a matrix.

@@ -1,5 +1,5 @@
-//! Cubic elastic anisotropy of bonded-particle assemblies (seed section 2.2.5,
-//! Appendices A–D).
+//! Cubic elastic anisotropy of bonded-particle assemblies: the bond-stiffness
+//! functions (seed section 2.2.5, Eq. 22–36, Appendix D).
 //!
 //! Bond stiffnesses are assigned from each bond's *initial* direction relative to
 //! imagined crystal axes so that a random, on-average isotropic packing responds as a
@@ -8,44 +8,16 @@
 //! - [`stiffness`]: spheroid envelopes on ⟨100⟩, ⟨111⟩, ⟨110⟩ (Eq. 26–35), the two
 //!   model families, the log-normalised α (Eq. 36), crystal orientation;
 //! - [`imposed`]: the imposed approach's full 3×3 bond stiffness K(θ, φ) (Eq. 22–25);
-//! - [`voigt`]: Voigt notation, cubic tensors, rotation, uncertainty metrics (Eq. 50);
-//! - [`tensor`]: six strain paths, slope fits, the 21-constant least squares
-//!   (Eq. 37–47) and the combined deformation (Eq. 48);
-//! - [`analytic`]: the mean-field model with its sphere quadrature (Appendix A, D);
-//! - [`invariance`]: rotational invariance of the stiffness tensor (Eq. 51–54);
-//! - [`dem_run`]: DEM runs of the model: stiffness assignment (spheroid or imposed
-//!   3×3 bonds), strain paths, measurement spheres, stability guard;
-//! - [`mrv`]: minimum representative volume and reproducibility over seeds
-//!   (Figure 48a, Table 9);
-//! - [`slices`]: slices of the DEM surrogate over the parameter space (Figures 52–53);
-//! - [`surrogate`]: Gaussian-process surrogate with its own uncertainty;
-//! - [`calibration`]: target constants → model parameters;
-//! - [`domain`]: the accessible domain, literature crystals, maps.
+//! - [`cubic`]: the three cubic constants and their Voigt matrix (Eq. 21).
 //!
-//! # Findings against the seed
-//!
-//! - The mean-field model reproduces the analytic columns of Table 10 to ≤ 0.004
-//!   (with the deviations read as model − DEM; the table's header says the opposite).
-//! - The DEM reproduces the Table 10 contour (set i: C12/C11 ≈ 0.19–0.20,
-//!   C44/C11 ≈ 0.36 against the seed's 0.20, 0.35) and the seed's Zener ratio for the
-//!   MRV parameters (Z ≈ 1.28 against 1.26), with C12/C11 lower than the seed's 0.40
-//!   (our assemblies have coordination ≈ 6.9 against 7.7).
-//! - The ⟨110⟩ extension as written (w = 0.5) makes the shear stiffness negative in
-//!   some directions unless a_s ∈ ~(0.29, 2.65); within that range it does not widen
-//!   the Zener range in the mean field, and it stays bounded by C12 = C44.
+//! Calibrating these functions against target constants — the mean-field model, the
+//! DEM strain-path runs, the 21-constant fit, the surrogate and the studies built on
+//! them — lives beside the `calibrate` stage (`matpipe::calibrate::cubic`), which
+//! depends on the engine and not the other way round.
 
-pub mod analytic;
-pub mod calibration;
-pub mod dem_run;
-pub mod domain;
+pub mod cubic;
 pub mod imposed;
-pub mod invariance;
-pub mod mrv;
-pub mod slices;
 pub mod stiffness;
-pub mod surrogate;
-pub mod tensor;
-pub mod voigt;
 
+pub use cubic::Cubic;
 pub use stiffness::{AlphaBox, Axes, Family, StiffnessModel};
-pub use voigt::{Cubic, Uncertainty};

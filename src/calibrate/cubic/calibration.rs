@@ -26,9 +26,9 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use super::analytic::{analytic, ratios_fast, OctantQuadrature, SphereQuadrature};
-use super::stiffness::{AlphaBox, Family, StiffnessModel};
 use super::surrogate::{nelder_mead, Gp};
-use super::voigt::Cubic;
+use crate::dem::anisotropy::stiffness::{AlphaBox, Family, StiffnessModel};
+use crate::dem::anisotropy::Cubic;
 use crate::error::{Error, Result};
 
 /// How to choose among parameter sets that give the same ratios.
@@ -350,7 +350,7 @@ impl Oracle for AnalyticOracle<'_> {
         Ok(Measurement {
             ratios: [r.c12_c11 + b[0], r.c44_c11 + b[1]],
             // ρ⟨A l²⟩ = 1 m: C11 in Pa equals the dimensionless C11 times k0 (Pa/m · m)
-            c11_pa: crate::dem::anisotropy::analytic::model_tensor(m, self.q)[(0, 0)] * m.k0_pa_per_m,
+            c11_pa: crate::calibrate::cubic::analytic::model_tensor(m, self.q)[(0, 0)] * m.k0_pa_per_m,
             ratio_sd: 1e-3,
             strain_noise: None,
             flags: vec![],
@@ -361,7 +361,7 @@ impl Oracle for AnalyticOracle<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dem::anisotropy::analytic::{FAST_N, OCTANT_N};
+    use crate::calibrate::cubic::analytic::{FAST_N, OCTANT_N};
 
     #[test]
     fn analytic_first_guess_hits_a_reachable_target_on_both_criteria() {

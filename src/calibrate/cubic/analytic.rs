@@ -38,8 +38,9 @@
 
 use nalgebra::{Matrix3, Matrix6, Vector3};
 
-use super::stiffness::StiffnessModel;
-use super::voigt::{Cubic, PAIRS};
+use super::voigt::PAIRS;
+use crate::dem::anisotropy::stiffness::StiffnessModel;
+use crate::dem::anisotropy::Cubic;
 use crate::error::{Error, Result};
 
 /// Quadrature order giving ratios converged to ~2·10⁻⁵ over the seed's box.
@@ -326,8 +327,8 @@ pub fn appendix_d(m: &StiffnessModel, q: &SphereQuadrature) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::calibrate::cubic::voigt::{rotate, vanishing_terms};
     use crate::dem::anisotropy::stiffness::{rotation_xyz, AlphaBox, Family};
-    use crate::dem::anisotropy::voigt::{rotate, vanishing_terms};
 
     #[test]
     fn gauss_legendre_integrates_polynomials_exactly() {

@@ -36,10 +36,11 @@ use nalgebra::{Matrix3, Matrix6, Vector3};
 
 use super::analytic::affine_tensor;
 use super::calibration::{Measurement, Oracle};
-use super::imposed;
-use super::stiffness::StiffnessModel;
 use super::tensor::{solve21, solve_combined, Path, Record, TensorFit};
-use super::voigt::{stress_to_voigt, strain_to_voigt, Cubic, Uncertainty};
+use super::voigt::{stress_to_voigt, strain_to_voigt, Uncertainty};
+use crate::dem::anisotropy::imposed;
+use crate::dem::anisotropy::stiffness::StiffnessModel;
+use crate::dem::anisotropy::Cubic;
 use crate::dem::assembly::{Assembly, AssemblyParams};
 use crate::dem::measure::{tensor_stats, MeasurementSpheres};
 use crate::error::{Error, Result};

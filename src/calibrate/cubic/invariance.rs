@@ -11,7 +11,8 @@
 use nalgebra::{Matrix3, Matrix6};
 use serde::{Deserialize, Serialize};
 
-use super::voigt::{rotate, Cubic, Uncertainty};
+use super::voigt::{rotate, Uncertainty};
+use crate::dem::anisotropy::Cubic;
 
 /// The comparison of Eq. 52–54.
 #[derive(Debug, Clone)]
@@ -88,7 +89,7 @@ pub fn compare(c0: &Matrix6<f64>, c_rot: &Matrix6<f64>, q: &Matrix3<f64>) -> Inv
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dem::anisotropy::analytic::{model_tensor, SphereQuadrature};
+    use crate::calibrate::cubic::analytic::{model_tensor, SphereQuadrature};
     use crate::dem::anisotropy::stiffness::{seed_rotation_eq51, Family, StiffnessModel};
 
     #[test]

@@ -222,7 +222,7 @@ pub fn contour_points(f: &dyn Fn(f64, f64) -> f64, level: f64, n: usize) -> (Vec
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dem::anisotropy::analytic::OCTANT_N;
+    use crate::calibrate::cubic::analytic::OCTANT_N;
     use crate::dem::anisotropy::stiffness::{AlphaBox, Family};
 
     #[test]

@@ -32,9 +32,9 @@
 use serde::{Deserialize, Serialize};
 
 use super::dem_run::{generate, measure, BondModel, RunConfig};
-use super::stiffness::StiffnessModel;
 use super::tensor::Path;
-use super::voigt::Cubic;
+use crate::dem::anisotropy::stiffness::StiffnessModel;
+use crate::dem::anisotropy::Cubic;
 use crate::dem::assembly::Assembly;
 use crate::error::{Error, Result};
 

@@ -30,7 +30,8 @@ use faer::Mat;
 use nalgebra::{Matrix3, Matrix6, Vector6};
 use serde::{Deserialize, Serialize};
 
-use super::voigt::{Cubic, Uncertainty, PAIRS};
+use super::voigt::{Uncertainty, PAIRS};
+use crate::dem::anisotropy::Cubic;
 use crate::error::{Error, Result};
 
 /// A deformation path.
