@@ -1,5 +1,6 @@
 //! Assembly-level physics: generation, determinism, tension–compression symmetry,
-//! Young's modulus linear in bond stiffness, Poisson ratio, measurement spheres.
+//! Young's modulus linear in bond stiffness at a fixed strain rate, Poisson ratio,
+//! measurement spheres.
 
 use matpipe::dem::assembly::{Assembly, AssemblyParams};
 use matpipe::dem::measure::{tensor_stats, MeasurementSpheres};
@@ -58,20 +59,49 @@ fn tension_and_compression_are_symmetric_with_zero_element_stiffness() {
     assert!(t.inertial_number < 1e-3, "quasi-static: I = {}", t.inertial_number);
 }
 
+/// E(3k)/E(k) = 3 at one physical loading: the same strain rate (1/s) and time step (s)
+/// for both stiffnesses, E read at the end of loading (no hold, which would relax any
+/// lag away). With the rate set per step instead, Δt ∝ 1/√k makes the two runs the
+/// same in dimensionless time and the ratio is 3 whatever the rate; here the softer
+/// assembly is loaded √3 times faster relative to its own dynamics, so the ratio is 3
+/// only when both runs are quasi-static and the response linear — and ten times the
+/// rate takes it outside the bound.
 #[test]
-fn youngs_modulus_scales_with_bond_stiffness_and_poisson_ratio_is_in_the_seed_band() {
+fn youngs_modulus_is_linear_in_bond_stiffness_at_a_fixed_strain_rate_and_poisson_ratio_is_in_the_seed_band() {
+    const RATE_PER_S: f64 = 0.1;
+    const DT_S: f64 = 4.0e-7;
     let a = small();
-    let r1 = isotropic::uniaxial(a, 2, 1e-4, 1500, 1000).unwrap();
     let mut stiff = a.clone();
     for b in 0..stiff.sim.bonds.len() {
         stiff.sim.bonds.kn[b] = 3.0 * a.sim.bonds.kn[b];
         stiff.sim.bonds.ks[b] = 3.0 * a.sim.bonds.ks[b];
     }
-    let r3 = isotropic::uniaxial(&stiff, 2, 1e-4, 1500, 1000).unwrap();
+    let crit = |asm: &Assembly| {
+        let mut sim = asm.sim.clone();
+        sim.update_dt().unwrap();
+        sim.dt_critical()
+    };
+    let (c1, c3) = (crit(a), crit(&stiff));
+    assert!(DT_S < 0.8 * c3 && c3 < c1, "Δt = {DT_S:e} s against the critical steps {c3:e} s (3k), {c1:e} s (k)");
+    let pair = |rate: f64| {
+        let r1 = isotropic::uniaxial_timed(a, 2, 1e-4, rate, DT_S, 0).unwrap();
+        let r3 = isotropic::uniaxial_timed(&stiff, 2, 1e-4, rate, DT_S, 0).unwrap();
+        assert_eq!(r1.steps, r3.steps);
+        (r1, r3)
+    };
+    let (r1, r3) = pair(RATE_PER_S);
+    assert_eq!(r1.steps, 2500);
     let ratio = r3.e_pa / r1.e_pa;
-    assert!((ratio - 3.0).abs() < 0.01, "E ratio {ratio}");
+    assert!((ratio - 3.0).abs() < 3e-3, "E ratio {ratio}");
+    for r in [&r1, &r3] {
+        assert!(r.inertial_number < matpipe::dem::sim::Simulation::QUASI_STATIC, "quasi-static: I = {:e}", r.inertial_number);
+    }
     assert!((r3.nu - r1.nu).abs() < 0.01);
     assert!(r1.nu > 0.18 && r1.nu < 0.25, "Poisson ratio {} outside the seed's 0.18–0.25 (§2.2.4.4)", r1.nu);
+    // The check can fail: ten times the rate, and the softer assembly lags behind.
+    let (f1, f3) = pair(10.0 * RATE_PER_S);
+    let fast = f3.e_pa / f1.e_pa;
+    assert!((fast - 3.0).abs() > 3.0 * 3e-3, "E ratio at {} /s: {fast}", 10.0 * RATE_PER_S);
 }
 
 #[test]

@@ -6,8 +6,13 @@
 //!    `tensile` stage's `targets.E_GPa` when that stage is in the scene (E is linear in
 //!    the bond stiffness), else use `bond_modulus_GPa`.
 //! 3. Uniaxial tension and compression (lateral faces free): E, ν, and the
-//!    tension–compression symmetry (Fig. 40–41, 43); a second run at twice the bond
-//!    stiffness checks that E scales linearly; the inertial numbers (quasi-static < 10⁻³).
+//!    tension–compression symmetry (Fig. 40–41, 43); the inertial numbers
+//!    (quasi-static < 10⁻³). Linearity in the bond stiffness: E(2k)/E(k) from two runs
+//!    at one physical loading — the tension test's strain rate (1/s) and the doubled
+//!    assembly's automatic time step (s, below both critical steps) — read at the end
+//!    of loading. (At a rate set per step the ratio is 2 by dimensional invariance,
+//!    Δt ∝ 1/√k, whatever the rate; at one rate and step it is 2 only when both runs
+//!    are quasi-static.)
 //! 4. A small benchmark (ns per bond-step against N).
 //!
 //! Outputs: `results.json`, `coordination.{csv,parquet,png,svg}`,
@@ -176,7 +181,7 @@ impl Stage for DemStage {
             None => None,
         };
         let t_tests = Instant::now();
-        let pb = ctx.progress(5, "elastic checks");
+        let pb = ctx.progress(6, "elastic checks");
         let mut scale = 1.0;
         let mut tension = isotropic::uniaxial(&asm, 2, p.strain, p.load_steps, p.hold_steps)?;
         if let Some(e_target) = target {
@@ -197,7 +202,15 @@ impl Stage for DemStage {
             stiff.sim.bonds.kn[b] *= 2.0;
             stiff.sim.bonds.ks[b] *= 2.0;
         }
-        let doubled = isotropic::uniaxial(&stiff, 2, p.strain, p.load_steps, p.hold_steps)?;
+        let (rate, dt) = {
+            let mut s = asm.sim.clone();
+            let rate = p.strain / (p.load_steps as f64 * s.update_dt()?);
+            let mut s = stiff.sim.clone();
+            (rate, s.update_dt()?)
+        };
+        let single = isotropic::uniaxial_timed(&asm, 2, p.strain, rate, dt, 0)?;
+        pb.inc(1);
+        let doubled = isotropic::uniaxial_timed(&stiff, 2, p.strain, rate, dt, 0)?;
         pb.finish_and_clear();
         let tests_s = t_tests.elapsed().as_secs_f64();
         for (name, t) in [("tension", &tension), ("compression", &compression)] {
@@ -207,6 +220,13 @@ impl Stage for DemStage {
                     t.inertial_number
                 ));
             }
+        }
+        let e_ratio_doubled = doubled.e_pa / single.e_pa;
+        if (e_ratio_doubled - 2.0).abs() > 0.01 {
+            warnings.push(format!(
+                "E(2·k_bond)/E(k_bond) = {e_ratio_doubled:.4} at one strain rate ({rate:.3e} /s) and Δt ({dt:.3e} s): \
+                 off 2 by more than 0.5 %, the loading is not quasi-static: use more load_steps"
+            ));
         }
         let nu_mean = (tension.nu + compression.nu) / 2.0;
         if nu_mean < SEED_NU.0 || nu_mean > SEED_NU.1 {
@@ -282,8 +302,12 @@ impl Stage for DemStage {
             "tension": {"E_GPa": tension.e_pa / 1e9, "nu": tension.nu, "stress_MPa": tension.stress_pa / 1e6, "strain": tension.strain, "inertial_number": tension.inertial_number},
             "compression": {"E_GPa": compression.e_pa / 1e9, "nu": compression.nu, "stress_MPa": compression.stress_pa / 1e6, "strain": compression.strain, "inertial_number": compression.inertial_number},
             "lateral_x": {"E_GPa": lateral.e_pa / 1e9, "nu": lateral.nu},
-            "doubled_bond_stiffness": {"E_GPa": doubled.e_pa / 1e9, "nu": doubled.nu},
-            "E_ratio_doubled": doubled.e_pa / tension.e_pa,
+            "doubled_bond_stiffness": {
+                "E_GPa": doubled.e_pa / 1e9, "nu": doubled.nu, "E_GPa_single": single.e_pa / 1e9,
+                "strain_rate_per_s": rate, "dt_s": dt, "steps": single.steps,
+                "inertial_number": single.inertial_number.max(doubled.inertial_number),
+            },
+            "E_ratio_doubled": e_ratio_doubled,
             "tension_compression_asymmetry": (tension.e_pa - compression.e_pa).abs() / tension.e_pa,
             "elastic_tests_wall_s": tests_s,
             "bench": bench_rows,
@@ -303,7 +327,7 @@ impl Stage for DemStage {
         };
         let mut blocks = vec![Block::Text(format!(
             "Assembly of {} elements and {} bonds (void fraction {:.3}, coordination {:.2}), generated in {:.1} s; \
-             bond modulus {:.4} GPa, kₛ/kₙ from the scene. Elastic tests (tension, compression, lateral, doubled stiffness) {:.1} s.",
+             bond modulus {:.4} GPa, kₛ/kₙ from the scene. Elastic tests (tension, compression, lateral, k and 2k at one strain rate) {:.1} s.",
             f(&["assembly", "elements"]),
             f(&["assembly", "bonds"]),
             f(&["assembly", "void_fraction"]),
@@ -322,7 +346,7 @@ impl Stage for DemStage {
             Comparison::new("Poisson ratio (compression)", "", f(&["compression", "nu"]), Some(0.215), "seed §2.2.4.4: 0.18–0.25"),
             Comparison::new("E_compression / E_tension", "", f(&["compression", "E_GPa"]) / f(&["tension", "E_GPa"]), Some(1.0), "seed Fig. 40–41 (symmetry)"),
             Comparison::new("E_x / E_z (isotropy)", "", f(&["lateral_x", "E_GPa"]) / f(&["tension", "E_GPa"]), Some(1.0), "isotropic assembly"),
-            Comparison::new("E(2·k_bond) / E(k_bond)", "", f(&["E_ratio_doubled"]), Some(2.0), "seed §2.2.4.4 (E adjustable by bond stiffness)"),
+            Comparison::new("E(2·k_bond) / E(k_bond), one strain rate and Δt", "", f(&["E_ratio_doubled"]), Some(2.0), "seed §2.2.4.4 (E adjustable by bond stiffness); quasi-static linear response"),
         ];
         let et = v["E_target_GPa"].as_f64();
         rows.push(Comparison::new(
