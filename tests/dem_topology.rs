@@ -1,7 +1,7 @@
 //! Changing bond networks: breaking, re-forming and forming bonds inside a run, the
 //! time-step guard, stale index holders, stored 3×3 laws.
 
-use matpipe::dem::anisotropy::voigt::Cubic;
+use matpipe::dem::anisotropy::Cubic;
 use matpipe::dem::bench::lattice;
 use matpipe::dem::hooks::Driver;
 use matpipe::dem::measure::MeasurementSpheres;

@@ -15,7 +15,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::anisotropy::imposed;
 use super::anisotropy::stiffness::StiffnessModel;
-use super::anisotropy::voigt::Cubic;
+use super::anisotropy::Cubic;
 use crate::error::{Error, Result};
 
 /// A bond's translational stiffness as a function of its direction `n` (unit, from `i`
