@@ -203,6 +203,7 @@ fn time_step_shrinks_when_bonds_stiffen_or_a_stiff_pair_force_appears() {
     let (mut s2, _) = lattice(2000, 3).unwrap();
     s2.update_dt().unwrap();
     s2.params.dt = Some(0.9 * s2.dt_critical());
+    s2.params.reduce_dt = false;
     let err = s2.run_driven(15, &mut Stiffen { dts: vec![], kn }).unwrap_err().to_string();
     assert!(err.contains("critical step"), "{err}");
 }
