@@ -122,3 +122,28 @@ fn bench_refuses_a_malformed_assembly_naming_file_and_line() {
     assert!(!ok);
     assert!(err.contains("spheres.txt") && err.contains("line 3") && err.contains("column 4"), "{err}");
 }
+
+/// `--physics-out`: the top grip's reaction force every `--record-every` steps from rest,
+/// with the damping off and the step within safety·Δt_crit.
+#[test]
+fn bench_physics_out_writes_the_grip_force_series() {
+    let d = tempfile::tempdir().unwrap();
+    let csv = d.path().join("grip.csv");
+    let (ok, out, err) = matpipe(&[
+        "dem", "bench", "--elements", "2000", "--steps", "40", "--record-every", "20", "--threads", "1", "--no-damping",
+        "--physics-out", csv.to_str().unwrap(), "--json",
+    ]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["local_damping"].as_f64(), Some(0.0));
+    assert_eq!(v["records"].as_u64(), Some(3));
+    let (dt, crit) = (v["dt_s"].as_f64().unwrap(), v["dt_critical_s"].as_f64().unwrap());
+    assert!(dt > 0.0 && dt <= 0.8 * crit * (1.0 + 1e-12), "dt {dt:e}, critical {crit:e}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "step,time_s,grip_force_z_N");
+    let steps: Vec<&str> = lines[1..].iter().map(|l| l.split(',').next().unwrap()).collect();
+    assert_eq!(steps, ["0", "20", "40"]);
+    let last: f64 = lines[3].split(',').nth(2).unwrap().parse().unwrap();
+    assert!(last < 0.0 && (last - v["grip_force_z_N"].as_f64().unwrap()).abs() == 0.0, "{text}");
+}

@@ -85,7 +85,28 @@ pub struct BenchArgs {
     /// after the run (used by scripts/bench_vs_lammps.sh).
     #[arg(long)]
     pub lammps_data: Option<PathBuf>,
-    /// Print JSON (keys elements, bonds, threads, ns_per_bond_step, steps_per_s, wall_s, simd, prefetch).
+    /// Physics mode: instead of timing, run `--steps` steps from rest and write the axial
+    /// reaction force on the top grip every `--record-every` steps to this CSV
+    /// (`step,time_s,grip_force_z_N`; the net force of the bonds on the top-grip elements,
+    /// negative in tension). The step is the smaller of the case's own and
+    /// `safety·Δt_crit`. Used by `scripts/bench_vs_lammps.sh --physics`.
+    #[arg(long)]
+    pub physics_out: Option<PathBuf>,
+    /// Steps between two records of `--physics-out`.
+    #[arg(long, default_value_t = 20)]
+    pub record_every: u64,
+    /// Switch damping off (local damping 0, viscous 0).
+    #[arg(long)]
+    pub no_damping: bool,
+    /// Write the assembly as a LAMMPS data file with one bond type per bond here, and the
+    /// types' `bpm/rotational` coefficients as `bond_coeff` commands to FILE.coeffs (each
+    /// bond's own kₙA, kₛA, kₛJ, kₙI; unbreakable, undamped), to include after
+    /// `bond_style` (used by `scripts/bench_vs_lammps.sh --physics`).
+    #[arg(long)]
+    pub lammps_physics_data: Option<PathBuf>,
+    /// Print JSON (keys elements, bonds, threads, ns_per_bond_step, steps_per_s, wall_s, simd, prefetch;
+    /// with `--physics-out`: elements, bonds, steps, record_every, dt_s, dt_critical_s,
+    /// local_damping, viscous_per_s, grip_force_z_N, wall_s).
     #[arg(long)]
     pub json: bool,
 }
@@ -147,6 +168,7 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
+        Command::Bench(a) if a.physics_out.is_some() => bench_physics(a),
         Command::Bench(a) => {
             let pl = pool(a.threads)?;
             let r = pl.install(|| -> anyhow::Result<bench::BenchResult> {
@@ -154,9 +176,15 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
                     Some(d) => bench::load_dir(d)?,
                     None => bench::lattice(a.elements, a.seed)?,
                 };
+                if a.no_damping {
+                    bench::no_damping(&mut sim);
+                }
                 if let Some(p) = &a.lammps_data {
                     let (lo, hi) = sim.elements.bounds();
                     matpipe::dem::output::write_lammps_data(p, &sim, lo, hi)?;
+                }
+                if let Some(p) = &a.lammps_physics_data {
+                    bench::write_lammps_physics_data(p, &sim)?;
                 }
                 Ok(bench::run(&mut sim, a.steps, a.warmup)?)
             })?;
@@ -192,4 +220,62 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
         }
         Command::Anisotropy(c) => dem_anisotropy::run(c),
     }
+}
+
+/// `matpipe dem bench --physics-out FILE`: the grip-force record of the load case.
+fn bench_physics(a: &BenchArgs) -> anyhow::Result<ExitCode> {
+    let out = a.physics_out.as_ref().expect("physics mode");
+    let pl = pool(a.threads)?;
+    let (run, sim) = pl.install(|| -> anyhow::Result<(bench::PhysicsRun, matpipe::dem::sim::Simulation)> {
+        let (mut sim, case) = match &a.assembly {
+            Some(d) => bench::load_dir(d)?,
+            None => bench::lattice(a.elements, a.seed)?,
+        };
+        if a.no_damping {
+            bench::no_damping(&mut sim);
+        }
+        bench::comparison_dt(&mut sim, &case)?;
+        if let Some(p) = &a.lammps_data {
+            let (lo, hi) = sim.elements.bounds();
+            matpipe::dem::output::write_lammps_data(p, &sim, lo, hi)?;
+        }
+        if let Some(p) = &a.lammps_physics_data {
+            bench::write_lammps_physics_data(p, &sim)?;
+        }
+        let run = bench::run_physics(&mut sim, &case, a.steps, a.record_every)?;
+        bench::write_grip_csv(out, &run)?;
+        Ok((run, sim))
+    })?;
+    let last = run.records.last().map(|r| r.force[2]).unwrap_or(0.0);
+    if a.json {
+        super::print_json(&serde_json::json!({
+            "elements": sim.elements.len(),
+            "bonds": sim.bonds.len(),
+            "steps": run.steps,
+            "record_every": run.every,
+            "records": run.records.len(),
+            "dt_s": run.dt_s,
+            "dt_critical_s": run.dt_critical_s,
+            "dt_safety": sim.params.dt_safety,
+            "local_damping": sim.params.local_damping,
+            "viscous_per_s": sim.params.viscous_per_s,
+            "grip_force_z_N": last,
+            "wall_s": run.wall_s,
+        }))?;
+    } else {
+        println!(
+            "{} elements, {} bonds: {} steps of {:.4e} s (critical {:.4e} s), local damping {}, top-grip force z {:.6e} N at the end; \
+             {} records in {}",
+            sim.elements.len(),
+            sim.bonds.len(),
+            run.steps,
+            run.dt_s,
+            run.dt_critical_s,
+            sim.params.local_damping,
+            last,
+            run.records.len(),
+            out.display()
+        );
+    }
+    Ok(ExitCode::SUCCESS)
 }

@@ -273,3 +273,252 @@ pub fn run(sim: &mut Simulation, steps: u64, warmup: u64) -> Result<BenchResult>
         stress_zz_pa: sim.stress()[(2, 2)],
     })
 }
+
+/// One record of a physics run: the step whose positions the bond forces were computed
+/// from, its time, and the reaction force on the top grip.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GripRecord {
+    /// Step of the positions (0 = the initial, stress-free state).
+    pub step: u64,
+    /// `step·Δt`, s.
+    pub time_s: f64,
+    /// Reaction force on the top grip (the net force of the bonds on its elements), N.
+    pub force: [f64; 3],
+}
+
+/// Result of a physics run ([`run_physics`]).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct PhysicsRun {
+    /// Time step used, s.
+    pub dt_s: f64,
+    /// The critical step estimate of the assembly, s.
+    pub dt_critical_s: f64,
+    /// Steps of positions advanced (the last record is at this step).
+    pub steps: u64,
+    /// Steps between two records.
+    pub every: u64,
+    /// The records, from step 0 every `every` steps to `steps`.
+    pub records: Vec<GripRecord>,
+    /// Wall time of the run, s.
+    pub wall_s: f64,
+}
+
+/// Switch damping off (local and viscous), for a run that conserves energy.
+pub fn no_damping(sim: &mut Simulation) {
+    sim.params.local_damping = 0.0;
+    sim.params.viscous_per_s = 0.0;
+}
+
+/// The time step of a like-for-like run with another engine: the smaller of the case's
+/// own step and `safety·Δt_crit` (automatic when the case has none). Sets it as the
+/// simulation's requested step and returns it.
+pub fn comparison_dt(sim: &mut Simulation, case: &BenchCase) -> Result<f64> {
+    // The critical step first, with no request (so none is refused or reduced here).
+    sim.params.dt = None;
+    sim.update_dt()?;
+    let auto = sim.params.dt_safety * sim.dt_critical();
+    let dt = match case.dt {
+        Some(d) => d.min(auto),
+        None => auto,
+    };
+    if !(dt > 0.0 && dt.is_finite()) {
+        return Err(Error::numerical("time step", format!("no usable step: case {:?}, safety·Δt_crit = {auto:e} s", case.dt)));
+    }
+    sim.params.dt = Some(dt);
+    sim.update_dt()
+}
+
+/// Which elements (current order) have an original id in `ids`.
+pub fn member_mask(sim: &Simulation, ids: &[u32]) -> Vec<bool> {
+    let mut by_id = vec![false; sim.elements.len()];
+    for &k in ids {
+        if let Some(m) = by_id.get_mut(k as usize) {
+            *m = true;
+        }
+    }
+    sim.elements.id.iter().map(|&id| by_id[id as usize]).collect()
+}
+
+/// Reaction force on a grip, N: the net force the bonds apply to the elements marked in
+/// `in_grip` (current order) — the sum, over the bonds with exactly one end in the grip,
+/// of the force on that end (on `j` the bond's force, on `i` its negative; bonds inside
+/// the grip cancel). Negative along +z for a top grip pulled in tension, as LAMMPS's
+/// `fix setforce` reports the force it removes from the group.
+pub fn grip_force(sim: &Simulation, in_grip: &[bool]) -> Vector3<f64> {
+    let b = &sim.bonds;
+    let mut f = Vector3::zeros();
+    for k in 0..b.len() {
+        let (gi, gj) = (in_grip[b.i[k] as usize], in_grip[b.j[k] as usize]);
+        if gi != gj {
+            let fk = b.state.force(k);
+            if gj {
+                f += fk;
+            } else {
+                f -= fk;
+            }
+        }
+    }
+    f
+}
+
+/// Run the load case for `steps` steps from rest, recording the reaction force on the top
+/// grip every `every` steps (and at step 0). The time step is the one in force
+/// ([`Simulation::update_dt`]; see [`comparison_dt`]).
+///
+/// The bond forces of a step are computed from the positions at its start, so the forces
+/// standing after step `s` belong to the positions of step `s − 1`: the run takes one step
+/// more and labels each record with the step of its positions, as an engine that records
+/// the force computed at the end of a step (LAMMPS) does.
+pub fn run_physics(sim: &mut Simulation, case: &BenchCase, steps: u64, every: u64) -> Result<PhysicsRun> {
+    if every == 0 {
+        return Err(Error::invalid("record every", "must be at least 1 step"));
+    }
+    let dt = sim.update_dt()?;
+    let top = member_mask(sim, &case.top);
+    let s0 = sim.steps();
+    let mut records = Vec::with_capacity((steps / every + 2) as usize);
+    let t0 = Instant::now();
+    sim.run_with(steps + 1, 1, |s| {
+        let pos = s.steps() - s0 - 1;
+        if pos % every == 0 || pos == steps {
+            let f = grip_force(s, &top);
+            records.push(GripRecord { step: pos, time_s: pos as f64 * dt, force: [f.x, f.y, f.z] });
+        }
+        Ok(())
+    })?;
+    Ok(PhysicsRun { dt_s: dt, dt_critical_s: sim.dt_critical(), steps, every, records, wall_s: t0.elapsed().as_secs_f64() })
+}
+
+/// Write a physics run's records as CSV: `step,time_s,grip_force_z_N`.
+pub fn write_grip_csv(path: &Path, run: &PhysicsRun) -> Result<()> {
+    let mut s = String::from("step,time_s,grip_force_z_N\n");
+    for r in &run.records {
+        s.push_str(&format!("{},{:.17e},{:.17e}\n", r.step, r.time_s, r.force[2]));
+    }
+    crate::io::atomic_write(path, s.as_bytes())
+}
+
+/// LAMMPS `bpm/rotational` coefficients of bond `b` (`Kr Ks Kt Kb`, SI): the same
+/// stiffnesses as matpipe's law, `kₙA, kₛA, kₛJ, kₙI` with the bond's own kₙ, kₛ and disc
+/// (A, I, J of R̄ = λ·min(Rᵢ, Rⱼ)).
+pub fn lammps_bond_coeffs(sim: &Simulation, b: usize) -> [f64; 4] {
+    let (a, i, j) = super::bonds::disc(sim.bonds.radius[b]);
+    let (kn, ks) = (sim.bonds.kn[b], sim.bonds.ks[b]);
+    [kn * a, ks * a, ks * j, kn * i]
+}
+
+/// LAMMPS data file (`atom_style bpm/sphere`, `units si`) with one bond type per bond, and
+/// beside it `<path>.coeffs`, one `bond_coeff` command per type giving each bond its own
+/// `bpm/rotational` stiffnesses ([`lammps_bond_coeffs`]), unbreakable (critical loads 1e30)
+/// and undamped (γ = 0), to `include` after `bond_style bpm/rotational` (which LAMMPS
+/// accepts only once the box exists, so not as a `Bond Coeffs` section of the data file).
+/// Atom ids are the elements' original ids + 1, as [`crate::dem::output::write_lammps_data`]
+/// writes them.
+pub fn write_lammps_physics_data(path: &Path, sim: &Simulation) -> Result<()> {
+    use std::fmt::Write as _;
+    let e = &sim.elements;
+    let b = &sim.bonds;
+    let (lo, hi) = e.bounds();
+    let mut deg = vec![0u32; e.len()];
+    for k in 0..b.len() {
+        deg[b.i[k] as usize] += 1;
+        deg[b.j[k] as usize] += 1;
+    }
+    let maxdeg = deg.iter().cloned().max().unwrap_or(0);
+    let pad = 0.01 * (hi - lo).max();
+    let mut s = String::with_capacity(100 * e.len() + 200 * b.len());
+    let _ = writeln!(s, "matpipe bonded assembly, one bond type per bond (atom_style bpm/sphere, units si)\n");
+    let _ = writeln!(s, "{} atoms\n{} bonds\n1 atom types\n{} bond types\n{} extra bond per atom\n", e.len(), b.len(), b.len().max(1), maxdeg);
+    for (a, n) in ["x", "y", "z"].iter().enumerate() {
+        let _ = writeln!(s, "{:e} {:e} {n}lo {n}hi", lo[a] - pad, hi[a] + pad);
+    }
+    let mut coeffs = String::with_capacity(140 * b.len());
+    for k in 0..b.len() {
+        let c = lammps_bond_coeffs(sim, k);
+        let _ = writeln!(coeffs, "bond_coeff {} {:.17e} {:.17e} {:.17e} {:.17e} 1e30 1e30 1e30 1e30 0 0 0 0", k + 1, c[0], c[1], c[2], c[3]);
+    }
+    s.push_str("\nAtoms # bpm/sphere\n\n");
+    let dens = e.density * e.mass_scale;
+    for k in 0..e.len() {
+        let x = e.x[k];
+        let _ = writeln!(s, "{} 1 1 {:.17e} {:.17e} {:.17e} {:.17e} {:.17e}", e.id[k] + 1, 2.0 * e.radius[k], dens, x.x, x.y, x.z);
+    }
+    s.push_str("\nBonds\n\n");
+    for k in 0..b.len() {
+        let _ = writeln!(s, "{} {} {} {}", k + 1, k + 1, e.id[b.i[k] as usize] + 1, e.id[b.j[k] as usize] + 1);
+    }
+    crate::io::atomic_write(path, s.as_bytes())?;
+    let mut cpath = path.as_os_str().to_owned();
+    cpath.push(".coeffs");
+    crate::io::atomic_write(Path::new(&cpath), coeffs.as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn undamped(n: usize) -> (Simulation, BenchCase) {
+        let (mut sim, case) = lattice(n, 3).unwrap();
+        no_damping(&mut sim);
+        comparison_dt(&mut sim, &case).unwrap();
+        (sim, case)
+    }
+
+    /// The records start at rest, come every `every` steps (and at the last), carry the
+    /// step of their positions, and the top grip is pulled back (negative z) in tension.
+    #[test]
+    fn physics_records_are_labelled_by_the_step_of_their_positions() {
+        let (mut sim, case) = undamped(2000);
+        let mut twin = sim.clone();
+        let dt = sim.dt();
+        assert!(dt <= sim.params.dt_safety * sim.dt_critical() * (1.0 + 1e-12));
+        assert_eq!((sim.params.local_damping, sim.params.viscous_per_s), (0.0, 0.0));
+        let run = run_physics(&mut sim, &case, 50, 20).unwrap();
+        let steps: Vec<u64> = run.records.iter().map(|r| r.step).collect();
+        assert_eq!(steps, vec![0, 20, 40, 50]);
+        for r in &run.records {
+            assert_eq!(r.time_s, r.step as f64 * dt);
+        }
+        let fz = run.records[3].force[2];
+        assert!(fz < 0.0, "tension pulls the top grip back: {fz}");
+        // Stress-free at rest (up to the rounding of ℓ − ℓ₀).
+        assert!(Vector3::from(run.records[0].force).norm() < 1e-9 * fz.abs(), "{:?}", run.records[0].force);
+        // The record of step 40 is the force computed from the positions of step 40,
+        // i.e. the one standing after 41 steps.
+        twin.run(41).unwrap();
+        let f = grip_force(&twin, &member_mask(&twin, &case.top));
+        assert_eq!(f.z.to_bits(), run.records[2].force[2].to_bits());
+        // Bonds with both ends in the set do not count: over all elements nothing is left.
+        assert_eq!(grip_force(&twin, &vec![true; twin.elements.len()]), Vector3::zeros());
+    }
+
+    /// The LAMMPS coefficients are matpipe's law bond by bond, and the data file gives each
+    /// bond its own type.
+    #[test]
+    fn lammps_physics_data_has_one_type_per_bond_with_its_own_stiffness() {
+        let (sim, _) = undamped(500);
+        let b = 7;
+        let r = sim.bonds.radius[b];
+        let (a, i) = (std::f64::consts::PI * r * r, std::f64::consts::PI * r.powi(4) / 4.0);
+        let (kn, ks) = (sim.bonds.kn[b], sim.bonds.ks[b]);
+        let c = lammps_bond_coeffs(&sim, b);
+        let want = [kn * a, ks * a, ks * 2.0 * i, kn * i];
+        for k in 0..4 {
+            assert!((c[k] - want[k]).abs() <= 1e-15 * want[k], "coefficient {k}: {} vs {}", c[k], want[k]);
+        }
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("a.data");
+        write_lammps_physics_data(&p, &sim).unwrap();
+        let data = std::fs::read_to_string(&p).unwrap();
+        let nb = sim.bonds.len();
+        assert!(data.contains(&format!("\n{nb} bond types\n")), "one type per bond");
+        let coeffs = std::fs::read_to_string(d.path().join("a.data.coeffs")).unwrap();
+        assert_eq!(coeffs.lines().count(), nb);
+        let line = coeffs.lines().nth(b).unwrap();
+        let v: Vec<f64> = line.split_whitespace().skip(2).map(|x| x.parse().unwrap()).collect();
+        assert!(line.starts_with(&format!("bond_coeff {} ", b + 1)));
+        assert_eq!(v.len(), 12);
+        assert_eq!(&v[..4], &c[..]);
+        assert_eq!(&v[8..], &[0.0; 4], "undamped");
+    }
+}
