@@ -26,6 +26,11 @@
 # step of the positions they were computed from. The last line is the largest difference
 # over the run relative to the largest |force| of LAMMPS's run,
 #   max_s |F_matpipe(s) − F_LAMMPS(s)| / max_s |F_LAMMPS(s)|.
+# On bench30k over 2000 steps (Δt = 1.5547 µs, matpipe's limit) it is 2.9e-4 (1.2e-5 at the
+# last step). With LAMMPS's grips free to rotate it was 1.2 %, with the speed mode's single
+# mean-radius bond type 14 %. What remains is the laws' own difference: matpipe's shear is
+# incremental at the contact point Rᵢ + g/2 from i (rotated with the bond), LAMMPS's total,
+# from the turn of the bond in each particle's frame (quaternions) with the midpoint as arm.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ "${1:-}" = "--physics" ]; then
