@@ -199,12 +199,15 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
                     "wall_s": r.wall_s,
                     "dt_s": r.dt_s,
                     "stress_zz_Pa": r.stress_zz_pa,
+                    "break_compact_ms": r.break_compact_ms,
+                    "rescan_ms": r.rescan_ms,
                     "simd": simd_name(),
                     "prefetch": matpipe::dem::simd::prefetch_records(),
                 }))?;
             } else {
                 println!(
-                    "{} elements, {} bonds, {} threads, {} kernels: {:.3} ms/step, {:.1} ns per bond-step ({} steps, {:.3} s)",
+                    "{} elements, {} bonds, {} threads, {} kernels: {:.3} ms/step, {:.1} ns per bond-step ({} steps, {:.3} s); \
+                     breaking 1 % of the bonds and compacting {:.2} ms, a rescan for new bonds {:.2} ms",
                     r.elements,
                     r.bonds,
                     r.threads,
@@ -212,7 +215,9 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
                     1e3 / r.steps_per_s,
                     r.ns_per_bond_step,
                     r.steps,
-                    r.wall_s
+                    r.wall_s,
+                    r.break_compact_ms,
+                    r.rescan_ms
                 );
             }
             Ok(ExitCode::SUCCESS)

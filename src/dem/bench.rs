@@ -72,6 +72,11 @@ pub struct BenchResult {
     pub dt_s: f64,
     /// zz stress at the end, Pa.
     pub stress_zz_pa: f64,
+    /// Wall time of one topology edit on a copy of the final state: breaking every
+    /// 100th bond (1 %), compacting and recomputing the critical step, ms.
+    pub break_compact_ms: f64,
+    /// Wall time of one rescan for new bonds (gap rule, Eq. 8, gap 0.08 d̄), ms.
+    pub rescan_ms: f64,
 }
 
 fn open_text(path: &Path) -> Result<Box<dyn BufRead>> {
@@ -262,6 +267,7 @@ pub fn run(sim: &mut Simulation, steps: u64, warmup: u64) -> Result<BenchResult>
     sim.run(steps)?;
     let wall = t0.elapsed().as_secs_f64();
     let nb = sim.bonds.len();
+    let (break_compact_ms, rescan_ms) = topology_costs(sim)?;
     Ok(BenchResult {
         elements: sim.elements.len(),
         bonds: nb,
@@ -272,7 +278,27 @@ pub fn run(sim: &mut Simulation, steps: u64, warmup: u64) -> Result<BenchResult>
         wall_s: wall,
         dt_s: sim.dt(),
         stress_zz_pa: sim.stress()[(2, 2)],
+        break_compact_ms,
+        rescan_ms,
     })
+}
+
+/// The cost of the topology changes of a plastic run on a copy of `sim`: break 1 % of
+/// the bonds, compact and recompute the critical step; then one rescan for new bonds.
+fn topology_costs(sim: &Simulation) -> Result<(f64, f64)> {
+    let mut s = sim.clone();
+    let breaks: Vec<u32> = (0..s.bonds.len() as u32).step_by(100).collect();
+    let t0 = Instant::now();
+    s.edit_topology(&crate::dem::TopologyEdit { breaks, ..Default::default() })?;
+    s.compact_bonds();
+    s.update_dt()?;
+    let brk = t0.elapsed().as_secs_f64() * 1e3;
+    let gap = 0.16 * s.elements.mean_radius();
+    let t1 = Instant::now();
+    let found = s.bond_candidates(gap);
+    let scan = t1.elapsed().as_secs_f64() * 1e3;
+    std::hint::black_box(found);
+    Ok((brk, scan))
 }
 
 /// One record of a physics run: the step whose positions the bond forces were computed

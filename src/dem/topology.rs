@@ -288,8 +288,23 @@ impl Simulation {
         let rmax = e.radius.iter().copied().fold(0.0, f64::max);
         let grid = CellGrid::build(&e.x, 2.0 * rmax + gap.max(0.0));
         let mut p = grid.pairs_within_gap(&e.x, &e.radius, gap);
-        p.retain(|&(i, j)| self.bonds.live_bond(i, j).is_none());
         p.sort_unstable();
+        // Both lists sorted by (i, j): drop the bonded pairs in one merge.
+        let b = &self.bonds;
+        let mut k = 0usize;
+        p.retain(|&(i, j)| {
+            while k < b.len() && (b.i[k], b.j[k]) < (i, j) {
+                k += 1;
+            }
+            let mut q = k;
+            while q < b.len() && (b.i[q], b.j[q]) == (i, j) {
+                if b.alive[q] {
+                    return false;
+                }
+                q += 1;
+            }
+            true
+        });
         p
     }
 
