@@ -249,3 +249,68 @@ fn reformed_matrix_bond_has_the_stiffness_of_its_orientation() {
     assert!((want - old).abs() > 0.05 * want, "the law is anisotropic: {want} vs {old}");
     assert!((fnn - want).abs() <= 1e-6 * want, "normal force {fnn} N against nᵀK(n)n·A·δ = {want} N");
 }
+
+/// A test many-body term: every element tied to its reference position by a spring
+/// of stiffness k (N/m).
+#[derive(Debug, Clone)]
+struct Tether {
+    k: f64,
+    x0: Vec<Vector3<f64>>,
+}
+
+impl matpipe::dem::ManyBody for Tether {
+    fn name(&self) -> &str {
+        "tether"
+    }
+    fn compute(&mut self, e: &Elements, _: &Bonds, loads: &mut [[f64; 6]]) {
+        for (q, l) in loads.iter_mut().enumerate() {
+            let f = (e.x[q] - self.x0[q]) * (-self.k);
+            l[0] += f.x;
+            l[1] += f.y;
+            l[2] += f.z;
+        }
+    }
+    fn stress_moment(&self, e: &Elements, _: &Bonds) -> Matrix3<f64> {
+        let mut s = Matrix3::zeros();
+        for q in 0..e.len() {
+            let f = (e.x[q] - self.x0[q]) * (-self.k);
+            s -= f * self.x0[q].transpose();
+        }
+        (s + s.transpose()) * 0.5
+    }
+    fn energy(&self, e: &Elements, _: &Bonds) -> f64 {
+        (0..e.len()).map(|q| 0.5 * self.k * (e.x[q] - self.x0[q]).norm_squared()).sum()
+    }
+    fn stiffness(&self, e: &Elements, _: &Bonds, k: &mut [(f64, f64)]) {
+        for q in k.iter_mut().take(e.len()) {
+            q.0 += self.k;
+        }
+    }
+    fn clone_box(&self) -> Box<dyn matpipe::dem::ManyBody> {
+        Box::new(self.clone())
+    }
+}
+
+/// A many-body term's loads reach the elements (one step of a tethered, displaced
+/// element: Δv = −k·u·Δt/m), its energy is counted, and its stiffness sets Δt.
+#[test]
+fn many_body_terms_enter_forces_energy_and_the_time_step() {
+    let r = 1e-3;
+    let x0 = vec![Vector3::zeros(), Vector3::new(10.0 * r, 0.0, 0.0)];
+    let e = Elements::new(x0.clone(), vec![r, r], 8000.0, 1.0);
+    let mut sim = Simulation::new(e, Bonds::default(), Default::default());
+    sim.params.local_damping = 0.0;
+    let k = 1e6;
+    sim.many_body.push(Box::new(Tether { k, x0: x0.clone() }));
+    let u = 1e-6;
+    sim.elements.x[0].y += u;
+    sim.run(1).unwrap();
+    let m = sim.elements.mass[0];
+    let dt = sim.dt();
+    assert!((dt - 0.8 * (m / k).sqrt()).abs() <= 1e-12 * dt, "Δt {dt} from the term's stiffness");
+    let want = -k * u * dt / m;
+    assert!((sim.elements.v[0].y - want).abs() <= 1e-9 * want.abs(), "Δv {} vs {want}", sim.elements.v[0].y);
+    assert_eq!(sim.elements.v[1], Vector3::zeros());
+    let y = sim.elements.x[0].y - x0[0].y;
+    assert!((sim.potential_energy() - 0.5 * k * y * y).abs() <= 1e-12 * k * y * y);
+}

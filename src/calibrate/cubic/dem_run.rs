@@ -166,33 +166,51 @@ pub struct DemResult {
 /// Number of blocks of the standard-error estimate (octants).
 pub const BLOCKS: usize = 8;
 
+/// The octant block of every bond, for the bond indices of one topology generation.
+struct BondBlocks {
+    block: Vec<u8>,
+    generation: u64,
+}
+
 /// Octant block of every bond: the octant about `centre` that holds the midpoint of
 /// its two element centres.
-fn bond_blocks(sim: &crate::dem::sim::Simulation, centre: &Vector3<f64>) -> Vec<u8> {
+fn bond_blocks(sim: &crate::dem::sim::Simulation, centre: &Vector3<f64>) -> BondBlocks {
     let e = &sim.elements;
     let b = &sim.bonds;
-    (0..b.len())
+    let block = (0..b.len())
         .map(|k| {
             let m = (e.x[b.i[k] as usize] + e.x[b.j[k] as usize]) * 0.5 - centre;
             (m.x > 0.0) as u8 + 2 * (m.y > 0.0) as u8 + 4 * (m.z > 0.0) as u8
         })
-        .collect()
+        .collect();
+    BondBlocks { block, generation: b.generation() }
 }
 
-/// Love–Weber stress of each block, Pa, with the block volume V/B.
-fn block_stress(sim: &crate::dem::sim::Simulation, block: &[u8]) -> [Matrix3<f64>; BLOCKS] {
+/// Love–Weber stress of each block, Pa, with the block volume V/B; refused when the
+/// bond indices changed since the blocks were assigned.
+fn block_stress(sim: &crate::dem::sim::Simulation, blocks: &BondBlocks) -> Result<[Matrix3<f64>; BLOCKS]> {
     let e = &sim.elements;
     let b = &sim.bonds;
+    if b.generation() != blocks.generation {
+        return Err(Error::invalid(
+            "octant blocks of the standard errors",
+            format!(
+                "the blocks hold the bond indices of topology generation {}, the bonds are at generation {} \
+                 (bonds were compacted, formed or re-ordered since): assign the blocks again",
+                blocks.generation,
+                b.generation()
+            ),
+        ));
+    }
     let mut s = [Matrix3::zeros(); BLOCKS];
     for k in 0..b.len() {
         let d = e.x[b.j[k] as usize] - e.x[b.i[k] as usize];
-        s[block[k] as usize] -= b.state.force(k) * d.transpose();
+        s[blocks.block[k] as usize] -= b.state.force(k) * d.transpose();
     }
     let f = 0.5 * BLOCKS as f64 / sim.volume();
-    s.map(|m| (m + m.transpose()) * f)
+    Ok(s.map(|m| (m + m.transpose()) * f))
 }
 
-/// Standard errors of (C11, C12, C44) and of (C12/C11, C44/C11, Z) from block constants.
 fn block_se(blocks: &[Cubic]) -> (Cubic, [f64; 3]) {
     let n = blocks.len() as f64;
     let se = |v: &dyn Fn(&Cubic) -> f64| {
@@ -273,7 +291,7 @@ pub fn measure(asm: &mut Assembly, bm: &BondModel, paths: &[Path], cfg: &RunConf
                 }
                 let t = sim.time() - t_start;
                 let ev = strain_to_voigt(&e);
-                for (r, sb) in brec.iter_mut().zip(block_stress(sim, &blocks)) {
+                for (r, sb) in brec.iter_mut().zip(block_stress(sim, &blocks)?) {
                     r.t.push(t);
                     r.stress.push(stress_to_voigt(&sb));
                     r.strain.push(ev);
@@ -427,4 +445,23 @@ impl Oracle for DemOracle {
 pub fn generate(elements: usize, seed: u64) -> Result<Assembly> {
     let p = AssemblyParams { elements, ..AssemblyParams::default() };
     Assembly::generate(&p, seed, |_| {})
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The block errors refuse bond indices of another topology generation.
+    #[test]
+    fn stale_octant_blocks_are_refused() {
+        let (mut sim, _) = crate::dem::bench::lattice(500, 2).unwrap();
+        let (lo, hi) = sim.elements.bounds();
+        let blocks = bond_blocks(&sim, &((lo + hi) * 0.5));
+        assert!(block_stress(&sim, &blocks).is_ok());
+        sim.edit_topology(&crate::dem::TopologyEdit { breaks: vec![0], ..Default::default() }).unwrap();
+        assert!(block_stress(&sim, &blocks).is_ok(), "a break keeps the indices");
+        sim.compact_bonds();
+        let err = block_stress(&sim, &blocks).unwrap_err().to_string();
+        assert!(err.contains("octant blocks") && err.contains("generation"), "{err}");
+    }
 }
