@@ -9,10 +9,9 @@
 //!     component k of bond b  at  (b / CHUNK)·6·CHUNK + k·CHUNK + b mod CHUNK.
 //! ```
 //!
-//! The vectorised kernel reads and writes one component of 8 bonds with one
-//! contiguous load or store; with one 48-byte record per bond it spent about 36 lane
-//! shuffles per 8 bonds transposing records to components and back (measured: the
-//! kernel 11 % faster with rows). Entries past the last bond in the last block are
+//! The vectorised kernel reads and writes one component of a group of bonds with one
+//! contiguous load or store, instead of transposing 48-byte records to components and
+//! back (docs/performance.md). Entries past the last bond in the last block are
 //! kept at zero.
 
 use nalgebra::Vector3;

@@ -905,9 +905,7 @@ fn element_chunk_generic<const AVX: bool>(cx: &StepCtx<'_>, off: usize, xs: &mut
 }
 
 /// How many incidences ahead the element pass prefetches the end-load records (when
-/// [`simd::prefetch_records`]): about eight elements. (A separate loop over the
-/// records of the element eight places on, measured first, was 9 % slower, likely
-/// for its extra loop exit per element.)
+/// [`simd::prefetch_records`]): about eight elements (docs/performance.md, item (g′)).
 const PREFETCH: usize = 64;
 
 /// `s += r`, the record widened to double precision (exactly).
