@@ -443,38 +443,14 @@ pub fn lammps_bond_coeffs(sim: &Simulation, b: usize) -> [f64; 4] {
 /// writes them.
 pub fn write_lammps_physics_data(path: &Path, sim: &Simulation) -> Result<()> {
     use std::fmt::Write as _;
-    let e = &sim.elements;
     let b = &sim.bonds;
-    let (lo, hi) = e.bounds();
-    let mut deg = vec![0u32; e.len()];
-    for k in 0..b.len() {
-        deg[b.i[k] as usize] += 1;
-        deg[b.j[k] as usize] += 1;
-    }
-    let maxdeg = deg.iter().cloned().max().unwrap_or(0);
-    let pad = 0.01 * (hi - lo).max();
-    let mut s = String::with_capacity(100 * e.len() + 200 * b.len());
-    let _ = writeln!(s, "matpipe bonded assembly, one bond type per bond (atom_style bpm/sphere, units si)\n");
-    let _ = writeln!(s, "{} atoms\n{} bonds\n1 atom types\n{} bond types\n{} extra bond per atom\n", e.len(), b.len(), b.len().max(1), maxdeg);
-    for (a, n) in ["x", "y", "z"].iter().enumerate() {
-        let _ = writeln!(s, "{:e} {:e} {n}lo {n}hi", lo[a] - pad, hi[a] + pad);
-    }
+    let (lo, hi) = sim.elements.bounds();
+    crate::dem::output::write_lammps_data_typed(path, sim, lo, hi, b.len(), |k| k + 1)?;
     let mut coeffs = String::with_capacity(140 * b.len());
     for k in 0..b.len() {
         let c = lammps_bond_coeffs(sim, k);
         let _ = writeln!(coeffs, "bond_coeff {} {:.17e} {:.17e} {:.17e} {:.17e} 1e30 1e30 1e30 1e30 0 0 0 0", k + 1, c[0], c[1], c[2], c[3]);
     }
-    s.push_str("\nAtoms # bpm/sphere\n\n");
-    let dens = e.density * e.mass_scale;
-    for k in 0..e.len() {
-        let x = e.x[k];
-        let _ = writeln!(s, "{} 1 1 {:.17e} {:.17e} {:.17e} {:.17e} {:.17e}", e.id[k] + 1, 2.0 * e.radius[k], dens, x.x, x.y, x.z);
-    }
-    s.push_str("\nBonds\n\n");
-    for k in 0..b.len() {
-        let _ = writeln!(s, "{} {} {} {}", k + 1, k + 1, e.id[b.i[k] as usize] + 1, e.id[b.j[k] as usize] + 1);
-    }
-    crate::io::atomic_write(path, s.as_bytes())?;
     let mut cpath = path.as_os_str().to_owned();
     cpath.push(".coeffs");
     crate::io::atomic_write(Path::new(&cpath), coeffs.as_bytes())

@@ -164,6 +164,19 @@ pub fn write_lammps_dump(path: &Path, sim: &Simulation, lo: Vector3<f64>, hi: Ve
 /// diameter density x y z`, SI units: `units si`), with the bond list (one bond type);
 /// atom ids are the elements' original ids + 1 ([`crate::dem::Elements::id`]).
 pub fn write_lammps_data(path: &Path, sim: &Simulation, lo: Vector3<f64>, hi: Vector3<f64>) -> Result<()> {
+    write_lammps_data_typed(path, sim, lo, hi, 1, |_| 1)
+}
+
+/// [`write_lammps_data`] with `types` bond types, bond `k` of type `bond_type(k)`
+/// (1-based); values written to full precision.
+pub fn write_lammps_data_typed(
+    path: &Path,
+    sim: &Simulation,
+    lo: Vector3<f64>,
+    hi: Vector3<f64>,
+    types: usize,
+    bond_type: impl Fn(usize) -> usize,
+) -> Result<()> {
     let e = &sim.elements;
     let b = &sim.bonds;
     let mut s = String::with_capacity(100 * (e.len() + b.len()));
@@ -175,7 +188,7 @@ pub fn write_lammps_data(path: &Path, sim: &Simulation, lo: Vector3<f64>, hi: Ve
     let maxdeg = deg.iter().cloned().max().unwrap_or(0);
     let pad = 0.01 * (hi - lo).max();
     let _ = writeln!(s, "matpipe bonded assembly (atom_style bpm/sphere, units si)\n");
-    let _ = writeln!(s, "{} atoms\n{} bonds\n1 atom types\n1 bond types\n{} extra bond per atom\n", e.len(), b.len(), maxdeg);
+    let _ = writeln!(s, "{} atoms\n{} bonds\n1 atom types\n{} bond types\n{} extra bond per atom\n", e.len(), b.len(), types.max(1), maxdeg);
     for (a, n) in ["x", "y", "z"].iter().enumerate() {
         let _ = writeln!(s, "{:e} {:e} {n}lo {n}hi", lo[a] - pad, hi[a] + pad);
     }
@@ -183,11 +196,11 @@ pub fn write_lammps_data(path: &Path, sim: &Simulation, lo: Vector3<f64>, hi: Ve
     let dens = e.density * e.mass_scale;
     for k in 0..e.len() {
         let x = e.x[k];
-        let _ = writeln!(s, "{} 1 1 {:.12e} {:e} {:.12e} {:.12e} {:.12e}", e.id[k] + 1, 2.0 * e.radius[k], dens, x.x, x.y, x.z);
+        let _ = writeln!(s, "{} 1 1 {:.17e} {:.17e} {:.17e} {:.17e} {:.17e}", e.id[k] + 1, 2.0 * e.radius[k], dens, x.x, x.y, x.z);
     }
     s.push_str("\nBonds\n\n");
     for k in 0..b.len() {
-        let _ = writeln!(s, "{} 1 {} {}", k + 1, e.id[b.i[k] as usize] + 1, e.id[b.j[k] as usize] + 1);
+        let _ = writeln!(s, "{} {} {} {}", k + 1, bond_type(k), e.id[b.i[k] as usize] + 1, e.id[b.j[k] as usize] + 1);
     }
     atomic_write(path, s.as_bytes())
 }
