@@ -15,6 +15,8 @@ pub enum Command {
     Generate(GenerateArgs),
     /// Time bonded steps under uniaxial strain (full parallel bonds).
     Bench(BenchArgs),
+    /// Tensile test of a bonded dog-bone to failure (seed §2.2.6–2.2.7, Tables 11–17).
+    Tensile(super::dem_tensile::TensileArgs),
     /// Cubic-anisotropy commands (analytic model, stiffness tensor).
     #[command(flatten)]
     Anisotropy(dem_anisotropy::Command),
@@ -222,6 +224,7 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
+        Command::Tensile(a) => super::dem_tensile::run(a),
         Command::Anisotropy(c) => dem_anisotropy::run(c),
     }
 }

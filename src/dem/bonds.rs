@@ -109,6 +109,11 @@ pub struct Bonds {
     pub material: Vec<u16>,
     /// The bond materials (stiffness and strength laws).
     pub materials: Vec<BondMaterial>,
+    /// Hardening factor of each bond's shear strength (1 for a virgin bond; seed
+    /// Eq. 69–70 multiply it at every hardening event, [`super::plasticity`]).
+    pub hardening: Vec<f64>,
+    /// What happened to each bond in the run, a bit set of [`history`] flags.
+    pub history: Vec<u8>,
     /// `false` for a broken bond not yet compacted away.
     pub(crate) alive: Vec<bool>,
     /// Number of dead bonds.
@@ -143,6 +148,33 @@ pub(crate) type EndLoad = [[f32; 3]; 2];
 #[inline(always)]
 pub(crate) fn end_load(force: &Vector3<f64>, torque: &Vector3<f64>) -> EndLoad {
     [force.map(|a| a as f32).into(), torque.map(|a| a as f32).into()]
+}
+
+/// The stresses of one bond (Eq. 56–57) and what a failure rule needs beside them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StressState {
+    /// σ̄, Pa (tension positive).
+    pub sigma: f64,
+    /// τ̄, Pa.
+    pub tau: f64,
+    /// Normal force −F̄ₙ, N (tension positive).
+    pub normal_force: f64,
+    /// Current centre distance, m.
+    pub len: f64,
+}
+
+/// Flags of [`Bonds::history`]: what happened to a bond in a run.
+pub mod history {
+    /// Broken in tension (σ̄ ≥ σ_c) at least once.
+    pub const TENSION: u8 = 1;
+    /// Broken in shear (τ̄ ≥ τ_c) at least once.
+    pub const SHEAR: u8 = 2;
+    /// Re-formed after a break at least once.
+    pub const REFORMED: u8 = 4;
+    /// Formed during the run (by a rescan), not at generation.
+    pub const FORMED: u8 = 8;
+    /// Removed for good: its gap exceeded g_max (the bond is dead).
+    pub const REMOVED: u8 = 16;
 }
 
 /// Geometry of a bond disc of radius `r`: (A, I, J).
@@ -231,6 +263,8 @@ impl Bonds {
         self.len0.push(len);
         self.material.push(m);
         self.alive.push(true);
+        self.hardening.push(1.0);
+        self.history.push(0);
         self.state.push(BondState::default());
         let (kn, ks) = st.moment_stiffness();
         self.kn.push(kn);
@@ -414,16 +448,33 @@ impl Bonds {
     /// Bond stresses (σ̄, τ̄) of bond `b`, Pa (Eq. 56–57, tension positive):
     /// `σ̄ = −F̄ₙ/A + |M̄_b|R̄/I`, `τ̄ = |F̄ₛ|/A + |M̄ₜ|R̄/J` ([`Bonds::components`]).
     pub fn stresses(&self, e: &Elements, b: usize) -> (f64, f64) {
-        let (fnn, fs, mt, mb) = self.components(e, b);
-        let r = self.radius[b];
-        let (a, i, j) = disc(r);
-        // `fnn` is −F̄ₙ (tension positive).
-        (fnn / a + mb.norm() * r / i, fs.norm() / a + mt.abs() * r / j)
+        let s = self.stress_state(e, b);
+        (s.sigma, s.tau)
     }
 
-    /// Strengths (σ_c, τ_c) of bond `b`, Pa, from its material's strength law.
+    /// Eq. 56–57 of bond `b` with what they are made of, from one pass over its state:
+    /// `F̄ₙ = −F·n` (tension positive), `|F̄ₛ|² = |F|² − F̄ₙ²`, `M̄ₜ = M·n`,
+    /// `|M̄_b|² = |M|² − M̄ₜ²`, n the current direction.
+    #[inline]
+    pub fn stress_state(&self, e: &Elements, b: usize) -> StressState {
+        let d = e.x[self.j[b] as usize] - e.x[self.i[b] as usize];
+        let len = d.norm();
+        let n = d / len;
+        let st = self.state.get(b);
+        let fnn = -st.force.dot(&n);
+        let fs = (st.force.norm_squared() - fnn * fnn).max(0.0).sqrt();
+        let mt = st.moment.dot(&n);
+        let mb = (st.moment.norm_squared() - mt * mt).max(0.0).sqrt();
+        let r = self.radius[b];
+        let (a, i, j) = disc(r);
+        StressState { sigma: fnn / a + mb * r / i, tau: fs / a + mt.abs() * r / j, normal_force: fnn, len }
+    }
+
+    /// Strengths (σ_c, τ_c) of bond `b`, Pa, from its material's strength law, the
+    /// shear strength times the bond's [`hardening`](Bonds::hardening) factor.
     pub fn strengths(&self, b: usize) -> (f64, f64) {
-        self.materials[self.material[b] as usize].strength.strengths(self.kn[b], self.ks[b])
+        let (s, t) = self.materials[self.material[b] as usize].strength.strengths(self.kn[b], self.ks[b]);
+        (s, t * self.hardening[b])
     }
 
     /// Elastic energy stored in bond `b`, J:
@@ -514,6 +565,8 @@ impl Bonds {
         self.ks = pick(&self.ks, order);
         self.material = pick(&self.material, order);
         self.alive = pick(&self.alive, order);
+        self.hardening = pick(&self.hardening, order);
+        self.history = pick(&self.history, order);
         self.dead = self.alive.iter().filter(|&&a| !a).count();
         self.state = self.state.pick(order);
         if let Some(m) = &mut self.matrices {

@@ -119,6 +119,24 @@ pub fn write_vtu(path: &Path, sim: &Simulation) -> Result<()> {
         }
         s.push_str("</DataArray>\n");
     }
+    // Per-bond state for ParaView: 0 intact, 1 re-formed after a tension failure,
+    // 2 re-formed after a shear failure (both: the last bits win), 3 formed in the run,
+    // 4 broken for good (dead); and the raw history bits (`bonds::history`).
+    s.push_str("<DataArray type=\"Int32\" Name=\"bond_state\" format=\"ascii\">\n");
+    for _ in 0..n {
+        s.push_str("-1\n");
+    }
+    for k in 0..nb {
+        let _ = writeln!(s, "{}", bond_state_code(b, k));
+    }
+    s.push_str("</DataArray>\n<DataArray type=\"Int32\" Name=\"bond_history\" format=\"ascii\">\n");
+    for _ in 0..n {
+        s.push_str("0\n");
+    }
+    for k in 0..nb {
+        let _ = writeln!(s, "{}", b.history[k]);
+    }
+    s.push_str("</DataArray>\n");
     s.push_str("</CellData>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n");
     for k in 0..n {
         let _ = writeln!(s, "{k}");
@@ -142,6 +160,23 @@ pub fn write_vtu(path: &Path, sim: &Simulation) -> Result<()> {
     }
     s.push_str("</DataArray>\n</Cells>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n");
     atomic_write(path, s.as_bytes())
+}
+
+/// The `bond_state` code of bond `k` in [`write_vtu`].
+pub fn bond_state_code(b: &crate::dem::Bonds, k: usize) -> i32 {
+    use crate::dem::bonds::history as h;
+    let hist = b.history[k];
+    if !b.is_alive(k) {
+        4
+    } else if hist & h::SHEAR != 0 {
+        2
+    } else if hist & h::TENSION != 0 {
+        1
+    } else if hist & h::FORMED != 0 {
+        3
+    } else {
+        0
+    }
 }
 
 /// LAMMPS text dump (`id type x y z radius vx vy vz`, SI), readable by OVITO.

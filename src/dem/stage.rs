@@ -26,6 +26,7 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use super::assembly::{Assembly, AssemblyParams};
+use super::tensile::{self as dogbone, analysis::TensileSummary, TensileParams};
 use super::{bench, isotropic, output};
 use crate::error::{Error, Result};
 use crate::io::{read_json, write_json, write_table, Table};
@@ -71,6 +72,10 @@ pub struct Params {
     pub bench_elements: Vec<usize>,
     /// Timed steps per benchmark point.
     pub bench_steps: u64,
+    /// The dog-bone tensile test to failure (`[dem.tensile]`, seed §2.2.6–2.2.7): its
+    /// `preset` (`table13`, the default, or `table11`) with the table's other keys set
+    /// ([`TensileParams::from_table`]); absent: not run.
+    pub tensile: Option<toml::Table>,
 }
 
 impl Default for Params {
@@ -92,6 +97,7 @@ impl Default for Params {
             locked_in_force_rel: 0.0,
             bench_elements: vec![5000, 20000],
             bench_steps: 100,
+            tensile: None,
         }
     }
 }
@@ -142,6 +148,10 @@ impl Stage for DemStage {
         scene.check_range("dem.locked_in_force_rel", p.locked_in_force_rel, 0.0, 100.0, "× mean contact force")?;
         for &n in &p.bench_elements {
             scene.check_range("dem.bench_elements", n as f64, 32.0, 1e7, "elements")?;
+        }
+        if let Some(t) = &p.tensile {
+            let t = TensileParams::from_table(t)?;
+            scene.check_range("dem.tensile.elements", t.elements as f64, 200.0, 5e6, "elements")?;
         }
         Ok(Configured { params: normalise(&p), inputs: vec![] })
     }
@@ -289,7 +299,13 @@ impl Stage for DemStage {
                 .with(Series::line("matpipe dem bench", ns, ms))
                 .save(&out.join("bench"))?;
         }
+        // 5. The dog-bone tensile test.
+        let tensile = match &p.tensile {
+            Some(t) => Some(run_tensile(&TensileParams::from_table(t)?, &out, ctx)?),
+            None => None,
+        };
         let res = serde_json::json!({
+            "tensile": tensile,
             "assembly": {
                 "elements": r.elements, "bonds": r.bonds, "coordination": r.coordination,
                 "void_fraction": r.void_fraction, "floaters_removed": r.floaters_removed,
@@ -400,6 +416,92 @@ impl Stage for DemStage {
             });
             blocks.push(Block::Image { path: "bench.png".into(), caption: "Step time against the number of elements".into() });
         }
+        if !v["tensile"].is_null() {
+            blocks.extend(tensile_report(&v["tensile"])?);
+        }
         Ok(blocks)
     }
+}
+
+/// The seed's Table 14 rows (model, E GPa, yield MPa, UTS MPa, failure %), from the
+/// shipped data (built into the binary).
+pub fn table14() -> Result<Vec<(String, [f64; 4])>> {
+    let path = Path::new("data/tensile/table14_dem_validation.csv");
+    let text = include_str!("../../data/tensile/table14_dem_validation.csv");
+    let mut rows = vec![];
+    for (n, line) in text.lines().enumerate().skip(1).filter(|(_, l)| !l.trim().is_empty()) {
+        let f: Vec<&str> = line.split(',').collect();
+        if f.len() != 5 {
+            return Err(Error::input(path, Some(n + 1), None, format!("expected 5 fields, got {}", f.len())));
+        }
+        let mut v = [0.0; 4];
+        for k in 0..4 {
+            v[k] = f[k + 1].trim().parse().map_err(|_| Error::input(path, Some(n + 1), Some(["E_GPa", "yield_0p2_MPa", "uts_MPa", "failure_strain_percent"][k]), format!("'{}' is not a number", f[k + 1])))?;
+        }
+        rows.push((f[0].trim().to_owned(), v));
+    }
+    Ok(rows)
+}
+
+/// Run the scene's tensile test; write its curve, plot and snapshots.
+fn run_tensile(tp: &TensileParams, out: &Path, ctx: &mut RunContext<'_>) -> Result<serde_json::Value> {
+    let pb = ctx.progress(1000, "dog-bone tensile test");
+    let run = dogbone::run(tp, Some(&out.join("tensile")), |f, m| {
+        pb.set_message(m.to_owned());
+        pb.set_position((1000.0 * f) as u64);
+    })?;
+    pb.finish_and_clear();
+    let s: TensileSummary = dogbone::analysis::analyse(&run)?;
+    write_table(&out.join("tensile_curve"), &dogbone::curve_table(&run))?;
+    let (e, st): (Vec<f64>, Vec<f64>) = run.records.iter().map(|r| (100.0 * r.gauge_strain, r.stress_Pa * 1e-6)).unzip();
+    let t14 = table14()?;
+    let mut plot = Plot::new("Simulated tensile test against the seed's Table 14 (Fig. 79)", "engineering strain (%)", "engineering stress (MPa)")
+        .with(Series::line(&format!("matpipe DEM ({} elements)", run.elements), e, st));
+    for (name, v) in &t14 {
+        plot = plot.with(Series::points(&format!("{name}: UTS at failure strain"), vec![v[3]], vec![v[2]]));
+    }
+    plot.save(&out.join("tensile_curve"))?;
+    let mut v = serde_json::to_value(&s).map_err(|e| Error::stage("dem", e.to_string()))?;
+    v["table14"] = serde_json::json!(t14.iter().map(|(n, x)| serde_json::json!({"model": n, "E_GPa": x[0], "yield_0p2_MPa": x[1], "uts_MPa": x[2], "failure_strain_percent": x[3]})).collect::<Vec<_>>());
+    v["preprocessing_final_stress_Pa"] = serde_json::json!(run.preprocessing.as_ref().map(|p| p.final_stress_Pa));
+    Ok(v)
+}
+
+/// The report blocks of the tensile test.
+fn tensile_report(t: &serde_json::Value) -> Result<Vec<Block>> {
+    let g = |k: &str| t[k].as_f64().unwrap_or(f64::NAN);
+    let rows14: Vec<(String, [f64; 4])> = t["table14"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .map(|r| (r["model"].as_str().unwrap_or("").to_owned(), [r["E_GPa"].as_f64().unwrap_or(f64::NAN), r["yield_0p2_MPa"].as_f64().unwrap_or(f64::NAN), r["uts_MPa"].as_f64().unwrap_or(f64::NAN), r["failure_strain_percent"].as_f64().unwrap_or(f64::NAN)]))
+        .collect();
+    let numerical = rows14.iter().find(|r| r.0 == "Numerical").map(|r| r.1);
+    let exp: Vec<[f64; 4]> = rows14.iter().filter(|r| r.0.starts_with("Exp")).map(|r| r.1).collect();
+    let mean = |k: usize| (!exp.is_empty()).then(|| exp.iter().map(|r| r[k]).sum::<f64>() / exp.len() as f64);
+    let vals = [g("E_GPa"), g("yield_0p2_MPa"), g("uts_MPa"), 100.0 * g("failure_strain")];
+    let names = [("Young's modulus (R² procedure)", "GPa"), ("0.2 % offset yield", "MPa"), ("UTS", "MPa"), ("strain to failure", "%")];
+    let mut rows = vec![];
+    for k in 0..4 {
+        rows.push(Comparison::new(&format!("{} vs the seed's model", names[k].0), names[k].1, vals[k], numerical.map(|n| n[k]), "seed Table 14, numerical row"));
+        rows.push(Comparison::new(&format!("{} vs experiments", names[k].0), names[k].1, vals[k], mean(k), "seed Table 14, mean of Exp 1–3"));
+    }
+    rows.push(Comparison::new("Poisson's ratio", "", g("nu"), Some(0.21), "seed §2.2.7.2.5 (its model)"));
+    let mut b = vec![
+        Block::Heading("Dog-bone tensile test to failure (seed §2.2.6–2.2.7)".into()),
+        Block::Text(format!(
+            "Preset {}: {} elements, {} bonds after preprocessing (coordination {:.2}), {} at the end; {} failures in shear and {} in tension,              {} re-formations, {} bonds removed for good, {} formed by rescans. Strain to failure is the extensometer strain where the stress,              past the UTS, falls below {} of it. ν_xx {}, ν_yy {}; α (Eq. 67, yield to UTS, layered envelope) {}, convex hull {}.              Loaded at ε̇ = {:.3e} /s (largest inertial number {:.1e}); {} steps in {:.1} s ({:.1} s in all, {} threads); stop: {}.",
+            t["preset"].as_str().unwrap_or(""),
+            t["elements"], t["bonds_initial"], g("coordination"), t["bonds_final"], t["breaks_shear"], t["breaks_tension"], t["reformed"], t["removed"], t["formed"],
+            g("failure_fraction"),
+            fmt_sig(g("nu_xx"), 3), fmt_sig(g("nu_yy"), 3), fmt_sig(g("alpha"), 3), fmt_sig(g("alpha_hull"), 3),
+            g("strain_rate_per_s"), g("inertial_number_max"), t["steps"], g("loading_s"), g("wall_s"), t["threads"], t["stop"].as_str().unwrap_or(""),
+        )),
+        Block::Comparisons { caption: "Simulated tensile properties against the seed's Table 14".into(), rows },
+        Block::Image { path: "tensile_curve.png".into(), caption: "Engineering stress–strain of the simulated dog-bone (cf. Fig. 79)".into() },
+    ];
+    if g("inertial_number_max") > 1e-3 {
+        b.push(Block::Warning(format!("the tensile test's inertial number reached {:.1e} (> 10⁻³): not quasi-static", g("inertial_number_max"))));
+    }
+    Ok(b)
 }

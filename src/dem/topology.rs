@@ -193,6 +193,7 @@ impl Bonds {
         for &(i, j, m, rest) in &f {
             self.push(e, i, j, m)?;
             let b = self.len() - 1;
+            self.history[b] = super::bonds::history::FORMED;
             if let Rest::NormalForce(_) = rest {
                 let d = e.x[j as usize] - e.x[i as usize];
                 let len = d.norm();
@@ -204,6 +205,12 @@ impl Bonds {
         }
         self.sort();
         Ok(self.len() - before)
+    }
+
+    /// What bounds a scalar-law bond's contribution to the critical time step: kₙ, kₛ
+    /// and its radius (a 3×3 law counts as stiffer at every re-formation).
+    pub(crate) fn stiffness_key(&self, b: usize) -> [f64; 3] {
+        [self.kn[b], self.ks[b], self.radius[b]]
     }
 
     /// The live bond joining `i` and `j`, if any (bonds are sorted by `(i, j)`).
@@ -248,12 +255,22 @@ impl Simulation {
             }
         }
         let mut c = EditCounts::default();
+        // A break only softens (the time step in use stays safe); a re-formation can
+        // stiffen, unless the bond comes back, in this same edit, with no more than the
+        // stiffness it had before its break (the common slip event of a scalar law).
+        let before: Vec<(u32, [f64; 3])> = breaks.iter().filter(|&&b| self.bonds.is_alive(b as usize)).map(|&b| (b, self.bonds.stiffness_key(b as usize))).collect();
         for &b in &breaks {
             c.broken += self.bonds.break_bond(b as usize) as usize;
         }
+        let mut stiffer = false;
         for &(b, rest) in &reforms {
             self.bonds.reform(&self.elements, b as usize, rest)?;
             c.reformed += 1;
+            let now = self.bonds.stiffness_key(b as usize);
+            stiffer |= self.bonds.matrices.is_some() || match before.binary_search_by_key(&b, |x| x.0) {
+                Ok(k) => (0..3).any(|q| now[q] > before[k].1[q]),
+                Err(_) => true,
+            };
         }
         if !edit.forms.is_empty() {
             if self.in_step() {
@@ -263,7 +280,7 @@ impl Simulation {
                 self.topology_changed();
             }
         }
-        if c != EditCounts::default() {
+        if stiffer {
             self.stiffness_changed();
         }
         Ok(c)

@@ -1,0 +1,139 @@
+//! Plasticity and fracture of the bonded DEM: the pair force of Eq. 72, bond failure in
+//! a run, and the dog-bone tensile test of seed §2.2.6–2.2.7 on a small specimen.
+
+use matpipe::dem::laws::{BondMaterial, StiffnessLaw, StrengthLaw};
+use matpipe::dem::loading::Grip;
+use matpipe::dem::pairs::PairLaw;
+use matpipe::dem::plasticity::{Hardening, Plasticity, PlasticityParams};
+use matpipe::dem::tensile::{self, analysis, HardeningSpec, TensileParams, TensileRun};
+use matpipe::dem::{Bonds, Elements, SimParams, Simulation};
+use nalgebra::{Matrix3, Vector3};
+
+/// Eq. 72 term by term, and zero at and beyond R_c.
+#[test]
+fn eq72_pair_force_and_its_cutoff() {
+    let (eps, sig, rc) = (9.3176e4, 0.0923, 0.148);
+    let law = PairLaw::LennardJones { epsilon: eps, sigma: sig, r_cut: rc };
+    for r in [0.08f64, 0.0923, 0.1, 0.12, 0.147] {
+        let want = 24.0 * eps * (2.0 * sig.powi(12) / r.powi(13) - sig.powi(6) / r.powi(7));
+        assert!((law.force(r) - want).abs() <= 1e-12 * want.abs(), "r = {r}: {} vs {want}", law.force(r));
+    }
+    assert_eq!(law.force(rc), 0.0);
+    assert_eq!(law.force(1.2 * rc), 0.0);
+}
+
+/// Two elements pulled apart at a constant speed: the bond breaks at the first step
+/// whose bond stress reaches σ_c = βₙkₙg_max, and a bond without re-formation stays
+/// broken (brittle).
+#[test]
+fn pulled_pair_breaks_when_its_stress_reaches_sigma_c() {
+    let r = 1e-3;
+    let e = Elements::new(vec![Vector3::zeros(), Vector3::new(2.0 * r, 0.0, 0.0)], vec![r, r], 8000.0, 1.0);
+    let (kn, g) = (1e12, 1e-4);
+    let m = BondMaterial {
+        stiffness: StiffnessLaw::Isotropic { kn, ks: 0.2 * kn },
+        strength: StrengthLaw::Gap { beta_n: 0.01, beta_s: 10.0, g_max: g },
+        lambda: 1.0,
+    };
+    let bonds = Bonds::with_material(&e, &[(0, 1)], m).unwrap();
+    let mut sim = Simulation::new(e, bonds, SimParams { local_damping: 0.0, ..SimParams::default() });
+    let v = 1e-3;
+    sim.set_loading(Matrix3::zeros(), Vector3::zeros(), vec![Grip::moving(vec![0], Vector3::zeros()), Grip::moving(vec![1], Vector3::new(v, 0.0, 0.0))])
+        .unwrap();
+    let sc = 0.01 * kn * g;
+    let mut pl = Plasticity::new(
+        PlasticityParams { g_max: g, bond_gap: 0.0, reform: false, rescan: false, restore: 0.0, hardening: Hardening::None },
+        1e-4,
+    )
+    .unwrap();
+    let mut broke_at = None;
+    for s in 0..100_000u64 {
+        let stretch_before = sim.elements.x[1].x - 2.0 * r;
+        sim.run_driven(1, &mut pl).unwrap();
+        if !sim.bonds.is_alive(0) {
+            broke_at = Some((s, stretch_before));
+            break;
+        }
+    }
+    let (_, stretch) = broke_at.expect("the bond broke");
+    // The stress of the step it broke in is kₙ·Δℓ at the positions of that step.
+    assert!(kn * stretch >= sc * (1.0 - 1e-9), "broke early: {} < {sc}", kn * stretch);
+    assert!(kn * (stretch - v * sim.dt()) < sc, "broke late");
+    assert_eq!(pl.counts.tension, 1);
+    assert_eq!(pl.counts.removed, 1);
+    assert!(pl.inspect(&sim).is_empty(), "a removed bond fails no more");
+}
+
+/// The seed's Table 11 model (no pair potential) with local hardening (Eq. 69) on a
+/// small dog-bone, at a tenth of the inertial-number threshold.
+fn small11(elements: usize, inertial: f64) -> TensileParams {
+    TensileParams {
+        elements,
+        inertial_number: inertial,
+        hardening: HardeningSpec::Local { c2: 0.02 },
+        spheres: 40,
+        sphere_elements: 40.0,
+        records: 400,
+        volume_every: 5,
+        ..TensileParams::table11()
+    }
+}
+
+fn run_on(threads: usize, p: &TensileParams) -> TensileRun {
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| tensile::run(p, None, |_, _| {}).unwrap())
+}
+
+/// A 2,000-element dog-bone yields (bonds fail and re-form), hardens, fails, and fails
+/// in its reduced section; one and two threads give the same curve to the bit through
+/// failure.
+#[test]
+fn small_dogbone_yields_hardens_and_fails_in_the_gauge_on_any_thread_count() {
+    let p = small11(2000, 1e-3);
+    let a = run_on(2, &p);
+    let s = analysis::analyse(&a).unwrap();
+    let y = s.yield_0p2_MPa.expect("a 0.2 % yield");
+    assert!(s.uts_MPa > 1.05 * y, "hardening: UTS {} MPa vs yield {y} MPa", s.uts_MPa);
+    assert!(s.failure_strain.is_some(), "the specimen failed ({})", s.stop);
+    assert!(s.breaks_shear > 0 && s.breaks_tension > 0 && s.reformed > 0 && s.removed > 0, "{s:?}");
+    assert_eq!(s.fracture_in_gauge, Some(true), "fracture at z/H = {:?}", s.fracture_z_rel);
+    // E of the seed's Table 11 bonds: 169 GPa in the seed; the R² procedure's fit is good.
+    assert!(s.E_GPa > 120.0 && s.E_GPa < 220.0 && s.E_r2 > 0.99, "E = {} GPa (R² {})", s.E_GPa, s.E_r2);
+    let nu = s.nu.expect("ν");
+    assert!(nu > 0.1 && nu < 0.3, "ν = {nu}");
+    assert!(s.alpha.is_some() && !s.volume.is_empty());
+    let b = run_on(1, &p);
+    assert_eq!(a.records.len(), b.records.len());
+    for (x, y) in a.records.iter().zip(&b.records) {
+        assert_eq!(x.stress_Pa.to_bits(), y.stress_Pa.to_bits(), "step {}", x.step);
+        assert_eq!(x.gauge_strain.to_bits(), y.gauge_strain.to_bits(), "step {}", x.step);
+        assert_eq!((x.breaks_shear, x.breaks_tension, x.reformed, x.formed, x.removed, x.bonds), (y.breaks_shear, y.breaks_tension, y.reformed, y.formed, y.removed, y.bonds));
+    }
+}
+
+/// The seed's Table 13 model: preprocessing with the pair potential ends with the mean
+/// axial stress in 0–0.1 MPa, and the loaded specimen's E is that of the seed's model.
+#[test]
+fn table13_preprocessing_ends_in_its_window() {
+    let p = TensileParams { elements: 2000, inertial_number: 1e-3, spheres: 40, sphere_elements: 40.0, max_strain: 0.01, records: 500, ..TensileParams::table13() };
+    let a = run_on(2, &p);
+    let pre = a.preprocessing.as_ref().expect("the pair potential is on");
+    assert!((0.0..=0.1e6).contains(&pre.final_stress_Pa), "preprocessing ended at {} Pa", pre.final_stress_Pa);
+    assert!(pre.relax_steps > 0);
+    let s = analysis::analyse(&a).unwrap();
+    assert!(s.yield_0p2_MPa.is_some());
+    // Seed Table 14: 136.2 GPa.
+    assert!((s.E_GPa - 136.2).abs() < 0.25 * 136.2, "E = {} GPa", s.E_GPa);
+}
+
+/// Rate independence at the seed's two slower rates (0.083 and 0.42 d̄/s, five apart;
+/// here the inertial numbers 10⁻⁴ and 5·10⁻⁴): E within 3 %, the UTS and the strain to
+/// failure within 10 % (measured: 0.4 %, 7.5 %, 1.7 % on this 1,000-element specimen).
+#[test]
+fn two_slow_rates_agree() {
+    let slow = analysis::analyse(&run_on(2, &small11(1000, 1e-4))).unwrap();
+    let fast = analysis::analyse(&run_on(2, &small11(1000, 5e-4))).unwrap();
+    assert!((fast.E_GPa / slow.E_GPa - 1.0).abs() < 0.03, "E {} vs {} GPa", fast.E_GPa, slow.E_GPa);
+    assert!((fast.uts_MPa / slow.uts_MPa - 1.0).abs() < 0.10, "UTS {} vs {} MPa", fast.uts_MPa, slow.uts_MPa);
+    let (ef, es) = (fast.failure_strain.unwrap(), slow.failure_strain.unwrap());
+    assert!((ef / es - 1.0).abs() < 0.10, "failure strain {ef} vs {es}");
+}
