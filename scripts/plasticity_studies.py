@@ -142,6 +142,17 @@ def main():
             rows_csv.append({"study": study, "run": name, **{k: s.get(k) for _, k, _ in COLUMNS}})
             print(f"{study}/{name}: {time.time() - t0:.1f} s", file=sys.stderr)
         md.append("")
+        ref = {"size": "table16_dem_size.csv", "seeds": "table17_dem_seeds.csv", "failure_modes": None}.get(study)
+        if ref:
+            with open(os.path.join(ROOT, "data", "tensile", ref)) as f:
+                rows = list(csv.reader(f))
+            md += [f"The seed's values (`data/tensile/{ref}`):", "", "| " + " | ".join(rows[0]) + " |", "|---" * len(rows[0]) + "|"]
+            md += ["| " + " | ".join(r) + " |" for r in rows[1:]]
+            md.append("")
+    with open(os.path.join(ROOT, "data", "tensile", "table14_dem_validation.csv")) as f:
+        rows = list(csv.reader(f))
+    md += ["The seed's Table 14 (`data/tensile/table14_dem_validation.csv`):", "", "| " + " | ".join(rows[0]) + " |", "|---" * len(rows[0]) + "|"]
+    md += ["| " + " | ".join(r) + " |" for r in rows[1:]] + [""]
     with open(os.path.join(a.out, "studies.md"), "w") as f:
         f.write("\n".join(md) + "\n")
     with open(os.path.join(a.out, "studies.csv"), "w", newline="") as f:

@@ -137,3 +137,59 @@ fn two_slow_rates_agree() {
     let (ef, es) = (fast.failure_strain.unwrap(), slow.failure_strain.unwrap());
     assert!((ef / es - 1.0).abs() < 0.10, "failure strain {ef} vs {es}");
 }
+
+/// Stiff and extreme cases (βₙ = 10²⁵ is the Table 13 preset itself): bonds 100 times
+/// stiffer, a pair potential 10 times stronger, the largest cut-off of Table 15. Each
+/// loads stably; the time step follows the stiffness (Δt ∝ 1/√k: a tenth for 100 k).
+#[test]
+fn stiff_and_extreme_cases_load_stably() {
+    let base = TensileParams { elements: 800, inertial_number: 1e-3, spheres: 20, sphere_elements: 30.0, max_strain: 0.003, records: 100, ..TensileParams::table13() };
+    let b = run_on(2, &base);
+    let pair = base.pair.unwrap();
+    let cases = [
+        ("kn × 100", TensileParams { bond_modulus_Pa: 100.0 * base.bond_modulus_Pa, ..base.clone() }),
+        ("ε × 10", TensileParams { pair: Some(tensile::PairSpec { epsilon_J: 10.0 * pair.epsilon_J, ..pair }), ..base.clone() }),
+        ("R_c = 2.5 d̄", TensileParams { pair: Some(tensile::PairSpec { r_cut_rel: 2.5, ..pair }), ..base.clone() }),
+    ];
+    for (name, p) in cases {
+        let r = run_on(2, &p);
+        assert!(r.records.iter().all(|x| x.stress_Pa.is_finite() && x.gauge_strain.is_finite()), "{name}");
+        assert!(r.records.last().unwrap().grip_strain > 0.9 * p.max_strain || r.stop.contains("maximum"), "{name}: {}", r.stop);
+        if name == "kn × 100" {
+            let ratio = r.dt_s / b.dt_s;
+            assert!((ratio - 0.1).abs() < 0.02, "{name}: Δt ratio {ratio}");
+        } else {
+            assert!(r.dt_s <= b.dt_s * (1.0 + 1e-12), "{name}: Δt {} above the base {}", r.dt_s, b.dt_s);
+        }
+    }
+}
+
+/// A time step far above the critical one is refused before the first step, with a
+/// diagnostic naming the element that sets the critical step.
+#[test]
+fn unstable_time_step_is_refused_naming_the_element() {
+    let p = TensileParams { elements: 800, ..TensileParams::table11() };
+    let mut spec = tensile::Specimen::generate(&p.specimen(), 1, |_| {}).unwrap();
+    let sim = &mut spec.sim;
+    let dt = sim.update_dt().unwrap();
+    sim.params.dt = Some(20.0 * dt);
+    sim.params.reduce_dt = false;
+    sim.set_loading(matpipe::dem::loading::uniaxial(2, 1.0), spec.centre, vec![Grip::axial(spec.top.clone(), 2), Grip::axial(spec.bottom.clone(), 2)])
+        .unwrap();
+    let err = sim.run(5000).expect_err("a step 20 times the critical one is refused").to_string();
+    assert!(err.contains("above the critical step") && err.contains("set by element"), "{err}");
+    assert_eq!(sim.steps(), 0, "nothing was integrated");
+}
+
+/// The unloading modulus of Figure 80 (unload to zero stress, symmetric trimming)
+/// matches the loading modulus.
+#[test]
+fn fig80_unloading_modulus_matches_loading() {
+    let p = TensileParams { unload_at: vec![0.01], max_strain: 0.012, ..small11(1000, 1e-3) };
+    let r = run_on(2, &p);
+    let s = analysis::analyse(&r).unwrap();
+    let u = r.unloading.first().expect("an unloading branch");
+    assert!(u.curve.last().unwrap().1 <= 0.0, "unloaded to zero stress");
+    let eu = u.modulus_Pa.expect("a modulus") * 1e-9;
+    assert!((eu / s.E_GPa - 1.0).abs() < 0.2, "unloading {eu} GPa vs loading {} GPa", s.E_GPa);
+}

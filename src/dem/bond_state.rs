@@ -60,6 +60,16 @@ impl BondStates {
         BondState { force: Vector3::new(r(0), r(1), r(2)), moment: Vector3::new(r(3), r(4), r(5)) }
     }
 
+    /// `(|F|², |M|²)` of bond `b` (N², N²·m²). Panics when `b` is out of range.
+    #[inline]
+    pub fn norms2(&self, b: usize) -> (f64, f64) {
+        assert!(b < self.n, "bond {b} of {}", self.n);
+        let base = (b / CHUNK) * BLOCK + b % CHUNK;
+        let r = &self.rows[base..];
+        let q = |k: usize| r[k * CHUNK];
+        (q(0) * q(0) + q(1) * q(1) + q(2) * q(2), q(3) * q(3) + q(4) * q(4) + q(5) * q(5))
+    }
+
     /// The force on `j` of bond `b`, N. Panics when `b` is out of range.
     pub fn force(&self, b: usize) -> Vector3<f64> {
         assert!(b < self.n, "bond {b} of {}", self.n);

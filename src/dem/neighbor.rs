@@ -130,6 +130,17 @@ impl CellGrid {
         }
     }
 
+    /// Call `f(k)` for every point `k` within distance `r` of `p`, in the grid's fixed
+    /// visiting order (no allocation, no sort).
+    pub fn for_each_within(&self, x: &[Vector3<f64>], p: &Vector3<f64>, r: f64, mut f: impl FnMut(u32)) {
+        let reach = (r / self.cell).ceil() as usize;
+        self.visit(p, reach.max(1), |k| {
+            if (x[k as usize] - p).norm_squared() <= r * r {
+                f(k);
+            }
+        });
+    }
+
     /// Points within distance `r` of `p` (sorted).
     pub fn within(&self, x: &[Vector3<f64>], p: &Vector3<f64>, r: f64) -> Vec<u32> {
         let reach = (r / self.cell).ceil() as usize;

@@ -53,15 +53,25 @@ impl PairLaw {
         r_cut
     }
 
-    /// Force magnitude `f(r)` (N, positive = repulsive).
+    /// `f(r)/r` from `r²` (1/m·N): the law itself, `24ε(2σ¹²/r¹⁴ − σ⁶/r⁸)` for
+    /// `r < R_c`, 0 beyond — one division, no square root; the force vector on `j` is
+    /// `(xⱼ − xᵢ)·f(r)/r`.
     #[inline(always)]
-    pub fn force(&self, r: f64) -> f64 {
+    pub fn force_over_r(&self, r2: f64) -> f64 {
         let PairLaw::LennardJones { epsilon, sigma, r_cut } = *self;
-        if r >= r_cut {
+        if r2 >= r_cut * r_cut {
             return 0.0;
         }
-        let s6 = (sigma / r).powi(6);
-        24.0 * epsilon * (2.0 * s6 * s6 - s6) / r
+        let inv2 = 1.0 / r2;
+        let s2 = sigma * sigma * inv2;
+        let s6 = s2 * s2 * s2;
+        24.0 * epsilon * inv2 * (2.0 * s6 * s6 - s6)
+    }
+
+    /// Force magnitude `f(r)` (N, positive = repulsive): `r·`[`PairLaw::force_over_r`].
+    #[inline(always)]
+    pub fn force(&self, r: f64) -> f64 {
+        r * self.force_over_r(r * r)
     }
 
     /// Energy `U(r) − U(R_c)`, J.
@@ -171,8 +181,7 @@ impl PairForces {
             let off = c * par::CHUNK;
             for (k, f) in fo.iter_mut().enumerate() {
                 let d = e.x[jj[off + k] as usize] - e.x[ii[off + k] as usize];
-                let r = d.norm();
-                *f = d * (law.force(r) / r);
+                *f = d * law.force_over_r(d.norm_squared());
             }
         });
     }

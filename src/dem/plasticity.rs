@@ -257,44 +257,52 @@ impl Plasticity {
     }
 
     /// The live bonds that fail now, in bond order (parallel; no side effects).
+    ///
+    /// Most bonds are far from both rules, and two bounds that need no positions clear
+    /// them: σ̄ and τ̄ are at most `|F|/A + |M|R̄/I`, so `2(|F|²/A² + |M|²R̄²/I²) <
+    /// min(σ_c, τ_c)²` rules out a failure; and, the normal force being `kₙA(ℓ − ℓ₀)`
+    /// (scalar law), `ℓ ≤ ℓ₀ + |F|/(kₙA)` bounds the gap. Only the others are evaluated
+    /// exactly (Eq. 56–57 at the current positions).
     pub fn inspect(&self, sim: &Simulation) -> Vec<Failure> {
         let e = &sim.elements;
         let b = &sim.bonds;
         let g_max = self.params.g_max;
-        (0..b.len() as u32)
+        let scalar = b.matrices.is_none();
+        const CH: usize = 1024;
+        let n = b.len();
+        (0..n.div_ceil(CH))
             .into_par_iter()
-            .with_min_len(2048)
-            .filter_map(|k| {
-                let kb = k as usize;
-                if !b.is_alive(kb) {
-                    return None;
-                }
-                let (i, j) = (b.i[kb] as usize, b.j[kb] as usize);
-                // Cheap bounds first: σ̄, τ̄ ≤ |F|/A + |M|R/I, so (σ̄ or τ̄)² ≤ 2(|F|²/A² + |M|²R²/I²);
-                // and the gap from the squared distance.
-                let (sc, tc) = b.strengths(kb);
-                let lim = sc.min(tc);
-                let reach = e.radius[i] + e.radius[j] + g_max;
-                if (e.x[j] - e.x[i]).norm_squared() <= reach * reach {
-                    let s0 = b.state.get(kb);
-                    let (a, ii, _) = super::bonds::disc(b.radius[kb]);
+            .flat_map_iter(|c| {
+                let mut out = vec![];
+                for kb in c * CH..(c * CH + CH).min(n) {
+                    if !b.is_alive(kb) {
+                        continue;
+                    }
+                    let (i, j) = (b.i[kb] as usize, b.j[kb] as usize);
+                    let (sc, tc) = b.strengths(kb);
+                    let lim = sc.min(tc);
+                    let (f2, m2) = b.state.norms2(kb);
                     let r = b.radius[kb];
-                    let bound2 = 2.0 * (s0.force.norm_squared() / (a * a) + s0.moment.norm_squared() * r * r / (ii * ii));
-                    if bound2 < lim * lim {
-                        return None;
+                    let (a, ii, _) = super::bonds::disc(r);
+                    let stress_clear = 2.0 * (f2 / (a * a) + m2 * r * r / (ii * ii)) < lim * lim;
+                    let rsum = e.radius[i] + e.radius[j];
+                    let kna = b.kn[kb] * a;
+                    let gap_clear = scalar && kna > 0.0 && b.len0[kb] + f2.sqrt() / kna - rsum <= g_max;
+                    if stress_clear && gap_clear {
+                        continue;
+                    }
+                    let st = b.stress_state(e, kb);
+                    if st.len - rsum > g_max {
+                        out.push(Failure { bond: kb as u32, mode: Mode::Gap, normal_force: st.normal_force });
+                        continue;
+                    }
+                    let (s, t) = (st.sigma, st.tau);
+                    if s >= sc || t >= tc {
+                        let mode = if s / sc >= t / tc { Mode::Tension } else { Mode::Shear };
+                        out.push(Failure { bond: kb as u32, mode, normal_force: st.normal_force });
                     }
                 }
-                let st = b.stress_state(e, kb);
-                if st.len - e.radius[i] - e.radius[j] > g_max {
-                    return Some(Failure { bond: k, mode: Mode::Gap, normal_force: st.normal_force });
-                }
-                let (s, t) = (st.sigma, st.tau);
-                if s >= sc || t >= tc {
-                    let mode = if s / sc >= t / tc { Mode::Tension } else { Mode::Shear };
-                    Some(Failure { bond: k, mode, normal_force: st.normal_force })
-                } else {
-                    None
-                }
+                out
             })
             .collect()
     }

@@ -464,6 +464,14 @@ fn run_tensile(tp: &TensileParams, out: &Path, ctx: &mut RunContext<'_>) -> Resu
     let mut v = serde_json::to_value(&s).map_err(|e| Error::stage("dem", e.to_string()))?;
     v["table14"] = serde_json::json!(t14.iter().map(|(n, x)| serde_json::json!({"model": n, "E_GPa": x[0], "yield_0p2_MPa": x[1], "uts_MPa": x[2], "failure_strain_percent": x[3]})).collect::<Vec<_>>());
     v["preprocessing_final_stress_Pa"] = serde_json::json!(run.preprocessing.as_ref().map(|p| p.final_stress_Pa));
+    // The tensile stage's targets (seed Tables 2–4), when that stage is in the scene.
+    if let Some(d) = ctx.upstream_dir("tensile") {
+        let p = d.join("results.json");
+        if p.is_file() {
+            let r: serde_json::Value = read_json(&p)?;
+            v["tensile_targets"] = r["targets"].clone();
+        }
+    }
     Ok(v)
 }
 
@@ -487,6 +495,15 @@ fn tensile_report(t: &serde_json::Value) -> Result<Vec<Block>> {
         rows.push(Comparison::new(&format!("{} vs experiments", names[k].0), names[k].1, vals[k], mean(k), "seed Table 14, mean of Exp 1–3"));
     }
     rows.push(Comparison::new("Poisson's ratio", "", g("nu"), Some(0.21), "seed §2.2.7.2.5 (its model)"));
+    let tt = &t["tensile_targets"];
+    if tt.is_object() {
+        let keys = ["E_GPa", "yield_0p2_MPa", "uts_MPa", "failure_strain"];
+        for k in 0..4 {
+            let scale = if k == 3 { 100.0 } else { 1.0 };
+            let src = if k == 2 { "tensile stage target (Table 4 fracture stress: a lower bound of the UTS)" } else { "tensile stage target (seed Tables 2–4)" };
+            rows.push(Comparison::new(&format!("{} vs the tensile stage", names[k].0), names[k].1, vals[k], tt[keys[k]].as_f64().map(|x| x * scale), src));
+        }
+    }
     let mut b = vec![
         Block::Heading("Dog-bone tensile test to failure (seed §2.2.6–2.2.7)".into()),
         Block::Text(format!(

@@ -40,6 +40,7 @@ use std::time::Instant;
 
 use nalgebra::{Matrix3, Vector3};
 use rand::{Rng, SeedableRng};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::hooks::Driver;
@@ -159,6 +160,10 @@ impl Default for TensileParams {
 
 impl TensileParams {
     /// The seed's Table 13 model (the Nimonic 75 validation run of Table 14).
+    ///
+    /// σ: Table 13 prints 12/13 d̄ (0.923 d̄); the text says twice the smallest radius,
+    /// d_min = 0.9167 d̄ (Table 13's d_min/d̄). The two differ by 0.7 %; we keep the
+    /// table's value.
     ///
     /// The seed gives every length in d̄ but not d̄ itself ("element sizes are increased
     /// by several orders of magnitude", §2.2.4.2); d̄ enters the physics only through
@@ -628,14 +633,24 @@ impl Gauges {
         }
         let grid = CellGrid::build(&cps, sp.radius.max(2.0 * e.mean_radius()));
         let vol = 4.0 / 3.0 * std::f64::consts::PI * sp.radius.powi(3);
+        let per: Vec<[f64; 3]> = centres
+            .par_iter()
+            .map(|c| {
+                let mut s = [0.0; 3];
+                grid.for_each_within(&cps, c, sp.radius, |q| {
+                    let (f, i, j) = lists[q as usize];
+                    let d = e.x[j] - e.x[i];
+                    for a in 0..3 {
+                        s[a] -= f[a] * d[a];
+                    }
+                });
+                s
+            })
+            .collect();
         let mut s = [0.0; 3];
-        for c in &centres {
-            for q in grid.within(&cps, c, sp.radius) {
-                let (f, i, j) = lists[q as usize];
-                let d = e.x[j] - e.x[i];
-                for a in 0..3 {
-                    s[a] -= f[a] * d[a] / vol;
-                }
+        for p in &per {
+            for a in 0..3 {
+                s[a] += p[a] / vol;
             }
         }
         s.map(|v| v / centres.len() as f64)
