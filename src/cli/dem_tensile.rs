@@ -82,7 +82,7 @@ pub fn run(a: &TensileArgs) -> anyhow::Result<ExitCode> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(a.threads).build()?;
     let bar = (!a.json).then(|| {
         let b = indicatif::ProgressBar::new(1000);
-        b.set_style(indicatif::ProgressStyle::with_template("{msg:24} [{bar:40}] {percent:>3}% {elapsed}").unwrap());
+        b.set_style(indicatif::ProgressStyle::with_template("{msg:24} [{bar:40}] {percent:>3}% {elapsed}").expect("a valid template"));
         b
     });
     let run = pool.install(|| {
@@ -125,6 +125,9 @@ pub fn run(a: &TensileArgs) -> anyhow::Result<ExitCode> {
             s.uts_MPa,
             f(s.failure_strain, 100.0)
         );
+        if !s.E_reliable {
+            println!("warning: no elastic section reaches R² = 0.99 (best {:.4}): E is not reliable", s.E_r2);
+        }
         println!(
             "breaks: tension {}, shear {}; re-formed {}, removed {}, formed {}; α {}; {} steps (Δt {:.3e} s, I ≤ {:.1e}), {:.1} s ({})",
             s.breaks_tension,

@@ -262,7 +262,9 @@ impl Plasticity {
     /// them: σ̄ and τ̄ are at most `|F|/A + |M|R̄/I`, so `2(|F|²/A² + |M|²R̄²/I²) <
     /// min(σ_c, τ_c)²` rules out a failure; and, the normal force being `kₙA(ℓ − ℓ₀)`
     /// (scalar law), `ℓ ≤ ℓ₀ + |F|/(kₙA)` bounds the gap. Only the others are evaluated
-    /// exactly (Eq. 56–57 at the current positions).
+    /// exactly (Eq. 56–57 at the current positions). The bonds' forces must belong to the
+    /// current positions: call it between the force phase and the element pass
+    /// ([`Driver::after_forces`]), as the driver does.
     pub fn inspect(&self, sim: &Simulation) -> Vec<Failure> {
         let e = &sim.elements;
         let b = &sim.bonds;
@@ -530,6 +532,8 @@ mod tests {
         // Beyond g_max: removed for good, whatever the stresses.
         let mut s = pair(10.0, 10.0, g);
         s.elements.x[1].x += 1.0001 * g;
+        // The forces of the moved positions (the driver runs after the force phase).
+        s.bonds.compute(&s.elements, 1e-9);
         let mut pl = Plasticity::new(params(g), 1e-4).unwrap();
         let f = pl.inspect(&s);
         assert_eq!(f.len(), 1);
@@ -540,6 +544,7 @@ mod tests {
         // Just below g_max with no stress: nothing happens.
         let mut s = pair(10.0, 10.0, g);
         s.elements.x[1].x += 0.9999 * g;
+        s.bonds.compute(&s.elements, 1e-9);
         assert!(pl.inspect(&s).is_empty());
     }
 

@@ -517,6 +517,15 @@ fn tensile_report(t: &serde_json::Value) -> Result<Vec<Block>> {
         Block::Comparisons { caption: "Simulated tensile properties against the seed's Table 14".into(), rows },
         Block::Image { path: "tensile_curve.png".into(), caption: "Engineering stress–strain of the simulated dog-bone (cf. Fig. 79)".into() },
     ];
+    if t["E_reliable"].as_bool() == Some(false) {
+        b.push(Block::Warning(format!("the simulated curve has no elastic section with R² ≥ 0.99 (best {:.4}): E is not reliable", g("E_r2"))));
+    }
+    if g("strain_per_transit") > 1e-4 {
+        b.push(Block::Warning(format!(
+            "{:.1e} strain is applied while a wave crosses the specimen once (> 10⁻⁴): the yield and the early plastic curve carry inertia; lower dem.tensile.inertial_number",
+            g("strain_per_transit")
+        )));
+    }
     if g("inertial_number_max") > 1e-3 {
         b.push(Block::Warning(format!("the tensile test's inertial number reached {:.1e} (> 10⁻³): not quasi-static", g("inertial_number_max"))));
     }

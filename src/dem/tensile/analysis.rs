@@ -24,6 +24,10 @@ use crate::error::{Error, Result};
 use crate::tensile::analysis::{analyse_curve, AnalysisOptions};
 use crate::tensile::curve::Curve;
 
+/// The R² criterion the analysis falls back to when no section of the curve reaches the
+/// tensile stage's (then `E_reliable` is false).
+pub const LOOSE_R2: f64 = 0.9;
+
 /// One point of the volume analysis.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[allow(non_snake_case)]
@@ -56,6 +60,9 @@ pub struct TensileSummary {
     pub E_GPa: f64,
     /// Its maximum R².
     pub E_r2: f64,
+    /// Whether the elastic section met the tensile stage's R² criterion (else the best
+    /// section above [`LOOSE_R2`] was used).
+    pub E_reliable: bool,
     /// Proportional limit, MPa.
     pub proportional_limit_MPa: f64,
     /// Mean Poisson's ratio.
@@ -110,6 +117,11 @@ pub struct TensileSummary {
     pub fracture_in_gauge: Option<bool>,
     /// Loading strain rate, 1/s.
     pub strain_rate_per_s: f64,
+    /// Strain applied while a longitudinal wave crosses the specimen once,
+    /// `ε̇·H/c` with `c = √(E/(ρ(1 − φ)))`: the specimen-scale measure of quasi-static
+    /// loading (the inertial number is the element-scale one). The elastic section
+    /// spans about 10⁻³; well below 10⁻⁴ the curve is quasi-static through yield.
+    pub strain_per_transit: f64,
     /// Time step, s.
     pub dt_s: f64,
     /// Steps of the loading.
@@ -180,7 +192,18 @@ pub fn analyse(run: &TensileRun) -> Result<TensileSummary> {
         None => strain.len(),
     };
     let c = Curve::loading_envelope(&strain[..end], &stress[..end], Some(&time[..end]))?;
-    let a = analyse_curve(&c, &AnalysisOptions::default())?;
+    // A brittle or noisy simulated curve may have no section above the stage's R²
+    // criterion: the analysis then goes on with the best section above a looser one,
+    // and says the modulus is not reliable.
+    let (a, e_reliable) = match analyse_curve(&c, &AnalysisOptions::default()) {
+        Ok(a) => (a, true),
+        Err(Error::Numerical { msg, .. }) if msg.contains("no linear region") => {
+            let mut o = AnalysisOptions::default();
+            o.modulus.r2_min = LOOSE_R2;
+            (analyse_curve(&c, &o)?, false)
+        }
+        Err(e) => return Err(e),
+    };
     let e = a.modulus.e_pa;
     // Poisson's ratios over the elastic section (records with stress up to the proportional limit).
     let lim = a.modulus.proportional_limit_pa;
@@ -239,6 +262,7 @@ pub fn analyse(run: &TensileRun) -> Result<TensileSummary> {
         elements: run.elements,
         E_GPa: e * 1e-9,
         E_r2: a.modulus.r2_max,
+        E_reliable: e_reliable,
         proportional_limit_MPa: lim * 1e-6,
         nu,
         nu_xx,
@@ -265,6 +289,10 @@ pub fn analyse(run: &TensileRun) -> Result<TensileSummary> {
         fracture_z_rel: run.fracture_z_rel,
         fracture_in_gauge: run.fracture_z_rel.map(|z| run.shape.radius2_at(z * run.shape.height).sqrt() <= 1.05 * run.shape.gauge_radius),
         strain_rate_per_s: run.strain_rate_per_s,
+        strain_per_transit: {
+            let rho = run.params.density_kg_m3 * (1.0 - run.params.void_fraction);
+            run.strain_rate_per_s * run.shape.height * run.params.mean_diameter_m / (e / rho).sqrt()
+        },
         dt_s: run.dt_s,
         steps: run.steps,
         stop: run.stop.clone(),

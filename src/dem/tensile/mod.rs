@@ -171,7 +171,8 @@ impl TensileParams {
     /// the pair force at the potential's range is then of the bond forces' order at
     /// yield (Table 15's "most viable" F_p/F_b between 0.1 and 10); at d̄ = 1 mm the pair
     /// forces would exceed the bonds' by ~10⁴, at 1 m they would vanish. The bonding gap
-    /// 0.115 d̄ gives the table's coordination 9.6 in our packings; g_max = d̄ (Table 13)
+    /// 0.13 d̄ gives 9.55 after preprocessing on the seed's 15,512-element specimen (9.1 at
+    /// 2,000 elements, which have more surface) against the table's 9.6; g_max = d̄ (Table 13)
     /// is the permanent-removal gap and the strength gap of Eq. 62, so
     /// τ_c = βₛ·kₛ·d̄ = βₛ·E_b/5 = 142.6 MPa.
     ///
@@ -953,7 +954,7 @@ pub fn run_on(
         if let Some(e) = drv.error.take() {
             return Err(e);
         }
-        let last = *drv.records.last().unwrap();
+        let last = *drv.records.last().expect("the first record is taken before the loop");
         if last.gauge_strain.max(last.grip_strain) >= DENSE_UNTIL {
             drv.every = every;
         }
