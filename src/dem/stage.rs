@@ -464,6 +464,7 @@ fn run_tensile(tp: &TensileParams, out: &Path, ctx: &mut RunContext<'_>) -> Resu
     let mut v = serde_json::to_value(&s).map_err(|e| Error::stage("dem", e.to_string()))?;
     v["table14"] = serde_json::json!(t14.iter().map(|(n, x)| serde_json::json!({"model": n, "E_GPa": x[0], "yield_0p2_MPa": x[1], "uts_MPa": x[2], "failure_strain_percent": x[3]})).collect::<Vec<_>>());
     v["preprocessing_final_stress_Pa"] = serde_json::json!(run.preprocessing.as_ref().map(|p| p.final_stress_Pa));
+    v["max_gauge_strain"] = serde_json::json!(run.records.iter().map(|r| r.gauge_strain).fold(0.0, f64::max));
     // The tensile stage's targets (seed Tables 2–4), when that stage is in the scene.
     if let Some(d) = ctx.upstream_dir("tensile") {
         let p = d.join("results.json");
@@ -490,7 +491,11 @@ fn tensile_report(t: &serde_json::Value) -> Result<Vec<Block>> {
     let vals = [g("E_GPa"), g("yield_0p2_MPa"), g("uts_MPa"), 100.0 * g("failure_strain")];
     let names = [("Young's modulus (R² procedure)", "GPa"), ("0.2 % offset yield", "MPa"), ("UTS", "MPa"), ("strain to failure", "%")];
     let mut rows = vec![];
+    let failed = t["failure_strain"].as_f64().is_some();
     for k in 0..4 {
+        if k == 3 && !failed {
+            continue;
+        }
         rows.push(Comparison::new(&format!("{} vs the seed's model", names[k].0), names[k].1, vals[k], numerical.map(|n| n[k]), "seed Table 14, numerical row"));
         rows.push(Comparison::new(&format!("{} vs experiments", names[k].0), names[k].1, vals[k], mean(k), "seed Table 14, mean of Exp 1–3"));
     }
@@ -499,6 +504,9 @@ fn tensile_report(t: &serde_json::Value) -> Result<Vec<Block>> {
     if tt.is_object() {
         let keys = ["E_GPa", "yield_0p2_MPa", "uts_MPa", "failure_strain"];
         for k in 0..4 {
+            if k == 3 && !failed {
+                continue;
+            }
             let scale = if k == 3 { 100.0 } else { 1.0 };
             let src = if k == 2 { "tensile stage target (Table 4 fracture stress: a lower bound of the UTS)" } else { "tensile stage target (seed Tables 2–4)" };
             rows.push(Comparison::new(&format!("{} vs the tensile stage", names[k].0), names[k].1, vals[k], tt[keys[k]].as_f64().map(|x| x * scale), src));
@@ -507,7 +515,7 @@ fn tensile_report(t: &serde_json::Value) -> Result<Vec<Block>> {
     let mut b = vec![
         Block::Heading("Dog-bone tensile test to failure (seed §2.2.6–2.2.7)".into()),
         Block::Text(format!(
-            "Preset {}: {} elements, {} bonds after preprocessing (coordination {:.2}), {} at the end; {} failures in shear and {} in tension,              {} re-formations, {} bonds removed for good, {} formed by rescans. Strain to failure is the extensometer strain where the stress,              past the UTS, falls below {} of it. ν_xx {}, ν_yy {}; α (Eq. 67, yield to UTS, layered envelope) {}, convex hull {}.              Loaded at ε̇ = {:.3e} /s (largest inertial number {:.1e}); {} steps in {:.1} s ({:.1} s in all, {} threads); stop: {}.",
+            "Preset {}: {} elements, {} bonds after preprocessing (coordination {:.2}), {} at the end; {} failures in shear and {} in tension, {} re-formations, {} bonds removed for good, {} formed by rescans. Strain to failure is the extensometer strain where the stress, past the UTS, falls below {} of it. ν_xx {}, ν_yy {}; α (Eq. 67, yield to UTS, layered envelope) {}, convex hull {}. Loaded at ε̇ = {:.3e} /s (largest inertial number {:.1e}); {} steps in {:.1} s ({:.1} s in all, {} threads); stop: {}.",
             t["preset"].as_str().unwrap_or(""),
             t["elements"], t["bonds_initial"], g("coordination"), t["bonds_final"], t["breaks_shear"], t["breaks_tension"], t["reformed"], t["removed"], t["formed"],
             g("failure_fraction"),
@@ -517,6 +525,12 @@ fn tensile_report(t: &serde_json::Value) -> Result<Vec<Block>> {
         Block::Comparisons { caption: "Simulated tensile properties against the seed's Table 14".into(), rows },
         Block::Image { path: "tensile_curve.png".into(), caption: "Engineering stress–strain of the simulated dog-bone (cf. Fig. 79)".into() },
     ];
+    if !failed {
+        b.push(Block::Warning(format!(
+            "the specimen did not fail by the largest strain reached ({:.1} %): no strain to failure (seed Table 14: 22.47 %, experiments 23.1–25.8 %)",
+            100.0 * t["max_gauge_strain"].as_f64().unwrap_or(f64::NAN)
+        )));
+    }
     if t["E_reliable"].as_bool() == Some(false) {
         b.push(Block::Warning(format!("the simulated curve has no elastic section with R² ≥ 0.99 (best {:.4}): E is not reliable", g("E_r2"))));
     }
