@@ -184,21 +184,7 @@ impl Candidates {
         let grid = CellGrid::build(&e.x, 2.0 * rmax + gap + skin);
         let mut p = grid.pairs_within_gap(&e.x, &e.radius, gap + skin);
         p.sort_unstable();
-        // Drop the bonded pairs (both lists sorted by (i, j): one merge).
-        let mut k = 0usize;
-        p.retain(|&(i, j)| {
-            while k < b.len() && (b.i[k], b.j[k]) < (i, j) {
-                k += 1;
-            }
-            let mut q = k;
-            while q < b.len() && (b.i[q], b.j[q]) == (i, j) {
-                if b.is_alive(q) {
-                    return false;
-                }
-                q += 1;
-            }
-            true
-        });
+        b.drop_bonded(&mut p);
         self.bonded = vec![false; p.len()];
         self.pairs = p;
         self.x_ref = e.x.clone();

@@ -213,6 +213,25 @@ impl Bonds {
         [self.kn[b], self.ks[b], self.radius[b]]
     }
 
+    /// Remove from `pairs` (sorted by `(i, j)`, `i < j`) those a live bond joins: one
+    /// merge of the two sorted lists.
+    pub fn drop_bonded(&self, pairs: &mut Vec<(u32, u32)>) {
+        let mut k = 0usize;
+        pairs.retain(|&(i, j)| {
+            while k < self.len() && (self.i[k], self.j[k]) < (i, j) {
+                k += 1;
+            }
+            let mut q = k;
+            while q < self.len() && (self.i[q], self.j[q]) == (i, j) {
+                if self.alive[q] {
+                    return false;
+                }
+                q += 1;
+            }
+            true
+        });
+    }
+
     /// The live bond joining `i` and `j`, if any (bonds are sorted by `(i, j)`).
     pub fn live_bond(&self, i: u32, j: u32) -> Option<usize> {
         let (i, j) = if i < j { (i, j) } else { (j, i) };
@@ -306,22 +325,7 @@ impl Simulation {
         let grid = CellGrid::build(&e.x, 2.0 * rmax + gap.max(0.0));
         let mut p = grid.pairs_within_gap(&e.x, &e.radius, gap);
         p.sort_unstable();
-        // Both lists sorted by (i, j): drop the bonded pairs in one merge.
-        let b = &self.bonds;
-        let mut k = 0usize;
-        p.retain(|&(i, j)| {
-            while k < b.len() && (b.i[k], b.j[k]) < (i, j) {
-                k += 1;
-            }
-            let mut q = k;
-            while q < b.len() && (b.i[q], b.j[q]) == (i, j) {
-                if b.alive[q] {
-                    return false;
-                }
-                q += 1;
-            }
-            true
-        });
+        self.bonds.drop_bonded(&mut p);
         p
     }
 
