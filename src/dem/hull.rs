@@ -530,15 +530,6 @@ impl Hull {
 /// bounding box `[lo, hi]` (ties in input order): points close in space become close in
 /// memory.
 fn morton_sorted(x: &[Vector3<f64>], lo: &Vector3<f64>, hi: &Vector3<f64>) -> Vec<Vector3<f64>> {
-    fn spread(v: u64) -> u64 {
-        let mut x = v & 0x1f_ffff;
-        x = (x | x << 32) & 0x1f00000000ffff;
-        x = (x | x << 16) & 0x1f0000ff0000ff;
-        x = (x | x << 8) & 0x100f00f00f00f00f;
-        x = (x | x << 4) & 0x10c30c30c30c30c3;
-        x = (x | x << 2) & 0x1249249249249249;
-        x
-    }
     let cells = ((1u64 << 21) - 1) as f64;
     let scale = (hi - lo).map(|e| if e > 0.0 { cells / e } else { 0.0 });
     let mut key: Vec<(u64, u32)> = x
@@ -546,7 +537,7 @@ fn morton_sorted(x: &[Vector3<f64>], lo: &Vector3<f64>, hi: &Vector3<f64>) -> Ve
         .enumerate()
         .map(|(i, p)| {
             let c = (p - lo).component_mul(&scale).map(|t| t.clamp(0.0, cells) as u64);
-            (spread(c.x) | spread(c.y) << 1 | spread(c.z) << 2, i as u32)
+            (super::neighbor::morton3(c.x, c.y, c.z), i as u32)
         })
         .collect();
     key.sort_unstable();
