@@ -86,7 +86,13 @@ fn table9_target_is_calibrated_and_reported() {
     let ran: u64 = dm["dem_samples"].as_array().unwrap().iter().map(|f| f["ran"].as_u64().unwrap()).sum();
     assert_eq!(ran as usize + dm["refused"].as_array().unwrap().len(), 6);
     assert!(dm["slices"].as_array().unwrap().iter().all(|s| s["dem_samples"].as_u64().unwrap() >= 1));
+    // the imposed bonds with the volumetric term reach the target too, confirmed by six paths
+    let v = &r["volumetric"];
+    assert!(v["error"].is_null(), "{v}");
+    assert!(v["distance"].as_f64().unwrap() < 0.03, "volumetric calibration {v}");
+    assert!(out.join("volumetric_steps.csv").exists());
     let rep = CalibrateStage.report(&ReportContext { out_dir: &out, scene: &sc }).unwrap();
+    assert!(rep.iter().any(|b| matches!(b, Block::Heading(h) if h.contains("volumetric"))));
     assert!(rep.iter().any(|b| matches!(b, Block::Comparisons { .. })));
     assert!(rep.iter().any(|b| matches!(b, Block::Image { path, .. } if path.to_str() == Some("domain.png"))));
 }

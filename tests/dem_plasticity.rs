@@ -193,3 +193,23 @@ fn fig80_unloading_modulus_matches_loading() {
     let eu = u.modulus_Pa.expect("a modulus") * 1e-9;
     assert!((eu / s.E_GPa - 1.0).abs() < 0.2, "unloading {eu} GPa vs loading {} GPa", s.E_GPa);
 }
+
+/// The volumetric term in the Table 13 dog-bone (pair potential, shear failure,
+/// re-formation): Poisson's ratio rises from the bond model's ≈ 0.2 to the alloy's 0.30
+/// (a = −0.61, the isotropic calibration's constant for kₙ/kₛ = 5), the modulus stays
+/// within 10 % of the bonds-only run, and a constant that destabilises the elements is
+/// refused before loading.
+#[test]
+fn table13_poisson_ratio_with_the_volumetric_term() {
+    let base = TensileParams { elements: 1200, inertial_number: 1e-3, spheres: 30, sphere_elements: 30.0, max_strain: 0.006, records: 200, ..TensileParams::table13() };
+    let s0 = analysis::analyse(&run_on(2, &base)).unwrap();
+    let with = TensileParams { volumetric: [-0.61, 0.0], ..base.clone() };
+    let s1 = analysis::analyse(&run_on(2, &with)).unwrap();
+    let (nu0, nu1) = (s0.nu.unwrap(), s1.nu.unwrap());
+    assert!(nu0 < 0.25, "bonds only: ν = {nu0}");
+    assert!((nu1 - 0.30).abs() < 0.03, "with the term: ν = {nu1}");
+    assert!((s1.E_GPa / s0.E_GPa - 1.0).abs() < 0.10, "E {} against {} GPa", s1.E_GPa, s0.E_GPa);
+    let bad = TensileParams { volumetric: [-2.0, 0.0], ..base };
+    let e = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| tensile::run(&bad, None, |_, _| {}).unwrap_err().to_string());
+    assert!(e.contains("locally unstable"), "{e}");
+}

@@ -10,6 +10,9 @@
 //!    ([`super::cubic::calibration`]): error against DEM runs and wall time
 //!    (`calibration_steps.csv`, `calibration_error.png`), one DEM run at the mean-field
 //!    optimum of the ⟨110⟩ extension and one with the imposed 3×3 bonds at C* = target;
+//!    then (`volumetric = true`) the imposed bonds with the volumetric many-body term
+//!    ([`super::cubic::term`]), which reaches C12 > C44: six-path DEM runs to the
+//!    target, each with its error and wall time (`volumetric_steps.csv`);
 //! 4. the full tensor from six strain paths at the seed's MRV parameter set (a_n = 4.31,
 //!    a_s = 10, a_k = 0.355; Eq. 49–50), its uncertainty, and the rotational-invariance
 //!    test with the seed's rotation (Eq. 51–54) (`tensor.csv`, `invariance.csv`);
@@ -19,7 +22,8 @@
 //!    seeds at the calibration size (Table 9);
 //! 6. the accessible domain: random α samples of both families with the mean-field
 //!    model and with DEM runs on a small assembly (`domain_dem.csv`), the calibration
-//!    runs, the literature crystals, the target (`domain.png`, Figures 51 and C.1);
+//!    runs, the region the volumetric term adds and its DEM runs, the literature
+//!    crystals, the target (`domain.png`, Figures 51 and C.1);
 //!    slices at fixed α_k of each family's DEM surrogate (mean field + GP discrepancy,
 //!    `slices_<family>.png`, `slices.csv`, Figures 52–53) and of the calibrated family
 //!    on the equal-anisotropy plane a_n = a_s (Figure 56; `slices_equal_anisotropy.png`).
@@ -39,6 +43,7 @@ use super::cubic::invariance::compare;
 use super::cubic::mrv;
 use super::cubic::slices::{save_png as save_slices, slices, Surrogate};
 use super::cubic::surrogate::Gp;
+use super::cubic::term::{calibrate as term_calibrate, invariance as term_invariance, region as term_region, TermOptions};
 use super::cubic::tensor::Path as StrainPath;
 use super::cubic::voigt::{rows_str, to_nested};
 use crate::dem::anisotropy::imposed;
@@ -95,6 +100,13 @@ pub struct Params {
     pub mrv_paths: MrvPaths,
     /// Relative tolerance τ of the MRV rule (all larger sizes within τ of the largest).
     pub mrv_tol: f64,
+    /// Calibrate the imposed bonds with the volumetric many-body term to the target
+    /// (`calibrate::cubic::term`), on the calibration assembly.
+    pub volumetric: bool,
+    /// Stop within this distance in (C12/C11, C44/C11) (six-path runs).
+    pub volumetric_tol: f64,
+    /// DEM runs at most before the confirmation run.
+    pub volumetric_max_runs: usize,
 }
 
 /// Which model the MRV study measures.
@@ -139,6 +151,9 @@ impl Default for Params {
             mrv_params: MrvParams::Calibrated,
             mrv_paths: MrvPaths::Combined,
             mrv_tol: 0.02,
+            volumetric: true,
+            volumetric_tol: 0.01,
+            volumetric_max_runs: 4,
         }
     }
 }
@@ -302,6 +317,74 @@ impl Stage for CalibrateStage {
                     ext_rows.push(("imposed (C* fitted in the mean field)".into(), rr, ((rr[0] - tr[0]).powi(2) + (rr[1] - tr[1]).powi(2)).sqrt(), r.wall_s));
                 }
                 Err(e) => ctx.note(&format!("imposed-approach DEM run (fitted C*) failed: {e}")),
+            }
+            pb.finish_and_clear();
+        }
+
+        // 3b. the volumetric many-body term: imposed bonds plus the term, to the target
+        let mut vol_json = Value::Null;
+        let mut vol_points: Vec<[f64; 2]> = Vec::new();
+        if p.volumetric {
+            let pb = ctx.progress(p.volumetric_max_runs as u64 + 1, "volumetric term calibration");
+            let opts = TermOptions { tol: p.volumetric_tol, c11_tol: 0.02, max_runs: p.volumetric_max_runs, k0_pa_per_m: p.k0_Pa_per_m, six: true };
+            match term_calibrate(&mut oracle.asm, &oracle.cfg, &target, &opts, &mut |_| pb.inc(1)) {
+                Ok(tc) => {
+                    let st = &tc.steps;
+                    vol_points = st.iter().map(|s| s.measured).collect();
+                    let mut cum = 0.0;
+                    write_table(
+                        &out.join("volumetric_steps"),
+                        &Table::new()
+                            .i64("run", st.iter().map(|s| s.run as i64).collect())
+                            .f64("deviatoric_a", st.iter().map(|s| s.term[0]).collect())
+                            .f64("volumetric_b", st.iter().map(|s| s.term[1]).collect())
+                            .f64("C11_star_GPa", st.iter().map(|s| s.k0_pa_per_m * 1e-9).collect())
+                            .f64("predicted_C12_C11", st.iter().map(|s| s.predicted[0]).collect())
+                            .f64("predicted_C44_C11", st.iter().map(|s| s.predicted[1]).collect())
+                            .f64("C12_C11", st.iter().map(|s| s.measured[0]).collect())
+                            .f64("se_C12_C11", st.iter().map(|s| s.measured_se[0]).collect())
+                            .f64("C44_C11", st.iter().map(|s| s.measured[1]).collect())
+                            .f64("se_C44_C11", st.iter().map(|s| s.measured_se[1]).collect())
+                            .f64("C11_GPa", st.iter().map(|s| s.cubic_pa[0] * 1e-9).collect())
+                            .f64("distance", st.iter().map(|s| s.distance).collect())
+                            .f64("wall_s", st.iter().map(|s| s.wall_s).collect())
+                            .f64(
+                                "cumulative_wall_s",
+                                st.iter()
+                                    .map(|s| {
+                                        cum += s.wall_s;
+                                        cum
+                                    })
+                                    .collect(),
+                            ),
+                    )?;
+                    // rotational invariance with the term (Eq. 51–54) on the tensor assembly
+                    let mut inv_json = Value::Null;
+                    if p.tensor_elements > 0 {
+                        let mut asm_t = generate(p.tensor_elements, seed ^ 0x7f)?;
+                        inv_json = json!(term_invariance(&mut asm_t, &run_cfg(&p, seed), &tc)?);
+                    }
+                    let c12_c44 = tc.reached_pa[1] - tc.reached_pa[2];
+                    let c12_c44_se = (tc.reached_se_pa[1].powi(2) + tc.reached_se_pa[2].powi(2)).sqrt();
+                    vol_json = json!({
+                        "bond_model": "imposed", "cstar_ratios": [tc.choice.cstar[1], tc.choice.cstar[2]],
+                        "C11_star_GPa": tc.k0_pa_per_m * 1e-9, "bond_mean_field_ratios": tc.choice.bond_ratios,
+                        "bond_eigenvalue_margin": tc.choice.eig_margin,
+                        "deviatoric": tc.term[0], "volumetric": tc.term[1], "analytic_term": tc.choice.term,
+                        "C11_GPa": tc.reached_pa[0] * 1e-9, "C12_GPa": tc.reached_pa[1] * 1e-9, "C44_GPa": tc.reached_pa[2] * 1e-9,
+                        "se_GPa": [tc.reached_se_pa[0] * 1e-9, tc.reached_se_pa[1] * 1e-9, tc.reached_se_pa[2] * 1e-9],
+                        "ratios": st.last().map(|s| s.measured), "ratio_se": st.last().map(|s| s.measured_se),
+                        "C12_minus_C44_GPa": c12_c44 * 1e-9, "C12_minus_C44_se_GPa": c12_c44_se * 1e-9,
+                        "distance": tc.distance, "C11_error": tc.c11_error, "tol": p.volumetric_tol, "reached": tc.reached,
+                        "refused": tc.refused,
+                        "dem_runs": st.len(), "wall_s": tc.wall_s,
+                        "invariance": inv_json,
+                    });
+                }
+                Err(e) => {
+                    ctx.note(&format!("volumetric term calibration failed: {e}"));
+                    vol_json = json!({"error": e.to_string()});
+                }
             }
             pb.finish_and_clear();
         }
@@ -495,6 +578,10 @@ impl Stage for CalibrateStage {
         }
         pb.inc(1);
         clouds.push(("DEM calibration runs".into(), oracle.log.iter().map(|(_, r)| [r.cubic.c12 / r.cubic.c11, r.cubic.c44 / r.cubic.c11]).collect()));
+        if p.volumetric {
+            clouds.push(("imposed bonds + term (mean field)".into(), term_region(seed ^ 0x51)));
+            clouds.push(("DEM runs with the term".into(), vol_points.clone()));
+        }
         domain_plot(&out.join("domain"), "Accessible domain (Figure 51 / C.1)", &clouds, &crystals, Some(("target".into(), tr)))?;
         if !dem_samples.is_empty() {
             let ds: Vec<(&Space, &DemSample)> = dem_samples.iter().flat_map(|(s, v)| v.iter().map(move |x| (s, x))).collect();
@@ -621,6 +708,7 @@ impl Stage for CalibrateStage {
             },
             "extensions": ext_rows.iter().map(|(n, r, d, w)| json!({"space": n, "dem_ratios": r, "distance": d, "wall_s": w})).collect::<Vec<_>>(),
             "tensor": tensor_json,
+            "volumetric": vol_json,
             "mrv": mrv_json,
             "domain": {
                 "dem_samples": dem_samples.iter().map(|(s, v)| json!({"family": s.name(), "ran": v.len(), "flagged": v.iter().filter(|x| x.flagged).count(),
@@ -726,6 +814,81 @@ impl Stage for CalibrateStage {
             let header: Vec<String> = lines.next().unwrap_or("").split(',').map(String::from).collect();
             let rows: Vec<Vec<String>> = lines.map(|l| l.split(',').map(cell).collect()).collect();
             b.push(Block::Table { caption: "Calibration: error against DEM runs and wall time".into(), header, rows });
+        }
+        let vj = &r["volumetric"];
+        if !vj.is_null() {
+            b.push(Block::Heading("With the volumetric many-body term".into()));
+            if let Some(e) = vj["error"].as_str() {
+                b.push(Block::Warning(format!("The calibration with the volumetric term failed: {e}")));
+            } else {
+                let se = &vj["se_GPa"];
+                let rse = &vj["ratio_se"];
+                b.push(Block::Text(format!(
+                    "Bond model: the imposed approach (Eq. 22–25) with C12*/C11* = {}, C44*/C11* = {}, C11* = {} GPa (mean field \
+                     alone: C12/C11 = {}, C44/C11 = {}), plus the volumetric term with deviatoric a = {} and volumetric b = {} \
+                     (mean-field inverse: a = {}, b = {}). Confirmed by six strain paths on the calibration assembly: \
+                     C12 − C44 = {} ± {} GPa (block standard error), distance {} from the target (tolerance {}) after {} DEM runs \
+                     in {} s.",
+                    fmt_sig(f(&vj["cstar_ratios"][0]), 3),
+                    fmt_sig(f(&vj["cstar_ratios"][1]), 3),
+                    fmt_sig(f(&vj["C11_star_GPa"]), 4),
+                    fmt_sig(f(&vj["bond_mean_field_ratios"][0]), 3),
+                    fmt_sig(f(&vj["bond_mean_field_ratios"][1]), 3),
+                    fmt_sig(f(&vj["deviatoric"]), 3),
+                    fmt_sig(f(&vj["volumetric"]), 3),
+                    fmt_sig(f(&vj["analytic_term"][0]), 3),
+                    fmt_sig(f(&vj["analytic_term"][1]), 3),
+                    fmt_sig(f(&vj["C12_minus_C44_GPa"]), 3),
+                    fmt_sig(f(&vj["C12_minus_C44_se_GPa"]), 2),
+                    fmt_sig(f(&vj["distance"]), 3),
+                    fmt_sig(f(&vj["tol"]), 2),
+                    vj["dem_runs"],
+                    fmt_sig(f(&vj["wall_s"]), 3),
+                )));
+                if vj["reached"] == Value::Bool(false) {
+                    b.push(Block::Warning(format!(
+                        "The volumetric calibration ended {} from the target ratios (tolerance {}), C11 error {} %.{}",
+                        fmt_sig(f(&vj["distance"]), 3),
+                        fmt_sig(f(&vj["tol"]), 2),
+                        fmt_sig(100.0 * f(&vj["C11_error"]), 3),
+                        vj["refused"].as_str().map(|r| format!(" {r}")).unwrap_or_default()
+                    )));
+                }
+                b.push(Block::Comparisons {
+                    caption: "DEM constants with the volumetric term against the target (± block standard error)".into(),
+                    rows: vec![
+                        Comparison::new("C11", "GPa", f(&vj["C11_GPa"]), Some(f(&t["C11_GPa"])), "elastic stage target").pm(f(&se[0])),
+                        Comparison::new("C12", "GPa", f(&vj["C12_GPa"]), Some(f(&t["C12_GPa"])), "elastic stage target").pm(f(&se[1])),
+                        Comparison::new("C44", "GPa", f(&vj["C44_GPa"]), Some(f(&t["C44_GPa"])), "elastic stage target").pm(f(&se[2])),
+                        Comparison::new("C12/C11", "", f(&vj["ratios"][0]), Some(f(&t["c12_c11"])), "elastic stage target").pm(f(&rse[0])),
+                        Comparison::new("C44/C11", "", f(&vj["ratios"][1]), Some(f(&t["c44_c11"])), "elastic stage target").pm(f(&rse[1])),
+                    ],
+                });
+                let iv = &vj["invariance"];
+                if !iv.is_null() {
+                    let d = &iv["delta_GPa"];
+                    let l = &iv["limit_3se_GPa"];
+                    let txt = format!(
+                        "Rotational invariance with the term (seed Eq. 51–54, {} elements): the tensor measured with the crystal \
+                         rotated, rotated back, differs from the unrotated one by ΔC11 = {}, ΔC12 = {}, ΔC44 = {} GPa against \
+                         three standard errors of the difference {}, {}, {} GPa.",
+                        iv["elements"],
+                        fmt_sig(f(&d[0]), 2), fmt_sig(f(&d[1]), 2), fmt_sig(f(&d[2]), 2),
+                        fmt_sig(f(&l[0]), 2), fmt_sig(f(&l[1]), 2), fmt_sig(f(&l[2]), 2),
+                    );
+                    b.push(if iv["within_3se"] == Value::Bool(true) { Block::Text(txt) } else { Block::Warning(txt) });
+                }
+                if let Ok(csv) = std::fs::read_to_string(dir.join("volumetric_steps.csv")) {
+                    let mut lines = csv.lines();
+                    let header: Vec<String> = lines.next().unwrap_or("").split(',').map(String::from).collect();
+                    let rows: Vec<Vec<String>> = lines.map(|l| l.split(',').map(cell).collect()).collect();
+                    b.push(Block::Table {
+                        caption: "Volumetric calibration: each DEM run (six paths), its error and wall time; the last row is the confirmation at the scaled C11*".into(),
+                        header,
+                        rows,
+                    });
+                }
+            }
         }
         let tj = &r["tensor"];
         if !tj.is_null() {
@@ -850,7 +1013,7 @@ impl Stage for CalibrateStage {
         b.push(Block::Image {
             path: "domain.png".into(),
             caption: format!(
-                "Accessible domain (Figure 51 / C.1): random uniform samples of the α-space with the mean-field model and with DEM runs ({} elements, combined path, whole-assembly measurement), the calibration's DEM runs, literature crystals (Simmons & Wang 1971) and the target",
+                "Accessible domain (Figure 51 / C.1): random uniform samples of the α-space with the mean-field model and with DEM runs ({} elements, combined path, whole-assembly measurement), the calibration's DEM runs, the region the volumetric term adds to imposed bonds (mean field, |a| ≤ 0.3, 0 ≤ b ≤ 2: it crosses the Cauchy line C12 = C44) with its DEM runs, literature crystals (Simmons & Wang 1971) and the target",
                 r["domain"]["dem_elements"]
             ),
         });

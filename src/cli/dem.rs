@@ -100,6 +100,13 @@ pub struct BenchArgs {
     /// Switch damping off (local damping 0, viscous 0).
     #[arg(long)]
     pub no_damping: bool,
+    /// Deviatoric constant a of the volumetric many-body term (0 with `--volumetric 0`:
+    /// no term; k̄ = the bonds' mean kₙ).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub deviatoric: f64,
+    /// Volumetric constant b of the many-body term.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub volumetric: f64,
     /// Write the assembly as a LAMMPS data file with one bond type per bond here, and the
     /// types' `bpm/rotational` coefficients as `bond_coeff` commands to FILE.coeffs (each
     /// bond's own kₙA, kₛA, kₛJ, kₙI; unbreakable, undamped), to include after
@@ -179,6 +186,12 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
                 };
                 if a.no_damping {
                     bench::no_damping(&mut sim);
+                }
+                if a.deviatoric != 0.0 || a.volumetric != 0.0 {
+                    let t = matpipe::dem::Volumetric::for_bonds(&sim.bonds, a.deviatoric, a.volumetric)?;
+                    t.check(&sim.elements, &sim.bonds)?;
+                    sim.many_body.push(Box::new(t));
+                    sim.stiffness_changed();
                 }
                 if let Some(p) = &a.lammps_data {
                     let (lo, hi) = sim.elements.bounds();

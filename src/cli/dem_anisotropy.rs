@@ -5,7 +5,7 @@ use std::process::ExitCode;
 use clap::{Args, Subcommand};
 use serde_json::json;
 
-use matpipe::calibrate::cubic::analytic::{analytic, appendix_d, SphereQuadrature, ACCURATE_N};
+use matpipe::calibrate::cubic::analytic::{analytic_with_term, appendix_d, SphereQuadrature, ACCURATE_N};
 use matpipe::calibrate::cubic::dem_run::{generate, measure, six_paths, BondModel, RunConfig};
 use matpipe::calibrate::cubic::mrv;
 use matpipe::calibrate::cubic::tensor::Path;
@@ -31,12 +31,23 @@ pub struct ModelArgs {
     /// Weight of the ⟨110⟩ extension of Appendix D (0 = the seed's basic model; 0.5 in the seed).
     #[arg(long, default_value_t = 0.0)]
     pub w110: f64,
+    /// Deviatoric constant a of the volumetric many-body term (0: none; a < 0 softens
+    /// both shear moduli, raises ν and C12/C11; k̄ = k0).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub deviatoric: f64,
+    /// Volumetric constant b of the many-body term (changes the bulk modulus only).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub volumetric: f64,
 }
 
 impl ModelArgs {
     fn model(&self, k0: f64) -> anyhow::Result<StiffnessModel> {
         let m = StiffnessModel::new(Family::parse(&self.family)?, self.a_n, self.a_s, self.a_k, k0)?;
         Ok(if self.w110 > 0.0 { m.with_110(self.w110)? } else { m })
+    }
+
+    fn term(&self) -> [f64; 2] {
+        [self.deviatoric, self.volumetric]
     }
 }
 
@@ -59,8 +70,8 @@ pub struct RunArgs {
 }
 
 impl RunArgs {
-    fn config(&self, seed: u64) -> RunConfig {
-        RunConfig { steps: self.steps, spheres: self.spheres, seed, use_spheres: !self.whole, ..RunConfig::default() }
+    fn config(&self, seed: u64, term: [f64; 2]) -> RunConfig {
+        RunConfig { steps: self.steps, spheres: self.spheres, seed, use_spheres: !self.whole, volumetric: term, ..RunConfig::default() }
     }
 }
 
@@ -94,6 +105,40 @@ pub enum Command {
         paths: String,
         #[command(flatten)]
         run: RunArgs,
+        /// Machine-readable output.
+        #[arg(long)]
+        json: bool,
+    },
+    /// An isotropic normal/shear bond network with the volumetric term at a requested
+    /// Poisson's ratio: the mean-field deviatoric constant a for ν (b = 0), corrected
+    /// by DEM runs (secant on the measured ν), then kₙ scaled to E. JSON keys: `E_GPa`,
+    /// `nu`, `nu_se`, `params` {`kn_Pa_per_m`, `ks_over_kn`, `deviatoric`,
+    /// `volumetric`}, `analytic_deviatoric`, `runs`, `reached`, `wall_s`.
+    Isotropic {
+        /// Poisson's ratio to reach (0.15–0.40 is the tested range).
+        #[arg(long)]
+        nu: f64,
+        /// Young's modulus to reach, GPa (default: the seed's Table 14 experiments, 198 GPa).
+        #[arg(long = "E", alias = "e-gpa", default_value_t = 198.0)]
+        e_gpa: f64,
+        /// Shear to normal bond stiffness kₛ/kₙ (the seed's Table 13: 1/5).
+        #[arg(long, default_value_t = 0.2)]
+        ks_over_kn: f64,
+        /// Elements of the generated assembly.
+        #[arg(long, default_value_t = 2000)]
+        elements: usize,
+        /// Random seed of the assembly.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Stop when |ν − target| is within this.
+        #[arg(long, default_value_t = 0.005)]
+        tol: f64,
+        /// DEM runs at most before the confirmation.
+        #[arg(long, default_value_t = 4)]
+        max_runs: usize,
+        /// Steps per strain path.
+        #[arg(long, default_value_t = 1500)]
+        steps: u64,
         /// Machine-readable output.
         #[arg(long)]
         json: bool,
@@ -140,11 +185,13 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
         Command::Analytic { model, quadrature, json } => {
             let m = model.model(1.0)?;
             let q = SphereQuadrature::new(*quadrature);
-            let r = analytic(&m, &q)?;
-            let (zd, d1244) = appendix_d(&m, &q);
+            let r = analytic_with_term(&m, &q, model.term())?;
+            let (zd, _) = appendix_d(&m, &q);
+            let d1244 = r.cubic.c12 - r.cubic.c44;
             if *json {
                 super::print_json(&json!({
                     "family": m.family.name(), "a_n": m.a_n, "a_s": m.a_s, "a_k": m.a_k, "w110": m.w110,
+                    "deviatoric": model.deviatoric, "volumetric": model.volumetric,
                     "c12_c11": r.c12_c11, "c44_c11": r.c44_c11, "zener": r.zener,
                     "poisson_100": r.cubic.poisson100(),
                     "zener_appendix_d": zd, "c12_minus_c44_over_c11": d1244,
@@ -160,6 +207,36 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
+        Command::Isotropic { nu, e_gpa, ks_over_kn, elements, seed, tol, max_runs, steps, json } => {
+            let t0 = std::time::Instant::now();
+            let mut asm = generate(*elements, *seed)?;
+            let cfg = RunConfig { steps: *steps, seed: *seed, use_spheres: false, ..RunConfig::default() };
+            let quiet = *json;
+            let r = matpipe::calibrate::cubic::term::isotropic(&mut asm, &cfg, *ks_over_kn, *nu, e_gpa * 1e9, *tol, 0.02, *max_runs, &mut |r| {
+                if !quiet {
+                    eprintln!(
+                        "  a = {:+.4}  kn = {:.4e} Pa/m  →  E = {:.2} GPa, ν = {:.4} ± {:.4} (mean field {:.4})  [{:.1} s]",
+                        r.deviatoric, r.kn_pa_per_m, r.e_pa * 1e-9, r.nu, r.nu_se, r.nu_predicted, r.wall_s
+                    );
+                }
+            })?;
+            let wall = t0.elapsed().as_secs_f64();
+            if *json {
+                super::print_json(&json!({
+                    "E_GPa": r.e_pa * 1e-9, "nu": r.nu, "nu_se": r.nu_se, "nu_target": nu, "E_target_GPa": e_gpa,
+                    "params": {"kn_Pa_per_m": r.kn_pa_per_m, "ks_over_kn": ks_over_kn, "deviatoric": r.deviatoric, "volumetric": 0.0},
+                    "analytic_deviatoric": r.analytic_a, "runs": r.runs, "reached": r.reached,
+                    "elements": asm.report.elements, "bonds": asm.report.bonds, "wall_s": wall,
+                }))?;
+            } else {
+                println!(
+                    "isotropic network with the volumetric term ({} elements): a = {:.4} (mean field {:.4}), kn = {:.4e} Pa/m, kₛ/kₙ = {}",
+                    asm.report.elements, r.deviatoric, r.analytic_a, r.kn_pa_per_m, ks_over_kn
+                );
+                println!("  E = {:.2} GPa (target {e_gpa}), ν = {:.4} ± {:.4} (target {nu}); {} runs, {wall:.1} s", r.e_pa * 1e-9, r.nu, r.nu_se, r.runs.len());
+            }
+            Ok(if r.reached { ExitCode::SUCCESS } else { ExitCode::from(2) })
+        }
         Command::Stiffness { model, elements, seed, paths, run, json } => {
             let k0 = &run.k0;
             let m = model.model(*k0)?;
@@ -171,7 +248,7 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
             let t0 = std::time::Instant::now();
             let mut asm = generate(*elements, *seed)?;
             let gen_s = t0.elapsed().as_secs_f64();
-            let cfg = run.config(*seed);
+            let cfg = run.config(*seed, model.term());
             let r = measure(&mut asm, &BondModel::Spheroid(m.clone()), &p, &cfg)?;
             let wall = t0.elapsed().as_secs_f64();
             let c11 = r.cubic.c11;
@@ -179,6 +256,7 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
             if *json {
                 super::print_json(&json!({
                     "family": m.family.name(), "a_n": m.a_n, "a_s": m.a_s, "a_k": m.a_k, "w110": m.w110, "k0_Pa_per_m": k0,
+                    "deviatoric": model.deviatoric, "volumetric": model.volumetric,
                     "C_GPa": to_nested(&r.c, 1e-9),
                     "C11_GPa": c11 * 1e-9, "C12_GPa": r.cubic.c12 * 1e-9, "C44_GPa": r.cubic.c44 * 1e-9,
                     "c12_c11": r.cubic.c12 / c11, "c44_c11": r.cubic.c44 / c11, "zener": r.cubic.zener(),
@@ -249,7 +327,7 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
             sorted.sort_unstable();
             let rs = repro_size.unwrap_or(sorted[(sorted.len() - 1) / 2]);
             mrv::check_sizes(&[rs])?;
-            let cfg = run.config(*seed);
+            let cfg = run.config(*seed, model.term());
             let mut rows = Vec::new();
             for job in mrv::jobs(sizes, *seed, rs, *repro_seeds) {
                 let r = mrv::run_job(job, None, &m, &p, &cfg)?;
@@ -262,6 +340,7 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
             if *json {
                 super::print_json(&json!({
                     "family": m.family.name(), "a_n": m.a_n, "a_s": m.a_s, "a_k": m.a_k, "w110": m.w110, "k0_Pa_per_m": k0,
+                    "deviatoric": model.deviatoric, "volumetric": model.volumetric,
                     "paths": paths, "steps": steps, "spheres": if *whole { json!(null) } else { json!(spheres) },
                     "rows": rows.iter().map(row_json).collect::<Vec<_>>(),
                     "normalised": norm.iter().map(|(n, x)| json!({"elements": n, "C11": x[0], "C12": x[1], "C44": x[2]})).collect::<Vec<_>>(),

@@ -9,7 +9,7 @@
 //! for the built-in lists. It must give the same bits for any number of threads
 //! (fixed chunks, no atomics: [`super::par`]).
 
-use nalgebra::Matrix3;
+use nalgebra::{Matrix3, Vector3};
 
 use super::bonds::Bonds;
 use super::elements::Elements;
@@ -26,6 +26,14 @@ pub trait ManyBody: Send + Sync + std::fmt::Debug {
     /// Its stress moment `Σ −sym(F ⊗ d)` (N·m), as the bonds' in
     /// [`super::sim::Simulation::stress_moment`].
     fn stress_moment(&self, e: &Elements, bonds: &Bonds) -> Matrix3<f64>;
+
+    /// When the term is a sum of central forces along the bonds (as the volumetric
+    /// term): the force on each bond's `j` end of the last [`ManyBody::compute`], N,
+    /// indexed like the bonds, so that a stress over a subset of bonds (measurement
+    /// spheres, blocks) can include it. `None` (the default) for any other term.
+    fn bond_forces(&self) -> Option<&[Vector3<f64>]> {
+        None
+    }
 
     /// Its energy, J.
     fn energy(&self, e: &Elements, bonds: &Bonds) -> f64;

@@ -122,6 +122,7 @@ impl MeasurementSpheres {
         others.retain(|o| o.0 != Vector3::zeros());
         let cps: Vec<Vector3<f64>> = others.iter().map(|&(_, i, j)| contact_point(e, i, j)).collect();
         let cgrid = (!cps.is_empty()).then(|| CellGrid::build(&cps, self.radius.max(2.0 * e.mean_radius())));
+        let central = sim.many_body_bond_forces();
         Ok(self
             .bonds
             .par_iter()
@@ -131,7 +132,11 @@ impl MeasurementSpheres {
                 for &k in list {
                     let k = k as usize;
                     let d = e.x[b.j[k] as usize] - e.x[b.i[k] as usize];
-                    s -= b.state.force(k) * d.transpose();
+                    let mut f = b.state.force(k);
+                    for m in &central {
+                        f += m[k];
+                    }
+                    s -= f * d.transpose();
                 }
                 if let Some(g) = &cgrid {
                     for q in g.within(&cps, c, self.radius) {

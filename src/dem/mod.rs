@@ -15,6 +15,7 @@
 //! | [`contacts`] | linear frictional element contacts and planar walls (packing) |
 //! | [`pairs`] | pair forces: Verlet list and the Lennard-Jones-like law (Eq. 71–74) |
 //! | [`manybody`] | the interface of per-element many-body terms |
+//! | [`volumetric`] | the volumetric term: deviatoric and volumetric stiffness of each element's bond star |
 //! | [`neighbor`] | cell lists, Morton ordering |
 //! | [`timestep`] | critical time step of every interaction list |
 //! | [`sim`] | the simulation: stepping, damping, grips, stability guard, Love–Weber stress |
@@ -99,6 +100,7 @@ pub mod lane;
 pub mod laws;
 pub mod loading;
 pub mod manybody;
+pub mod volumetric;
 pub mod measure;
 pub mod neighbor;
 pub mod output;
@@ -118,6 +120,7 @@ pub use contacts::{ContactModel, Contacts, Wall};
 pub use hooks::Driver;
 pub use laws::{BondMaterial, StiffnessLaw, StrengthLaw};
 pub use manybody::ManyBody;
+pub use volumetric::{Volumetric, VolumetricParams};
 pub use pairs::{PairForces, PairLaw};
 pub use topology::{Rest, TopologyEdit};
 pub use elements::Elements;

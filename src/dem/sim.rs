@@ -417,6 +417,13 @@ impl Simulation {
         s
     }
 
+    /// The many-body terms that act as central forces along the bonds
+    /// ([`ManyBody::bond_forces`]): each one's force on every bond's `j` end, N, indexed
+    /// like the bonds.
+    pub fn many_body_bond_forces(&self) -> Vec<&[Vector3<f64>]> {
+        self.many_body.iter().filter_map(|m| m.bond_forces()).filter(|f| f.len() == self.bonds.len()).collect()
+    }
+
     /// Love–Weber average stress of the whole assembly, Pa (tension positive):
     /// `σ = −(1/V)·Σ_c sym(F_c ⊗ d_c)` over bonds, contacts and pair forces, plus the
     /// many-body terms' own moments, `V` = [`Simulation::volume`].

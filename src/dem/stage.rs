@@ -465,6 +465,7 @@ fn run_tensile(tp: &TensileParams, out: &Path, ctx: &mut RunContext<'_>) -> Resu
     v["table14"] = serde_json::json!(t14.iter().map(|(n, x)| serde_json::json!({"model": n, "E_GPa": x[0], "yield_0p2_MPa": x[1], "uts_MPa": x[2], "failure_strain_percent": x[3]})).collect::<Vec<_>>());
     v["preprocessing_final_stress_Pa"] = serde_json::json!(run.preprocessing.as_ref().map(|p| p.final_stress_Pa));
     v["max_gauge_strain"] = serde_json::json!(run.records.iter().map(|r| r.gauge_strain).fold(0.0, f64::max));
+    v["volumetric"] = serde_json::json!(tp.volumetric);
     // The tensile stage's targets (seed Tables 2–4), when that stage is in the scene.
     if let Some(d) = ctx.upstream_dir("tensile") {
         let p = d.join("results.json");
@@ -499,7 +500,9 @@ fn tensile_report(t: &serde_json::Value) -> Result<Vec<Block>> {
         rows.push(Comparison::new(&format!("{} vs the seed's model", names[k].0), names[k].1, vals[k], numerical.map(|n| n[k]), "seed Table 14, numerical row"));
         rows.push(Comparison::new(&format!("{} vs experiments", names[k].0), names[k].1, vals[k], mean(k), "seed Table 14, mean of Exp 1–3"));
     }
-    rows.push(Comparison::new("Poisson's ratio", "", g("nu"), Some(0.21), "seed §2.2.7.2.5 (its model)"));
+    let term = t["volumetric"].as_array().map(|v| [v[0].as_f64().unwrap_or(0.0), v[1].as_f64().unwrap_or(0.0)]).unwrap_or([0.0; 2]);
+    rows.push(Comparison::new("Poisson's ratio vs the seed's model", "", g("nu"), Some(0.21), "seed §2.2.7.2.5 (bonds only)"));
+    rows.push(Comparison::new("Poisson's ratio vs the alloy", "", g("nu"), Some(0.30), "Nimonic 75 (handbook 0.30; elastic stage Hill ≈ 0.32)"));
     let tt = &t["tensile_targets"];
     if tt.is_object() {
         let keys = ["E_GPa", "yield_0p2_MPa", "uts_MPa", "failure_strain"];
@@ -512,8 +515,14 @@ fn tensile_report(t: &serde_json::Value) -> Result<Vec<Block>> {
             rows.push(Comparison::new(&format!("{} vs the tensile stage", names[k].0), names[k].1, vals[k], tt[keys[k]].as_f64().map(|x| x * scale), src));
         }
     }
+    let term_text = if term == [0.0; 2] {
+        "No volumetric term (bonds and the pair potential only: ν stays near the Cauchy-type limit).".to_owned()
+    } else {
+        format!("Volumetric many-body term on: deviatoric a = {}, volumetric b = {} (k̄ = the bonds' mean kₙ).", term[0], term[1])
+    };
     let mut b = vec![
         Block::Heading("Dog-bone tensile test to failure (seed §2.2.6–2.2.7)".into()),
+        Block::Text(term_text),
         Block::Text(format!(
             "Preset {}: {} elements, {} bonds after preprocessing (coordination {:.2}), {} at the end; {} failures in shear and {} in tension, {} re-formations, {} bonds removed for good, {} formed by rescans. Strain to failure is the extensometer strain where the stress, past the UTS, falls below {} of it. ν_xx {}, ν_yy {}; α (Eq. 67, yield to UTS, layered envelope) {}, convex hull {}. Loaded at ε̇ = {:.3e} /s (largest inertial number {:.1e}); {} steps in {:.1} s ({:.1} s in all, {} threads); stop: {}.",
             t["preset"].as_str().unwrap_or(""),

@@ -252,6 +252,107 @@ pub fn ratios_fast(m: &StiffnessModel, q: &OctantQuadrature) -> [f64; 2] {
     [c.c12 / c.c11, c.c44 / c.c11]
 }
 
+/// Mean-field constants of the volumetric term ([`crate::dem::volumetric`]) in units of
+/// k̄·ρ_b⟨A l²⟩ (for the spheroid model k̄ = k0, the units of [`cubic_fast`]): an
+/// isotropic tensor with μ′ = a/15 and λ′ = b/9 − 2a/45, so
+///
+/// ```text
+/// C11′ = b/9 + 4a/45,   C12′ = b/9 − 2a/45,   C44′ = a/15,
+/// C12′ − C44′ = b/9 − a/9,   (C11′ − C12′)/2 = C44′ = a/15,   K′ = b/9
+/// ```
+///
+/// The deviatoric constant moves both shear moduli by the same amount and the
+/// volumetric one the bulk modulus alone; C12 − C44 of the sum is the bond model's
+/// (never positive, Appendix D) plus (b − a)/9.
+pub fn volumetric_cubic(a: f64, b: f64) -> Cubic {
+    Cubic { c11: b / 9.0 + 4.0 * a / 45.0, c12: b / 9.0 - 2.0 * a / 45.0, c44: a / 15.0 }
+}
+
+/// Mean-field constants of the term per unit a and per unit b when each bond's term
+/// stiffness is its own normal stiffness (weighting [`crate::dem::volumetric::Weighting::Bond`]):
+/// T_d = ⟨kₙ(n)(nn − δ/3)⊗(nn − δ/3)⟩, T_v = ⟨kₙ⟩δ⊗δ/9, cubic-averaged over the octant
+/// (T11 = ⟨kₙ(q₄/3 − 1/9)⟩, T12 = ⟨kₙ(S/3 − 1/9)⟩, T44 = ⟨kₙS/3⟩ with
+/// q₄ = Σnᵢ⁴, S = Σ_{i<j}nᵢ²nⱼ²; a uniform kₙ = 1 gives [`volumetric_cubic`]).
+pub fn volumetric_unit_weighted(m: &StiffnessModel, q: &OctantQuadrature) -> (Cubic, Cubic) {
+    let (mut t11, mut t12, mut t44, mut kmean) = (0.0, 0.0, 0.0, 0.0);
+    for (n, w) in q.nodes.iter().zip(&q.weights) {
+        let kn = m.shape_crystal(n).0;
+        let (x2, y2, z2) = (n.x * n.x, n.y * n.y, n.z * n.z);
+        let q4 = x2 * x2 + y2 * y2 + z2 * z2;
+        let s = x2 * y2 + y2 * z2 + z2 * x2;
+        t11 += w * kn * (q4 / 3.0 - 1.0 / 9.0);
+        t12 += w * kn * (s / 3.0 - 1.0 / 9.0);
+        t44 += w * kn * s / 3.0;
+        kmean += w * kn;
+    }
+    (Cubic { c11: t11, c12: t12, c44: t44 }, Cubic { c11: kmean / 9.0, c12: kmean / 9.0, c44: 0.0 })
+}
+
+/// The inverse map: the constants (a, b) of the volumetric term that move the bond
+/// model's constants `bond` to the ratios `target` = (C12/C11, C44/C11), the term's
+/// constants per unit a and per unit b being `td` and `tv` (same units; uniform
+/// weighting: [`volumetric_cubic`]`(1, 0)` and `(0, 1)`). The two conditions
+/// C12 + a·td12 + b·tv12 = r₁(C11 + a·td11 + b·tv11) and
+/// C44 + a·td44 + b·tv44 = r₂(C11 + a·td11 + b·tv11) are linear in (a, b). Refused
+/// when singular or when the sum is not positive definite (Born criteria).
+pub fn volumetric_for_ratios_with(bond: &Cubic, td: &Cubic, tv: &Cubic, target: [f64; 2]) -> Result<[f64; 2]> {
+    let [r1, r2] = target;
+    let (m11, m12) = (td.c12 - r1 * td.c11, tv.c12 - r1 * tv.c11);
+    let (m21, m22) = (td.c44 - r2 * td.c11, tv.c44 - r2 * tv.c11);
+    let (y1, y2) = (r1 * bond.c11 - bond.c12, r2 * bond.c11 - bond.c44);
+    let det = m11 * m22 - m12 * m21;
+    let scale = (m11.abs() + m12.abs()) * (m21.abs() + m22.abs());
+    if !(det.abs() > 1e-9 * scale) || !det.is_finite() {
+        return Err(Error::numerical(
+            "volumetric term: inverse map",
+            format!("the target (C12/C11, C44/C11) = ({r1:.4}, {r2:.4}) makes the map singular (determinant {det:.2e})"),
+        ));
+    }
+    let a = (y1 * m22 - m12 * y2) / det;
+    let b = (m11 * y2 - m21 * y1) / det;
+    let sum = bond.add(&td.scaled(a)).add(&tv.scaled(b));
+    sum.check_stable("bond model with the volumetric term").map_err(|e| {
+        Error::numerical("volumetric term: inverse map", format!("a = {a:.4}, b = {b:.4} reach the ratios but {e}"))
+    })?;
+    Ok([a, b])
+}
+
+/// [`volumetric_for_ratios_with`] for the uniform weighting: with λ′, μ′ the term's
+/// Lamé constants, a = 15μ′ and b = 9λ′ + 6μ′.
+pub fn volumetric_for_ratios(bond: &Cubic, target: [f64; 2]) -> Result<[f64; 2]> {
+    volumetric_for_ratios_with(bond, &volumetric_cubic(1.0, 0.0), &volumetric_cubic(0.0, 1.0), target)
+}
+
+/// Isotropic (λ, μ) of a normal/shear bond network with isotropic stars, units of
+/// ρ_b⟨A l²⟩: λ = (kₙ − kₛ)/15, μ = (kₙ − kₛ)/15 + kₛ/6 (kₙ, kₛ per unit area; the
+/// Cauchy relation λ = μ holds at kₛ = 0).
+pub fn isotropic_lame(kn: f64, ks: f64) -> (f64, f64) {
+    ((kn - ks) / 15.0, (kn - ks) / 15.0 + ks / 6.0)
+}
+
+/// Young's modulus and Poisson's ratio of Lamé constants (λ, μ).
+pub fn young_poisson(lam: f64, mu: f64) -> (f64, f64) {
+    (mu * (3.0 * lam + 2.0 * mu) / (lam + mu), lam / (2.0 * (lam + mu)))
+}
+
+/// Mean-field E (units of ρ_b⟨A l²⟩) and ν of an isotropic kₙ/kₛ network with the
+/// volumetric term (k̄ = kₙ).
+pub fn isotropic_with_term(kn: f64, ks: f64, a: f64, b: f64) -> (f64, f64) {
+    let (l, m) = isotropic_lame(kn, ks);
+    young_poisson(l + kn * (b / 9.0 - 2.0 * a / 45.0), m + kn * a / 15.0)
+}
+
+/// The deviatoric constant `a` (with b = 0, k̄ = kₙ) that gives an isotropic kₙ/kₛ
+/// network Poisson's ratio `nu` in the mean field:
+/// a = 45[λ(1 − 2ν) − 2νμ] / (2kₙ(1 + ν)) with (λ, μ) of [`isotropic_lame`].
+pub fn deviatoric_for_poisson(kn: f64, ks: f64, nu: f64) -> Result<f64> {
+    if !(nu > -1.0 && nu < 0.5) {
+        return Err(Error::invalid("Poisson's ratio", format!("ν = {nu} must lie in (−1, 0.5)")));
+    }
+    let (l, m) = isotropic_lame(kn, ks);
+    Ok(45.0 * (l * (1.0 - 2.0 * nu) - 2.0 * nu * m) / (2.0 * kn * (1.0 + nu)))
+}
+
 /// Mean-field cubic constants normalised by C11, with the full normalised tensor.
 #[derive(Debug, Clone)]
 pub struct AnalyticResult {
@@ -274,6 +375,19 @@ pub fn analytic(m: &StiffnessModel, q: &SphereQuadrature) -> Result<AnalyticResu
     if !(cub.c11 > 0.0) || c.iter().any(|x| !x.is_finite()) {
         return Err(Error::numerical("analytic model", "non-positive or non-finite C11"));
     }
+    let c_norm = c / cub.c11;
+    let n = cub.scaled(1.0 / cub.c11);
+    Ok(AnalyticResult { c_norm, cubic: n, c12_c11: n.c12, c44_c11: n.c44, zener: n.zener() })
+}
+
+/// [`analytic`] with the volumetric term's constants `ab` = (a, b) added (k̄ = k0).
+pub fn analytic_with_term(m: &StiffnessModel, q: &SphereQuadrature, ab: [f64; 2]) -> Result<AnalyticResult> {
+    let c = model_tensor(m, q) + volumetric_cubic(ab[0], ab[1]).matrix();
+    let cub = Cubic::symmetrise(&c);
+    if !(cub.c11 > 0.0) || c.iter().any(|x| !x.is_finite()) {
+        return Err(Error::numerical("analytic model", "non-positive or non-finite C11"));
+    }
+    cub.check_stable("mean-field model with the volumetric term")?;
     let c_norm = c / cub.c11;
     let n = cub.scaled(1.0 / cub.c11);
     Ok(AnalyticResult { c_norm, cubic: n, c12_c11: n.c12, c44_c11: n.c44, zener: n.zener() })
@@ -337,6 +451,7 @@ mod tests {
         assert!((s - 2.0 / 13.0).abs() < 1e-14);
         assert!((w.iter().sum::<f64>() - 2.0).abs() < 1e-14);
     }
+
 
     #[test]
     fn isotropic_bonds_give_isotropy_and_the_known_closed_form() {

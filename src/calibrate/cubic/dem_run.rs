@@ -43,6 +43,7 @@ use crate::dem::anisotropy::stiffness::StiffnessModel;
 use crate::dem::anisotropy::Cubic;
 use crate::dem::assembly::{Assembly, AssemblyParams};
 use crate::dem::measure::{tensor_stats, MeasurementSpheres};
+use crate::dem::volumetric::{Volumetric, VolumetricParams};
 use crate::error::{Error, Result};
 
 /// How a DEM stiffness measurement is run.
@@ -68,12 +69,67 @@ pub struct RunConfig {
     /// `false`, from the whole assembly (Love–Weber over every bond, strain of the
     /// prescribed grips): less noisy on small assemblies.
     pub use_spheres: bool,
+    /// Constants (a, b) of the volumetric term ([`crate::dem::volumetric`]; zeros: no
+    /// term), with k̄ the model's k0 (spheroid) or the bonds' mean kₙ (imposed).
+    pub volumetric: [f64; 2],
 }
 
 impl Default for RunConfig {
     fn default() -> Self {
-        RunConfig { max_strain: 1e-3, steps: 1500, max_steps: 40_000, samples: 16, skip: 0.3, spheres: 200, sphere_radius_rel: 6.0, seed: 1, use_spheres: true }
+        RunConfig {
+            max_strain: 1e-3,
+            steps: 1500,
+            max_steps: 40_000,
+            samples: 16,
+            skip: 0.3,
+            spheres: 200,
+            sphere_radius_rel: 6.0,
+            seed: 1,
+            use_spheres: true,
+            volumetric: [0.0; 2],
+        }
     }
+}
+
+/// Put the volumetric term of `cfg` on `asm` (or remove any): k̄ = k0 for the spheroid
+/// model, the bonds' mean kₙ otherwise; refused when it makes an element locally
+/// unstable ([`Volumetric::check`]).
+pub fn attach_volumetric(asm: &mut Assembly, bm: &BondModel, ab: [f64; 2]) -> Result<Option<VolumetricParams>> {
+    asm.sim.many_body.retain(|m| m.name() != "volumetric");
+    if ab == [0.0; 2] {
+        return Ok(None);
+    }
+    let t = match bm {
+        BondModel::Spheroid(m) => Volumetric::new(VolumetricParams { k_ref_pa_per_m: m.k0_pa_per_m, deviatoric: ab[0], volumetric: ab[1] })?,
+        BondModel::Imposed(..) => Volumetric::for_bonds(&asm.sim.bonds, ab[0], ab[1])?,
+    };
+    t.check(&asm.sim.elements, &asm.sim.bonds)?;
+    let p = t.params;
+    asm.sim.many_body.push(Box::new(t));
+    asm.sim.stiffness_changed();
+    Ok(Some(p))
+}
+
+/// Affine tensor of the volumetric term on a bond list (isotropic stars), Pa:
+/// (1/V) Σ_b k̄ A_b ℓ0_b² [a (nn − δ/3)⊗(nn − δ/3) + (b/9) δ⊗δ].
+pub fn volumetric_affine(bonds: &crate::dem::Bonds, p: &VolumetricParams, volume: f64) -> Matrix6<f64> {
+    use super::voigt::PAIRS;
+    let mut c = Matrix6::zeros();
+    for k in 0..bonds.len() {
+        if bonds.kn[k] == 0.0 && bonds.ks[k] == 0.0 {
+            continue;
+        }
+        let n = bonds.n0[k];
+        let w = p.k_ref_pa_per_m * std::f64::consts::PI * bonds.radius[k] * bonds.radius[k] * bonds.len0[k] * bonds.len0[k];
+        let dev = |i: usize, j: usize| n[i] * n[j] - if i == j { 1.0 / 3.0 } else { 0.0 };
+        for (al, &(i, j)) in PAIRS.iter().enumerate() {
+            for (be, &(kk, l)) in PAIRS.iter().enumerate() {
+                let d = if i == j && kk == l { 1.0 / 9.0 } else { 0.0 };
+                c[(al, be)] += w * (p.deviatoric * dev(i, j) * dev(kk, l) + p.volumetric * d);
+            }
+        }
+    }
+    c / volume
 }
 
 /// Bond stiffness assignment.
@@ -203,9 +259,14 @@ fn block_stress(sim: &crate::dem::sim::Simulation, blocks: &BondBlocks) -> Resul
         ));
     }
     let mut s = [Matrix3::zeros(); BLOCKS];
+    let central = sim.many_body_bond_forces();
     for k in 0..b.len() {
         let d = e.x[b.j[k] as usize] - e.x[b.i[k] as usize];
-        s[blocks.block[k] as usize] -= b.state.force(k) * d.transpose();
+        let mut f = b.state.force(k);
+        for m in &central {
+            f += m[k];
+        }
+        s[blocks.block[k] as usize] -= f * d.transpose();
     }
     let f = 0.5 * BLOCKS as f64 / sim.volume();
     Ok(s.map(|m| (m + m.transpose()) * f))
@@ -234,6 +295,7 @@ fn imposed_k(n0: &Vector3<f64>, c: &Cubic, q: &Matrix3<f64>, rc: f64) -> Result<
 pub fn measure(asm: &mut Assembly, bm: &BondModel, paths: &[Path], cfg: &RunConfig) -> Result<DemResult> {
     let t0 = Instant::now();
     let (contrast, flags) = assign(asm, bm)?;
+    let term = attach_volumetric(asm, bm, cfg.volumetric)?;
     let steps = ((cfg.steps as f64) * contrast.sqrt().max(1.0)).ceil() as u64;
     if steps > cfg.max_steps {
         return Err(Error::numerical(
@@ -340,7 +402,12 @@ pub fn measure(asm: &mut Assembly, bm: &BondModel, paths: &[Path], cfg: &RunConf
             )
         }
     };
+    let affine = match &term {
+        Some(p) => affine + volumetric_affine(&asm.sim.bonds, p, asm.sim.reference_volume),
+        None => affine,
+    };
     asm.sim = sim0;
+    asm.sim.many_body.retain(|m| m.name() != "volumetric");
     let wall_s = t0.elapsed().as_secs_f64();
     if paths.len() == 6 {
         let mut a = [nalgebra::Vector6::zeros(); 6];

@@ -167,8 +167,8 @@ pub fn reference_lines() -> Vec<Series> {
 pub fn domain_plot(stem: &Path, title: &str, clouds: &[(String, Vec<[f64; 2]>)], crystals: &[Crystal], target: Option<(String, [f64; 2])>) -> Result<()> {
     let mut p = Plot::new(title, "C12/C11", "C44/C11");
     // the legend sits at the middle right: widen x so that it covers no data (all
-    // stable cubic crystals of the table have C12/C11 < 0.9)
-    p.x_range = Some((0.0, 1.5));
+    // stable cubic crystals of the table have C12/C11 < 0.9; points reach C12/C11 = 1)
+    p.x_range = Some((0.0, 2.0));
     p.y_range = Some((0.0, 1.1));
     for (label, pts) in clouds {
         p = p.with(Series::points(label, pts.iter().map(|r| r[0]).collect(), pts.iter().map(|r| r[1]).collect()));

@@ -17,7 +17,9 @@
 //! - [`slices`]: slices of the DEM surrogate over the parameter space (Figures 52–53);
 //! - [`surrogate`]: Gaussian-process surrogate with its own uncertainty;
 //! - [`calibration`]: target constants → model parameters;
-//! - [`domain`]: the accessible domain, literature crystals, maps.
+//! - [`domain`]: the accessible domain, literature crystals, maps;
+//! - [`term`]: calibration with the volumetric many-body term (any stable cubic
+//!   crystal; an isotropic network at a requested Poisson's ratio).
 //!
 //! # Findings against the seed
 //!
@@ -40,6 +42,7 @@ pub mod mrv;
 pub mod slices;
 pub mod surrogate;
 pub mod tensor;
+pub mod term;
 pub mod voigt;
 
 pub use voigt::Uncertainty;

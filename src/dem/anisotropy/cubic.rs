@@ -57,6 +57,10 @@ impl Cubic {
     pub fn scaled(&self, f: f64) -> Cubic {
         Cubic { c11: self.c11 * f, c12: self.c12 * f, c44: self.c44 * f }
     }
+    /// The sum of two sets of constants (for an added isotropic term).
+    pub fn add(&self, o: &Cubic) -> Cubic {
+        Cubic { c11: self.c11 + o.c11, c12: self.c12 + o.c12, c44: self.c44 + o.c44 }
+    }
     /// Mechanical stability (Born): C11 > |C12|, C11 + 2C12 > 0, C44 > 0.
     pub fn check_stable(&self, what: &str) -> Result<()> {
         if !(self.c11 > self.c12.abs() && self.c11 + 2.0 * self.c12 > 0.0 && self.c44 > 0.0) {

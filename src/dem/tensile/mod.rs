@@ -150,6 +150,10 @@ pub struct TensileParams {
     pub snapshots_at: Vec<f64>,
     /// Random seed of the packing and the sphere placement.
     pub seed: u64,
+    /// Constants (a, b) of the volumetric many-body term ([`crate::dem::volumetric`];
+    /// k̄ = the bonds' mean kₙ; `[0, 0]`: none). a < 0 raises Poisson's ratio.
+    #[serde(default)]
+    pub volumetric: [f64; 2],
 }
 
 impl Default for TensileParams {
@@ -215,6 +219,7 @@ impl TensileParams {
             unload_trim: 0.2,
             snapshots_at: vec![],
             seed: 1,
+            volumetric: [0.0; 2],
         }
     }
 
@@ -886,6 +891,12 @@ pub fn run_on(
     gauges.x0 = spec.sim.elements.x.clone();
     gauges.l0 = mean_z(&spec.sim, &gauges.upper) - mean_z(&spec.sim, &gauges.lower);
     gauges.grip_l0 = spec.grip_separation(&spec.sim);
+    if params.volumetric != [0.0; 2] {
+        let t = crate::dem::volumetric::Volumetric::for_bonds(&spec.sim.bonds, params.volumetric[0], params.volumetric[1])?;
+        t.check(&spec.sim.elements, &spec.sim.bonds)?;
+        spec.sim.many_body.push(Box::new(t));
+        spec.sim.stiffness_changed();
+    }
     let bonds_initial = spec.sim.bonds.live();
     let coordination = 2.0 * bonds_initial as f64 / spec.sim.elements.len() as f64;
     let rate = params.strain_rate();
