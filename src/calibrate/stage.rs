@@ -339,6 +339,8 @@ impl Stage for CalibrateStage {
                             .f64("deviatoric_a", st.iter().map(|s| s.term[0]).collect())
                             .f64("volumetric_b", st.iter().map(|s| s.term[1]).collect())
                             .f64("C11_star_GPa", st.iter().map(|s| s.k0_pa_per_m * 1e-9).collect())
+                            .f64("C12_star_over_C11_star", st.iter().map(|s| s.cstar_ratios[0]).collect())
+                            .f64("C44_star_over_C11_star", st.iter().map(|s| s.cstar_ratios[1]).collect())
                             .f64("predicted_C12_C11", st.iter().map(|s| s.predicted[0]).collect())
                             .f64("predicted_C44_C11", st.iter().map(|s| s.predicted[1]).collect())
                             .f64("C12_C11", st.iter().map(|s| s.measured[0]).collect())

@@ -56,9 +56,10 @@
 //! a·Σ k_b ℓ0² ∇r_b∇r_bᵀ + Σ K_i ∇e_i∇e_iᵀ: negative semidefinite for a, b ≤ 0 (it can
 //! only lower the network's frequencies, so the time-step guard takes only the positive
 //! parts, [`Volumetric::stiffness`]), and it can make the whole stiffness indefinite.
-//! [`Volumetric::check`] refuses a term that makes any live bond's net deviatoric
-//! stretch stiffness kₙ + a·k̄ non-positive; the mean-field Born criteria and the
-//! measured tensor's own check are the callers'.
+//! [`Volumetric::check`] refuses a term that makes any element's own 3×3 stiffness
+//! block (bonds and term, for a displacement of that element alone) indefinite: a
+//! necessary condition of the assembly's stability. The mean-field Born criteria and
+//! the measured tensor's own check are the callers'.
 //!
 //! # Evaluation
 //!

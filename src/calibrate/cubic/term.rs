@@ -52,6 +52,9 @@ use crate::error::{Error, Result};
 /// of the mean normal stiffness k̄.
 pub const EIG_MARGIN: f64 = 0.02;
 
+/// The grid's best |a| above which [`choose`] refines C* continuously.
+pub const REFINE_ABOVE: f64 = 0.3;
+
 /// An imposed bond model with the term that reaches a target in the mean field.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Choice {
@@ -94,26 +97,42 @@ pub fn imposed_mean_field(cstar: &Cubic, q: &SphereQuadrature) -> Result<(Cubic,
 
 /// Over a grid of C* (C12*/C11* ∈ [−0.3, 0.99], C44*/C11* ∈ [0.05, 4]), the imposed
 /// bond model that reaches `target` with the term needing the smallest |a| (see the
-/// module documentation).
+/// module documentation); when that |a| exceeds [`REFINE_ABOVE`], the five best grid
+/// points are refined by Nelder–Mead over C*.
 pub fn choose(target: [f64; 2], q: &SphereQuadrature) -> Result<Choice> {
-    let mut best: Option<Choice> = None;
     let n = 40;
+    let cstar = |v: &[f64]| Cubic { c11: 1.0, c12: -0.3 + 1.29 * v[0].clamp(0.0, 1.0), c44: 0.05 + 3.95 * v[1].clamp(0.0, 1.0) };
+    let eval = |v: &[f64]| -> Option<Choice> {
+        let c = cstar(v);
+        let (bond, eig) = imposed_mean_field(&c, q).ok()?;
+        if eig < EIG_MARGIN {
+            return None;
+        }
+        let term = volumetric_for_ratios(&bond, target).ok()?;
+        Some(Choice { cstar: [1.0, c.c12, c.c44], term, bond: [bond.c11, bond.c12, bond.c44], bond_ratios: ratios(&bond), eig_margin: eig })
+    };
+    let mut grid: Vec<(f64, [f64; 2], Choice)> = Vec::new();
     for i in 0..n {
         for j in 0..n {
-            let c = Cubic { c11: 1.0, c12: -0.3 + 1.29 * i as f64 / (n - 1) as f64, c44: 0.05 + 3.95 * j as f64 / (n - 1) as f64 };
-            let Ok((bond, eig)) = imposed_mean_field(&c, q) else { continue };
-            if eig < EIG_MARGIN {
-                continue;
+            let v = [i as f64 / (n - 1) as f64, j as f64 / (n - 1) as f64];
+            if let Some(ch) = eval(&v) {
+                grid.push((ch.term[0].abs(), v, ch));
             }
-            let Ok(term) = volumetric_for_ratios(&bond, target) else { continue };
-            if best.as_ref().is_none_or(|b| term[0].abs() < b.term[0].abs()) {
-                best = Some(Choice {
-                    cstar: [1.0, c.c12, c.c44],
-                    term,
-                    bond: [bond.c11, bond.c12, bond.c44],
-                    bond_ratios: ratios(&bond),
-                    eig_margin: eig,
-                });
+        }
+    }
+    grid.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let mut best: Option<Choice> = grid.first().map(|g| g.2.clone());
+    // Near a target's own Zener ratio the needed shear shift μ′ = (C44 − Z·C′)/(Z − 1)
+    // changes fast with C* (ill-conditioned near Z = 1): refine the grid's best points
+    // continuously when they still need a large deviatoric constant.
+    if grid.first().is_some_and(|g| g.0 > REFINE_ABOVE) {
+        let obj = |v: &[f64]| eval(v).map_or(1e3, |c| c.term[0].abs());
+        for g in grid.iter().take(5) {
+            let (v, _) = super::surrogate::nelder_mead(&obj, &g.1, 1.0 / (n - 1) as f64, 300);
+            if let Some(ch) = eval(&v) {
+                if best.as_ref().is_none_or(|b| ch.term[0].abs() < b.term[0].abs()) {
+                    best = Some(ch);
+                }
             }
         }
     }
@@ -162,6 +181,8 @@ pub struct TermStep {
     pub term: [f64; 2],
     /// C11* of the imposed bonds, Pa.
     pub k0_pa_per_m: f64,
+    /// C12*/C11*, C44*/C11* of the imposed bonds.
+    pub cstar_ratios: [f64; 2],
     /// Mean-field ratios at these constants.
     pub predicted: [f64; 2],
     /// DEM ratios.
@@ -236,12 +257,14 @@ fn ratios(c: &Cubic) -> [f64; 2] {
     [c.c12 / c.c11, c.c44 / c.c11]
 }
 
-fn step_of(run: usize, term: [f64; 2], k0: f64, predicted: [f64; 2], r: &DemResult, target: [f64; 2], wall_s: f64) -> TermStep {
+#[allow(clippy::too_many_arguments)]
+fn step_of(run: usize, ch: &Choice, term: [f64; 2], k0: f64, predicted: [f64; 2], r: &DemResult, target: [f64; 2], wall_s: f64) -> TermStep {
     let m = ratios(&r.cubic);
     TermStep {
         run,
         term,
         k0_pa_per_m: k0,
+        cstar_ratios: [ch.cstar[1], ch.cstar[2]],
         predicted,
         measured: m,
         measured_se: [r.ratio_se[0], r.ratio_se[1]],
@@ -265,9 +288,9 @@ pub fn calibrate(
     target.check_stable("target crystal")?;
     let tr = ratios(target);
     let q = SphereQuadrature::new(48);
-    let choice = choose(tr, &q)?;
-    let bond = choice.bond_cubic();
-    let predict = |x: [f64; 2]| ratios(&bond.add(&volumetric_cubic(x[0], x[1])));
+    let mut choice = choose(tr, &q)?;
+    let predict = |ch: &Choice, x: [f64; 2]| ratios(&ch.bond_cubic().add(&volumetric_cubic(x[0], x[1])));
+    let mut choices: Vec<Choice> = Vec::new();
     let paths = if opts.six { super::dem_run::six_paths() } else { vec![Path::Combined] };
     // C11* of a moderate bond stiffness (as the stage's imposed runs: 2·10⁻³·k0)
     let mut c11s = opts.k0_pa_per_m * 2e-3;
@@ -288,7 +311,7 @@ pub fn calibrate(
             }
             Err(e) => return Err(e),
         };
-        let s = step_of(run, x, c11s, predict(x), &r, tr, t.elapsed().as_secs_f64());
+        let s = step_of(run, &choice, x, c11s, predict(&choice, x), &r, tr, t.elapsed().as_secs_f64());
         progress(&s);
         let done = s.distance <= opts.tol;
         let meas = s.measured;
@@ -296,25 +319,36 @@ pub fn calibrate(
             best = Some(steps.len());
         }
         steps.push(s);
+        choices.push(choice.clone());
         if done {
             break;
         }
-        // output space mapping: aim the mean field at target − (measured − predicted)
-        let g = predict(x);
+        // output space mapping: aim the mean field at target − (measured − predicted);
+        // when this bond model would need a large deviatoric constant for the aim (a
+        // Zener ratio to correct near one), choose the bond model anew for the aim
+        let g = predict(&choice, x);
         let aim = [tr[0] - (meas[0] - g[0]), tr[1] - (meas[1] - g[1])];
-        match volumetric_for_ratios(&bond, aim) {
-            Ok(nx) => x = nx,
-            Err(_) => break,
+        match volumetric_for_ratios(&choice.bond_cubic(), aim) {
+            Ok(nx) if nx[0].abs() <= REFINE_ABOVE.max(x[0].abs()) => x = nx,
+            _ => match choose(aim, &q) {
+                Ok(ch) => {
+                    x = ch.term;
+                    choice = ch;
+                }
+                Err(_) => break,
+            },
         }
     }
-    let b = &steps[best.expect("one run")];
+    let bi = best.expect("one run");
+    let b = &steps[bi];
+    choice = choices[bi].clone();
     x = b.term;
     // C* to C11 (every stiffness scales with it), then the six-path confirmation
     c11s = b.k0_pa_per_m * target.c11 / b.cubic_pa[0];
     let c = RunConfig { volumetric: x, ..cfg.clone() };
     let t = Instant::now();
     let r = measure(asm, &BondModel::Imposed(choice.cstar_scaled(c11s), eye), &super::dem_run::six_paths(), &c)?;
-    let s = step_of(steps.len(), x, c11s, predict(x), &r, tr, t.elapsed().as_secs_f64());
+    let s = step_of(steps.len(), &choice, x, c11s, predict(&choice, x), &r, tr, t.elapsed().as_secs_f64());
     progress(&s);
     let c11_error = s.cubic_pa[0] / target.c11 - 1.0;
     let out = TermCalibration {
