@@ -117,4 +117,7 @@ fn unstable_target_and_bad_keys_are_refused() {
     let sc = scene(d.path(), "colour = 1\n");
     let e = CalibrateStage.configure(&sc).unwrap_err().to_string();
     assert!(e.contains("calibrate.colour"), "{e}");
+    let sc = scene(d.path(), "volumetric_max_runs = 0\n");
+    let e = CalibrateStage.configure(&sc).unwrap_err().to_string();
+    assert!(e.contains("calibrate.volumetric_max_runs"), "{e}");
 }

@@ -209,6 +209,9 @@ fn table13_poisson_ratio_with_the_volumetric_term() {
     assert!(nu0 < 0.25, "bonds only: ν = {nu0}");
     assert!((nu1 - 0.30).abs() < 0.03, "with the term: ν = {nu1}");
     assert!((s1.E_GPa / s0.E_GPa - 1.0).abs() < 0.10, "E {} against {} GPa", s1.E_GPa, s0.E_GPa);
+    let nan = TensileParams { volumetric: [f64::NAN, 0.0], ..base.clone() };
+    let e = nan.validate().unwrap_err().to_string();
+    assert!(e.contains("dem.tensile.volumetric"), "{e}");
     let bad = TensileParams { volumetric: [-2.0, 0.0], ..base };
     let e = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| tensile::run(&bad, None, |_, _| {}).unwrap_err().to_string());
     assert!(e.contains("locally unstable"), "{e}");

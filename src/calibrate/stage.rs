@@ -213,6 +213,8 @@ impl Stage for CalibrateStage {
         scene.check_range("calibrate.elements", p.elements as f64, 100.0, 1e6, "elements")?;
         scene.check_range("calibrate.max_runs", p.max_runs as f64, 1.0, 50.0, "runs")?;
         scene.check_range("calibrate.tol", p.tol, 1e-4, 0.5, "")?;
+        scene.check_range("calibrate.volumetric_tol", p.volumetric_tol, 1e-4, 0.5, "")?;
+        scene.check_range("calibrate.volumetric_max_runs", p.volumetric_max_runs as f64, 1.0, 50.0, "runs")?;
         scene.check_range("calibrate.steps", p.steps as f64, 100.0, 1e6, "steps")?;
         scene.check_range("calibrate.spheres", p.spheres as f64, 1.0, 1e5, "spheres")?;
         scene.check_range("calibrate.k0_Pa_per_m", p.k0_Pa_per_m, 1e6, 1e20, "Pa/m")?;

@@ -339,9 +339,8 @@ impl Volumetric {
                 *d = v * (1.0 / *l);
                 let l0 = bonds.len0[k];
                 *r = if bonds.alive[k] {
-                    let rad = bonds.radius[k];
                     let il0 = 1.0 / l0;
-                    BondRec { l3: *l * *l * *l, l03: l0 * l0 * l0, w2: kref * std::f64::consts::PI * rad * rad * l0 * l0, s: *l * il0 - 1.0, il0 }
+                    BondRec { l3: *l * *l * *l, l03: l0 * l0 * l0, w2: kref * disc(bonds.radius[k]).0 * l0 * l0, s: *l * il0 - 1.0, il0 }
                 } else {
                     BondRec::default()
                 };

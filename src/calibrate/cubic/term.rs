@@ -7,9 +7,10 @@
 //! The term adds an isotropic tensor (λ′, μ′) ([`super::analytic::volumetric_cubic`]):
 //! it moves C′ = (C11 − C12)/2 and C44 by the same μ′ and the bulk modulus K by K′.
 //! The Zener ratio of the sum, (C44 + μ′)/(C′ + μ′), reaches the target's with
-//! μ′ = (C44 − Z·C′)/(Z − 1) from any bond model with a Zener ratio above one (the
-//! bond model supplies the anisotropy C44 − C′, the term cannot), and K′ then sets
-//! C12/C11. The inverse is linear ([`super::analytic::volumetric_for_ratios`]).
+//! μ′ = (C44 − Z·C′)/(Z − 1) from a bond model whose Zener ratio lies on the same side
+//! of one as the target's (the bond model supplies the anisotropy C44 − C′, the term
+//! cannot; near Z = 1 the division is ill-conditioned, see [`choose`]), and K′ then
+//! sets C12/C11. The inverse is linear ([`super::analytic::volumetric_for_ratios`]).
 //!
 //! # The bond model
 //!
@@ -30,10 +31,11 @@
 //! A disordered packing relaxes non-affinely, so the DEM's ratios differ from the mean
 //! field's. Output space mapping: with d_k = m(x_k) − g(x_k) the measured minus the
 //! mean-field ratios at the k-th constants x_k = (a, b), the next constants solve
-//! g(x) = target − d_k with the closed-form inverse. Once the ratios are within the
-//! tolerance, k0 is scaled by C11_target/C11_measured (every stiffness scales with k0,
-//! the ratios do not) and a final run confirms all three constants with their block
-//! standard errors.
+//! g(x) = target − d_k with the closed-form inverse (or, when that would need
+//! |a| > [`REFINE_ABOVE`], with a bond model chosen anew for the aimed ratios). Once the
+//! ratios are within the tolerance, C* is scaled by C11_target/C11_measured (every
+//! stiffness scales with it, the ratios do not) and a final six-path run confirms all
+//! three constants with their block standard errors.
 
 use std::time::Instant;
 

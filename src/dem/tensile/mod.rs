@@ -303,6 +303,13 @@ impl TensileParams {
         pos("inertial_number", self.inertial_number)?;
         pos("reference_pressure_Pa", self.reference_pressure_Pa)?;
         pos("max_strain", self.max_strain)?;
+        let lim = crate::dem::volumetric::VolumetricParams::MAX_ABS;
+        if !self.volumetric.iter().all(|v| v.is_finite() && v.abs() <= lim) {
+            return Err(Error::invalid(
+                "dem.tensile.volumetric",
+                format!("{:?}: expected [a, b], each finite and within ±{lim} (deviatoric a, volumetric b)", self.volumetric),
+            ));
+        }
         pos("sphere_elements", self.sphere_elements)?;
         if !(self.void_fraction > 0.2 && self.void_fraction < 0.6) {
             return Err(Error::invalid("dem.tensile.void_fraction", format!("{}: expected 0.2–0.6", self.void_fraction)));
