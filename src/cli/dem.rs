@@ -17,6 +17,11 @@ pub enum Command {
     Bench(BenchArgs),
     /// Tensile test of a bonded dog-bone to failure (seed §2.2.6–2.2.7, Tables 11–17).
     Tensile(super::dem_tensile::TensileArgs),
+    /// Polycrystal: the micro stage's grains in the assembly, the calibrated crystal in
+    /// each; E and ν along x against the DEM crystal's Voigt/Reuss/Hill values. JSON keys:
+    /// `E_GPa`, `nu`, `voigt_E_GPa`, `reuss_E_GPa`, `hill_E_GPa`, `grains`, `elements`,
+    /// `gb_bond_fraction`, `wall_s` (and standard errors, the crystal, the timings).
+    Polycrystal(super::dem_polycrystal::PolycrystalArgs),
     /// Cubic-anisotropy commands (analytic model, stiffness tensor).
     #[command(flatten)]
     Anisotropy(dem_anisotropy::Command),
@@ -238,6 +243,7 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Tensile(a) => super::dem_tensile::run(a),
+        Command::Polycrystal(a) => super::dem_polycrystal::run(a),
         Command::Anisotropy(c) => dem_anisotropy::run(c),
     }
 }

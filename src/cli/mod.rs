@@ -7,6 +7,7 @@
 mod calibrate;
 mod dem;
 mod dem_anisotropy;
+mod dem_polycrystal;
 mod dem_tensile;
 mod elastic;
 mod micro;

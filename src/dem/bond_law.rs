@@ -243,7 +243,10 @@ fn split(l: &[f64; 6]) -> [Vector3<f64>; 2] {
 /// the frame `(n, t₁, t₂)` that turns with the bond, `u_local = (ℓ − ℓ₀, u₁, u₂)` with
 /// the shear displacement accumulated in that frame; the moments, the rotation and the
 /// end loads are those of the scalar law ([`parallel_bond`]), kₙ, kₛ setting bending and
-/// twisting. Returns the loads `[F, T]` on `i` and `j`.
+/// twisting. Returns the loads `[F, T]` on `i` and `j`. (Inlined, so that the AVX2 + FMA
+/// instance of the matrix chunk ([`super::bonds`]) computes its fused multiply-adds in
+/// hardware: the same correctly rounded results as the portable instance's `mul_add`.)
+#[inline(always)]
 pub fn matrix_bond(
     e: &Elements,
     i: usize,

@@ -306,13 +306,35 @@ impl Bonds {
     /// the table to the matrix representation, a scalar law back to kₙ, kₛ. A live
     /// bond keeps its force and moment (a shear force is carried into a new 3×3 frame).
     pub fn set_material(&mut self, material: BondMaterial) -> Result<()> {
-        material.validate()?;
+        let n = self.len();
+        self.set_materials(vec![material], vec![0; n])
+    }
+
+    /// Replace the table's materials by `materials` and give bond `b` material
+    /// `index[b]`, each bond's stiffness its material's law at its initial direction
+    /// `n0` (as [`Bonds::set_material`]; with one 3×3 law among them the whole table
+    /// uses the matrix representation, a scalar law entering as diag(kₙ, kₛ, kₛ)).
+    pub fn set_materials(&mut self, materials: Vec<BondMaterial>, index: Vec<u16>) -> Result<()> {
+        if index.len() != self.len() {
+            return Err(Error::invalid("bond materials", format!("{} material indices for {} bonds", index.len(), self.len())));
+        }
+        if materials.is_empty() || materials.len() > u16::MAX as usize {
+            return Err(Error::invalid("bond materials", format!("{} materials (need 1 to {})", materials.len(), u16::MAX)));
+        }
+        for (k, m) in materials.iter().enumerate() {
+            m.validate().map_err(|e| Error::invalid("bond material", format!("material {k}: {e}")))?;
+        }
+        if let Some(b) = index.iter().position(|&m| m as usize >= materials.len()) {
+            return Err(Error::invalid("bond materials", format!("bond {b}: material {} of {}", index[b], materials.len())));
+        }
         let values: Vec<Stiffness> = (0..self.len())
-            .map(|b| material.stiffness.evaluate(&self.n0[b]).map_err(|e| Error::invalid("bond stiffness", format!("bond {b}: {e}"))))
+            .map(|b| {
+                materials[index[b] as usize].stiffness.evaluate(&self.n0[b]).map_err(|e| Error::invalid("bond stiffness", format!("bond {b}: {e}")))
+            })
             .collect::<Result<_>>()?;
-        let matrix = material.stiffness.is_matrix();
-        self.materials = vec![material];
-        self.material = vec![0; self.len()];
+        let matrix = materials.iter().any(|m| m.stiffness.is_matrix());
+        self.materials = materials;
+        self.material = index;
         if matrix {
             self.assign_matrices(&values);
         } else {
@@ -607,15 +629,8 @@ impl Bonds {
                 par::for_pieces3(&mut m.frame, C, rows, bond_state::BLOCK, &mut self.ends, 2 * C, |c, fr, st, piece| {
                     let off = c * C;
                     let (oi, oj) = ends_of(n, c, piece);
-                    for k in 0..fr.len() {
-                        let b = off + k;
-                        let p = Params { radius: rad[b], len0: l0[b], kn: kn[b], ks: ks[b] };
-                        let mut s = bond_state::block_get(st, k);
-                        let [li, lj] = bond_law::matrix_bond(e, ii[b] as usize, jj[b] as usize, p, &kk[b], &mut fr[k], dt, &mut s);
-                        bond_state::block_set(st, k, &s);
-                        oi[k] = end_load(&li[0], &li[1]);
-                        oj[k] = end_load(&lj[0], &lj[1]);
-                    }
+                    let cols = Cols { i: &ii[off..], j: &jj[off..], rad: &rad[off..], l0: &l0[off..], kn: &kn[off..], ks: &ks[off..] };
+                    matrix_chunk(e, &cols, &kk[off..], fr, dt, st, oi, oj);
                 });
             }
         }
@@ -696,6 +711,38 @@ fn scalar_chunk(e: &Elements, c: &Cols<'_>, dt: f64, st: &mut [f64], oi: &mut [E
         // SAFETY: the level is never above what the CPU supports (`simd::level`).
         Level::Avx2 => unsafe { scalar_chunk_avx2(e, c, dt, st, oi, oj) },
         _ => scalar_chunk_generic(e, c, dt, st, oi, oj),
+    }
+}
+
+/// One chunk of 3×3-law bonds ([`bond_law::matrix_bond`] per bond): compiled with FMA
+/// where the CPU has it (the law's `mul_add`s in hardware, not in software), the same bits.
+#[allow(clippy::too_many_arguments)]
+fn matrix_chunk(e: &Elements, c: &Cols<'_>, kk: &[Matrix3<f64>], fr: &mut [BondFrame], dt: f64, st: &mut [f64], oi: &mut [EndLoad], oj: &mut [EndLoad]) {
+    match simd::level() {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: the level is never above what the CPU supports (`simd::level`).
+        Level::Avx2 => unsafe { matrix_chunk_fma(e, c, kk, fr, dt, st, oi, oj) },
+        _ => matrix_chunk_body(e, c, kk, fr, dt, st, oi, oj),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn matrix_chunk_fma(e: &Elements, c: &Cols<'_>, kk: &[Matrix3<f64>], fr: &mut [BondFrame], dt: f64, st: &mut [f64], oi: &mut [EndLoad], oj: &mut [EndLoad]) {
+    matrix_chunk_body(e, c, kk, fr, dt, st, oi, oj)
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn matrix_chunk_body(e: &Elements, c: &Cols<'_>, kk: &[Matrix3<f64>], fr: &mut [BondFrame], dt: f64, st: &mut [f64], oi: &mut [EndLoad], oj: &mut [EndLoad]) {
+    for k in 0..fr.len() {
+        let p = Params { radius: c.rad[k], len0: c.l0[k], kn: c.kn[k], ks: c.ks[k] };
+        let mut s = bond_state::block_get(st, k);
+        let [li, lj] = bond_law::matrix_bond(e, c.i[k] as usize, c.j[k] as usize, p, &kk[k], &mut fr[k], dt, &mut s);
+        bond_state::block_set(st, k, &s);
+        oi[k] = end_load(&li[0], &li[1]);
+        oj[k] = end_load(&lj[0], &lj[1]);
     }
 }
 

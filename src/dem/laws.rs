@@ -33,10 +33,83 @@ pub enum StiffnessLaw {
     Imposed { constants: Cubic, axes: Matrix3<f64>, rc: f64 },
     /// A fixed 3×3 K (global frame, Pa/m) for every direction, with kₙ, kₛ for the moments.
     Matrix { k: Matrix3<f64>, kn: f64, ks: f64 },
+    /// A grain-boundary bond: the laws of the grains on its two sides
+    /// ([`super::grains`]), combined by `rule` along the bond's direction.
+    Boundary { sides: Box<[StiffnessLaw; 2]>, rule: BoundaryRule },
     /// Values assigned bond by bond by the caller ([`super::Bonds::set_stiffness_with`],
     /// [`super::Bonds::set_matrix_with`]): not a function of direction, so no bond can
     /// be formed under it.
     PerBond,
+}
+
+/// How a grain-boundary bond combines the stiffnesses K_a, K_b (Pa/m) that the grains
+/// on its two sides give its direction.
+///
+/// * `Series`: each half of the bond belongs to one grain, the halves in series. A half
+///   of a bond is twice as stiff as the whole, so K = 2·(K_a⁻¹ + K_b⁻¹)⁻¹, the matrix
+///   harmonic mean (K_a = K_b gives K). The moment stiffnesses combine the same way.
+/// * `Mean`: the arithmetic mean ½(K_a + K_b), as if both grains spanned the whole
+///   bond (an upper, Voigt-like estimate of the boundary).
+///
+/// For symmetric positive-definite K_a, K_b the series value never exceeds the mean
+/// (the matrix harmonic–arithmetic mean inequality), and both are symmetric in a, b.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BoundaryRule {
+    Series,
+    Mean,
+}
+
+impl BoundaryRule {
+    /// Parse `series` or `mean`.
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "series" => Ok(BoundaryRule::Series),
+            "mean" => Ok(BoundaryRule::Mean),
+            _ => Err(Error::invalid("grain-boundary rule", format!("{s:?}: expected \"series\" or \"mean\""))),
+        }
+    }
+
+    /// The rule's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            BoundaryRule::Series => "series",
+            BoundaryRule::Mean => "mean",
+        }
+    }
+
+    /// Combine two stiffnesses of one direction `n`.
+    pub fn combine(self, a: &Stiffness, b: &Stiffness, n: &Vector3<f64>) -> Result<Stiffness> {
+        let (kna, ksa) = a.moments();
+        let (knb, ksb) = b.moments();
+        let scalar = |x: f64, y: f64| match self {
+            BoundaryRule::Series => {
+                if x + y > 0.0 {
+                    2.0 * x * y / (x + y)
+                } else {
+                    0.0
+                }
+            }
+            BoundaryRule::Mean => 0.5 * (x + y),
+        };
+        if let (Stiffness::Scalar { .. }, Stiffness::Scalar { .. }) = (a, b) {
+            return Ok(Stiffness::Scalar { kn: scalar(kna, knb), ks: scalar(ksa, ksb) });
+        }
+        let (ka, kb) = (a.translational(n), b.translational(n));
+        let k = match self {
+            BoundaryRule::Series => {
+                let (ia, ib) = (ka.try_inverse(), kb.try_inverse());
+                match (ia, ib) {
+                    (Some(ia), Some(ib)) => (ia + ib).try_inverse().map(|m| 2.0 * m),
+                    _ => None,
+                }
+                .ok_or_else(|| Error::numerical("grain-boundary bond", "a side's stiffness matrix is singular: the series rule needs both positive definite"))?
+            }
+            BoundaryRule::Mean => 0.5 * (ka + kb),
+        };
+        let k = 0.5 * (k + k.transpose());
+        Ok(Stiffness::Matrix { k, kn: scalar(kna, knb), ks: scalar(ksa, ksb) })
+    }
 }
 
 /// A stiffness evaluated for one direction.
@@ -51,7 +124,11 @@ pub enum Stiffness {
 impl StiffnessLaw {
     /// Whether the law needs the 3×3 bond representation.
     pub fn is_matrix(&self) -> bool {
-        matches!(self, StiffnessLaw::Imposed { .. } | StiffnessLaw::Matrix { .. })
+        match self {
+            StiffnessLaw::Imposed { .. } | StiffnessLaw::Matrix { .. } => true,
+            StiffnessLaw::Boundary { sides, .. } => sides.iter().any(|s| s.is_matrix()),
+            _ => false,
+        }
     }
 
     /// The stiffness of a bond along unit `n`.
@@ -69,6 +146,7 @@ impl StiffnessLaw {
                 Stiffness::Matrix { k, kn, ks: kn * constants.c44 / constants.c11 }
             }
             StiffnessLaw::Matrix { k, kn, ks } => Stiffness::Matrix { k: *k, kn: *kn, ks: *ks },
+            StiffnessLaw::Boundary { sides, rule } => rule.combine(&sides[0].evaluate(n)?, &sides[1].evaluate(n)?, n)?,
             StiffnessLaw::PerBond => {
                 return Err(Error::invalid(
                     "bond stiffness law",
@@ -83,6 +161,25 @@ impl StiffnessLaw {
 }
 
 impl Stiffness {
+    /// The moment stiffnesses kₙ, kₛ (Pa/m).
+    pub fn moments(&self) -> (f64, f64) {
+        match *self {
+            Stiffness::Scalar { kn, ks } | Stiffness::Matrix { kn, ks, .. } => (kn, ks),
+        }
+    }
+
+    /// The translational 3×3 stiffness (global frame, Pa/m) along unit `n`: K itself,
+    /// or kₙ·nnᵀ + kₛ·(I − nnᵀ) for a scalar law.
+    pub fn translational(&self, n: &Vector3<f64>) -> Matrix3<f64> {
+        match *self {
+            Stiffness::Matrix { k, .. } => k,
+            Stiffness::Scalar { kn, ks } => {
+                let nn = n * n.transpose();
+                nn * kn + (Matrix3::identity() - nn) * ks
+            }
+        }
+    }
+
     /// Finite and non-negative (K symmetric positive semi-definite).
     pub fn check(&self) -> Result<()> {
         let ok = |k: f64| k.is_finite() && k >= 0.0;

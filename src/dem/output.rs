@@ -75,7 +75,23 @@ impl Series {
 /// VTK XML unstructured grid (ASCII): one vertex cell per element (point data: radius,
 /// velocity, id) and one line cell per bond (cell data: normal force, σ̄, τ̄).
 pub fn write_vtu(path: &Path, sim: &Simulation) -> Result<()> {
+    write_vtu_with(path, sim, &[], &[])
+}
+
+/// [`write_vtu`] with extra per-element fields `(name, components, values)` (values
+/// element-major) and per-bond fields `(name, values)` (elements get 0 there).
+pub fn write_vtu_with(path: &Path, sim: &Simulation, point: &[(String, usize, Vec<f64>)], bond: &[(String, Vec<f64>)]) -> Result<()> {
     let e = &sim.elements;
+    for (name, c, v) in point {
+        if v.len() != c * e.len() {
+            return Err(crate::error::Error::invalid("VTU field", format!("{name}: {} values for {} elements × {c}", v.len(), e.len())));
+        }
+    }
+    for (name, v) in bond {
+        if v.len() != sim.bonds.len() {
+            return Err(crate::error::Error::invalid("VTU field", format!("{name}: {} values for {} bonds", v.len(), sim.bonds.len())));
+        }
+    }
     let b = &sim.bonds;
     let (n, nb) = (e.len(), b.len());
     let mut s = String::with_capacity(200 * (n + nb));
@@ -98,7 +114,15 @@ pub fn write_vtu(path: &Path, sim: &Simulation) -> Result<()> {
     for id in &e.id {
         let _ = writeln!(s, "{id}");
     }
-    s.push_str("</DataArray>\n</PointData>\n<CellData>\n");
+    s.push_str("</DataArray>\n");
+    for (name, c, v) in point {
+        let _ = writeln!(s, "<DataArray type=\"Float64\" Name=\"{name}\" NumberOfComponents=\"{c}\" format=\"ascii\">");
+        for row in v.chunks(*c) {
+            let _ = writeln!(s, "{}", row.iter().map(|x| format!("{x:e}")).collect::<Vec<_>>().join(" "));
+        }
+        s.push_str("</DataArray>\n");
+    }
+    s.push_str("</PointData>\n<CellData>\n");
     let mut fnn = Vec::with_capacity(nb);
     let mut sig = Vec::with_capacity(nb);
     let mut tau = Vec::with_capacity(nb);
@@ -137,6 +161,16 @@ pub fn write_vtu(path: &Path, sim: &Simulation) -> Result<()> {
         let _ = writeln!(s, "{}", b.history[k]);
     }
     s.push_str("</DataArray>\n");
+    for (name, v) in bond {
+        let _ = writeln!(s, "<DataArray type=\"Float64\" Name=\"{name}\" format=\"ascii\">");
+        for _ in 0..n {
+            s.push_str("0\n");
+        }
+        for x in v {
+            let _ = writeln!(s, "{x:e}");
+        }
+        s.push_str("</DataArray>\n");
+    }
     s.push_str("</CellData>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n");
     for k in 0..n {
         let _ = writeln!(s, "{k}");

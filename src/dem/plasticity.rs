@@ -230,6 +230,41 @@ pub struct Plasticity {
     /// Verlet skin of the rescan list, m.
     pub skin: f64,
     cand: Candidates,
+    /// Grains of a polycrystal: bonds formed by rescans get their grain pair's material
+    /// ([`crate::dem::grains`]); `None`: material 0.
+    grains: Option<crate::dem::grains::GrainMaterials>,
+    /// Where bonds fail, by grain interior or boundary (with `grains`).
+    pub sites: Option<BreakSites>,
+}
+
+/// Where the bonds of a polycrystal fail: counts of failures and removals for good, in
+/// grain interiors (index 0) and on grain boundaries (1), by the height z of the bond's
+/// midpoint in `bins` equal bins over [z_lo, z_hi] (m; outside: the end bins).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct BreakSites {
+    pub z_lo: f64,
+    pub z_hi: f64,
+    pub failures: [Vec<u64>; 2],
+    pub removals: [Vec<u64>; 2],
+}
+
+impl BreakSites {
+    /// Empty counts over `bins` bins.
+    pub fn new(z_lo: f64, z_hi: f64, bins: usize) -> Self {
+        let b = bins.max(1);
+        BreakSites { z_lo, z_hi, failures: [vec![0; b], vec![0; b]], removals: [vec![0; b], vec![0; b]] }
+    }
+
+    fn bin(&self, z: f64) -> usize {
+        let n = self.failures[0].len();
+        (((z - self.z_lo) / (self.z_hi - self.z_lo) * n as f64).floor().max(0.0) as usize).min(n - 1)
+    }
+
+    /// Totals (interior, boundary) of failures and of removals.
+    pub fn totals(&self) -> ([u64; 2], [u64; 2]) {
+        let s = |v: &[Vec<u64>; 2]| [v[0].iter().sum(), v[1].iter().sum()];
+        (s(&self.failures), s(&self.removals))
+    }
 }
 
 impl Plasticity {
@@ -239,7 +274,16 @@ impl Plasticity {
         if !(skin.is_finite() && skin > 0.0) {
             return Err(Error::invalid("plasticity skin", format!("{skin} m: must be positive")));
         }
-        Ok(Plasticity { params, counts: BreakCounts::default(), skin, cand: Candidates::default() })
+        Ok(Plasticity { params, counts: BreakCounts::default(), skin, cand: Candidates::default(), grains: None, sites: None })
+    }
+
+    /// Form bonds with the materials of their grains (a polycrystal's bond table).
+    /// Failures and removals are counted by site ([`BreakSites`], `bins` height bins
+    /// over [z_lo, z_hi]).
+    pub fn with_grains(mut self, grains: crate::dem::grains::GrainMaterials, z_lo: f64, z_hi: f64, bins: usize) -> Self {
+        self.grains = Some(grains);
+        self.sites = Some(BreakSites::new(z_lo, z_hi, bins));
+        self
     }
 
     /// The live bonds that fail now, in bond order (parallel; no side effects).
@@ -307,6 +351,18 @@ impl Plasticity {
         for f in failures {
             edit.breaks.push(f.bond);
             let bk = f.bond as usize;
+            if let (Some(g), Some(st)) = (&self.grains, &mut self.sites) {
+                let (i, j) = (sim.bonds.i[bk] as usize, sim.bonds.j[bk] as usize);
+                let class = (g.grain[i] != g.grain[j]) as usize;
+                let z = 0.5 * (sim.elements.x[i].z + sim.elements.x[j].z);
+                let k = st.bin(z);
+                if f.mode != Mode::Gap {
+                    st.failures[class][k] += 1;
+                }
+                if !(p.reform && f.mode != Mode::Gap) {
+                    st.removals[class][k] += 1;
+                }
+            }
             match f.mode {
                 Mode::Tension => {
                     self.counts.tension += 1;
@@ -338,8 +394,15 @@ impl Plasticity {
         self.harden(sim, &reformed);
         if p.rescan {
             self.cand.refresh(&sim.elements, &sim.bonds, p.bond_gap, self.skin);
-            let forms: Vec<(u32, u32, u16, Rest)> =
-                self.cand.bondable(&sim.elements, &sim.bonds, p.bond_gap).into_iter().map(|(i, j)| (i, j, 0, Rest::Current)).collect();
+            let pairs = self.cand.bondable(&sim.elements, &sim.bonds, p.bond_gap);
+            let mut forms: Vec<(u32, u32, u16, Rest)> = Vec::with_capacity(pairs.len());
+            for (i, j) in pairs {
+                let m = match &mut self.grains {
+                    Some(g) => g.material(&mut sim.bonds, i, j)?,
+                    None => 0,
+                };
+                forms.push((i, j, m, Rest::Current));
+            }
             self.counts.rescans += 1;
             self.counts.formed += forms.len() as u64;
             if !forms.is_empty() {

@@ -43,6 +43,8 @@ use crate::dem::anisotropy::stiffness::StiffnessModel;
 use crate::dem::anisotropy::Cubic;
 use crate::dem::assembly::{Assembly, AssemblyParams};
 use crate::dem::measure::{tensor_stats, MeasurementSpheres};
+use crate::dem::grains::{self, GrainField, GrainLaws, GrainMaterials};
+use crate::dem::laws::{BoundaryRule, StiffnessLaw, StrengthLaw};
 use crate::dem::volumetric::{Volumetric, VolumetricParams};
 use crate::error::{Error, Result};
 
@@ -101,7 +103,7 @@ pub fn attach_volumetric(asm: &mut Assembly, bm: &BondModel, ab: [f64; 2]) -> Re
     }
     let t = match bm {
         BondModel::Spheroid(m) => Volumetric::new(VolumetricParams { k_ref_pa_per_m: m.k0_pa_per_m, deviatoric: ab[0], volumetric: ab[1] })?,
-        BondModel::Imposed(..) => Volumetric::for_bonds(&asm.sim.bonds, ab[0], ab[1])?,
+        BondModel::Imposed(..) | BondModel::Grains(..) => Volumetric::for_bonds(&asm.sim.bonds, ab[0], ab[1])?,
     };
     t.check(&asm.sim.elements, &asm.sim.bonds)?;
     let p = t.params;
@@ -140,6 +142,39 @@ pub enum BondModel {
     /// The imposed approach: full 3×3 K of Eq. 23–25 from fitted C* (Pa), crystal axes
     /// as columns of the matrix.
     Imposed(Cubic, Matrix3<f64>),
+    /// A polycrystal of the imposed approach: each grain the constants C* in its own
+    /// crystal axes, boundary bonds by the rule ([`crate::dem::grains`]).
+    Grains(Box<GrainModel>),
+}
+
+/// The imposed crystal in the grains of a polycrystal.
+#[derive(Debug, Clone)]
+pub struct GrainModel {
+    /// Fitted constants C*, Pa (Eq. 23–25).
+    pub cstar: Cubic,
+    /// Grain of every element and the axes of every grain.
+    pub field: GrainField,
+    /// Grain-boundary bonds.
+    pub rule: BoundaryRule,
+}
+
+/// Mean bond radius (the imposed approach's contact radius R_c), m.
+fn mean_radius(b: &crate::dem::Bonds) -> f64 {
+    b.radius.iter().sum::<f64>() / b.len().max(1) as f64
+}
+
+/// Give the bonds of `sim` the polycrystal `gm` (unbreakable bonds): the grains'
+/// interiors and boundaries as stored laws ([`crate::dem::grains::assign`]).
+pub fn assign_grains(sim: &mut crate::dem::Simulation, gm: &GrainModel, strength: &dyn Fn(u32, u32) -> StrengthLaw, neighbours: &[(u32, u32)]) -> Result<GrainMaterials> {
+    imposed::k_local_shape(0.3, 0.2, &gm.cstar)?;
+    gm.field.validate(sim.elements.len())?;
+    let rc = mean_radius(&sim.bonds);
+    let lambda = sim.bonds.materials.first().map(|m| m.lambda).unwrap_or(1.0);
+    let stiffness = |g: usize| StiffnessLaw::Imposed { constants: gm.cstar, axes: gm.field.axes[g], rc };
+    let laws = GrainLaws { stiffness: &stiffness, strength, lambda, rule: gm.rule, neighbours };
+    let m = grains::assign(&mut sim.bonds, &gm.field, &laws)?;
+    sim.stiffness_changed();
+    Ok(m)
 }
 
 /// Assign the bond stiffnesses of `asm`. Returns (k_max/k_mean of the normal stiffness,
@@ -179,12 +214,21 @@ pub fn assign(asm: &mut Assembly, bm: &BondModel) -> Result<(f64, Vec<String>)> 
                 let kn = (n0.transpose() * kg * n0)[(0, 0)];
                 (kg, (kn, kn * c.c44 / c.c11))
             })?;
-            let m = asm.sim.bonds.matrices.as_ref().map(|m| m.k.iter().map(|k| k.symmetric_eigenvalues().max()).collect::<Vec<_>>()).unwrap_or_default();
-            let kmax = m.iter().copied().fold(0.0, f64::max);
-            let mean = m.iter().sum::<f64>() / m.len().max(1) as f64;
-            Ok((kmax / mean.max(f64::MIN_POSITIVE), flags))
+            Ok((matrix_contrast(&asm.sim.bonds), flags))
+        }
+        BondModel::Grains(gm) => {
+            assign_grains(&mut asm.sim, gm, &|_, _| StrengthLaw::Unbreakable, &[])?;
+            Ok((matrix_contrast(&asm.sim.bonds), flags))
         }
     }
+}
+
+/// k_max/k_mean of the bond matrices' largest eigenvalues.
+fn matrix_contrast(b: &crate::dem::Bonds) -> f64 {
+    let m = b.matrices.as_ref().map(|m| m.k.iter().map(|k| k.symmetric_eigenvalues().max()).collect::<Vec<_>>()).unwrap_or_default();
+    let kmax = m.iter().copied().fold(0.0, f64::max);
+    let mean = m.iter().sum::<f64>() / m.len().max(1) as f64;
+    kmax / mean.max(f64::MIN_POSITIVE)
 }
 
 /// One DEM stiffness measurement.
@@ -217,6 +261,8 @@ pub struct DemResult {
     pub standard_error: Cubic,
     /// Standard errors of C12/C11, C44/C11 and the Zener ratio.
     pub ratio_se: [f64; 3],
+    /// The octant blocks' fitted tensors, Pa (six paths; empty for the combined path).
+    pub block_c: Vec<Matrix6<f64>>,
 }
 
 /// Number of blocks of the standard-error estimate (octants).
@@ -390,6 +436,15 @@ pub fn measure(asm: &mut Assembly, bm: &BondModel, paths: &[Path], cfg: &RunConf
             }),
             asm.sim.reference_volume,
         ),
+        BondModel::Grains(_) => affine_tensor(
+            (0..b.len()).map(|k| {
+                let n = b.n0[k];
+                let a = std::f64::consts::PI * b.radius[k] * b.radius[k];
+                let law = &b.materials[b.material[k] as usize].stiffness;
+                (n, a, b.len0[k], law.evaluate(&n).map(|s| s.translational(&n)).unwrap_or_else(|_| Matrix3::zeros()))
+            }),
+            asm.sim.reference_volume,
+        ),
         BondModel::Imposed(c, q) => {
             let rc_mean = b.radius.iter().sum::<f64>() / b.len().max(1) as f64;
             affine_tensor(
@@ -418,12 +473,15 @@ pub fn measure(asm: &mut Assembly, bm: &BondModel, paths: &[Path], cfg: &RunConf
         let fit = solve21(&a, &bb)?;
         fit.cubic.check_stable("DEM stiffness tensor")?;
         let mut bc = Vec::with_capacity(BLOCKS);
+        let mut block_c = Vec::with_capacity(BLOCKS);
         for blk in 0..BLOCKS {
             let mut ab = [nalgebra::Vector6::zeros(); 6];
             for k in 0..6 {
                 ab[k] = block_records[k][blk].slopes(cfg.skip)?.0;
             }
-            bc.push(solve21(&ab, &bb)?.cubic);
+            let f = solve21(&ab, &bb)?;
+            bc.push(f.cubic);
+            block_c.push(f.c);
         }
         let (standard_error, ratio_se) = block_se(&bc);
         Ok(DemResult {
@@ -440,6 +498,7 @@ pub fn measure(asm: &mut Assembly, bm: &BondModel, paths: &[Path], cfg: &RunConf
             wall_s,
             standard_error,
             ratio_se,
+            block_c,
         })
     } else if paths == [Path::Combined] {
         let (a, bb) = records[0].slopes(cfg.skip)?;
@@ -466,6 +525,7 @@ pub fn measure(asm: &mut Assembly, bm: &BondModel, paths: &[Path], cfg: &RunConf
             wall_s,
             standard_error,
             ratio_se,
+            block_c: Vec::new(),
         })
     } else {
         Err(Error::invalid("paths", "give the six paths or the combined path"))

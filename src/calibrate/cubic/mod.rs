@@ -19,7 +19,9 @@
 //! - [`calibration`]: target constants → model parameters;
 //! - [`domain`]: the accessible domain, literature crystals, maps;
 //! - [`term`]: calibration with the volumetric many-body term (any stable cubic
-//!   crystal; an isotropic network at a requested Poisson's ratio).
+//!   crystal; an isotropic network at a requested Poisson's ratio);
+//! - [`polycrystal`]: the micro stage's grains in the DEM, the calibrated crystal in
+//!   each, the polycrystal's E and ν against the DEM crystal's Voigt/Reuss bounds.
 //!
 //! # Findings against the seed
 //!
@@ -39,6 +41,7 @@ pub mod dem_run;
 pub mod domain;
 pub mod invariance;
 pub mod mrv;
+pub mod polycrystal;
 pub mod slices;
 pub mod surrogate;
 pub mod tensor;

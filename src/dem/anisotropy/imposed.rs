@@ -15,6 +15,18 @@
 //! α = 1 it reduces to ½πR_c·diag(C11*, C44*, C44*). Per unit bond area (A = πR_c²)
 //! the matrix is K/A = C11*/(2R_c)·[…] in Pa/m.
 //!
+//! **What the matrix is, and a correction to Eq. 24.** [[A, F, E], [F, B, D], [E, D, C]]
+//! is the Christoffel (acoustic) tensor Γ_ik = C*_ijkl n_j n_l / C11* of the cubic C* in
+//! the bond frame, so K(S·m) = S·K(m)·Sᵀ for every symmetry operation S of the cube
+//! (tested). B…F as printed in the seed are Γ's components; A as printed lacks the term
+//! −7(α − 1)β·cos 4θ in its bracket: the normal component of Γ is
+//! 1 + 4β(α − 1)/α·(n₁²n₂² + n₂²n₃² + n₃²n₁²), and that cubic invariant written in θ, φ
+//! needs cos 4θ.
+//! Without it, A is invariant only under the rotations about the polar axis (a bond
+//! along ⟨111⟩ would not be as stiff as one along the equivalent [11̄1] seen from another
+//! axis), and a crystal rotated by a cubic symmetry operation would respond differently.
+//! The term is restored here.
+//!
 //! **How it enters the bond law.** The bond stores K_loc (per unit area) in the
 //! frame (v_n, v_p, v_e) attached to the bond, which rotates with the bond exactly as
 //! the shear force does. The incremental translational force is
@@ -53,7 +65,7 @@ pub fn k_local_shape(theta: f64, phi: f64, c: &Cubic) -> Result<Matrix3<f64>> {
     let c4p = (4.0 * phi).cos();
     let s4p = (4.0 * phi).sin();
     let am1 = al - 1.0;
-    let a = (-am1 * be * (8.0 * st.powi(4) * c4p + 4.0 * (2.0 * theta).cos()) + 11.0 * am1 * be + 16.0 * al) / (16.0 * al);
+    let a = (-am1 * be * (8.0 * st.powi(4) * c4p + 4.0 * (2.0 * theta).cos() + 7.0 * (4.0 * theta).cos()) + 11.0 * am1 * be + 16.0 * al) / (16.0 * al);
     let b = be * (-8.0 * am1 * st * st * ct * ct * c4p + 7.0 * am1 * (4.0 * theta).cos() + 9.0 * al + 7.0) / (16.0 * al);
     let cc = be * (2.0 * am1 * st * st * c4p + am1 * (2.0 * theta).cos() + 3.0 * al + 1.0) / (4.0 * al);
     let d = am1 * be * st * st * ct * s4p / (2.0 * al);
@@ -90,6 +102,35 @@ mod tests {
             let k = k_local_shape(t, p, &c).unwrap();
             let want = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0 / 3.0, 1.0 / 3.0));
             assert!((k - want).abs().max() < 1e-12, "{k}");
+        }
+    }
+
+    /// K̂ is the Christoffel tensor of C* in the bond frame (Eq. 24 with A corrected), and
+    /// so covariant under the cube's symmetry operations.
+    #[test]
+    fn k_is_the_christoffel_tensor_and_cubic() {
+        let c = Cubic { c11: 1.0, c12: 0.6, c44: 0.5 };
+        let cv = c.matrix();
+        let vi = |i: usize, j: usize| if i == j { i } else { 6 - i - j };
+        for k in 0..60 {
+            let (th, ph) = (0.05 + k as f64 * 0.051, k as f64 * 0.37);
+            let q = frame(th, ph);
+            let n = q.column(0).into_owned();
+            let mut g = Matrix3::zeros();
+            for i in 0..3 {
+                for kk in 0..3 {
+                    g[(i, kk)] = (0..3).flat_map(|j| (0..3).map(move |l| (j, l))).map(|(j, l)| cv[(vi(i, j), vi(kk, l))] * n[j] * n[l]).sum();
+                }
+            }
+            let kl = k_local_shape(th, ph, &c).unwrap();
+            assert!((q.transpose() * g * q - kl).abs().max() < 1e-14, "θ = {th}, φ = {ph}");
+        }
+        let s = Matrix3::new(0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0); // 120° about [111]
+        for k in 0..30 {
+            let n = Vector3::new((k as f64 * 0.7).sin(), (k as f64 * 1.3).cos(), 0.3 + (k as f64 * 0.4).sin()).normalize();
+            let a = k_global_per_area(&(s * n), 1.0, &c).unwrap();
+            let b = s * k_global_per_area(&n, 1.0, &c).unwrap() * s.transpose();
+            assert!((a - b).abs().max() < 1e-13, "{a} vs {b}");
         }
     }
 

@@ -502,6 +502,8 @@ pub struct TensileRun {
     /// The fracture plane at the end, from the centre, in specimen heights
     /// ([`fracture_plane`]).
     pub fracture_z_rel: Option<f64>,
+    /// Where bonds failed, for a polycrystal specimen.
+    pub sites: Option<crate::dem::plasticity::BreakSites>,
 }
 
 /// Measurement state of a run: extensometer layers, spheres, gauge points.
@@ -871,6 +873,9 @@ pub fn run(params: &TensileParams, out: Option<&Path>, mut progress: impl FnMut(
     run_on(spec, params, out, generation_s, t0, progress)
 }
 
+/// Height bins of a polycrystal's break sites.
+pub const SITE_BINS: usize = 40;
+
 /// [`run`] on a given specimen (generated with `params.specimen()`).
 pub fn run_on(
     mut spec: Specimen,
@@ -889,7 +894,15 @@ pub fn run_on(
     let mut gauges = Gauges::new(&spec, params)?;
     let pre = if params.pair.is_some() {
         progress(0.2, "preprocessing");
-        Some(preprocess(&mut spec, &gauges, params)?)
+        let grain_materials = spec.grains.as_ref().map(|_| spec.sim.bonds.materials.clone());
+        let pre = preprocess(&mut spec, &gauges, params)?;
+        // the preprocessing bonds the relaxed specimen anew: a polycrystal's bonds get
+        // their grains' materials back
+        if let (Some(g), Some(m)) = (spec.grains.as_mut(), grain_materials) {
+            g.reassign(&mut spec.sim.bonds, m)?;
+            spec.sim.stiffness_changed();
+        }
+        Some(pre)
     } else {
         None
     };
@@ -920,7 +933,11 @@ pub fn run_on(
     // records there.
     const DENSE_UNTIL: f64 = 0.01;
     let dense = ((DENSE_UNTIL / (rate * dt)).ceil() as u64 / (params.records as u64 / 5).max(1)).clamp(1, every);
-    let plast = Plasticity::new(params.plasticity(spec.shape.height * d), 0.3 * d)?;
+    let mut plast = Plasticity::new(params.plasticity(spec.shape.height * d), 0.3 * d)?;
+    if let Some(g) = spec.grains.take() {
+        let (lo, hi) = sim.elements.bounds();
+        plast = plast.with_grains(g, lo.z, hi.z, SITE_BINS);
+    }
     let profile0 = element_profile(sim, &spec.bottom, &spec.top);
     let mut drv = Loading {
         plast: Some(plast),
@@ -997,6 +1014,7 @@ pub fn run_on(
     }
     let stop = drv.done.clone().unwrap_or_else(|| format!("step limit {max_steps} reached"));
     let counts = drv.plast.as_ref().map(|p| p.counts).unwrap_or_default();
+    let sites = drv.plast.as_ref().and_then(|p| p.sites.clone());
     let records = std::mem::take(&mut drv.records);
     let inertial_max = loaded_inertial_max(&records);
     if inertial_max > 1e-3 {
@@ -1010,6 +1028,7 @@ pub fn run_on(
     let fracture_z_rel = fracture_plane(&profile0, &element_profile(sim, &spec.bottom, &spec.top));
     Ok(TensileRun {
         fracture_z_rel,
+        sites,
         params: params.clone(),
         elements: sim.elements.len(),
         bonds_initial,

@@ -164,6 +164,10 @@ pub struct Specimen {
     pub box_elements: usize,
     /// The box's generation report.
     pub box_report: GenerationReport,
+    /// Grains of a polycrystal, when its bonds were given grain materials
+    /// ([`crate::dem::grains::assign`]): bonds formed in the run get their grains' material
+    /// and failures are counted by site.
+    pub grains: Option<crate::dem::grains::GrainMaterials>,
     /// Coordination 2·bonds/elements of the carved specimen.
     pub coordination: f64,
 }
@@ -246,6 +250,7 @@ impl Specimen {
             box_elements: asm.report.elements,
             box_report: asm.report,
             coordination,
+            grains: None,
         })
     }
 

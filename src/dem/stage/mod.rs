@@ -28,6 +28,8 @@ use serde::{Deserialize, Serialize};
 use super::assembly::{Assembly, AssemblyParams};
 use super::tensile::{self as dogbone, analysis::TensileSummary, TensileParams};
 use super::{bench, isotropic, output};
+
+pub mod polycrystal;
 use crate::error::{Error, Result};
 use crate::io::{read_json, write_json, write_table, Table};
 use crate::pipeline::{normalise, Configured, Dep, ReportContext, RunContext, Scene, Stage};
@@ -76,6 +78,9 @@ pub struct Params {
     /// `preset` (`table13`, the default, or `table11`) with the table's other keys set
     /// ([`TensileParams::from_table`]); absent: not run.
     pub tensile: Option<toml::Table>,
+    /// The polycrystal (`[dem.polycrystal]`, [`polycrystal::PolyParams`]): the micro
+    /// stage's grains with the calibrate stage's crystal; absent: not run.
+    pub polycrystal: Option<toml::Table>,
 }
 
 impl Default for Params {
@@ -98,6 +103,7 @@ impl Default for Params {
             bench_elements: vec![5000, 20000],
             bench_steps: 100,
             tensile: None,
+            polycrystal: None,
         }
     }
 }
@@ -131,7 +137,7 @@ impl Stage for DemStage {
         "bonded-particle DEM: assembly generation, isotropic elastic checks, benchmark"
     }
     fn deps(&self) -> &'static [Dep] {
-        &[Dep { stage: "tensile", required: false }]
+        &[Dep { stage: "tensile", required: false }, Dep { stage: "micro", required: false }, Dep { stage: "calibrate", required: false }]
     }
     fn configure(&self, scene: &Scene) -> Result<Configured> {
         let p: Params = scene.section("dem")?;
@@ -152,6 +158,15 @@ impl Stage for DemStage {
         if let Some(t) = &p.tensile {
             let t = TensileParams::from_table(t)?;
             scene.check_range("dem.tensile.elements", t.elements as f64, 200.0, 5e6, "elements")?;
+        }
+        if let Some(t) = &p.polycrystal {
+            let pp = polycrystal::PolyParams::from_table(t, &scene.file)?;
+            if !scene.has_stage("calibrate") {
+                return Err(Error::scene(&scene.file, "dem.polycrystal", "needs the calibrate stage in [scene].stages (the crystal in every grain)"));
+            }
+            if pp.tensile && p.tensile.is_none() {
+                return Err(Error::scene(&scene.file, "dem.polycrystal.tensile", "needs a [dem.tensile] table (the dog-bone run with grains)"));
+            }
         }
         Ok(Configured { params: normalise(&p), inputs: vec![] })
     }
@@ -300,12 +315,25 @@ impl Stage for DemStage {
                 .save(&out.join("bench"))?;
         }
         // 5. The dog-bone tensile test.
-        let tensile = match &p.tensile {
-            Some(t) => Some(run_tensile(&TensileParams::from_table(t)?, &out, ctx)?),
+        let tp = p.tensile.as_ref().map(TensileParams::from_table).transpose()?;
+        let (tensile, iso_curve) = match &tp {
+            Some(tp) => {
+                let (v, c) = run_tensile(tp, &out, ctx)?;
+                (Some(v), Some(c))
+            }
+            None => (None, None),
+        };
+        // 6. The polycrystal.
+        let poly = match &p.polycrystal {
+            Some(t) => {
+                let file = ctx.scene.file.clone();
+                Some(polycrystal::run(t, &file, tp.as_ref().zip(iso_curve.as_ref()), &out, ctx)?)
+            }
             None => None,
         };
         let res = serde_json::json!({
             "tensile": tensile,
+            "polycrystal": poly,
             "assembly": {
                 "elements": r.elements, "bonds": r.bonds, "coordination": r.coordination,
                 "void_fraction": r.void_fraction, "floaters_removed": r.floaters_removed,
@@ -419,6 +447,9 @@ impl Stage for DemStage {
         if !v["tensile"].is_null() {
             blocks.extend(tensile_report(&v["tensile"])?);
         }
+        if !v["polycrystal"].is_null() {
+            blocks.extend(polycrystal::report(&v["polycrystal"]));
+        }
         Ok(blocks)
     }
 }
@@ -427,7 +458,7 @@ impl Stage for DemStage {
 /// shipped data (built into the binary).
 pub fn table14() -> Result<Vec<(String, [f64; 4])>> {
     let path = Path::new("data/tensile/table14_dem_validation.csv");
-    let text = include_str!("../../data/tensile/table14_dem_validation.csv");
+    let text = include_str!("../../../data/tensile/table14_dem_validation.csv");
     let mut rows = vec![];
     for (n, line) in text.lines().enumerate().skip(1).filter(|(_, l)| !l.trim().is_empty()) {
         let f: Vec<&str> = line.split(',').collect();
@@ -444,7 +475,7 @@ pub fn table14() -> Result<Vec<(String, [f64; 4])>> {
 }
 
 /// Run the scene's tensile test; write its curve, plot and snapshots.
-fn run_tensile(tp: &TensileParams, out: &Path, ctx: &mut RunContext<'_>) -> Result<serde_json::Value> {
+fn run_tensile(tp: &TensileParams, out: &Path, ctx: &mut RunContext<'_>) -> Result<(serde_json::Value, polycrystal::Curve)> {
     let pb = ctx.progress(1000, "dog-bone tensile test");
     let run = dogbone::run(tp, Some(&out.join("tensile")), |f, m| {
         pb.set_message(m.to_owned());
@@ -456,7 +487,7 @@ fn run_tensile(tp: &TensileParams, out: &Path, ctx: &mut RunContext<'_>) -> Resu
     let (e, st): (Vec<f64>, Vec<f64>) = run.records.iter().map(|r| (100.0 * r.gauge_strain, r.stress_Pa * 1e-6)).unzip();
     let t14 = table14()?;
     let mut plot = Plot::new("Simulated tensile test against the seed's Table 14 (Fig. 79)", "engineering strain (%)", "engineering stress (MPa)")
-        .with(Series::line(&format!("matpipe DEM ({} elements)", run.elements), e, st));
+        .with(Series::line(&format!("matpipe DEM ({} elements)", run.elements), e.clone(), st.clone()));
     for (name, v) in &t14 {
         plot = plot.with(Series::points(&format!("{name}: UTS at failure strain"), vec![v[3]], vec![v[2]]));
     }
@@ -474,7 +505,7 @@ fn run_tensile(tp: &TensileParams, out: &Path, ctx: &mut RunContext<'_>) -> Resu
             v["tensile_targets"] = r["targets"].clone();
         }
     }
-    Ok(v)
+    Ok((v, (e, st)))
 }
 
 /// The report blocks of the tensile test.
