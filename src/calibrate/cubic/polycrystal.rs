@@ -506,9 +506,10 @@ pub struct TensileGrains<'a> {
 }
 
 /// The dog-bone tensile test of `tp` with the crystal's imposed bonds and term, in one
-/// crystal or in grains. Bond strengths: the isotropic preset's σ_c, τ_c (its gap rule
-/// at its own kₙ, kₛ), so that the runs differ in stiffness and boundaries only;
-/// boundary bonds × [`BoundaryStrength::factor`]. C* is scaled by the ratio of the
+/// crystal or in grains. Bond strengths: the preset's strength law — for the seed's gap
+/// rule (Eq. 60–62) σ_c = βₙ·kₙ·g_max, τ_c = βₛ·kₛ·g_max with each bond's own kₙ, kₛ,
+/// so a bond fails at the same gap as in the isotropic model; boundary bonds ×
+/// [`BoundaryStrength::factor`]. C* is scaled by the ratio of the
 /// calibration packing's [`bond_prefactor`] Π to the specimen's (the specimen's denser
 /// bonding after the preprocessing is not in it: Π is taken from the specimen as carved).
 pub fn tensile(tp: &TensileParams, g: &TensileGrains, out: Option<&std::path::Path>, mut progress: impl FnMut(f64, &str)) -> Result<(TensileRun, Option<GrainMap>)> {
@@ -518,9 +519,7 @@ pub fn tensile(tp: &TensileParams, g: &TensileGrains, out: Option<&std::path::Pa
     progress(0.0, "generating the specimen");
     let mut spec = Specimen::generate(&tp.specimen(), tp.seed, |f| progress(0.2 * f, "generating the specimen"))?;
     let generation_s = t0.elapsed().as_secs_f64();
-    let iso = tp.material();
-    let (kn, ks) = iso.stiffness.evaluate(&Vector3::z())?.moments();
-    let (sigma_c, tau_c) = iso.strength.strengths(kn, ks);
+    let iso = tp.material().strength;
     let scale = g.calibration_prefactor / bond_prefactor(&spec.sim.bonds, spec.sim.reference_volume);
     let cstar = g.crystal.cstar.scaled(scale);
     let (lo, hi) = spec.sim.elements.bounds();
@@ -536,7 +535,11 @@ pub fn tensile(tp: &TensileParams, g: &TensileGrains, out: Option<&std::path::Pa
     let bs = g.strength;
     let strength = move |a: u32, b: u32| -> StrengthLaw {
         let f = if a == b { 1.0 } else { bs.factor(&qs[a as usize], &qs[b as usize]).0 };
-        StrengthLaw::Stress { sigma_c: sigma_c * f, tau_c: tau_c * f }
+        match iso {
+            StrengthLaw::Gap { beta_n, beta_s, g_max } => StrengthLaw::Gap { beta_n: beta_n * f, beta_s: beta_s * f, g_max },
+            StrengthLaw::Stress { sigma_c, tau_c } => StrengthLaw::Stress { sigma_c: sigma_c * f, tau_c: tau_c * f },
+            StrengthLaw::Unbreakable => StrengthLaw::Unbreakable,
+        }
     };
     let gm = GrainModel { cstar, field, rule: g.rule };
     let neighbours = map.as_ref().map(|m| m.neighbours.clone()).unwrap_or_default();
