@@ -151,7 +151,10 @@ pub fn run(t: &toml::Table, file: &Path, tensile: Option<(&TensileParams, &Curve
     let micro = ctx.upstream_dir("micro").map(|d| d.join("polycrystal.json")).filter(|f| f.is_file());
     let gmax = p.grains.iter().copied().max().unwrap_or(1).max(p.textured_grains).max(if p.tensile { p.tensile_grains } else { 0 });
     let (pc, source, measured) = match &micro {
-        Some(f) => (Polycrystal::load(f)?, format!("the micro stage's Laguerre polycrystal ({})", f.display()), true),
+        Some(f) => {
+            let shown = f.strip_prefix(&ctx.scene.root).unwrap_or(f).display().to_string();
+            (Polycrystal::load(f)?, format!("the micro stage's Laguerre polycrystal ({shown})"), true)
+        }
         None => {
             warnings.push("no micro stage polycrystal in the scene: a Poisson–Voronoi polycrystal is used and the textured run is skipped".into());
             (pcx::voronoi(gmax, [1.0; 3], ctx.seed ^ 0x9c)?, format!("a Poisson–Voronoi polycrystal of {gmax} grains"), false)
