@@ -4,5 +4,6 @@
 //! [`cubic`]).
 
 pub mod cubic;
+pub mod plastic;
 mod stage;
 pub use stage::{read_target, CalibrateStage, Params};

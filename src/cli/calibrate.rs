@@ -69,10 +69,102 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Plastic calibration of the isotropic dog-bone (seed §2.2.7.2.10) to tensile
+    /// targets (default: the means of the seed's Table 14 experiments): the secant
+    /// iteration on a small specimen, then one validation-size run that carries the
+    /// model over. JSON: the calibration (runs, knobs, params, offset, predicted).
+    /// Exit code 2 when the small runs do not reach every tolerance.
+    Plastic {
+        /// Target Young's modulus, GPa.
+        #[arg(long = "E", default_value_t = 197.93)]
+        e: f64,
+        /// Target 0.2 % offset yield, MPa.
+        #[arg(long = "yield", default_value_t = 221.57)]
+        yield_mpa: f64,
+        /// Target UTS, MPa.
+        #[arg(long, default_value_t = 557.43)]
+        uts: f64,
+        /// Target strain to failure (fraction).
+        #[arg(long, default_value_t = 0.24427)]
+        failure_strain: f64,
+        /// Elements of the small specimen.
+        #[arg(long, default_value_t = 600)]
+        elements: usize,
+        /// Inertial number of the small specimen.
+        #[arg(long, default_value_t = 2e-3)]
+        inertial: f64,
+        /// Small-specimen runs at most.
+        #[arg(long, default_value_t = 8)]
+        max_runs: usize,
+        /// Relative tolerance on E, yield and UTS.
+        #[arg(long, default_value_t = 0.05)]
+        tol: f64,
+        /// Relative tolerance on the strain to failure.
+        #[arg(long, default_value_t = 0.10)]
+        tol_failure: f64,
+        /// Elements of the validation specimen (0: no validation-size run).
+        #[arg(long, default_value_t = 2000)]
+        carry_elements: usize,
+        /// Inertial number of the validation specimen.
+        #[arg(long, default_value_t = 2e-4)]
+        carry_inertial: f64,
+        /// Override a parameter of the base model (`[dem.tensile]` keys, TOML values).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Machine-readable output.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
     match cmd {
+        Command::Plastic { e, yield_mpa, uts, failure_strain, elements, inertial, max_runs, tol, tol_failure, carry_elements, carry_inertial, set, json } => {
+            use matpipe::calibrate::plastic::{calibrate, PlasticParams, Properties, Specimen, Targets};
+            use matpipe::dem::tensile::TensileParams;
+            let mut t = toml::Table::new();
+            for kv in set {
+                let (k, v) = kv.split_once('=').ok_or_else(|| anyhow::anyhow!("--set {kv}: expected KEY=VALUE"))?;
+                let val: toml::Value = format!("x = {v}").parse::<toml::Table>().map_err(|e| anyhow::anyhow!("--set {kv}: {e}"))?.remove("x").expect("parsed");
+                t.insert(k.trim().to_owned(), val);
+            }
+            let mut base = TensileParams::from_table(&t)?;
+            base.elements = (*carry_elements).max(200);
+            base.inertial_number = *carry_inertial;
+            let targets = Targets {
+                properties: Properties { E_Pa: e * 1e9, yield_Pa: yield_mpa * 1e6, uts_Pa: uts * 1e6, failure_strain: *failure_strain },
+                proportional_limit_Pa: None,
+                spread: None,
+                numerical: None,
+                source: "command line".into(),
+            };
+            let p = PlasticParams { elements: *elements, inertial_number: *inertial, max_runs: *max_runs, tol: *tol, tol_failure: *tol_failure, carry: *carry_elements > 0, ..PlasticParams::default() };
+            let quiet = *json;
+            let cal = calibrate(&base, &targets, &p, &Specimen::Isotropic, |k, m| {
+                if !quiet {
+                    eprintln!("  {m} (run {k})");
+                }
+            })?;
+            if *json {
+                super::print_json(&serde_json::to_value(&cal)?)?;
+            } else {
+                for r in &cal.runs {
+                    let m = r.measured.report();
+                    println!(
+                        "run {:2} {:10} {:5} el: s {:.3} τ {:.3} p {:.3} g {:.3} → E {:.1} GPa, σ_y {:.1}, UTS {:.1} MPa, ε_f {:.1} %{}; error/tol {:.2} [{:.1} s]",
+                        r.run, r.specimen, r.elements, r.knobs.scale, r.knobs.strength, r.knobs.pair, r.knobs.gap, m[0], m[1], m[2], m[3], if r.failed { "" } else { " (no failure)" }, r.merit, r.wall_s
+                    );
+                }
+                let k = &cal.knobs;
+                println!("knobs for the validation specimen: s {:.4}, τ {:.4}, p {:.4}, g {:.4}; E_b {:.4e} Pa, βₛ {:.4e}, g_max {:.4} d̄, ε {:.4e} J", k.scale, k.strength, k.pair, k.gap,
+                    cal.params.bond_modulus_Pa, cal.params.beta_s, cal.params.g_max_rel, cal.params.pair.map(|q| q.epsilon_J).unwrap_or(0.0));
+                if let Some(pr) = &cal.predicted {
+                    let m = pr.report();
+                    println!("predicted at the validation size: E {:.1} GPa, σ_y {:.1}, UTS {:.1} MPa, ε_f {:.1} %", m[0], m[1], m[2], m[3]);
+                }
+            }
+            return Ok(if cal.converged { ExitCode::SUCCESS } else { ExitCode::from(2) });
+        }
         Command::Crystal { c11, c12, c44, elements, seed, tol, max_runs, steps, invariance, json } => {
             use matpipe::calibrate::cubic::dem_run::{generate, RunConfig};
             use matpipe::calibrate::cubic::term::{calibrate, TermOptions};

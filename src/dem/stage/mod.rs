@@ -28,6 +28,7 @@ use serde::{Deserialize, Serialize};
 use super::assembly::{Assembly, AssemblyParams};
 use super::tensile::{self as dogbone, analysis::TensileSummary, TensileParams};
 use super::{bench, isotropic, output};
+use crate::calibrate::cubic::polycrystal as pcx;
 
 pub mod polycrystal;
 use crate::error::{Error, Result};
@@ -474,13 +475,72 @@ pub fn table14() -> Result<Vec<(String, [f64; 4])>> {
     Ok(rows)
 }
 
-/// Run the scene's tensile test; write its curve, plot and snapshots.
+/// The calibrate stage's plastic calibration (`results.json → plastic`), when the
+/// scene has that stage and it ran one: the model and, for a grains specimen, its
+/// crystal and grains.
+struct Calibrated {
+    params: TensileParams,
+    grains: Option<(pcx::Crystal, f64, usize, u64)>,
+    knobs: serde_json::Value,
+    specimen: String,
+}
+
+fn calibrated(ctx: &RunContext<'_>) -> Result<Option<Calibrated>> {
+    let Some(d) = ctx.upstream_dir("calibrate") else { return Ok(None) };
+    let path = d.join("results.json");
+    if !path.is_file() {
+        return Ok(None);
+    }
+    let v: serde_json::Value = read_json(&path)?;
+    let pl = &v["plastic"];
+    if !pl.is_object() {
+        return Ok(None);
+    }
+    let params: TensileParams = serde_json::from_value(pl["params"].clone()).map_err(|e| Error::input(&path, None, Some("plastic.params"), e.to_string()))?;
+    params.validate().map_err(|e| Error::input(&path, None, Some("plastic.params"), e.to_string()))?;
+    let specimen = pl["specimen"].as_str().unwrap_or("isotropic").to_owned();
+    let grains = if specimen == "grains" {
+        let num = |k: &str| pl[k].as_f64().ok_or_else(|| Error::input(&path, None, Some(&format!("plastic.{k}")), "expected a number"));
+        Some((pcx::Crystal::from_calibrate(&path)?, num("crystal_prefactor")?, num("grains")? as usize, pl["grain_seed"].as_u64().unwrap_or(0)))
+    } else {
+        None
+    };
+    Ok(Some(Calibrated { params, grains, knobs: pl["knobs"].clone(), specimen }))
+}
+
+/// Run the scene's tensile test; write its curve, plot and snapshots. With the
+/// calibrate stage's plastic calibration the run is its validation: the calibrated
+/// model (in the micro stage's grains for a grains specimen) replaces `[dem.tensile]`.
 fn run_tensile(tp: &TensileParams, out: &Path, ctx: &mut RunContext<'_>) -> Result<(serde_json::Value, polycrystal::Curve)> {
+    let cal = calibrated(ctx)?;
     let pb = ctx.progress(1000, "dog-bone tensile test");
-    let run = dogbone::run(tp, Some(&out.join("tensile")), |f, m| {
+    let prog = |f: f64, m: &str| {
         pb.set_message(m.to_owned());
         pb.set_position((1000.0 * f) as u64);
-    })?;
+    };
+    let (run, tp) = match &cal {
+        None => (dogbone::run(tp, Some(&out.join("tensile")), prog)?, tp.clone()),
+        Some(c) => match &c.grains {
+            None => (dogbone::run(&c.params, Some(&out.join("tensile")), prog)?, c.params.clone()),
+            Some((crystal, prefactor, grains, seed)) => {
+                let pcf = ctx.upstream_dir("micro").map(|d| d.join("polycrystal.json")).filter(|f| f.is_file()).ok_or_else(|| {
+                    Error::stage("dem", "the calibrated model is a polycrystal: the scene needs the micro stage (its polycrystal.json)")
+                })?;
+                let pc = crate::micro::tessellation::Polycrystal::load(&pcf)?;
+                let tg = pcx::TensileGrains {
+                    crystal: *crystal,
+                    calibration_prefactor: *prefactor,
+                    grains: Some((&pc, (*grains).min(pc.tess.len()))),
+                    textured: true,
+                    rule: crate::dem::laws::BoundaryRule::Series,
+                    strength: pcx::BoundaryStrength::default(),
+                    seed: *seed,
+                };
+                (pcx::tensile(&c.params, &tg, Some(&out.join("tensile")), prog)?.0, c.params.clone())
+            }
+        },
+    };
+    let tp = &tp;
     pb.finish_and_clear();
     let s: TensileSummary = dogbone::analysis::analyse(&run)?;
     write_table(&out.join("tensile_curve"), &dogbone::curve_table(&run))?;
@@ -497,6 +557,7 @@ fn run_tensile(tp: &TensileParams, out: &Path, ctx: &mut RunContext<'_>) -> Resu
     v["preprocessing_final_stress_Pa"] = serde_json::json!(run.preprocessing.as_ref().map(|p| p.final_stress_Pa));
     v["max_gauge_strain"] = serde_json::json!(run.records.iter().map(|r| r.gauge_strain).fold(0.0, f64::max));
     v["volumetric"] = serde_json::json!(tp.volumetric);
+    v["calibrated"] = serde_json::json!(cal.as_ref().map(|c| serde_json::json!({"specimen": c.specimen, "knobs": c.knobs, "grains": c.grains.as_ref().map(|g| g.2)})));
     // The tensile stage's targets (seed Tables 2–4), when that stage is in the scene.
     if let Some(d) = ctx.upstream_dir("tensile") {
         let p = d.join("results.json");
@@ -551,8 +612,22 @@ fn tensile_report(t: &serde_json::Value) -> Result<Vec<Block>> {
     } else {
         format!("Volumetric many-body term on: deviatoric a = {}, volumetric b = {} (k̄ = the bonds' mean kₙ).", term[0], term[1])
     };
+    let cal = &t["calibrated"];
+    let cal_text = if cal.is_object() {
+        let k = &cal["knobs"];
+        let kf = |n: &str| fmt_sig(k[n].as_f64().unwrap_or(f64::NAN), 4);
+        format!(
+            "Validation run of the calibrate stage's plastic calibration ({} bonds{}): the model of [dem.tensile] with stiffness ×{}, bond strength ×{}, pair share ×{}, removal gap ×{}, at [dem.tensile]'s size and rate.",
+            cal["specimen"].as_str().unwrap_or("?"),
+            if cal["grains"].is_null() { String::new() } else { format!(", the calibrated crystal in {} grains of the micro stage's polycrystal", cal["grains"]) },
+            kf("scale"), kf("strength"), kf("pair"), kf("gap")
+        )
+    } else {
+        "The model of [dem.tensile] as given (no plastic calibration in the scene).".to_owned()
+    };
     let mut b = vec![
         Block::Heading("Dog-bone tensile test to failure (seed §2.2.6–2.2.7)".into()),
+        Block::Text(cal_text),
         Block::Text(term_text),
         Block::Text(format!(
             "Preset {}: {} elements, {} bonds after preprocessing (coordination {:.2}), {} at the end; {} failures in shear and {} in tension, {} re-formations, {} bonds removed for good, {} formed by rescans. Strain to failure is the extensometer strain where the stress, past the UTS, falls below {} of it. ν_xx {}, ν_yy {}; α (Eq. 67, yield to UTS, layered envelope) {}, convex hull {}. Loaded at ε̇ = {:.3e} /s (largest inertial number {:.1e}); {} steps in {:.1} s ({:.1} s in all, {} threads); stop: {}.",

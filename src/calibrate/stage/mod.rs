@@ -28,6 +28,8 @@
 //!    `slices_<family>.png`, `slices.csv`, Figures 52–53) and of the calibrated family
 //!    on the equal-anisotropy plane a_n = a_s (Figure 56; `slices_equal_anisotropy.png`).
 
+mod plastic;
+
 use std::path::Path;
 use std::time::Instant;
 
@@ -46,7 +48,9 @@ use super::cubic::surrogate::Gp;
 use super::cubic::term::{calibrate as term_calibrate, invariance as term_invariance, region as term_region, TermOptions};
 use super::cubic::tensor::Path as StrainPath;
 use super::cubic::voigt::{rows_str, to_nested};
+use crate::calibrate::plastic::PlasticParams;
 use crate::dem::anisotropy::imposed;
+use crate::dem::tensile::TensileParams;
 use crate::dem::anisotropy::stiffness::seed_rotation_eq51;
 use crate::dem::anisotropy::{AlphaBox, Cubic, Family, StiffnessModel};
 use crate::error::{Error, Result};
@@ -107,6 +111,9 @@ pub struct Params {
     pub volumetric_tol: f64,
     /// DEM runs at most before the confirmation run.
     pub volumetric_max_runs: usize,
+    /// The plastic calibration to the tensile stage's targets (`[calibrate.plastic]`,
+    /// [`crate::calibrate::plastic`]); absent: not run.
+    pub plastic: Option<PlasticParams>,
 }
 
 /// Which model the MRV study measures.
@@ -154,6 +161,7 @@ impl Default for Params {
             volumetric: true,
             volumetric_tol: 0.01,
             volumetric_max_runs: 4,
+            plastic: None,
         }
     }
 }
@@ -205,7 +213,7 @@ impl Stage for CalibrateStage {
         "target cubic constants → DEM bond-stiffness parameters (mean-field guess, surrogate-corrected DEM runs, tensor, MRV)"
     }
     fn deps(&self) -> &'static [Dep] {
-        &[Dep { stage: "elastic", required: true }]
+        &[Dep { stage: "elastic", required: true }, Dep { stage: "tensile", required: false }, Dep { stage: "micro", required: false }]
     }
     fn configure(&self, scene: &Scene) -> Result<Configured> {
         let p: Params = scene.section("calibrate")?;
@@ -229,11 +237,22 @@ impl Stage for CalibrateStage {
             scene.check_range("calibrate.tensor_elements", p.tensor_elements as f64, 100.0, 1e6, "elements")?;
         }
         scene.check_each("calibrate.mrv_elements", p.mrv_elements.iter().map(|&n| n as f64), 100.0, 1e6, "elements")?;
-        Ok(Configured { params: normalise(&p), inputs: vec![crystals] })
+        let mut params = normalise(&p);
+        if let Some(pp) = &p.plastic {
+            plastic::check(scene, pp)?;
+            // the model calibrated is the dem stage's: its parameters key this stage too
+            params["plastic_base"] = normalise(&plastic::base_model(scene)?);
+        }
+        Ok(Configured { params, inputs: vec![crystals] })
     }
 
     fn run(&self, cfg: &Configured, ctx: &mut RunContext<'_>) -> Result<()> {
-        let p: Params = serde_json::from_value(cfg.params.clone()).map_err(|e| Error::stage("calibrate", e.to_string()))?;
+        let mut pj = cfg.params.clone();
+        let base: Option<TensileParams> = match pj.as_object_mut().and_then(|o| o.remove("plastic_base")) {
+            Some(b) => Some(serde_json::from_value(b).map_err(|e| Error::stage("calibrate", e.to_string()))?),
+            None => None,
+        };
+        let p: Params = serde_json::from_value(pj).map_err(|e| Error::stage("calibrate", e.to_string()))?;
         let up = ctx.upstream_dir("elastic").ok_or_else(|| Error::stage("calibrate", "needs the `elastic` stage's outputs"))?;
         let (target, t_k) = read_target(&up.join("results.json"))?;
         let tr = [target.c12 / target.c11, target.c44 / target.c11];
@@ -722,7 +741,14 @@ impl Stage for CalibrateStage {
             },
             "wall_s": t_stage.elapsed().as_secs_f64(),
         });
+        let mut results = results;
         write_json(&out.join("results.json"), &results)?;
+        // 7. the plastic calibration (reads the crystal just written for a grains specimen)
+        if let (Some(pp), Some(base)) = (&p.plastic, &base) {
+            results["plastic"] = plastic::run(pp, base, &out.join("results.json"), seed, &out, ctx)?;
+            results["wall_s"] = json!(t_stage.elapsed().as_secs_f64());
+            write_json(&out.join("results.json"), &results)?;
+        }
         Ok(())
     }
 
@@ -1048,6 +1074,9 @@ impl Stage for CalibrateStage {
             }
         }
         b.push(Block::Image { path: "slices_equal_anisotropy.png".into(), caption: "Contours of the DEM surrogate (mean field + Gaussian-process discrepancy) on the a_n = a_s plane (Figure 56)".into() });
+        if r["plastic"].is_object() {
+            b.extend(plastic::report(&r["plastic"]));
+        }
         Ok(b)
     }
 }
