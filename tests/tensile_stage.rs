@@ -1,6 +1,7 @@
 //! The tensile stage in the pipeline: DEM targets from the seed's tables, Eq. 4 with and
 //! without the micro stage's Taylor factor, a known-answer curve file through the scene,
-//! creep summaries against Table 5, the report section, and scene errors.
+//! creep summaries against Table 5, the calibration targets (Table 14 or Tables 2–4), the
+//! report section, and scene and input errors.
 
 use std::fs;
 use std::path::Path;
@@ -94,6 +95,7 @@ fn fixture(with_micro: bool, extra: &str) -> tempfile::TempDir {
         "table4_fracture.csv",
         "table5_creep_certified.csv",
         "table6_creep_samples.csv",
+        "table14_dem_validation.csv",
     ] {
         fs::copy(src.join(f), root.join("data/tensile").join(f)).unwrap();
     }
@@ -266,4 +268,102 @@ fn missing_unit_is_an_error_naming_the_column() {
     fs::write(&p, s).unwrap();
     let e = run(d.path()).unwrap_err();
     assert!(e.contains("stress_MPa") && e.contains("stress_unit"), "{e}");
+}
+
+fn close(x: &serde_json::Value, want: f64, what: &str) {
+    let got = x.as_f64().unwrap_or_else(|| panic!("{what}: not a number: {x}"));
+    assert!((got - want).abs() <= 1e-9 * want.abs().max(1.0), "{what}: {got} vs {want}");
+}
+
+#[test]
+fn calibration_targets_are_the_table14_experiments() {
+    let d = fixture(false, "");
+    let v = run(d.path()).unwrap();
+    let c = &v["calibration"];
+    assert_eq!(c["source"], "seed Table 14, Exp 1–3");
+    assert_eq!(c["file"], "data/tensile/table14_dem_validation.csv");
+    // the seed's printed Exp 1–3 (GPa, MPa, MPa, %), not the Numerical row
+    close(&c["E_GPa"], (194.8 + 198.8 + 200.2) / 3.0, "E_GPa");
+    close(&c["yield_0p2_MPa"], (227.9 + 218.5 + 218.3) / 3.0, "yield_0p2_MPa");
+    close(&c["uts_MPa"], (554.9 + 562.8 + 554.6) / 3.0, "uts_MPa");
+    close(&c["failure_strain"], (23.11 + 25.79 + 24.38) / 300.0, "failure_strain");
+    assert!(c["proportional_limit_MPa"].is_null(), "{c}");
+    let sp = &c["spread"];
+    for (k, lo, hi) in [("E_GPa", 194.8, 200.2), ("yield_0p2_MPa", 218.3, 227.9), ("uts_MPa", 554.6, 562.8), ("failure_strain", 0.2311, 0.2579)] {
+        close(&sp[k][0], lo, k);
+        close(&sp[k][1], hi, k);
+    }
+    let ex = c["experiments"].as_array().unwrap();
+    assert_eq!(ex.iter().map(|e| e["name"].as_str().unwrap()).collect::<Vec<_>>(), ["Exp 1", "Exp 2", "Exp 3"]);
+    close(&ex[1]["uts_MPa"], 562.8, "Exp 2 uts_MPa");
+    close(&ex[2]["failure_strain"], 0.2438, "Exp 3 failure_strain");
+    let n = &c["numerical"];
+    close(&n["E_GPa"], 136.2, "Numerical E_GPa");
+    close(&n["yield_0p2_MPa"], 222.2, "Numerical yield_0p2_MPa");
+    close(&n["uts_MPa"], 544.2, "Numerical uts_MPa");
+    close(&n["failure_strain"], 0.2247, "Numerical failure_strain");
+    // the Tables 2–4 targets stay as they were, the independent comparison
+    close(&v["targets"]["E_GPa"], 175.62, "targets.E_GPa");
+    let md = fs::read_to_string(d.path().join("reports/t/report.md")).unwrap();
+    assert!(md.contains("Calibration targets") && md.contains("seed Table 14, Exp 1–3") && md.contains("Tables 2–4"), "report");
+    // Table 14 is a hashed input of the stage
+    let reg = registry();
+    let names: Vec<&str> = reg.iter().map(|s| s.name()).collect();
+    let scene = Scene::load(&d.path().join("pipeline/t.toml"), d.path(), &names).unwrap();
+    let cfg = TensileStage.configure(&scene).unwrap();
+    assert!(cfg.inputs.iter().any(|p| p.ends_with("data/tensile/table14_dem_validation.csv")), "{:?}", cfg.inputs);
+}
+
+#[test]
+fn calibration_can_be_the_tables_2_to_4_targets() {
+    let d = fixture(false, "calibration = \"tables2-4\"");
+    // Table 14 is then not an input: the stage runs without it
+    fs::remove_file(d.path().join("data/tensile/table14_dem_validation.csv")).unwrap();
+    let v = run(d.path()).unwrap();
+    let c = &v["calibration"];
+    assert_eq!(c["source"], "tensile stage, seed Tables 2–4");
+    close(&c["E_GPa"], 175.62, "E_GPa");
+    close(&c["yield_0p2_MPa"], 220.0, "yield_0p2_MPa");
+    close(&c["uts_MPa"], (486.68 + 464.8 + 451.49) / 3.0, "uts_MPa");
+    close(&c["failure_strain"], (0.25929 + 0.26506 + 0.26548) / 3.0, "failure_strain");
+    close(&c["proportional_limit_MPa"], 212.18, "proportional_limit_MPa");
+    // one Table 2 and one Table 3 row: no range; Table 4's three specimens: their range
+    assert!(c["spread"]["E_GPa"].is_null() && c["spread"]["yield_0p2_MPa"].is_null(), "{c}");
+    close(&c["spread"]["uts_MPa"][0], 451.49, "uts min");
+    close(&c["spread"]["uts_MPa"][1], 486.68, "uts max");
+    close(&c["spread"]["failure_strain"][0], 0.25929, "failure strain min");
+    close(&c["spread"]["failure_strain"][1], 0.26548, "failure strain max");
+    assert!(c["experiments"].as_array().unwrap().is_empty() && c["numerical"].is_null(), "{c}");
+}
+
+#[test]
+fn malformed_table14_names_file_row_and_field() {
+    let head = "model,E_GPa,yield_0p2_MPa,uts_MPa,failure_strain_percent\nNumerical,136.2,222.2,544.2,22.47\nExp 1,194.8,227.9,554.9,23.11\n";
+    for (rows, line, field) in [
+        ("Exp 2,198.8,2l8.5,562.8,25.79\n", "line 4", "field `yield_0p2_MPa`"),
+        ("Exp 2,198.8,218.5,562.8,-25.79\n", "line 4", "field `failure_strain_percent`"),
+        ("Exp 2,198.8,218.5,562.8,0.2579\nExp 3,200.2,218.3,554.6,2438\n", "line 5", "field `failure_strain_percent`"),
+        ("Exp 2,198.8,218.5\n", "line 4", "expected 5 fields"),
+        ("Exp one,198.8,218.5,562.8,25.79\n", "line 4", "field `model`"),
+        ("Exp 1,198.8,218.5,562.8,25.79\n", "line 4", "given twice"),
+    ] {
+        let d = fixture(false, "");
+        fs::write(d.path().join("data/tensile/table14_dem_validation.csv"), format!("{head}{rows}")).unwrap();
+        let e = run(d.path()).unwrap_err();
+        assert!(e.contains("table14_dem_validation.csv") && e.contains(line) && e.contains(field), "{rows}: {e}");
+    }
+    let d = fixture(false, "");
+    fs::write(d.path().join("data/tensile/table14_dem_validation.csv"), "model,E_GPa,yield_MPa,uts_MPa,failure_strain_percent\n").unwrap();
+    let e = run(d.path()).unwrap_err();
+    assert!(e.contains("line 1") && e.contains("field `yield_0p2_MPa`") && e.contains("missing"), "{e}");
+}
+
+#[test]
+fn calibration_choice_and_table14_path_are_checked_in_the_scene() {
+    let d = fixture(false, "calibration = \"bogus\"");
+    let e = run(d.path()).unwrap_err();
+    assert!(e.contains("tensile.calibration") && e.contains("bogus") && e.contains("tables2-4"), "{e}");
+    let d = fixture(false, "table14 = \"data/tensile/none.csv\"");
+    let e = run(d.path()).unwrap_err();
+    assert!(e.contains("tensile.table14") && e.contains("none.csv"), "{e}");
 }

@@ -11,7 +11,7 @@
 //! | [`serrations`] | PLC stress drops, Types A/B/C and mixed, serration map (Figures 17–18) |
 //! | [`creep`] | minimum/steady creep rate, rate at a time, time to a strain, Norton exponent (Tables 5–6, Figure 21) |
 //! | [`analysis`] | one curve end to end |
-//! | [`seed_tables`] | the seed's Tables 2–6 shipped in `data/tensile/` and the DEM targets derived from them |
+//! | [`seed_tables`] | the seed's Tables 2–6 and 14 shipped in `data/tensile/`, the DEM targets derived from them and the calibration targets |
 //! | [`stage`] | the pipeline stage (scene keys, outputs, report) |
 
 pub mod analysis;

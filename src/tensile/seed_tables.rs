@@ -1,4 +1,4 @@
-//! The seed's Tables 2–6 (Nimonic 75 at 600 °C), shipped as CSV in `data/tensile/`
+//! The seed's Tables 2–6 and 14 (Nimonic 75 at 600 °C), shipped as CSV in `data/tensile/`
 //! (see `data/tensile/SOURCE.md`), and the DEM targets derived from them.
 //!
 //! Targets at the target strain rate ε̇* (scene key `target_rate_per_s`; each table's row
@@ -14,6 +14,12 @@
 //! | `uts_MPa` | Table 4, mean fracture stress: the seed tabulates no UTS at 600 °C; the largest stress it gives is the fracture stress, a lower bound of the UTS (flagged in the report) |
 //! | `failure_strain` | Table 4, mean fracture strain |
 //! | `strain_rate_per_s` | ε̇* |
+//!
+//! Table 14 (the seed's DEM validation: its DEM model, row `Numerical`, and three
+//! experiments `Exp 1–3` at 600 °C) gives the calibration targets of the plastic DEM by
+//! default ([`calibration_from_table14`]: the experiments' means and ranges, the strain to
+//! failure converted from percent to a fraction; Table 14 has no proportional limit); the
+//! Tables 2–4 targets above can be chosen instead ([`calibration_from_targets`]).
 
 use std::path::Path;
 
@@ -206,4 +212,217 @@ pub fn derive_targets(t2: &[Table2Row], t3: &[Table3Row], t4: &[Table4Row], rate
         failure_strain: rows4.iter().map(|x| x.fracture_strain).sum::<f64>() / n4,
         strain_rate_per_s: rate,
     })
+}
+
+/// One row of the seed's Table 14 (DEM validation at 600 °C): a model, the seed's own DEM
+/// (`Numerical`) or an experiment (`Exp <n>`), in the file's units.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(non_snake_case)]
+pub struct Table14Row {
+    /// `Numerical` or `Exp <n>`.
+    pub model: String,
+    /// Young's modulus, GPa.
+    pub E_GPa: f64,
+    /// 0.2 % offset yield, MPa.
+    pub yield_0p2_MPa: f64,
+    /// Ultimate tensile strength, MPa.
+    pub uts_MPa: f64,
+    /// Strain to failure, percent (as printed).
+    pub failure_strain_percent: f64,
+}
+
+/// Columns of Table 14, in file order.
+pub const TABLE14_COLUMNS: [&str; 5] = ["model", "E_GPa", "yield_0p2_MPa", "uts_MPa", "failure_strain_percent"];
+
+/// Read Table 14 (`model,E_GPa,yield_0p2_MPa,uts_MPa,failure_strain_percent`). Errors
+/// name the file, the line and the field: a missing or unknown column, a row with the
+/// wrong number of fields, a cell that is not a positive finite number, a strain to
+/// failure outside (0, 100] %, a yield above the UTS, a model that is neither
+/// `Numerical` nor `Exp <n>`, a model given twice, a table without experiments.
+pub fn read_table14(p: &Path) -> Result<Vec<Table14Row>> {
+    let text = std::fs::read_to_string(p).map_err(|e| Error::io(p, e))?;
+    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
+    let (hl, header) = lines.next().ok_or_else(|| Error::input(p, None, None, "empty file: expected the header model,E_GPa,yield_0p2_MPa,uts_MPa,failure_strain_percent"))?;
+    let names: Vec<&str> = header.split(',').map(str::trim).collect();
+    let mut at = [0usize; 5];
+    for (k, c) in TABLE14_COLUMNS.iter().enumerate() {
+        at[k] = names.iter().position(|n| n == c).ok_or_else(|| {
+            Error::input(p, Some(hl + 1), Some(c), format!("column missing from the header (found {})", names.join(",")))
+        })?;
+    }
+    if let Some(extra) = names.iter().find(|n| !TABLE14_COLUMNS.contains(n)) {
+        return Err(Error::input(p, Some(hl + 1), Some(extra), "unknown column (expected model,E_GPa,yield_0p2_MPa,uts_MPa,failure_strain_percent)"));
+    }
+    let mut rows: Vec<Table14Row> = Vec::new();
+    for (i, line) in lines {
+        let l = i + 1;
+        let f: Vec<&str> = line.split(',').map(str::trim).collect();
+        if f.len() != names.len() {
+            return Err(Error::input(p, Some(l), None, format!("expected {} fields, found {}", names.len(), f.len())));
+        }
+        let num = |k: usize| -> Result<f64> {
+            let (c, s) = (TABLE14_COLUMNS[k], f[at[k]]);
+            let v: f64 = s.parse().map_err(|_| Error::input(p, Some(l), Some(c), format!("`{s}` is not a number")))?;
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::input(p, Some(l), Some(c), format!("{v}: expected a positive value")));
+            }
+            Ok(v)
+        };
+        let model = f[at[0]].to_owned();
+        let is_exp = model.strip_prefix("Exp").is_some_and(|n| n.trim().parse::<u32>().is_ok());
+        if model != "Numerical" && !is_exp {
+            return Err(Error::input(p, Some(l), Some("model"), format!("`{model}`: expected `Numerical` (the seed's DEM) or `Exp <n>`")));
+        }
+        if rows.iter().any(|r| r.model == model) {
+            return Err(Error::input(p, Some(l), Some("model"), format!("`{model}` given twice")));
+        }
+        let row = Table14Row { model, E_GPa: num(1)?, yield_0p2_MPa: num(2)?, uts_MPa: num(3)?, failure_strain_percent: num(4)? };
+        if row.failure_strain_percent > 100.0 {
+            return Err(Error::input(p, Some(l), Some("failure_strain_percent"), format!("{} %: expected at most 100 % (the column is in percent)", row.failure_strain_percent)));
+        }
+        if row.yield_0p2_MPa > row.uts_MPa {
+            return Err(Error::input(p, Some(l), Some("uts_MPa"), format!("{} MPa is below the 0.2 % yield {} MPa", row.uts_MPa, row.yield_0p2_MPa)));
+        }
+        rows.push(row);
+    }
+    if !rows.iter().any(|r| r.model != "Numerical") {
+        return Err(Error::input(p, None, Some("model"), "no experiment rows (`Exp <n>`): nothing to calibrate to"));
+    }
+    Ok(rows)
+}
+
+/// One experiment (or the seed's DEM row) of the calibration targets; strain as a fraction.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(non_snake_case)]
+pub struct CalibrationPoint {
+    /// Model name (`Exp 1`, ...); absent for the seed's DEM row.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// Young's modulus, GPa.
+    pub E_GPa: f64,
+    /// 0.2 % offset yield, MPa.
+    pub yield_0p2_MPa: f64,
+    /// Ultimate tensile strength, MPa.
+    pub uts_MPa: f64,
+    /// Engineering strain to failure (fraction).
+    pub failure_strain: f64,
+}
+
+impl CalibrationPoint {
+    fn of(r: &Table14Row, named: bool) -> CalibrationPoint {
+        CalibrationPoint {
+            name: named.then(|| r.model.clone()),
+            E_GPa: r.E_GPa,
+            yield_0p2_MPa: r.yield_0p2_MPa,
+            uts_MPa: r.uts_MPa,
+            failure_strain: r.failure_strain_percent / 100.0,
+        }
+    }
+}
+
+/// [min, max] of each calibration quantity over the rows it comes from (`None`: one row
+/// or none, no spread).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(non_snake_case)]
+pub struct CalibrationSpread {
+    /// Young's modulus, GPa.
+    pub E_GPa: Option<[f64; 2]>,
+    /// 0.2 % offset yield, MPa.
+    pub yield_0p2_MPa: Option<[f64; 2]>,
+    /// Ultimate tensile strength, MPa.
+    pub uts_MPa: Option<[f64; 2]>,
+    /// Strain to failure (fraction).
+    pub failure_strain: Option<[f64; 2]>,
+}
+
+/// The tensile stage's calibration targets (`results.json → calibration`), read by the
+/// calibrate and dem stages: the seed's Table 14 experiments (default) or the stage's
+/// Tables 2–4 targets. Stresses in MPa, modulus in GPa, strains as fractions.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(non_snake_case)]
+pub struct CalibrationTargets {
+    /// `seed Table 14, Exp 1–3` or `tensile stage, seed Tables 2–4`.
+    pub source: String,
+    /// The file(s) as given in the scene.
+    pub file: String,
+    /// Young's modulus, GPa (mean of the experiments).
+    pub E_GPa: Option<f64>,
+    /// 0.2 % offset yield, MPa.
+    pub yield_0p2_MPa: Option<f64>,
+    /// Ultimate tensile strength, MPa.
+    pub uts_MPa: Option<f64>,
+    /// Engineering strain to failure (fraction).
+    pub failure_strain: Option<f64>,
+    /// Proportional limit, MPa (Table 14 has none).
+    pub proportional_limit_MPa: Option<f64>,
+    /// [min, max] over the experiments or table rows.
+    pub spread: CalibrationSpread,
+    /// The experiments the means are of (empty for Tables 2–4).
+    pub experiments: Vec<CalibrationPoint>,
+    /// The seed's own DEM row of Table 14 (`Numerical`), when present.
+    pub numerical: Option<CalibrationPoint>,
+}
+
+fn mean_of(v: &[f64]) -> Option<f64> {
+    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+}
+
+fn range_of(v: &[f64]) -> Option<[f64; 2]> {
+    (v.len() >= 2).then(|| [v.iter().copied().fold(f64::INFINITY, f64::min), v.iter().copied().fold(f64::NEG_INFINITY, f64::max)])
+}
+
+/// "Exp 1–3" for consecutive `Exp <n>` names, else the names joined.
+fn experiment_range(names: &[&str]) -> String {
+    let nums: Vec<u32> = names.iter().filter_map(|n| n.strip_prefix("Exp").and_then(|x| x.trim().parse().ok())).collect();
+    if names.len() > 1 && nums.len() == names.len() && nums.windows(2).all(|w| w[1] == w[0] + 1) {
+        format!("Exp {}–{}", nums[0], nums[nums.len() - 1])
+    } else {
+        names.join(", ")
+    }
+}
+
+/// Calibration targets from Table 14: means and ranges of the `Exp <n>` rows; the
+/// `Numerical` row kept beside them. `file` is the path as given in the scene.
+pub fn calibration_from_table14(rows: &[Table14Row], file: &str) -> CalibrationTargets {
+    let exps: Vec<CalibrationPoint> = rows.iter().filter(|r| r.model != "Numerical").map(|r| CalibrationPoint::of(r, true)).collect();
+    let col = |f: fn(&CalibrationPoint) -> f64| exps.iter().map(f).collect::<Vec<f64>>();
+    let (e, y, u, s) = (col(|x| x.E_GPa), col(|x| x.yield_0p2_MPa), col(|x| x.uts_MPa), col(|x| x.failure_strain));
+    let names: Vec<&str> = exps.iter().filter_map(|x| x.name.as_deref()).collect();
+    CalibrationTargets {
+        source: format!("seed Table 14, {}", experiment_range(&names)),
+        file: file.to_owned(),
+        E_GPa: mean_of(&e),
+        yield_0p2_MPa: mean_of(&y),
+        uts_MPa: mean_of(&u),
+        failure_strain: mean_of(&s),
+        proportional_limit_MPa: None,
+        spread: CalibrationSpread { E_GPa: range_of(&e), yield_0p2_MPa: range_of(&y), uts_MPa: range_of(&u), failure_strain: range_of(&s) },
+        numerical: rows.iter().find(|r| r.model == "Numerical").map(|r| CalibrationPoint::of(r, false)),
+        experiments: exps,
+    }
+}
+
+/// Calibration targets from the Tables 2–4 targets (see module docs), with the range of
+/// the table rows each comes from where there are several (Table 4's specimens at the
+/// target rate), `None` where one row gives it. `file` names the three tables as given.
+pub fn calibration_from_targets(t: &Targets, t4: &[Table4Row], file: &str) -> CalibrationTargets {
+    let rows4: Vec<&Table4Row> = t4.iter().filter(|x| near(x.rate_per_s, t.strain_rate_per_s)).collect();
+    let fin = |x: f64| x.is_finite().then_some(x);
+    CalibrationTargets {
+        source: "tensile stage, seed Tables 2–4".into(),
+        file: file.to_owned(),
+        E_GPa: fin(t.E_GPa),
+        yield_0p2_MPa: fin(t.yield_0p2_MPa),
+        uts_MPa: fin(t.uts_MPa),
+        failure_strain: fin(t.failure_strain),
+        proportional_limit_MPa: fin(t.proportional_limit_MPa),
+        spread: CalibrationSpread {
+            E_GPa: None,
+            yield_0p2_MPa: None,
+            uts_MPa: range_of(&rows4.iter().map(|r| r.fracture_stress_mpa).collect::<Vec<_>>()),
+            failure_strain: range_of(&rows4.iter().map(|r| r.fracture_strain).collect::<Vec<_>>()),
+        },
+        experiments: vec![],
+        numerical: None,
+    }
 }

@@ -8,6 +8,8 @@
 //! table3 = "data/tensile/table3_plateau.csv"
 //! table4 = "data/tensile/table4_fracture.csv"
 //! table5 = "data/tensile/table5_creep_certified.csv"
+//! table14 = "data/tensile/table14_dem_validation.csv"  # the seed's DEM validation (Exp 1–3)
+//! calibration = "table14"              # calibration targets: "table14" or "tables2-4"
 //! target_rate_per_s = 1.43e-3          # DEM targets at this rate (Tables 2–4)
 //! crss_reference_MPa = 23.1            # single-crystal CRSS (Eq. 4 calibration)
 //! crss_reference_rate_per_s = 1.45e-4  # its rate; σ_P,ref from Table 2 at that rate
@@ -36,7 +38,10 @@
 //! columns = { time_col = "time_h", time_unit = "h", strain_col = "creep_strain", strain_unit = "fraction" }
 //! ```
 //!
-//! Outputs: `results.json` (`targets`, the Eq. 4 calibration, every curve's properties,
+//! Outputs: `results.json` (`targets` from Tables 2–4; `calibration`, the targets the
+//! calibrate and dem stages calibrate the plastic DEM to: with `calibration = "table14"`
+//! the means, ranges and rows of Table 14's experiments and its `Numerical` row, with
+//! `"tables2-4"` the `targets` again; the Eq. 4 calibration, every curve's properties,
 //! per-group mean and spread, the serration map, creep summaries), tables (CSV + Parquet)
 //! and plots (PNG + SVG) named in the report.
 
@@ -50,7 +55,9 @@ use super::creep::{norton, CreepCurve};
 use super::crss::{CrssCalibration, TAYLOR_RANDOM_FCC};
 use super::curve::Curve;
 use super::reader::{length_factor, load_curve, strain_factor, time_factor, ColumnSpec, RawTable};
-use super::seed_tables::{self, derive_targets, Table2Row, Table3Row, Table4Row, Table5Row, Targets};
+use super::seed_tables::{
+    self, derive_targets, CalibrationTargets, Table2Row, Table3Row, Table4Row, Table5Row, Targets,
+};
 use crate::error::{Error, Result};
 use crate::io::{read_json, write_json, write_table, Table};
 use crate::pipeline::{normalise, Configured, Dep, ReportContext, RunContext, Scene, Stage};
@@ -126,6 +133,12 @@ pub struct Params {
     /// Seed Table 5 (creep, certified vs NETL).
     #[serde(default = "d_t5")]
     pub table5: String,
+    /// Seed Table 14 (the seed's DEM and three experiments at 600 °C).
+    #[serde(default = "d_t14")]
+    pub table14: String,
+    /// Which set is the calibration target (`results.json → calibration`).
+    #[serde(default)]
+    pub calibration: CalibrationChoice,
     /// Rate of the DEM targets, 1/s.
     #[serde(default = "d_rate")]
     pub target_rate_per_s: f64,
@@ -164,6 +177,9 @@ fn d_t4() -> String {
 fn d_t5() -> String {
     "data/tensile/table5_creep_certified.csv".into()
 }
+fn d_t14() -> String {
+    "data/tensile/table14_dem_validation.csv".into()
+}
 fn d_rate() -> f64 {
     1.43e-3
 }
@@ -175,6 +191,18 @@ fn d_ref_rate() -> f64 {
 }
 fn d_m() -> f64 {
     TAYLOR_RANDOM_FCC
+}
+
+/// `tensile.calibration`: the set of calibration targets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum CalibrationChoice {
+    /// The seed's Table 14 experiments (Exp 1–3).
+    #[default]
+    #[serde(rename = "table14")]
+    Table14,
+    /// The stage's targets from the seed's Tables 2–4.
+    #[serde(rename = "tables2-4")]
+    Tables2to4,
 }
 
 /// One curve's results in `results.json`.
@@ -279,6 +307,9 @@ impl Stage for TensileStage {
             scene.input_path("tensile.table4", &p.table4)?,
             scene.input_path("tensile.table5", &p.table5)?,
         ];
+        if p.calibration == CalibrationChoice::Table14 {
+            inputs.push(scene.input_path("tensile.table14", &p.table14)?);
+        }
         scene.check_range("tensile.target_rate_per_s", p.target_rate_per_s, 1e-9, 1e3, "1/s")?;
         scene.check_range("tensile.crss_reference_MPa", p.crss_reference_MPa, 1e-3, 1e4, "MPa")?;
         scene.check_range("tensile.crss_reference_rate_per_s", p.crss_reference_rate_per_s, 1e-9, 1e3, "1/s")?;
@@ -337,6 +368,12 @@ impl Stage for TensileStage {
         let t3 = seed_tables::read_table3(&scene.input_path("tensile.table3", &p.table3)?)?;
         let t4 = seed_tables::read_table4(&scene.input_path("tensile.table4", &p.table4)?)?;
         let t5 = seed_tables::read_table5(&scene.input_path("tensile.table5", &p.table5)?)?;
+        let t14 = match p.calibration {
+            CalibrationChoice::Table14 => {
+                Some(seed_tables::read_table14(&scene.input_path("tensile.table14", &p.table14)?)?)
+            }
+            CalibrationChoice::Tables2to4 => None,
+        };
         let mut warnings = Vec::new();
 
         // Taylor factor: micro stage's, else random FCC (or the scene's default).
@@ -376,6 +413,14 @@ impl Stage for TensileStage {
             p.crss_reference_rate_per_s,
         )?;
         let targets = derive_targets(&t2, &t3, &t4, p.target_rate_per_s, cal.mf)?;
+        let calibration = match p.calibration {
+            CalibrationChoice::Table14 => seed_tables::calibration_from_table14(&t14.unwrap_or_default(), &p.table14),
+            CalibrationChoice::Tables2to4 => seed_tables::calibration_from_targets(
+                &targets,
+                &t4,
+                &format!("{}, {}, {}", p.table2, p.table3, p.table4),
+            ),
+        };
 
         // Eq. 4 against Table 2's CRSS column.
         let t2check: Vec<serde_json::Value> = t2
@@ -495,6 +540,7 @@ impl Stage for TensileStage {
                     "uts_MPa": "seed Table 4 mean fracture stress at the target rate (no UTS is tabulated at 600 °C; a lower bound)",
                     "failure_strain": "seed Table 4 mean fracture strain at the target rate",
                 },
+                "calibration": calibration,
                 "taylor_factor": cal.taylor_factor,
                 "taylor_source": cal.taylor_source,
                 "crss_calibration": cal,
@@ -968,6 +1014,36 @@ fn fo(x: Option<f64>) -> String {
     x.map_or("—".into(), f)
 }
 
+/// The calibration targets beside the Tables 2–4 targets (and the seed's own DEM row).
+fn calibration_blocks(c: &CalibrationTargets, t: &Targets) -> Vec<Block> {
+    let range = |r: Option<[f64; 2]>, k: f64| r.map_or("—".into(), |[a, b]| format!("{}–{}", f(a * k), f(b * k)));
+    let num = c.numerical.as_ref();
+    let rows = vec![
+        ("E (GPa)", c.E_GPa, c.spread.E_GPa, 1.0, Some(t.E_GPa), num.map(|n| n.E_GPa)),
+        ("0.2 % yield (MPa)", c.yield_0p2_MPa, c.spread.yield_0p2_MPa, 1.0, Some(t.yield_0p2_MPa), num.map(|n| n.yield_0p2_MPa)),
+        ("UTS (MPa)", c.uts_MPa, c.spread.uts_MPa, 1.0, Some(t.uts_MPa), num.map(|n| n.uts_MPa)),
+        ("strain to failure (%)", c.failure_strain.map(|x| 100.0 * x), c.spread.failure_strain, 100.0, Some(100.0 * t.failure_strain), num.map(|n| 100.0 * n.failure_strain)),
+        ("proportional limit (MPa)", c.proportional_limit_MPa, None, 1.0, Some(t.proportional_limit_MPa), None),
+    ];
+    let n_exp = c.experiments.len();
+    vec![
+        Block::Heading(format!("Calibration targets of the plastic DEM ({})", c.source)),
+        Block::Text(format!(
+            "The calibrate and dem stages calibrate to these ({}{}); the Tables 2–4 targets above are the second, independent comparison (scene key tensile.calibration = \"table14\" or \"tables2-4\").",
+            c.file,
+            if n_exp > 0 { format!(", mean of {n_exp} experiments") } else { String::new() }
+        )),
+        Block::Table {
+            caption: format!("Calibration targets ({}) beside the Tables 2–4 targets at ε̇ = {:.2e} /s", c.source, t.strain_rate_per_s),
+            header: ["quantity", "calibration target", "range", "Tables 2–4", "seed DEM (Table 14, Numerical)"].map(String::from).to_vec(),
+            rows: rows
+                .into_iter()
+                .map(|(name, val, sp, k, t24, dem)| vec![name.to_owned(), fo(val), range(sp, k), fo(t24), fo(dem)])
+                .collect(),
+        },
+    ]
+}
+
 /// Build the report section from `results.json` and the plots in `dir`.
 pub fn report_blocks(dir: &Path) -> Result<Vec<Block>> {
     let v: serde_json::Value = read_json(&dir.join("results.json"))?;
@@ -1002,6 +1078,11 @@ pub fn report_blocks(dir: &Path) -> Result<Vec<Block>> {
         "The seed tabulates no UTS at 600 °C: the UTS target is Table 4's fracture stress, a lower bound of the UTS."
             .into(),
     ));
+    if let Some(c) = v.get("calibration").filter(|c| !c.is_null()) {
+        let c: CalibrationTargets = serde_json::from_value(c.clone())
+            .map_err(|e| Error::input(dir.join("results.json"), None, Some("calibration"), e.to_string()))?;
+        b.extend(calibration_blocks(&c, &targets));
+    }
     b.push(Block::Heading("CRSS by Eq. 4".into()));
     b.push(Block::Text(format!(
         "M = {} ({}), M·F = σ_P,ref/τ_ref = {:.2}/{:.1} = {:.3}, F = {:.3}; reference rate {:.2e} /s.",
