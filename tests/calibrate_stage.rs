@@ -61,11 +61,28 @@ fn table9_target_is_calibrated_and_reported() {
     }
     let r: serde_json::Value = serde_json::from_str(&fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
     let c = &r["calibration"];
-    let dist = c["distance"].as_f64().unwrap();
-    assert!(dist < 0.05, "calibrated DEM ratios {:?} are {dist} from the target", c["dem_ratios"]);
-    // C11 is matched by scaling k0: the scaled constants are the target's to the ratio error
-    let c11 = c["C11_GPa"].as_f64().unwrap();
-    assert!((c11 - 76.0).abs() < 1e-6 * 76.0, "{c11}");
+    // What the calibration has to achieve: the DEM-measured C12/C11 and C44/C11 of the
+    // calibrated model within the stage's tol of the target's 22.8/76 and 32.68/76. (C11
+    // itself is matched by rescaling k0 with target/measured, so it cannot miss.)
+    let tol = c["tol"].as_f64().unwrap();
+    assert_eq!(tol, 0.02, "the scene's tol");
+    let (c11, c12, c44) = (num(&c["C11_GPa"]), num(&c["C12_GPa"]), num(&c["C44_GPa"]));
+    let (r12, r44) = (c12 / c11, c44 / c11);
+    let miss = ((r12 - 22.8 / 76.0).powi(2) + (r44 - 32.68 / 76.0).powi(2)).sqrt();
+    assert!(miss <= tol, "calibrated DEM ratios ({r12:.4}, {r44:.4}) are {miss:.4} from the target (0.3000, 0.4300), tol {tol}");
+    assert_eq!(c["reachable"].as_bool(), Some(true), "{c}");
+    // the reported ratios and distance are those of the constants, and of the best run in
+    // the per-run table
+    assert!((num(&c["dem_ratios"][0]) - r12).abs() < 1e-9 && (num(&c["dem_ratios"][1]) - r44).abs() < 1e-9, "{c}");
+    assert!((num(&c["distance"]) - miss).abs() < 1e-9, "distance {} vs {miss}", c["distance"]);
+    let steps = read_csv(&out.join("calibration_steps.csv"));
+    assert_eq!(steps.len() as u64, c["dem_runs"].as_u64().unwrap());
+    let best = steps.iter().map(|s| s["error"]).fold(f64::INFINITY, f64::min);
+    assert!((best - miss).abs() < 1e-9, "best run's error {best} vs {miss}");
+    for s in &steps {
+        let e = ((s["dem_C12_C11"] - 0.3).powi(2) + (s["dem_C44_C11"] - 0.43).powi(2)).sqrt();
+        assert!((e - s["error"]).abs() < 1e-9, "run {}: error {} vs recomputed {e}", s["run"], s["error"]);
+    }
     // the six-path tensor is cubic within its uncertainty metrics (a few % on 500 elements)
     let t = &r["tensor"];
     // (bound: three times the largest block standard error, see tests/dem_anisotropy_dem.rs)
@@ -80,7 +97,24 @@ fn table9_target_is_calibrated_and_reported() {
     let rp = &m["reproducibility"];
     assert_eq!(rp["elements"].as_u64(), Some(500));
     assert_eq!(rp["seeds"].as_array().unwrap().len(), 2);
-    assert!(rp["ratio_spread"][0].as_f64().unwrap() >= 0.0);
+    // the Table 9 spread against the per-run table: max − min of each ratio over the
+    // assembly seeds at the calibration size, recomputed from mrv.csv
+    let rows: Vec<_> = read_csv(&out.join("mrv.csv")).into_iter().filter(|x| x["elements_requested"] == 500.0).collect();
+    let mut seeds: Vec<u64> = rows.iter().map(|x| x["assembly_seed"] as u64).collect();
+    seeds.sort();
+    seeds.dedup();
+    assert_eq!(seeds.len(), 2, "{seeds:?}");
+    for (k, col) in ["C12_C11", "C44_C11"].iter().enumerate() {
+        let per_seed: Vec<f64> = seeds.iter().map(|sd| rows.iter().find(|x| x["assembly_seed"] as u64 == *sd).unwrap()[*col]).collect();
+        let spread = per_seed.iter().copied().fold(f64::NEG_INFINITY, f64::max) - per_seed.iter().copied().fold(f64::INFINITY, f64::min);
+        let reported = num(&rp["ratio_spread"][k]);
+        assert!((reported - spread).abs() < 1e-12, "{col}: spread {reported} vs {spread} from mrv.csv");
+        // two packings differ (a spread of zero is one assembly measured twice), by no
+        // more than the statistics of a difference of two runs allow: K_SE = 5 times
+        // √2 × the runs' mean block standard error (see tests/dem_anisotropy_dem.rs)
+        let se = num(&rp["mean_ratio_se"][k]);
+        assert!(spread > 0.0 && spread <= 5.0 * 2f64.sqrt() * se, "{col}: spread {spread} over seeds {seeds:?}, block se {se}");
+    }
     // the domain's DEM samples ran (or were refused with a reason), and the slices carry them
     let dm = &r["domain"];
     let ran: u64 = dm["dem_samples"].as_array().unwrap().iter().map(|f| f["ran"].as_u64().unwrap()).sum();
@@ -95,6 +129,21 @@ fn table9_target_is_calibrated_and_reported() {
     assert!(rep.iter().any(|b| matches!(b, Block::Heading(h) if h.contains("volumetric"))));
     assert!(rep.iter().any(|b| matches!(b, Block::Comparisons { .. })));
     assert!(rep.iter().any(|b| matches!(b, Block::Image { path, .. } if path.to_str() == Some("domain.png"))));
+}
+
+fn num(v: &serde_json::Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+/// A numeric CSV table as one map per row.
+fn read_csv(p: &Path) -> Vec<BTreeMap<String, f64>> {
+    let text = fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    let mut lines = text.lines();
+    let head: Vec<String> = lines.next().unwrap().split(',').map(|s| s.trim().to_owned()).collect();
+    lines
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| head.iter().cloned().zip(l.split(',').map(|x| x.trim().parse::<f64>().unwrap_or(f64::NAN))).collect())
+        .collect()
 }
 
 #[test]

@@ -190,27 +190,34 @@ fn imposed_three_by_three_bonds_run_and_give_z_above_one_for_nickel() {
 #[test]
 fn extreme_parameters_run_with_a_safe_step_or_are_refused() {
     let mut asm = generate(500, 61).unwrap();
-    // a = 100 needles and k_s/k_n = 1e-4: either a stable run with finite constants or a
-    // refusal that says why; never NaN
-    for (an, as_, ak) in [(100.0, 1.0, 1e-4), (0.01, 100.0, 1.0), (1.0, 1.0, 1e-4)] {
+    // Within a budget of 8,000 steps per path every one of these extremes runs (none is
+    // refused): the steps per path grow with √(k_max/k_mean) of the normal stiffness
+    // (a_n = 100: 3,512; a_n = 0.01 with a_s = 100: 1,525; uniform k_n: the 600 asked for)
+    // and the time step shrinks with the stiffest bond, below the uniform case's; the
+    // constants are Born-stable; only the needle-like a_n = 100 is flagged (1 of 1,800
+    // bonds above half the peak stiffness, seed §2.2.5.3.14).
+    let cfg6 = RunConfig { max_steps: 8000, ..cfg(6) };
+    let mut run = |an: f64, as_: f64, ak: f64| {
         let m = StiffnessModel::new(Family::ZGt1, an, as_, ak, 1e15).unwrap();
-        match measure(&mut asm, &BondModel::Spheroid(m), &[Path::Combined], &RunConfig { max_steps: 8000, ..cfg(6) }) {
-            Ok(r) => {
-                assert!(r.cubic.c11.is_finite() && r.cubic.c11 > 0.0 && r.cubic.c44 > 0.0, "{:?}", r.cubic);
-                if an == 100.0 {
-                    assert!(!r.flags.is_empty(), "needle-like distribution not flagged");
-                }
-            }
-            Err(e) => {
-                let s = e.to_string();
-                assert!(s.contains("too extreme") || s.contains("not positive definite"), "{s}");
-            }
-        }
+        let r = measure(&mut asm, &BondModel::Spheroid(m), &[Path::Combined], &cfg6)
+            .unwrap_or_else(|e| panic!("a = ({an}, {as_}, {ak}) refused: {e}"));
+        r.cubic.check_stable(&format!("a = ({an}, {as_}, {ak})")).unwrap();
+        r
+    };
+    let uniform = run(1.0, 1.0, 1e-4);
+    assert!(uniform.steps_per_path <= cfg6.steps + cfg6.steps / 100, "uniform k_n: {} steps", uniform.steps_per_path);
+    assert!(uniform.flags.is_empty(), "uniform k_n flagged: {:?}", uniform.flags);
+    for (an, as_, ak) in [(100.0, 1.0, 1e-4), (0.01, 100.0, 1.0)] {
+        let r = run(an, as_, ak);
+        let what = format!("a = ({an}, {as_}, {ak})");
+        assert!(r.steps_per_path >= 2 * cfg6.steps && r.steps_per_path <= cfg6.max_steps, "{what}: {} steps per path", r.steps_per_path);
+        assert!(r.dt_s > 0.0 && r.dt_s < uniform.dt_s, "{what}: step {} s, uniform k_n {} s", r.dt_s, uniform.dt_s);
+        assert_eq!(r.flags.iter().any(|f| f.contains("needle-like")), an == 100.0, "{what}: flags {:?}", r.flags);
     }
     // an impossible step budget is refused with the reason
     let m = StiffnessModel::new(Family::ZGt1, 100.0, 1.0, 0.3, 1e14).unwrap();
     let e = measure(&mut asm, &BondModel::Spheroid(m), &[Path::Combined], &RunConfig { max_steps: 700, ..cfg(6) }).unwrap_err();
-    assert!(e.to_string().contains("contrast"), "{e}");
+    assert!(e.to_string().contains("contrast") && e.to_string().contains("too extreme"), "{e}");
 }
 
 #[test]

@@ -1,13 +1,40 @@
 //! The xcheck stage end to end on a tiny scene: symmetry and SQS always; the LAMMPS
 //! 0 K routes, a short temperature series with its Wachtman fit, figures and the report
 //! when LAMMPS is installed (otherwise the one-line "run scripts/setup.sh" note).
+//!
+//! Whether LAMMPS is installed is decided here, not by the stage: the PyPI wheel that
+//! `scripts/setup.sh` puts into `.venv/` imports (`.venv/bin/python -c "import lammps"`),
+//! or a Debian `lmp` on PATH starts. When it is, the LAMMPS part must have run and given
+//! results; when it is not, the stage must say so with the note naming scripts/setup.sh.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
 
 use matpipe::pipeline::{ReportContext, RunContext, Scene, Stage};
 use matpipe::report::Block;
+use matpipe::xcheck::lammps::MISSING;
 use matpipe::xcheck::XcheckStage;
+
+/// LAMMPS as `scripts/setup.sh` installs it (the `lammps` wheel in `.venv/`), or a
+/// Debian `lmp` on PATH; `Some(how)` when one is there.
+fn lammps_installed(root: &Path) -> Option<String> {
+    let quiet = |c: &mut Command| c.stdin(Stdio::null()).stdout(Stdio::null()).stderr(Stdio::null()).status().is_ok_and(|s| s.success());
+    let py = root.join(".venv/bin/python");
+    if py.is_file() && quiet(Command::new(&py).args(["-c", "import lammps"])) {
+        return Some(format!("{} imports lammps", py.display()));
+    }
+    let path = std::env::var_os("PATH")?;
+    for dir in std::env::split_paths(&path) {
+        for n in ["lmp", "lmp_serial", "lmp_mpi"] {
+            let exe = dir.join(n);
+            if exe.is_file() && quiet(Command::new(&exe).arg("-h")) {
+                return Some(format!("{} runs", exe.display()));
+            }
+        }
+    }
+    None
+}
 
 const SCENE: &str = r#"
 [scene]
@@ -47,11 +74,19 @@ fn tiny_scene_runs_and_reports_every_part() {
     assert_eq!(s["n_cr"], 24);
     assert!(s["q_sqs"].as_f64().unwrap() < s["q_random_min"].as_f64().unwrap());
     let blocks = XcheckStage.report(&ReportContext { out_dir: d.path(), scene: &scene }).unwrap();
-    if v["lammps"]["available"].as_bool() != Some(true) {
-        eprintln!("SKIPPED (LAMMPS part): {}", v["lammps"]["message"]);
-        assert!(blocks.iter().any(|b| matches!(b, Block::Warning(w) if w.contains("scripts/setup.sh"))));
+    let Some(how) = lammps_installed(&root) else {
+        // not installed: the stage skips the LAMMPS part and says how to enable it
+        assert_eq!(v["lammps"]["available"].as_bool(), Some(false), "{}", v["lammps"]);
+        assert_eq!(v["lammps"]["message"].as_str(), Some(MISSING));
+        assert!(MISSING.contains("run scripts/setup.sh to enable"));
+        assert!(v.get("zero_k").is_none() && v.get("md").is_none() && !d.path().join("lammps").exists(), "LAMMPS results without LAMMPS");
+        let note = format!("LAMMPS runs skipped: {MISSING}");
+        assert!(blocks.iter().any(|b| matches!(b, Block::Warning(w) if *w == note)), "no skip note in the report");
+        eprintln!("SKIPPED: the LAMMPS parts of this test (0 K routes, MD series, figures), LAMMPS is not installed; run scripts/setup.sh to enable them");
         return;
-    }
+    };
+    assert_eq!(v["lammps"]["available"].as_bool(), Some(true), "LAMMPS is installed ({how}) but the stage did not use it: {}", v["lammps"]);
+    assert_eq!(v["zero_k"].as_array().map(|a| a.len()), Some(1), "one 0 K route (ni99): {}", v["zero_k"]);
     let zk = &v["zero_k"][0];
     assert!((zk["energy"]["C11_GPa"].as_f64().unwrap() / 247.0 - 1.0).abs() < 0.01);
     let series = v["md"]["series"].as_array().unwrap();

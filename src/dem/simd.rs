@@ -121,6 +121,7 @@ mod tests {
         assert_eq!(Level::parse("portable"), Some(Level::Portable));
         assert_eq!(Level::parse("sse"), None);
         assert!(Level::Portable < Level::Avx2);
-        assert!(level() <= Level::detected());
+        // the level in use against the CPU and MATPIPE_SIMD: tests/dem_simd.rs (one
+        // process per setting, since the level is fixed once per process)
     }
 }
