@@ -96,3 +96,32 @@ fn bundled_scenes_parse_and_their_dag_is_ordered() {
         }
     }
 }
+
+#[test]
+fn version_and_status_name_the_build_and_other_code_is_reported_stale() {
+    let short = &matpipe::pipeline::CODE_ID[..12];
+    let (code, out, _) = matpipe(Path::new(env!("CARGO_MANIFEST_DIR")), &["--version"]);
+    assert_eq!(code, 0);
+    assert!(out.contains(env!("CARGO_PKG_VERSION")) && out.contains(&format!("code {short}")), "{out}");
+    assert!(out.contains(&format!("git {}", matpipe::pipeline::GIT_REV)), "{out}");
+    let d = project("[scene]\nname = \"mini\"\nstages = [\"report\"]\n");
+    let (code, out, err) = matpipe(d.path(), &["run", "all"]);
+    assert_eq!(code, 0, "{out}\n{err}");
+    let (_, out, _) = matpipe(d.path(), &["status"]);
+    assert!(out.contains(&format!("build: matpipe {}, code {short}", env!("CARGO_PKG_VERSION"))), "{out}");
+    assert!(out.contains("report") && out.contains("fresh") && !out.contains("stale"), "{out}");
+    // Outputs of a build of other sources.
+    let mp = d.path().join("runs/mini/report/manifest.json");
+    let mut m: serde_json::Value = serde_json::from_str(&fs::read_to_string(&mp).unwrap()).unwrap();
+    m["code_id"] = serde_json::json!("0".repeat(64));
+    fs::write(&mp, serde_json::to_string_pretty(&m).unwrap()).unwrap();
+    let (code, out, _) = matpipe(d.path(), &["status"]);
+    assert_eq!(code, 0);
+    let line = out.lines().find(|l| l.starts_with("report")).unwrap();
+    assert!(line.contains("stale: code changed (build 000000000000") && line.contains(short), "{out}");
+    let (code, out, _) = matpipe(d.path(), &["run", "all"]);
+    assert_eq!(code, 0);
+    assert!(out.contains("runs: code changed"), "{out}");
+    let (_, out, _) = matpipe(d.path(), &["status"]);
+    assert!(!out.contains("stale"), "{out}");
+}

@@ -439,3 +439,85 @@ fn republished_report_drops_figures_the_new_report_no_longer_links() {
     assert!(!stale.exists(), "stale figure kept");
     assert!(f.read("reports/t/report.md").contains("xyzxyz"));
 }
+
+fn edit_manifest(path: &Path, f: impl FnOnce(&mut serde_json::Map<String, serde_json::Value>)) {
+    let mut v: serde_json::Value = serde_json::from_str(&fs::read_to_string(path).unwrap()).unwrap();
+    f(v.as_object_mut().unwrap());
+    fs::write(path, serde_json::to_string_pretty(&v).unwrap()).unwrap();
+}
+
+fn status(f: &Fixture) -> Vec<(String, Vec<Reason>)> {
+    let reg = registry();
+    let names: Vec<&str> = reg.iter().map(|s| s.name()).collect();
+    let scene = Scene::load(&f.root().join("pipeline/t.toml"), f.root(), &names).unwrap();
+    let mut e = Engine::new(scene, &reg).unwrap();
+    e.quiet = true;
+    e.status().unwrap()
+}
+
+#[test]
+fn manifests_record_the_code_id_and_the_same_id_leaves_stages_fresh() {
+    let f = Fixture::new();
+    f.run();
+    let m = matpipe::pipeline::Manifest::read(&f.root().join("runs/t/src")).unwrap();
+    assert_eq!(m.code_id.as_deref(), Some(matpipe::pipeline::CODE_ID));
+    assert_eq!(m.git_rev.as_deref(), Some(matpipe::pipeline::GIT_REV));
+    assert_eq!(matpipe::pipeline::CODE_ID.len(), 64, "blake3 hex");
+    assert!(matpipe::pipeline::CODE_ID.chars().all(|c| c.is_ascii_hexdigit()));
+    // Rewriting the manifest with the same id (another git revision: informational) changes nothing.
+    edit_manifest(&f.root().join("runs/t/src/manifest.json"), |m| {
+        m.insert("git_rev".into(), "0123456789ab".into());
+    });
+    assert!(status(&f).iter().all(|(_, r)| r.is_empty()), "{:?}", status(&f));
+    assert!(f.run().ran().is_empty());
+}
+
+#[test]
+fn a_manifest_of_other_code_makes_its_stage_stale_with_code_changed() {
+    let f = Fixture::new();
+    f.run();
+    edit_manifest(&f.root().join("runs/t/src/manifest.json"), |m| {
+        m.insert("code_id".into(), "ab".repeat(32).into());
+        m.insert("git_rev".into(), "feedc0ffee12".into());
+    });
+    let st = status(&f);
+    let src = &st.iter().find(|(n, _)| n == "src").unwrap().1;
+    assert_eq!(src.len(), 1, "{src:?}");
+    assert!(matches!(&src[0], Reason::CodeChanged { from: Some((id, rev)), to } if *id == "ab".repeat(32) && rev == "feedc0ffee12" && to == matpipe::pipeline::CODE_ID));
+    let text = src[0].to_string();
+    assert!(text.starts_with("code changed"), "{text}");
+    assert!(text.contains("abababababab") && text.contains(&matpipe::pipeline::CODE_ID[..12]) && text.contains("feedc0ffee12"), "{text}");
+    // Only that stage's code is in question: its dependants merely wait for it, the rest is fresh.
+    for (n, r) in st.iter().filter(|(n, _)| n != "src") {
+        assert!(r.iter().all(|x| matches!(x, Reason::UpstreamWillRun(_))), "{n}: {r:?}");
+    }
+    assert!(st.iter().find(|(n, _)| n == "side").unwrap().1.is_empty(), "{st:?}");
+    // The rerun records this build and, with identical outputs, reruns nothing below it.
+    let s = f.run();
+    assert_eq!(s.ran(), vec!["src"]);
+    match s.outcome("src").unwrap() {
+        Outcome::Ran { reasons, .. } => assert!(matches!(reasons.as_slice(), [Reason::CodeChanged { .. }]), "{reasons:?}"),
+        o => panic!("{o:?}"),
+    }
+    let m = matpipe::pipeline::Manifest::read(&f.root().join("runs/t/src")).unwrap();
+    assert_eq!(m.code_id.as_deref(), Some(matpipe::pipeline::CODE_ID));
+}
+
+#[test]
+fn a_manifest_from_before_code_ids_is_read_and_stale() {
+    let f = Fixture::new();
+    f.run();
+    edit_manifest(&f.root().join("runs/t/side/manifest.json"), |m| {
+        m.remove("code_id");
+        m.remove("git_rev");
+    });
+    let m = matpipe::pipeline::Manifest::read(&f.root().join("runs/t/side")).expect("old manifest still parses");
+    assert_eq!(m.code_id, None);
+    assert!(m.outputs.contains_key("v.json"));
+    let st = status(&f);
+    let side = &st.iter().find(|(n, _)| n == "side").unwrap().1;
+    assert!(matches!(side.as_slice(), [Reason::CodeChanged { from: None, .. }]), "{side:?}");
+    assert!(side[0].to_string().starts_with("code changed"), "{}", side[0]);
+    let s = f.run();
+    assert_eq!(s.ran(), vec!["side"], "{:?}", s.stages);
+}

@@ -20,9 +20,14 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+/// `matpipe --version`: the crate version, the build's code id (the source hash stage
+/// manifests are keyed on, see build.rs) and its git revision.
+const VERSION_LINE: &str =
+    concat!(env!("CARGO_PKG_VERSION"), " (code ", env!("MATPIPE_CODE_ID_SHORT"), ", git ", env!("MATPIPE_GIT_REV"), ")");
+
 /// matpipe: ab-initio and laboratory inputs → a calibrated, validated DEM model.
 #[derive(Parser, Debug)]
-#[command(name = "matpipe", version, about, long_about = None)]
+#[command(name = "matpipe", version = VERSION_LINE, about, long_about = None)]
 pub struct Cli {
     /// Scene file (default: pipeline/nimonic75.toml under the project root).
     #[arg(long, global = true)]

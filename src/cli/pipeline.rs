@@ -56,6 +56,7 @@ pub fn dispatch(cli: &Cli) -> anyhow::Result<ExitCode> {
             finish(&engine, &s, *dry_run)
         }
         Cmd::Status => {
+            println!("build: {}", matpipe::pipeline::build_id());
             for (name, reasons) in engine.status()? {
                 if reasons.is_empty() {
                     println!("{name:10} fresh");

@@ -99,18 +99,23 @@ pub fn blocks(out: &Path) -> Result<Vec<Block>> {
         let tab = &z["table"];
         let src = if z["fitted"].as_bool().unwrap_or(false) { "seed Table 7 (our fit vs DFT)" } else { "seed Table 7" };
         let se = &z["stderr_GPa"];
+        // Tolerances: 5 % on C11, C12, C44 and B, the usual agreement of converged GGA
+        // constants of an fcc metal between setups (k-mesh, cutoff, strain range, fit
+        // order); 10 % on C′, a difference of two constants, whose relative error is
+        // about twice theirs.
         for (k, n) in ["C11", "C12", "C44"].iter().enumerate() {
-            let mut c = Comparison::new(&format!("{name} {n}"), "GPa", f(&z[format!("{n}_GPa")]), tab[format!("{n}_GPa")].as_f64(), src);
+            let mut c = Comparison::new(&format!("{name} {n}"), "GPa", f(&z[format!("{n}_GPa")]), tab[format!("{n}_GPa")].as_f64(), &format!("{src}; within 5 % (spread of converged DFT setups)")).within(0.05);
             if f(&se[k]) > 0.0 {
                 c = c.pm(f(&se[k]));
             }
             cmp.push(c);
         }
-        cmp.push(Comparison::new(&format!("{name} B = (C11+2C12)/3 (Eq. 9)"), "GPa", f(&z["B_GPa"]), tab["B_GPa"].as_f64(), "seed Table 7"));
-        cmp.push(Comparison::new(&format!("{name} C′ = (C11−C12)/2 (Eq. 10)"), "GPa", f(&z["Cprime_GPa"]), tab["Cprime_GPa"].as_f64(), "seed Table 7"));
+        cmp.push(Comparison::new(&format!("{name} B = (C11+2C12)/3 (Eq. 9)"), "GPa", f(&z["B_GPa"]), tab["B_GPa"].as_f64(), "seed Table 7; within 5 % (as the constants)").within(0.05));
+        cmp.push(Comparison::new(&format!("{name} C′ = (C11−C12)/2 (Eq. 10)"), "GPa", f(&z["Cprime_GPa"]), tab["Cprime_GPa"].as_f64(), "seed Table 7; within 10 % (a difference of two constants)").within(0.10));
     }
-    cmp.push(Comparison::new(&format!("{base} Zener ratio 2C44/(C11−C12), 0 K"), "", f(&r["zero_K"]["base"]["zener"]), Some(2.31), "seed §2.2.3.2"));
-    cmp.push(Comparison::new(&format!("{alloy} Zener ratio, 0 K"), "", f(&r["zero_K"]["alloy"]["zener"]), Some(2.20), "seed §2.2.3.2"));
+    // The Zener ratio is a ratio of C44 to C′: 10 %, the constants' 5 % each compounded.
+    cmp.push(Comparison::new(&format!("{base} Zener ratio 2C44/(C11−C12), 0 K"), "", f(&r["zero_K"]["base"]["zener"]), Some(2.31), "seed §2.2.3.2; within 10 % (ratio of C44 to C′)").within(0.10));
+    cmp.push(Comparison::new(&format!("{alloy} Zener ratio, 0 K"), "", f(&r["zero_K"]["alloy"]["zener"]), Some(2.20), "seed §2.2.3.2; within 10 % (ratio of C44 to C′)").within(0.10));
     b.push(Block::Comparisons { caption: "0 K constants and the moduli Table 7 derives from them".into(), rows: cmp });
 
     // Energy–strain fits.
@@ -237,10 +242,16 @@ pub fn blocks(out: &Path) -> Result<Vec<Block>> {
     for (avg, label) in [("voigt", "Voigt"), ("hill", "Hill"), ("reuss", "Reuss")] {
         for src in ["Table 2", "Table 14"] {
             if let Some(m) = mean_of(src) {
-                cmp.push(
-                    Comparison::new(&format!("E {label}, {tk:.0} K"), "GPa", f(&a[avg]["E_GPa"]), Some(m), &format!("seed {src} (mean of measurements)"))
-                        .pm(f(&a[format!("{avg}_E_se_GPa")])),
-                );
+                let c = Comparison::new(&format!("E {label}, {tk:.0} K"), "GPa", f(&a[avg]["E_GPa"]), Some(m), &format!("seed {src} (mean of measurements)"))
+                    .pm(f(&a[format!("{avg}_E_se_GPa")]));
+                // The Hill average is the single estimate held against the measurements: 10 %,
+                // the scatter of polycrystal E between specimens and methods (the two tables
+                // themselves differ by about 20 %). Voigt and Reuss are bounds, not estimates.
+                cmp.push(if avg == "hill" {
+                    Comparison { source: format!("{}; within 10 % (specimen and method scatter of measured E)", c.source), ..c }.within(0.10)
+                } else {
+                    c
+                });
             }
         }
     }

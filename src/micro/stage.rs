@@ -264,11 +264,16 @@ impl Stage for MicroStage {
         b.push(Block::Comparisons {
             caption: "Taylor factor (full constraints, {111}⟨110⟩, uniaxial tension)".into(),
             rows: vec![
-                Comparison::new("M of the map (area-weighted over grains)", "", f(&r["taylor_factor"]), Some(3.06), "random FCC texture, seed eq. 4"),
-                Comparison::new("M single crystal ⟨100⟩", "", f(&tk["M_100"]), Some(6f64.sqrt()), "Bishop–Hill, √6"),
-                Comparison::new("M single crystal ⟨110⟩", "", f(&tk["M_110"]), Some(1.5 * 6f64.sqrt()), "Bishop–Hill, 3√6/2"),
-                Comparison::new("M single crystal ⟨111⟩", "", f(&tk["M_111"]), Some(1.5 * 6f64.sqrt()), "Bishop–Hill, 3√6/2"),
-                Comparison::new("M random texture (2000 orientations)", "", f(&tk["M_random_2000"]), Some(3.06), "Taylor 1938; Bishop–Hill 1951"),
+                // The map's M against the random-texture value: within 5 % the texture is weak
+                // and the seed's M = 3.06 in Eq. 4 holds (M spans √6 = 2.45 to 3.67 over the
+                // single-crystal orientations). The single-crystal values are exact (Bishop–Hill
+                // vertex stresses; the linear programme meets them to 1e-9): 0.1 %. The mean of
+                // 2000 random orientations has a standard error of about 0.2 %: 2 %.
+                Comparison::new("M of the map (area-weighted over grains)", "", f(&r["taylor_factor"]), Some(3.06), "random FCC texture, seed eq. 4; within 5 % (weak texture)").within(0.05),
+                Comparison::new("M single crystal ⟨100⟩", "", f(&tk["M_100"]), Some(6f64.sqrt()), "Bishop–Hill, √6; within 0.1 % (exact value)").within(0.001),
+                Comparison::new("M single crystal ⟨110⟩", "", f(&tk["M_110"]), Some(1.5 * 6f64.sqrt()), "Bishop–Hill, 3√6/2; within 0.1 % (exact value)").within(0.001),
+                Comparison::new("M single crystal ⟨111⟩", "", f(&tk["M_111"]), Some(1.5 * 6f64.sqrt()), "Bishop–Hill, 3√6/2; within 0.1 % (exact value)").within(0.001),
+                Comparison::new("M random texture (2000 orientations)", "", f(&tk["M_random_2000"]), Some(3.06), "Taylor 1938; Bishop–Hill 1951; within 2 % (sampling of 2000 orientations, s.e. ≈ 0.2 %)").within(0.02),
             ],
         });
         for (img, cap) in [
@@ -295,9 +300,12 @@ impl Stage for MicroStage {
             b.push(Block::Comparisons {
                 caption: "Sections of the 3-D tessellation against the measured (twins merged) map".into(),
                 rows: vec![
-                    Comparison::new("section mean ECD", "µm", f(&t["section_mean_ecd_um"]), Some(f(&r["twins_merged"]["mean_ecd_um"])), "measured map, twins merged"),
-                    Comparison::new("section median ECD", "µm", f(&t["section_median_ecd_um"]), Some(f(&r["twins_merged"]["median_ecd_um"])), "measured map, twins merged"),
-                    Comparison::new("section log-normal σ", "", f(&t["section_lognormal_sigma"]), Some(f(&r["twins_merged"]["ecd_lognormal"]["sigma"])), "measured map, twins merged"),
+                    // The tessellation is fitted to this sample, so its sections should give the
+                    // sample's mean and median to 10 % (a shift the stage's own KS threshold of 0.1
+                    // allows) and its log-normal σ to 15 %.
+                    Comparison::new("section mean ECD", "µm", f(&t["section_mean_ecd_um"]), Some(f(&r["twins_merged"]["mean_ecd_um"])), "measured map, twins merged (the fit's target); within 10 %").within(0.10),
+                    Comparison::new("section median ECD", "µm", f(&t["section_median_ecd_um"]), Some(f(&r["twins_merged"]["median_ecd_um"])), "measured map, twins merged (the fit's target); within 10 %").within(0.10),
+                    Comparison::new("section log-normal σ", "", f(&t["section_lognormal_sigma"]), Some(f(&r["twins_merged"]["ecd_lognormal"]["sigma"])), "measured map, twins merged (the fit's target); within 15 %").within(0.15),
                 ],
             });
             b.push(Block::Table {

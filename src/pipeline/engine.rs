@@ -28,6 +28,20 @@ use crate::report::{Section, StageTiming};
 /// Crate version recorded in manifests.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 
+/// This build's code id: blake3 over the sources that affect results (`src/`,
+/// `Cargo.toml`, `Cargo.lock`, included data files; see `build.rs`). Recorded in every
+/// manifest; a stage whose manifest records another id is stale ("code changed").
+pub const CODE_ID: &str = env!("MATPIPE_CODE_ID");
+
+/// Git revision of this build (`unknown` without git, `-dirty` when a hashed source
+/// differed from the commit). Recorded for information; freshness ignores it.
+pub const GIT_REV: &str = env!("MATPIPE_GIT_REV");
+
+/// One line naming this build: version, short code id, git revision.
+pub fn build_id() -> String {
+    format!("matpipe {VERSION}, code {}, git {GIT_REV}", manifest::short(CODE_ID))
+}
+
 /// What to run.
 #[derive(Debug, Clone, Default)]
 pub struct RunOptions {
@@ -209,6 +223,10 @@ impl<'r> Engine<'r> {
         let mut r = Vec::new();
         if m.matpipe_version != VERSION {
             r.push(Reason::VersionChanged { from: m.matpipe_version.clone(), to: VERSION.into() });
+        }
+        if m.code_id.as_deref() != Some(CODE_ID) {
+            let from = m.code_id.clone().map(|id| (id, m.git_rev.clone().unwrap_or_else(|| "unknown".into())));
+            r.push(Reason::CodeChanged { from, to: CODE_ID.into() });
         }
         if m.params_hash != manifest::params_hash(&cfg.params) {
             r.push(Reason::ParamChanged(diff_keys(&m.params, &cfg.params)));
@@ -484,6 +502,8 @@ impl<'r> Engine<'r> {
         let m = Manifest {
             stage: name.to_string(),
             matpipe_version: VERSION.into(),
+            code_id: Some(CODE_ID.into()),
+            git_rev: Some(GIT_REV.into()),
             params: cfg.params.clone(),
             params_hash: manifest::params_hash(&cfg.params),
             inputs: self.input_hashes(cfg)?,
@@ -531,35 +551,43 @@ impl<'r> Engine<'r> {
             let dir = self.stage_dir(name);
             let Some(m) = Manifest::read(&dir) else { continue };
             timings.push(StageTiming { stage: name.to_string(), wall_s: m.wall_s, threads: m.threads });
-            let blocks = match st.report(&ReportContext { out_dir: &dir, scene: &self.scene }) {
-                Ok(b) => b,
-                Err(e) => vec![crate::report::Block::Warning(format!("could not build this section: {e}"))],
-            };
+            let mut blocks = vec![crate::report::Block::Text(crate::report::upstream_line(st.deps(), &self.scene))];
+            match st.report(&ReportContext { out_dir: &dir, scene: &self.scene }) {
+                Ok(b) => blocks.extend(b),
+                Err(e) => blocks.push(crate::report::Block::Warning(format!("could not build this section: {e}"))),
+            }
             sections.push(Section { stage: name.to_string(), title: st.summary().to_string(), blocks, dir });
         }
         Ok((sections, timings))
     }
 
-    /// Copy `runs/<scene>/report/*` to `reports/<scene>/` (atomically, file by file).
+    /// Copy `runs/<scene>/report/*` to `reports/<scene>/`, each file atomically, in an
+    /// order that keeps the published report whole at every moment: first the figures
+    /// (`img/`), then `report.md`, then `index.html`, and only then the figures of an
+    /// earlier publish that the new documents no longer link are removed. A reader sees
+    /// the old documents with their figures or the new ones with theirs.
     pub fn publish_report(&self) -> Result<()> {
         let Some(rep) = self.order()?.into_iter().find(|n| self.stage(n).map(|s| s.is_report()).unwrap_or(false)) else {
             return Ok(());
         };
         let src = self.stage_dir(rep);
-        for rel in io::list_files(&src)? {
-            if rel.to_string_lossy() == MANIFEST {
-                continue;
-            }
-            let from = src.join(&rel);
-            let to = self.reports_dir.join(&rel);
+        let mut ordered: Vec<PathBuf> = io::list_files(&src)?.into_iter().filter(|r| r.to_string_lossy() != MANIFEST).collect();
+        let rank = |r: &Path| match r.to_string_lossy().as_ref() {
+            "index.html" => 2,
+            "report.md" => 1,
+            _ => 0,
+        };
+        ordered.sort_by_key(|r| rank(r));
+        for rel in &ordered {
+            let from = src.join(rel);
+            let to = self.reports_dir.join(rel);
             let bytes = fs::read(&from).map_err(|e| Error::io(&from, e))?;
             if fs::read(&to).ok().as_deref() != Some(bytes.as_slice()) {
                 io::atomic_write(&to, &bytes)?;
             }
         }
-        // Figures of an earlier report that this one no longer has (their names carry the
-        // block index, which moves when sections change) are removed, so `img/` holds
-        // exactly what `report.md` links.
+        // Figures of an earlier report that this one no longer has are removed (after the
+        // new documents are in place), so `img/` holds exactly what they link.
         let img = self.reports_dir.join("img");
         if img.is_dir() {
             // An unreadable new img/ is an error, not an empty set (that would delete every figure).
@@ -570,6 +598,7 @@ impl<'r> Engine<'r> {
                     fs::remove_file(&f).map_err(|e| Error::io(&f, e))?;
                 }
             }
+            remove_empty_dirs(&img);
         }
         Ok(())
     }
@@ -617,6 +646,19 @@ impl<'r> Engine<'r> {
         }
         s.push_str("}\n");
         Ok(s)
+    }
+}
+
+/// Remove the empty folders below `dir` (not `dir` itself); best effort.
+fn remove_empty_dirs(dir: &Path) {
+    if let Ok(rd) = fs::read_dir(dir) {
+        for e in rd.flatten() {
+            let p = e.path();
+            if e.file_type().map(|t| t.is_dir()).unwrap_or(false) {
+                remove_empty_dirs(&p);
+                let _ = fs::remove_dir(&p); // fails, harmlessly, when not empty
+            }
+        }
     }
 }
 

@@ -1,9 +1,11 @@
 //! `manifest.json`: what a stage's outputs were computed from.
 //!
 //! A stage's outputs in `runs/<scene>/<stage>/` are *fresh* when the manifest beside
-//! them records the same matpipe version, the same normalised parameters, the same
-//! input-file hashes, the same upstream output digests and output files that still
-//! hash as recorded. Anything else is a [`Reason`] to rerun.
+//! them records the same matpipe version, the same code (the build's source hash,
+//! [`super::engine::CODE_ID`]), the same normalised parameters, the same input-file
+//! hashes, the same upstream output digests and output files that still hash as
+//! recorded. Anything else is a [`Reason`] to rerun. A manifest written before code ids
+//! were recorded has none and is stale ("code changed").
 
 use std::collections::BTreeMap;
 use std::fmt;
@@ -24,6 +26,15 @@ pub struct Manifest {
     pub stage: String,
     /// matpipe version that produced the outputs.
     pub matpipe_version: String,
+    /// Source hash of the build that produced the outputs ([`super::engine::CODE_ID`],
+    /// blake3 over `src/`, `Cargo.toml`, `Cargo.lock` and the included data files);
+    /// freshness is keyed on it. `None` in manifests older than the field.
+    #[serde(default)]
+    pub code_id: Option<String>,
+    /// Git revision of that build (`unknown` without git; `-dirty` with uncommitted
+    /// changes to the hashed files). Informational: freshness ignores it.
+    #[serde(default)]
+    pub git_rev: Option<String>,
     /// Normalised parameters.
     pub params: serde_json::Value,
     /// blake3 of the canonical parameter JSON.
@@ -90,6 +101,9 @@ pub enum Reason {
     NoPreviousRun,
     /// A different matpipe version made the outputs.
     VersionChanged { from: String, to: String },
+    /// A build of other sources made the outputs (`from`: its code id and git revision,
+    /// `None` when the manifest predates code ids); `to`: this build's code id.
+    CodeChanged { from: Option<(String, String)>, to: String },
     /// These parameter keys changed (dotted paths).
     ParamChanged(Vec<String>),
     /// An input file's content changed.
@@ -116,6 +130,12 @@ impl fmt::Display for Reason {
             Reason::Forced => write!(f, "forced"),
             Reason::NoPreviousRun => write!(f, "no previous outputs"),
             Reason::VersionChanged { from, to } => write!(f, "matpipe version changed ({from} → {to})"),
+            Reason::CodeChanged { from: Some((id, rev)), to } => {
+                write!(f, "code changed (build {} of git {rev} → {})", short(id), short(to))
+            }
+            Reason::CodeChanged { from: None, to } => {
+                write!(f, "code changed (outputs from a build that recorded no code id → {})", short(to))
+            }
             Reason::ParamChanged(k) => write!(f, "changed parameter {}", k.join(", ")),
             Reason::InputChanged(p) => write!(f, "changed input {p}"),
             Reason::InputAdded(p) => write!(f, "new input {p}"),
@@ -127,6 +147,11 @@ impl fmt::Display for Reason {
             Reason::OutputModified(p) => write!(f, "output modified {p}"),
         }
     }
+}
+
+/// The first 12 hex digits of a code id (as `matpipe --version` shows it).
+pub fn short(id: &str) -> &str {
+    id.get(..12).unwrap_or(id)
 }
 
 /// Dotted paths of the leaves that differ between two JSON values.

@@ -12,7 +12,7 @@ pub mod registry;
 pub mod scene;
 pub mod stage;
 
-pub use engine::{Engine, Outcome, RunOptions, Summary, VERSION};
+pub use engine::{build_id, Engine, Outcome, RunOptions, Summary, CODE_ID, GIT_REV, VERSION};
 pub use manifest::{Manifest, Reason};
 pub use registry::registry;
 pub use scene::Scene;
