@@ -114,7 +114,12 @@ fn main() {
 
     let git_rev = match std::env::var("MATPIPE_GIT_REV") {
         Ok(v) if !v.trim().is_empty() => v.trim().to_string(),
-        _ => match git(&root, &["rev-parse", "--short=12", "HEAD"]) {
+        // Only this package's own repository: a checkout without `.git` inside some other
+        // repository (vendored, unpacked into a project) has no revision of its own.
+        _ => match git(&root, &["rev-parse", "--show-toplevel"])
+            .filter(|top| Path::new(top).canonicalize().ok() == root.canonicalize().ok())
+            .and_then(|_| git(&root, &["rev-parse", "--short=12", "HEAD"]))
+        {
             Some(rev) if !rev.is_empty() => {
                 // Watch HEAD and the branch it names (loose or packed) so a commit updates the revision.
                 let mut watch = vec!["HEAD".to_string(), "packed-refs".to_string()];

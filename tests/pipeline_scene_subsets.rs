@@ -185,6 +185,7 @@ volumetric = false
         ],
     );
     let md = check_only(d.path(), &["elastic", "calibrate", "report"]);
+    report_check::browser_check(&d.path().join("reports/sub/index.html"), &d.path().join("shot.png"));
     let cal = &md[md.find("## calibrate — ").unwrap()..];
     assert!(cal.contains("Upstream: elastic (required, used)"), "{cal}");
     assert!(md.contains("Upstream: none"), "elastic is a source stage: {md}");
