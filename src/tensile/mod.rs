@@ -12,7 +12,7 @@
 //! | [`creep`] | minimum/steady creep rate, rate at a time, time to a strain, Norton exponent (Tables 5–6, Figure 21) |
 //! | [`analysis`] | one curve end to end |
 //! | [`seed_tables`] | the seed's Tables 2–6 and 14 shipped in `data/tensile/`, the DEM targets derived from them and the calibration targets |
-//! | [`stage`] | the pipeline stage (scene keys, outputs, report) |
+//! | [`stage`] | the pipeline stage: scene keys and checks, `run` as its steps, results tables, plots, creep curves, report |
 
 pub mod analysis;
 pub mod creep;

@@ -10,7 +10,9 @@
 //! - [`symmetry`]: space groups (moyo) and the number of independent constants;
 //! - [`elastic_md`]: 0 K energy and stress routes, finite-temperature MD;
 //! - [`fits`]: line fits and the bridge to the elastic stage's fitters;
-//! - [`pyscf`]: the periodic DFT energy–strain check.
+//! - [`pyscf`]: the periodic DFT energy–strain check;
+//! - [`stage`]: the pipeline stage (parameters, `run` as its steps, the MD series, the
+//!   PySCF plan and runs, plots, report).
 
 pub mod cells;
 pub mod elastic_md;
