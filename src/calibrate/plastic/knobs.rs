@@ -19,8 +19,8 @@
 //! ∂ln(E, σ_y, UTS, ε_f)/∂ln m is (1, 1, 1, 0).
 //!
 //! **The other columns** are first estimates from one-at-a-time runs of the 600-element
-//! specimen at I = 2·10⁻³ (docs/plastic.md): the secant iteration corrects them with
-//! every run ([`super::secant`]).
+//! specimen (docs/plastic.md; τ × ½ at I = 4·10⁻⁴: yield × 0.66, UTS × 0.63): the secant
+//! iteration corrects them with every run ([`super::secant`]).
 
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
@@ -101,10 +101,10 @@ pub fn prior_jacobian() -> DMatrix<f64> {
         4,
         4,
         &[
-            1.0, 0.0, 0.15, 0.0, //
+            1.0, 0.0, 0.1, 0.0, //
             1.0, 0.6, 0.15, 0.1, //
-            1.0, 0.7, 0.3, 0.3, //
-            0.0, 0.3, 0.3, 1.2,
+            1.0, 0.67, 0.3, 0.3, //
+            0.0, 0.5, 0.3, 1.2,
         ],
     )
 }

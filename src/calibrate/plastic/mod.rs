@@ -44,7 +44,8 @@ pub use targets::{Properties, Targets};
 pub struct PlasticParams {
     /// Elements of the small calibration specimen.
     pub elements: usize,
-    /// Inertial number of the small specimen's loading.
+    /// Inertial number of the small specimen's loading (at 2·10⁻³ the 600-element
+    /// specimen's yield does not follow the bond strength: the rate carries it).
     pub inertial_number: f64,
     /// Packing seed of the small specimen (one for every run).
     pub seed: u64,
@@ -70,11 +71,11 @@ impl Default for PlasticParams {
     fn default() -> Self {
         PlasticParams {
             elements: 600,
-            inertial_number: 2e-3,
+            inertial_number: 4e-4,
             seed: 1,
-            max_runs: 8,
+            max_runs: 6,
             tol: 0.05,
-            tol_failure: 0.10,
+            tol_failure: 0.15,
             max_factor: 2.0,
             carry: true,
             specimen: "auto".into(),
@@ -320,7 +321,10 @@ pub fn calibrate(base: &TensileParams, targets: &Targets, p: &PlasticParams, spe
     p.validate("calibrate.plastic")?;
     let t0 = Instant::now();
     let crystal = matches!(specimen, Specimen::Grains(_));
-    let small = TensileParams { elements: p.elements, inertial_number: p.inertial_number, seed: p.seed, ..base.clone() };
+    // small specimens run to 1.6 × the target strain to failure at most (a longer run
+    // only tells that the specimen has not failed yet)
+    let max_strain = base.max_strain.min(1.6 * targets.properties.failure_strain);
+    let small = TensileParams { elements: p.elements, inertial_number: p.inertial_number, seed: p.seed, max_strain, ..base.clone() };
     let tol = [p.tol, p.tol, p.tol, p.tol_failure];
     let small_specimen = specimen.scaled(p.elements as f64 / base.elements as f64);
     let target = log_props(&targets.properties);

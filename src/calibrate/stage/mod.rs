@@ -887,9 +887,9 @@ impl Stage for CalibrateStage {
                 b.push(Block::Comparisons {
                     caption: "DEM constants with the volumetric term against the target (± block standard error)".into(),
                     rows: vec![
-                        Comparison::new("C11", "GPa", f(&vj["C11_GPa"]), Some(f(&t["C11_GPa"])), "elastic stage target").pm(f(&se[0])),
-                        Comparison::new("C12", "GPa", f(&vj["C12_GPa"]), Some(f(&t["C12_GPa"])), "elastic stage target").pm(f(&se[1])),
-                        Comparison::new("C44", "GPa", f(&vj["C44_GPa"]), Some(f(&t["C44_GPa"])), "elastic stage target").pm(f(&se[2])),
+                        Comparison::new("C11 (imposed bonds + volumetric term)", "GPa", f(&vj["C11_GPa"]), Some(f(&t["C11_GPa"])), "elastic stage target; within 2 %").pm(f(&se[0])).within(0.02),
+                        Comparison::new("C12 (imposed bonds + volumetric term)", "GPa", f(&vj["C12_GPa"]), Some(f(&t["C12_GPa"])), "elastic stage target; within 2 %").pm(f(&se[1])).within(0.02),
+                        Comparison::new("C44 (imposed bonds + volumetric term)", "GPa", f(&vj["C44_GPa"]), Some(f(&t["C44_GPa"])), "elastic stage target; within 2 %").pm(f(&se[2])).within(0.02),
                         Comparison::new("C12/C11", "", f(&vj["ratios"][0]), Some(f(&t["c12_c11"])), "elastic stage target").pm(f(&rse[0])),
                         Comparison::new("C44/C11", "", f(&vj["ratios"][1]), Some(f(&t["c44_c11"])), "elastic stage target").pm(f(&rse[1])),
                     ],

@@ -74,9 +74,14 @@ pub fn run(p: &PlasticParams, base: &TensileParams, results: &Path, seed: u64, o
         Specimen::Isotropic
     };
     let pb = ctx.progress(p.max_runs as u64 + 1, "plastic calibration");
+    let note = |m: &str| ctx.note(m);
     let cal = plastic::calibrate(base, &targets, p, &specimen, |k, m| {
         pb.set_position(k as u64 - 1);
-        pb.set_message(m.to_owned());
+        if m.starts_with("run ") {
+            pb.suspend(|| note(m));
+        } else {
+            pb.set_message(m.to_owned());
+        }
     })?;
     pb.finish_and_clear();
     write_outputs(&cal, out)?;

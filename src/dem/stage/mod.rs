@@ -79,6 +79,13 @@ pub struct Params {
     /// `preset` (`table13`, the default, or `table11`) with the table's other keys set
     /// ([`TensileParams::from_table`]); absent: not run.
     pub tensile: Option<toml::Table>,
+    /// Element counts of further dog-bone runs of the `[dem.tensile]` model (calibrated,
+    /// when the scene calibrates it): the seed's Table 16 sizes (806, 4,394, 15,512,
+    /// 35,878). Empty: none.
+    pub tensile_sizes: Vec<usize>,
+    /// Packing seeds of further runs at `[dem.tensile]`'s size (the seed's Table 17:
+    /// three more seeds). Empty: none.
+    pub tensile_seeds: Vec<u64>,
     /// The polycrystal (`[dem.polycrystal]`, [`polycrystal::PolyParams`]): the micro
     /// stage's grains with the calibrate stage's crystal; absent: not run.
     pub polycrystal: Option<toml::Table>,
@@ -104,6 +111,8 @@ impl Default for Params {
             bench_elements: vec![5000, 20000],
             bench_steps: 100,
             tensile: None,
+            tensile_sizes: vec![],
+            tensile_seeds: vec![],
             polycrystal: None,
         }
     }
@@ -159,6 +168,10 @@ impl Stage for DemStage {
         if let Some(t) = &p.tensile {
             let t = TensileParams::from_table(t)?;
             scene.check_range("dem.tensile.elements", t.elements as f64, 200.0, 5e6, "elements")?;
+        }
+        scene.check_each("dem.tensile_sizes", p.tensile_sizes.iter().map(|&n| n as f64), 200.0, 5e6, "elements")?;
+        if p.tensile.is_none() && !(p.tensile_sizes.is_empty() && p.tensile_seeds.is_empty()) {
+            return Err(Error::scene(&scene.file, "dem.tensile_sizes", "tensile_sizes and tensile_seeds need a [dem.tensile] table (the model they run)"));
         }
         if let Some(t) = &p.polycrystal {
             let pp = polycrystal::PolyParams::from_table(t, &scene.file)?;
@@ -319,7 +332,10 @@ impl Stage for DemStage {
         let tp = p.tensile.as_ref().map(TensileParams::from_table).transpose()?;
         let (tensile, iso_curve) = match &tp {
             Some(tp) => {
-                let (v, c) = run_tensile(tp, &out, ctx)?;
+                let (mut v, c) = run_tensile(tp, &out, ctx)?;
+                if !(p.tensile_sizes.is_empty() && p.tensile_seeds.is_empty()) {
+                    v["variants"] = run_variants(tp, &p.tensile_sizes, &p.tensile_seeds, &out, ctx)?;
+                }
                 (Some(v), Some(c))
             }
             None => (None, None),
@@ -513,35 +529,92 @@ fn calibrated(ctx: &RunContext<'_>) -> Result<Option<Calibrated>> {
 /// model (in the micro stage's grains for a grains specimen) replaces `[dem.tensile]`.
 fn run_tensile(tp: &TensileParams, out: &Path, ctx: &mut RunContext<'_>) -> Result<(serde_json::Value, polycrystal::Curve)> {
     let cal = calibrated(ctx)?;
-    let pb = ctx.progress(1000, "dog-bone tensile test");
+    let (run, tp) = run_model(tp, cal.as_ref(), None, Some(&out.join("tensile")), ctx)?;
+    let tp = &tp;
+    finish_tensile(run, tp, cal.as_ref(), out, ctx)
+}
+
+/// The seed's Tables 16–17: the same model at other sizes and packing seeds.
+fn run_variants(tp: &TensileParams, sizes: &[usize], seeds: &[u64], out: &Path, ctx: &mut RunContext<'_>) -> Result<serde_json::Value> {
+    let cal = calibrated(ctx)?;
+    let base = cal.as_ref().map(|c| c.params.clone()).unwrap_or_else(|| tp.clone());
+    let mut rows = vec![];
+    let mut t = Table::new();
+    let (mut lab, mut xs, mut ys) = (vec![], vec![], vec![]);
+    let variants: Vec<(String, usize, u64)> =
+        sizes.iter().map(|&n| (format!("{n} elements"), n, base.seed)).chain(seeds.iter().map(|&s| (format!("seed {s}"), base.elements, s))).collect();
+    for (label, n, seed) in variants {
+        let (run, _) = run_model(tp, cal.as_ref(), Some((n, seed)), None, ctx)?;
+        let s = dogbone::analysis::analyse(&run)?;
+        let mut v = serde_json::to_value(&s).map_err(|e| Error::stage("dem", e.to_string()))?;
+        v["label"] = label.clone().into();
+        v["seed"] = seed.into();
+        v["max_gauge_strain"] = serde_json::json!(run.records.iter().map(|r| r.gauge_strain).fold(0.0, f64::max));
+        for r in &run.records {
+            lab.push(label.clone());
+            xs.push(r.gauge_strain);
+            ys.push(r.stress_Pa * 1e-6);
+        }
+        rows.push(v);
+    }
+    t = t.str("run", lab).f64("gauge_strain", xs).f64("stress_MPa", ys);
+    write_table(&out.join("tensile_variants"), &t)?;
+    Ok(serde_json::json!(rows))
+}
+
+/// Run the `[dem.tensile]` model, or the calibrated one; `variant` = (elements, seed).
+fn run_model(tp: &TensileParams, cal: Option<&Calibrated>, variant: Option<(usize, u64)>, dir: Option<&Path>, ctx: &mut RunContext<'_>) -> Result<(dogbone::TensileRun, TensileParams)> {
+    let vary = |p: &TensileParams| match variant {
+        Some((n, seed)) => TensileParams { elements: n, seed, ..p.clone() },
+        None => p.clone(),
+    };
+    let label = match variant {
+        Some((n, seed)) => format!("dog-bone tensile test, {n} elements, seed {seed}"),
+        None => "dog-bone tensile test".into(),
+    };
+    let pb = ctx.progress(1000, &label);
     let prog = |f: f64, m: &str| {
         pb.set_message(m.to_owned());
         pb.set_position((1000.0 * f) as u64);
     };
-    let (run, tp) = match &cal {
-        None => (dogbone::run(tp, Some(&out.join("tensile")), prog)?, tp.clone()),
+    let r = match cal {
+        None => {
+            let p = vary(tp);
+            (dogbone::run(&p, dir, prog)?, p)
+        }
         Some(c) => match &c.grains {
-            None => (dogbone::run(&c.params, Some(&out.join("tensile")), prog)?, c.params.clone()),
+            None => {
+                let p = vary(&c.params);
+                (dogbone::run(&p, dir, prog)?, p)
+            }
             Some((crystal, prefactor, grains, seed)) => {
                 let pcf = ctx.upstream_dir("micro").map(|d| d.join("polycrystal.json")).filter(|f| f.is_file()).ok_or_else(|| {
                     Error::stage("dem", "the calibrated model is a polycrystal: the scene needs the micro stage (its polycrystal.json)")
                 })?;
                 let pc = crate::micro::tessellation::Polycrystal::load(&pcf)?;
+                let p = vary(&c.params);
+                // the same grain size at another size
+                let g = ((*grains as f64 * p.elements as f64 / c.params.elements as f64).round() as usize).max(2);
                 let tg = pcx::TensileGrains {
                     crystal: *crystal,
                     calibration_prefactor: *prefactor,
-                    grains: Some((&pc, (*grains).min(pc.tess.len()))),
+                    grains: Some((&pc, g.min(pc.tess.len()))),
                     textured: true,
                     rule: crate::dem::laws::BoundaryRule::Series,
                     strength: pcx::BoundaryStrength::default(),
                     seed: *seed,
                 };
-                (pcx::tensile(&c.params, &tg, Some(&out.join("tensile")), prog)?.0, c.params.clone())
+                (pcx::tensile(&p, &tg, dir, prog)?.0, p)
             }
         },
     };
-    let tp = &tp;
     pb.finish_and_clear();
+    Ok(r)
+}
+
+/// Analyse, tabulate and plot the validation run.
+fn finish_tensile(run: dogbone::TensileRun, tp: &TensileParams, cal: Option<&Calibrated>, out: &Path, ctx: &mut RunContext<'_>) -> Result<(serde_json::Value, polycrystal::Curve)> {
+
     let s: TensileSummary = dogbone::analysis::analyse(&run)?;
     write_table(&out.join("tensile_curve"), &dogbone::curve_table(&run))?;
     let (e, st): (Vec<f64>, Vec<f64>) = run.records.iter().map(|r| (100.0 * r.gauge_strain, r.stress_Pa * 1e-6)).unzip();
@@ -557,7 +630,7 @@ fn run_tensile(tp: &TensileParams, out: &Path, ctx: &mut RunContext<'_>) -> Resu
     v["preprocessing_final_stress_Pa"] = serde_json::json!(run.preprocessing.as_ref().map(|p| p.final_stress_Pa));
     v["max_gauge_strain"] = serde_json::json!(run.records.iter().map(|r| r.gauge_strain).fold(0.0, f64::max));
     v["volumetric"] = serde_json::json!(tp.volumetric);
-    v["calibrated"] = serde_json::json!(cal.as_ref().map(|c| serde_json::json!({"specimen": c.specimen, "knobs": c.knobs, "grains": c.grains.as_ref().map(|g| g.2)})));
+    v["calibrated"] = serde_json::json!(cal.map(|c| serde_json::json!({"specimen": c.specimen, "knobs": c.knobs, "grains": c.grains.as_ref().map(|g| g.2)})));
     // The tensile stage's targets (seed Tables 2–4), when that stage is in the scene.
     if let Some(d) = ctx.upstream_dir("tensile") {
         let p = d.join("results.json");
@@ -585,16 +658,22 @@ fn tensile_report(t: &serde_json::Value) -> Result<Vec<Block>> {
     let names = [("Young's modulus (R² procedure)", "GPa"), ("0.2 % offset yield", "MPa"), ("UTS", "MPa"), ("strain to failure", "%")];
     let mut rows = vec![];
     let failed = t["failure_strain"].as_f64().is_some();
+    if !failed {
+        rows.push(Comparison::new("strain to failure vs experiments (did not fail)", "%", f64::NAN, mean(3), "seed Table 14, mean of Exp 1–3: the specimen did not fail").within(0.15));
+    }
     for k in 0..4 {
         if k == 3 && !failed {
             continue;
         }
         rows.push(Comparison::new(&format!("{} vs the seed's model", names[k].0), names[k].1, vals[k], numerical.map(|n| n[k]), "seed Table 14, numerical row"));
-        rows.push(Comparison::new(&format!("{} vs experiments", names[k].0), names[k].1, vals[k], mean(k), "seed Table 14, mean of Exp 1–3"));
+        // the validation: each property within 5 % of the experiments (the Table 14 goal);
+        // the strain to failure within 15 % (its scatter, seed Table 16)
+        let tol = if k == 3 { 0.15 } else { 0.05 };
+        rows.push(Comparison::new(&format!("{} vs experiments", names[k].0), names[k].1, vals[k], mean(k), &format!("seed Table 14, mean of Exp 1–3; within {} %", 100.0 * tol)).within(tol));
     }
     let term = t["volumetric"].as_array().map(|v| [v[0].as_f64().unwrap_or(0.0), v[1].as_f64().unwrap_or(0.0)]).unwrap_or([0.0; 2]);
     rows.push(Comparison::new("Poisson's ratio vs the seed's model", "", g("nu"), Some(0.21), "seed §2.2.7.2.5 (bonds only)"));
-    rows.push(Comparison::new("Poisson's ratio vs the alloy", "", g("nu"), Some(0.30), "Nimonic 75 (handbook 0.30; elastic stage Hill ≈ 0.32)"));
+    rows.push(Comparison::new("Poisson's ratio vs the alloy", "", g("nu"), Some(0.30), "Nimonic 75 (handbook 0.30; elastic stage Hill ≈ 0.32); within 10 %").within(0.10));
     let tt = &t["tensile_targets"];
     if tt.is_object() {
         let keys = ["E_GPa", "yield_0p2_MPa", "uts_MPa", "failure_strain"];
@@ -640,6 +719,33 @@ fn tensile_report(t: &serde_json::Value) -> Result<Vec<Block>> {
         Block::Comparisons { caption: "Simulated tensile properties against the seed's Table 14".into(), rows },
         Block::Image { path: "tensile_curve.png".into(), caption: "Engineering stress–strain of the simulated dog-bone (cf. Fig. 79)".into() },
     ];
+    if let Some(vs) = t["variants"].as_array().filter(|v| !v.is_empty()) {
+        // the seed's Tables 16 (sizes) and 17 (seeds), for comparison beside each row
+        let seed16 = [(806usize, [117.4, -0.04, 0.08, 0.02, 160.7, 639.2, 46.0]), (4394, [172.8, 0.32, 0.48, 0.40, 133.3, 510.3, 29.1]), (15512, [136.2, 0.23, 0.18, 0.21, 162.1, 544.2, 22.5]), (35878, [151.5, 0.18, 0.18, 0.18, 131.1, 539.5, 23.6])];
+        let opt = |x: &serde_json::Value| x.as_f64().map(|v| fmt_sig(v, 3)).unwrap_or_else(|| "–".into());
+        let mut rows = vec![vec![
+            format!("this model, {} elements (validation run)", t["elements"]),
+            opt(&t["E_GPa"]), opt(&t["nu_xx"]), opt(&t["nu_yy"]), opt(&t["nu"]), opt(&t["yield_0p2_MPa"]), opt(&t["uts_MPa"]),
+            t["failure_strain"].as_f64().map(|v| fmt_sig(100.0 * v, 3)).unwrap_or_else(|| "no failure".into()),
+            fmt_sig(g("wall_s"), 3),
+        ]];
+        for v in vs {
+            rows.push(vec![
+                v["label"].as_str().unwrap_or("").to_owned(),
+                opt(&v["E_GPa"]), opt(&v["nu_xx"]), opt(&v["nu_yy"]), opt(&v["nu"]), opt(&v["yield_0p2_MPa"]), opt(&v["uts_MPa"]),
+                v["failure_strain"].as_f64().map(|x| fmt_sig(100.0 * x, 3)).unwrap_or_else(|| "no failure".into()),
+                opt(&v["wall_s"]),
+            ]);
+        }
+        for (n, r) in seed16 {
+            rows.push(std::iter::once(format!("seed Table 16, {n} elements")).chain(r.iter().map(|x| fmt_sig(*x, 3))).chain(std::iter::once("–".to_owned())).collect());
+        }
+        b.push(Block::Table {
+            caption: "The model at other sizes and packing seeds (cf. seed Tables 16–17; the seed's σ_Y is its proportional yield, ours the 0.2 % offset)".into(),
+            header: ["run", "E (GPa)", "ν_xx", "ν_yy", "ν", "σ_y (MPa)", "UTS (MPa)", "ε_f (%)", "wall (s)"].iter().map(|s| s.to_string()).collect(),
+            rows,
+        });
+    }
     if !failed {
         b.push(Block::Warning(format!(
             "the specimen did not fail by the largest strain reached ({:.1} %): no strain to failure (seed Table 14: 22.47 %, experiments 23.1–25.8 %)",

@@ -384,7 +384,7 @@ pub fn report(v: &serde_json::Value) -> Vec<Block> {
     if let Some(r) = rows.iter().rfind(|r| r["label"] == "untextured" && r["rule"] == first) {
         let em = f(&r["E_mean_GPa"]);
         cmp.push(Comparison::new("untextured E (mean of x, y, z) vs its Hill", "GPa", em, r["hill_mean_E_GPa"].as_f64(), "DEM crystal, Hill of these grains along x, y, z"));
-        cmp.push(Comparison::new("untextured E (mean of x, y, z) vs the seed's experiments", "GPa", em, Some(197.5), "seed Table 14: 194.8–200.2 GPa (mean 197.5)"));
+        cmp.push(Comparison::new("untextured E (mean of x, y, z) vs the seed's experiments", "GPa", em, Some(197.5), "seed Table 14: 194.8–200.2 GPa (mean 197.5); within 5 %").within(0.05));
         cmp.push(Comparison::new("untextured E (mean of x, y, z) vs the elastic stage's Hill estimate", "GPa", em, v["crystal_C_target_hill_E_GPa"].as_f64(), "Hill of the calibration target (elastic stage)"));
         cmp.push(Comparison::new("untextured E (mean of x, y, z) vs the seed's isotropic DEM", "GPa", em, Some(136.0), "seed Table 14, numerical row (136 GPa)"));
         cmp.push(Comparison::new("untextured ν vs Hill of its grains", "", f(&r["nu"]), r["hill_nu"].as_f64(), "DEM crystal"));
