@@ -324,7 +324,10 @@ pub fn calibrate(base: &TensileParams, targets: &Targets, p: &PlasticParams, spe
     // small specimens run to 1.6 × the target strain to failure at most (a longer run
     // only tells that the specimen has not failed yet)
     let max_strain = base.max_strain.min(1.6 * targets.properties.failure_strain);
-    let small = TensileParams { elements: p.elements, inertial_number: p.inertial_number, seed: p.seed, max_strain, ..base.clone() };
+    // the calibration needs no volume analysis (and a small gauge section may hold too
+    // few elements for its slabs)
+    let small = TensileParams { elements: p.elements, inertial_number: p.inertial_number, seed: p.seed, max_strain, volume_every: 0, ..base.clone() };
+    let carry = TensileParams { volume_every: 0, ..base.clone() };
     let tol = [p.tol, p.tol, p.tol, p.tol_failure];
     let small_specimen = specimen.scaled(p.elements as f64 / base.elements as f64);
     let target = log_props(&targets.properties);
@@ -352,9 +355,9 @@ pub fn calibrate(base: &TensileParams, targets: &Targets, p: &PlasticParams, spe
     let (knobs, offset, predicted) = if p.carry {
         let kb = Knobs::from_log(&x_best);
         progress(small_runs + 1, "plastic calibration: validation-size specimen");
-        let r = specimen.run(base, &kb, |_, _| {})?;
+        let r = specimen.run(&carry, &kb, |_, _| {})?;
         let s = analyse(&r)?;
-        let rw = row(small_runs + 1, "validation", base, &kb, crystal, &s, &r, targets, &tol, t0.elapsed().as_secs_f64())?;
+        let rw = row(small_runs + 1, "validation", &carry, &kb, crystal, &s, &r, targets, &tol, t0.elapsed().as_secs_f64())?;
         progress(small_runs + 1, &summary(&rw));
         let delta = log_props(&rw.measured) - &sec.steps[best].y;
         rows.push(rw);

@@ -131,12 +131,10 @@ impl Secant {
         if lu.determinant().abs() < 1e-12 {
             return Err(Error::numerical("plastic calibration", format!("the secant Jacobian became singular:\n{}", self.jacobian)));
         }
-        let mut dx = lu.solve(&rhs).ok_or_else(|| Error::numerical("plastic calibration", "singular secant system"))?;
-        let big = dx.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        if big > self.max_step {
-            dx *= self.max_step / big;
-        }
-        Ok(x + dx)
+        let dx = lu.solve(&rhs).ok_or_else(|| Error::numerical("plastic calibration", "singular secant system"))?;
+        // a box: each knob clipped on its own, so that a large step of one does not
+        // stall the others
+        Ok(x + dx.map(|v| v.clamp(-self.max_step, self.max_step)))
     }
 
     /// Carry the calibration to another specimen: the knobs whose small-specimen
@@ -200,13 +198,14 @@ mod tests {
         assert!((s.jacobian[(0, 0)] - 1.8).abs() < 1e-12 && (s.jacobian[(1, 0)] - 0.2).abs() < 1e-12);
     }
 
-    /// The trust region caps every step; a singular prior and non-finite runs are errors.
+    /// The trust region clips every component on its own; a singular prior and
+    /// non-finite runs are errors.
     #[test]
     fn trust_region_and_bad_input() {
-        let mut s = Secant::new(DVector::from_vec(vec![5.0, 0.0]), DVector::from_element(2, 0.01), DMatrix::identity(2, 2), 0.5).unwrap();
+        let mut s = Secant::new(DVector::from_vec(vec![5.0, 0.2]), DVector::from_element(2, 0.01), DMatrix::identity(2, 2), 0.5).unwrap();
         s.record(DVector::zeros(2), DVector::zeros(2)).unwrap();
         let x = s.next().unwrap().unwrap();
-        assert!((x[0] - 0.5).abs() < 1e-12 && x[1].abs() < 1e-12);
+        assert!((x[0] - 0.5).abs() < 1e-12 && (x[1] - 0.2).abs() < 1e-12, "{x}");
         assert!(Secant::new(DVector::zeros(2), DVector::from_element(2, 0.01), DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 4.0]), 1.0).is_err());
         assert!(s.record(DVector::zeros(2), DVector::from_vec(vec![f64::NAN, 0.0])).is_err());
     }
