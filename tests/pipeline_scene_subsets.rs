@@ -136,7 +136,7 @@ bench_elements = []
 "#;
     let d = run_scene(
         scene,
-        &["data/tensile/table2_modulus_crss.csv", "data/tensile/table3_plateau.csv", "data/tensile/table4_fracture.csv", "data/tensile/table5_creep_certified.csv"],
+        &["data/tensile/table2_modulus_crss.csv", "data/tensile/table3_plateau.csv", "data/tensile/table4_fracture.csv", "data/tensile/table5_creep_certified.csv", "data/tensile/table14_dem_validation.csv"],
     );
     let md = check_only(d.path(), &["tensile", "dem", "report"]);
     // The lines as they read today (dem takes tensile, micro and calibrate, all optional).

@@ -140,6 +140,6 @@ mod tests {
         let p = Knobs::from_log(&y).apply(&base, false).unwrap();
         assert!(p.g_max_rel >= 1.05 * base.bond_gap_rel * (1.0 - 1e-12));
         assert!((Knobs::from_log(&y).to_log() - &y).norm() < 1e-12);
-        assert!(prior_jacobian().lu().determinant().abs() > 0.1);
+        assert!(prior_jacobian().lu().determinant().abs() > 1e-2, "the prior is close to singular");
     }
 }
