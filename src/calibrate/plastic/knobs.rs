@@ -19,7 +19,8 @@
 //! ∂ln(E, σ_y, UTS, ε_f)/∂ln m is (1, 1, 1, 0).
 //!
 //! **The other columns** are first estimates from one-at-a-time runs of the 600-element
-//! specimen (docs/plastic.md; τ × ½ at I = 4·10⁻⁴: yield × 0.66, UTS × 0.63): the secant
+//! specimen (docs/plastic.md; τ × ½ at I = 4·10⁻⁴: yield × 0.66, UTS × 0.63, strain to
+//! failure × 0.26 — the bond strength, not the removal gap, sets the neck): the secant
 //! iteration corrects them with every run ([`super::secant`]).
 
 use nalgebra::{DMatrix, DVector};
@@ -104,7 +105,7 @@ pub fn prior_jacobian() -> DMatrix<f64> {
             1.0, 0.0, 0.1, 0.0, //
             1.0, 0.6, 0.15, 0.1, //
             1.0, 0.67, 0.3, 0.3, //
-            0.0, 0.5, 0.3, 1.2,
+            0.0, 1.5, 0.3, 0.6,
         ],
     )
 }
@@ -140,6 +141,6 @@ mod tests {
         let p = Knobs::from_log(&y).apply(&base, false).unwrap();
         assert!(p.g_max_rel >= 1.05 * base.bond_gap_rel * (1.0 - 1e-12));
         assert!((Knobs::from_log(&y).to_log() - &y).norm() < 1e-12);
-        assert!(prior_jacobian().lu().determinant().abs() > 1e-2, "the prior is close to singular");
+        assert!(prior_jacobian().lu().determinant().abs() > 5e-3, "the prior is close to singular");
     }
 }

@@ -729,8 +729,13 @@ impl Loading<'_> {
             ..Record::default()
         };
         if self.volume_every > 0 && self.records.len() % self.volume_every == 0 {
-            let (env, hull, h) = g.volume(sim)?;
-            (r.volume_envelope_m3, r.volume_hull_m3, r.gauge_height_m) = (env, hull, h);
+            // once the gauge section has come apart (a slab of the envelope with fewer
+            // than three elements) there is no volume to measure: the record keeps 0,
+            // "not evaluated", which the volume analysis leaves out
+            match g.volume(sim) {
+                Ok((env, hull, h)) => (r.volume_envelope_m3, r.volume_hull_m3, r.gauge_height_m) = (env, hull, h),
+                Err(e) => tracing::debug!("gauge volume not evaluated at step {}: {e}", sim.steps()),
+            }
         }
         Ok(r)
     }
