@@ -11,8 +11,10 @@
 //! 3. **Carried to the validation size**: one run of the best small-specimen model on
 //!    the validation specimen (the dem stage's `[dem.tensile]` size and rate) gives the
 //!    size-and-rate offset δ = ln y_big − ln y_small; the small-specimen surrogate is
-//!    solved once more for y* − δ ([`secant::Secant::aim`]). The dem stage's run of that
-//!    model is the independent confirmation.
+//!    solved once more for y* − δ ([`secant::Secant::aim`]) when the iteration reached
+//!    every tolerance, else only the stiffness scale takes the E offset (the exact
+//!    scaling law; a surrogate that has not converged is not trusted to extrapolate).
+//!    The dem stage's run of that model is the independent confirmation.
 //!
 //! The specimen is the scene's: isotropic bonds with the volumetric term of
 //! `[dem.tensile]`, or — [`Specimen::Grains`] — the calibrate stage's crystal (imposed
@@ -361,7 +363,16 @@ pub fn calibrate(base: &TensileParams, targets: &Targets, p: &PlasticParams, spe
         progress(small_runs + 1, &summary(&rw));
         let delta = log_props(&rw.measured) - &sec.steps[best].y;
         rows.push(rw);
-        let xc = Knobs::clamp(&sec.aim(&delta)?, base);
+        // the full surrogate carries the knobs over only when it has reached the targets
+        // on the small specimen; otherwise only the exact law is used: all stresses scale
+        // with s, so the stiffness scale takes the E offset and the other knobs stay
+        let xc = if converged {
+            Knobs::clamp(&sec.aim(&delta)?, base)
+        } else {
+            let mut x = x_best.clone();
+            x[0] -= delta[0];
+            Knobs::clamp(&x, base)
+        };
         let yp = &sec.steps[best].y + &sec.jacobian * (&xc - &x_best) + &delta;
         (Knobs::from_log(&xc), Some([delta[0], delta[1], delta[2], delta[3]]), Some(Properties::from_array([yp[0].exp(), yp[1].exp(), yp[2].exp(), yp[3].exp()])))
     } else {
