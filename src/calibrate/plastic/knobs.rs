@@ -19,8 +19,11 @@
 //! ∂ln(E, σ_y, UTS, ε_f)/∂ln m is (1, 1, 1, 0).
 //!
 //! **The other columns** are first estimates from one-at-a-time runs of the 600-element
-//! specimen (docs/plastic.md; τ × ½ at I = 4·10⁻⁴: yield × 0.66, UTS × 0.63, strain to
-//! failure × 0.26 — the bond strength, not the removal gap, sets the neck): the secant
+//! specimen (docs/plastic.md; τ × ½ at I = 4·10⁻⁴: yield × 0.66, UTS × 0.63). The strain
+//! to failure's row is the weakest: the same run gives ε_f × 0.26, but a prior that
+//! large leaves the g column nearly dependent (det 0.01) and every first step on the
+//! trust region's edge, so the row keeps the gap as its lever and lets the secant
+//! learn τ's effect: the secant
 //! iteration corrects them with every run ([`super::secant`]).
 
 use nalgebra::{DMatrix, DVector};
@@ -105,7 +108,7 @@ pub fn prior_jacobian() -> DMatrix<f64> {
             1.0, 0.0, 0.1, 0.0, //
             1.0, 0.6, 0.15, 0.1, //
             1.0, 0.67, 0.3, 0.3, //
-            0.0, 1.5, 0.3, 0.6,
+            0.0, 0.5, 0.3, 1.2,
         ],
     )
 }
