@@ -373,7 +373,14 @@ pub fn calibrate(base: &TensileParams, targets: &Targets, p: &PlasticParams, spe
             x[0] -= delta[0];
             Knobs::clamp(&x, base)
         };
-        let yp = &sec.steps[best].y + &sec.jacobian * (&xc - &x_best) + &delta;
+        // the prediction by the same rule: the surrogate when converged, else the
+        // validation-size run scaled by the exact law (stresses ∝ s, strains unchanged)
+        let yp = if converged {
+            &sec.steps[best].y + &sec.jacobian * (&xc - &x_best) + &delta
+        } else {
+            let ds = xc[0] - x_best[0];
+            &sec.steps[best].y + &delta + DVector::from_vec(vec![ds, ds, ds, 0.0])
+        };
         (Knobs::from_log(&xc), Some([delta[0], delta[1], delta[2], delta[3]]), Some(Properties::from_array([yp[0].exp(), yp[1].exp(), yp[2].exp(), yp[3].exp()])))
     } else {
         (Knobs::from_log(&x_best), None, None)
