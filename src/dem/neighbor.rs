@@ -45,13 +45,28 @@ pub fn morton_order(x: &[Vector3<f64>], cell: f64) -> Vec<u32> {
 }
 
 /// A cell list over a set of points.
+///
+/// **Dense** when the points' bounding box holds at most `8·N + 27` cells of the
+/// requested side: cell `(a, b, c)` is slot `(c·n_y + b)·n_x + a`, and points outside
+/// the box are binned into its boundary cells. **Hashed** otherwise (a few elements
+/// thrown far from a broken specimen): cell coordinates are hashed into `2·N`
+/// (rounded up to a power of two) slots, and every item keeps its cell's coordinates,
+/// so that a query returns the items of exactly the cells it asks for. In both modes
+/// the cell side stays the requested one, and a query visits `(2·reach + 1)³` cells,
+/// however far apart the points lie (coarsening the cells instead would make a query
+/// visit every point: O(N²) per rebuild).
 #[derive(Debug, Clone)]
 pub struct CellGrid {
     lo: Vector3<f64>,
     cell: f64,
-    dims: [usize; 3],
+    /// Dense grid dimensions; `None`: hashed.
+    dims: Option<[i64; 3]>,
+    /// Hashed slots − 1 (a power of two minus one).
+    mask: u64,
     start: Vec<u32>,
     items: Vec<u32>,
+    /// Hashed mode: the cell coordinates of `items[k]`.
+    keys: Vec<[i64; 3]>,
 }
 
 impl CellGrid {
@@ -63,67 +78,105 @@ impl CellGrid {
             lo = lo.inf(p);
             hi = hi.sup(p);
         }
-        if x.is_empty() {
+        if x.is_empty() || !(lo.iter().chain(hi.iter()).all(|v| v.is_finite())) {
             lo = Vector3::zeros();
             hi = Vector3::zeros();
         }
-        let mut dims = [1usize; 3];
-        let mut cell = cell;
-        // Keep the grid to at most ~8 cells per point (memory bound for sparse sets).
-        loop {
-            for a in 0..3 {
-                dims[a] = (((hi[a] - lo[a]) / cell).floor() as usize + 1).max(1);
-            }
-            if dims[0] * dims[1] * dims[2] <= 8 * x.len().max(1) + 27 {
-                break;
-            }
-            cell *= 1.25;
-        }
-        let ncell = dims[0] * dims[1] * dims[2];
-        let mut g = CellGrid { lo, cell, dims, start: vec![0; ncell + 1], items: vec![0; x.len()] };
-        let cells: Vec<usize> = x.iter().map(|p| g.cell_of(p)).collect();
-        for &c in &cells {
+        let budget = 8.0 * x.len().max(1) as f64 + 27.0;
+        let extent: Vec<f64> = (0..3).map(|a| ((hi[a] - lo[a]) / cell).floor() + 1.0).collect();
+        let dense = extent[0] * extent[1] * extent[2] <= budget;
+        let (dims, nslot, mask) = if dense {
+            let d = [extent[0] as i64, extent[1] as i64, extent[2] as i64];
+            (Some(d), (d[0] * d[1] * d[2]) as usize, 0)
+        } else {
+            let n = (2 * x.len()).next_power_of_two().max(1);
+            (None, n, n as u64 - 1)
+        };
+        let mut g = CellGrid { lo, cell, dims, mask, start: vec![0; nslot + 1], items: vec![0; x.len()], keys: vec![] };
+        let coords: Vec<[i64; 3]> = x.iter().map(|p| g.coords(p)).collect();
+        let slots: Vec<usize> = coords.iter().map(|c| g.slot(c)).collect();
+        for &c in &slots {
             g.start[c + 1] += 1;
         }
-        for c in 0..ncell {
+        for c in 0..nslot {
             g.start[c + 1] += g.start[c];
         }
         let mut fill = g.start.clone();
-        for (k, &c) in cells.iter().enumerate() {
-            g.items[fill[c] as usize] = k as u32;
+        if !dense {
+            g.keys = vec![[0; 3]; x.len()];
+        }
+        for (k, &c) in slots.iter().enumerate() {
+            let at = fill[c] as usize;
+            g.items[at] = k as u32;
+            if !dense {
+                g.keys[at] = coords[k];
+            }
             fill[c] += 1;
         }
         g
     }
 
-    fn coords(&self, p: &Vector3<f64>) -> [usize; 3] {
-        let mut c = [0usize; 3];
+    /// Cell coordinates of `p` (dense: clamped into the grid).
+    fn coords(&self, p: &Vector3<f64>) -> [i64; 3] {
+        let mut c = [0i64; 3];
         for a in 0..3 {
-            let q = ((p[a] - self.lo[a]) / self.cell).floor();
-            c[a] = (q.max(0.0) as usize).min(self.dims[a] - 1);
+            // a saturating cast: far or non-finite coordinates land in an edge cell
+            let q = ((p[a] - self.lo[a]) / self.cell).floor() as i64;
+            c[a] = match self.dims {
+                Some(d) => q.clamp(0, d[a] - 1),
+                None => q.clamp(-(1 << 40), 1 << 40),
+            };
         }
         c
     }
 
-    fn cell_of(&self, p: &Vector3<f64>) -> usize {
-        let c = self.coords(p);
-        (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
+    /// The slot of cell `c` (dense: in the grid).
+    fn slot(&self, c: &[i64; 3]) -> usize {
+        match self.dims {
+            Some(d) => ((c[2] * d[1] + c[1]) * d[0] + c[0]) as usize,
+            None => {
+                let h = (c[0] as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+                    ^ (c[1] as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
+                    ^ (c[2] as u64).wrapping_mul(0x1656_67B1_9E37_79F9);
+                ((h ^ h >> 29) & self.mask) as usize
+            }
+        }
     }
 
     /// Call `f(k)` for every point in the cells within `reach` cells of `p`.
     fn visit(&self, p: &Vector3<f64>, reach: usize, mut f: impl FnMut(u32)) {
         let c = self.coords(p);
-        let r = |a: usize| (c[a].saturating_sub(reach), (c[a] + reach).min(self.dims[a] - 1));
-        let (x0, x1) = r(0);
-        let (y0, y1) = r(1);
-        let (z0, z1) = r(2);
-        for z in z0..=z1 {
-            for y in y0..=y1 {
-                let row = (z * self.dims[1] + y) * self.dims[0];
-                for x in x0..=x1 {
-                    let cc = row + x;
-                    for &k in &self.items[self.start[cc] as usize..self.start[cc + 1] as usize] {
-                        f(k);
+        let r = reach as i64;
+        match self.dims {
+            Some(d) => {
+                let span = |a: usize| ((c[a] - r).max(0), (c[a] + r).min(d[a] - 1));
+                let (x0, x1) = span(0);
+                let (y0, y1) = span(1);
+                let (z0, z1) = span(2);
+                for z in z0..=z1 {
+                    for y in y0..=y1 {
+                        let row = ((z * d[1] + y) * d[0]) as usize;
+                        for x in x0 as usize..=x1 as usize {
+                            let cc = row + x;
+                            for &k in &self.items[self.start[cc] as usize..self.start[cc + 1] as usize] {
+                                f(k);
+                            }
+                        }
+                    }
+                }
+            }
+            None => {
+                for z in c[2] - r..=c[2] + r {
+                    for y in c[1] - r..=c[1] + r {
+                        for x in c[0] - r..=c[0] + r {
+                            let q = [x, y, z];
+                            let s = self.slot(&q);
+                            for at in self.start[s] as usize..self.start[s + 1] as usize {
+                                if self.keys[at] == q {
+                                    f(self.items[at]);
+                                }
+                            }
+                        }
                     }
                 }
             }
@@ -207,6 +260,40 @@ mod tests {
         let w = g.within(&x, &p, 0.2);
         let bw: Vec<u32> = (0..400u32).filter(|&k| (x[k as usize] - p).norm() <= 0.2).collect();
         assert_eq!(w, bw);
+    }
+
+    /// A few points thrown far from a compact cloud (fragments of a broken specimen)
+    /// switch the grid to hashed cells: the pairs and the queries stay exact, and a
+    /// query visits only the cells it asks for.
+    #[test]
+    fn far_points_hash_the_cells_and_stay_exact() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut x: Vec<Vector3<f64>> = (0..500).map(|_| Vector3::new(rng.gen(), rng.gen(), rng.gen())).collect();
+        x.push(Vector3::new(1e3, -2e4, 5.0));
+        x.push(Vector3::new(1e3 + 0.05, -2e4, 5.0));
+        x.push(Vector3::new(-1e9, 0.5, 0.5));
+        let r = vec![0.03; x.len()];
+        let g = CellGrid::build(&x, 0.1);
+        assert!(g.dims.is_none(), "a sparse set is hashed");
+        let got = g.pairs_within_gap(&x, &r, 0.02);
+        let mut want = vec![];
+        for i in 0..x.len() {
+            for j in i + 1..x.len() {
+                if (x[j] - x[i]).norm() - r[i] - r[j] <= 0.02 {
+                    want.push((i as u32, j as u32));
+                }
+            }
+        }
+        assert_eq!(got, want);
+        assert!(want.contains(&(501, 502)), "the far pair is found");
+        let mut visited = 0usize;
+        g.visit(&Vector3::new(0.5, 0.5, 0.5), 1, |_| visited += 1);
+        assert!(visited < 200, "a query visits its 27 cells, not the whole set ({visited} points)");
+        for p in [Vector3::new(0.5, 0.5, 0.5), Vector3::new(1e3, -2e4, 5.0)] {
+            let w = g.within(&x, &p, 0.15);
+            let bw: Vec<u32> = (0..x.len() as u32).filter(|&k| (x[k as usize] - p).norm() <= 0.15).collect();
+            assert_eq!(w, bw);
+        }
     }
 
     #[test]
