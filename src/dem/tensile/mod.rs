@@ -427,6 +427,8 @@ pub struct Record {
     pub inertial_number: f64,
     /// Mean |pair force| over mean |bond force| (F_p/F_b of Table 15).
     pub pair_to_bond_force: f64,
+    /// Time step at the record, s (the critical step follows bonds and pairs).
+    pub dt_s: f64,
 }
 
 /// An unloading branch (Figure 80).
@@ -700,6 +702,8 @@ struct Loading<'a> {
     peak: f64,
     stop_fraction: f64,
     max_strain: f64,
+    /// Bond-chain wave speed, m/s (the [`EJECTION_SPEED`] guard).
+    wave_speed: f64,
     done: Option<String>,
     error: Option<Error>,
 }
@@ -726,6 +730,7 @@ impl Loading<'_> {
             formed: c.formed,
             inertial_number: if pressure > 0.0 { self.rate * self.dbar / (pressure / self.rho).sqrt() } else { 0.0 },
             pair_to_bond_force: pair_to_bond(sim),
+            dt_s: sim.dt(),
             ..Record::default()
         };
         if self.volume_every > 0 && self.records.len() % self.volume_every == 0 {
@@ -775,6 +780,11 @@ impl Driver for Loading<'_> {
             return Ok(());
         }
         self.gauges.spheres.integrate(sim, self.every as f64 * sim.dt());
+        if let Some(why) = ejection(sim, self.wave_speed, self.records.last()) {
+            // the state is already an artefact: no record of it
+            self.done = Some(why);
+            return Ok(());
+        }
         match self.record(sim) {
             Ok(r) => {
                 self.peak = self.peak.max(r.stress_Pa);
@@ -943,6 +953,12 @@ pub fn run_on(
         let (lo, hi) = sim.elements.bounds();
         plast = plast.with_grains(g, lo.z, hi.z, SITE_BINS);
     }
+    // The bond-chain wave speed c = d̄·√(kₙA/m) (the ramp, the ejection guard).
+    let kbar = params.material().stiffness.evaluate(&Vector3::z()).map(|k| k.moment_stiffness().0)?
+        * std::f64::consts::PI
+        * (0.5 * params.bond_radius_factor * d).powi(2);
+    let mbar = params.density_kg_m3 * std::f64::consts::PI / 6.0 * d.powi(3);
+    let c = d * (kbar / mbar).sqrt();
     let profile0 = element_profile(sim, &spec.bottom, &spec.top);
     let mut drv = Loading {
         plast: Some(plast),
@@ -956,6 +972,7 @@ pub fn run_on(
         peak: 0.0,
         stop_fraction: params.stop_fraction,
         max_strain: params.max_strain,
+        wave_speed: c,
         done: None,
         error: None,
     };
@@ -970,12 +987,7 @@ pub fn run_on(
     let max_steps = (params.max_strain / (rate * dt)).ceil() as u64 * 3 + 20 * every;
     let mut steps = 0u64;
     // Ramp the grip speed up over ten transit times of a bond-chain wave along the
-    // specimen (c = d̄·√(kₙA/m)): a sudden start sends a stress wave ρcv through it.
-    let kbar = params.material().stiffness.evaluate(&Vector3::z()).map(|k| k.moment_stiffness().0)?
-        * std::f64::consts::PI
-        * (0.5 * params.bond_radius_factor * d).powi(2);
-    let mbar = params.density_kg_m3 * std::f64::consts::PI / 6.0 * d.powi(3);
-    let c = d * (kbar / mbar).sqrt();
+    // specimen: a sudden start sends a stress wave ρcv through it.
     let ramp = ((10.0 * spec.shape.height * d / (c * dt)).ceil() as u64).max(200);
     let rchunk = dense * (50 / dense).max(1);
     let nr = ramp.div_ceil(rchunk);
@@ -1016,6 +1028,9 @@ pub fn run_on(
         }
         let f = (last.gauge_strain.max(last.grip_strain) / span).clamp(0.0, 1.0);
         progress(0.25 + 0.75 * f, "loading");
+        if drv.done.is_none() && sim.dt() < DT_COLLAPSE * dt {
+            drv.done = Some(collapse_reason(sim, dt, &last));
+        }
     }
     let stop = drv.done.clone().unwrap_or_else(|| format!("step limit {max_steps} reached"));
     let counts = drv.plast.as_ref().map(|p| p.counts).unwrap_or_default();
@@ -1055,6 +1070,73 @@ pub fn run_on(
         wall_s: t0.elapsed().as_secs_f64(),
         threads: rayon::current_num_threads(),
     })
+}
+
+/// The loading stops when the time step has fallen below this fraction of its value at
+/// the start of the loading. The step follows the stiffest element (bonds and the pair
+/// potential's curvature at the current separations, [`crate::dem::timestep`]); a
+/// fourfold fall means elements pressed deep into the pair potential's core or a
+/// stiffness that runs away — numerical trouble, not a material's response — and the
+/// run would otherwise spend its step limit (sized on the initial step) crawling.
+pub const DT_COLLAPSE: f64 = 0.25;
+
+/// The stop reason of a loading whose time step collapsed: the step, its element and
+/// where the curve stood.
+fn collapse_reason(sim: &Simulation, dt0: f64, last: &Record) -> String {
+    let who = crate::dem::timestep::critical_of(sim)
+        .map(|(_, el)| {
+            let e = &sim.elements;
+            let near = (0..e.len())
+                .filter(|&k| k != el)
+                .map(|k| (e.x[k] - e.x[el]).norm() / (e.radius[k] + e.radius[el]))
+                .fold(f64::INFINITY, f64::min);
+            format!(" (set by element {el}, its nearest neighbour at {near:.3} of the radii's sum)")
+        })
+        .unwrap_or_default();
+    let reason = format!(
+        "time step collapsed to {:.3e} s, {:.0} % of the loading's initial {dt0:.3e} s{who}, at gauge strain {:.4} \
+         (stress {:.1} MPa): numerically unstable; soften the pair potential or lower the inertial number",
+        sim.dt(),
+        100.0 * sim.dt() / dt0,
+        last.gauge_strain,
+        last.stress_Pa * 1e-6
+    );
+    tracing::warn!("tensile run: {reason}");
+    reason
+}
+
+/// The loading stops when an element moves faster than this fraction of the bond-chain
+/// wave speed c = d̄·√(k̄/m̄). A quasi-static test moves its elements at about the grip
+/// speed, and even a fracture's debris at about σ/(ρc) — some 0.2 % of c at the UTS of a
+/// nickel alloy; an element shot off at a tenth of c has taken energy the integration
+/// created (a fracture avalanche whose approaches the step does not resolve), and
+/// everything measured after it (an extensometer whose marker flies off, a stress that
+/// seems to recover) is an artefact.
+pub const EJECTION_SPEED: f64 = 0.05;
+
+/// The stop reason when an element (grips aside) moves faster than
+/// [`EJECTION_SPEED`]·`c`, else `None`.
+fn ejection(sim: &Simulation, c: f64, last: Option<&Record>) -> Option<String> {
+    let e = &sim.elements;
+    let (mut vmax, mut who) = (0.0f64, 0usize);
+    for (k, v) in e.v.iter().enumerate() {
+        let n = v.norm_squared();
+        if n > vmax {
+            (vmax, who) = (n, k);
+        }
+    }
+    let vmax = vmax.sqrt();
+    if vmax.is_finite() && vmax <= EJECTION_SPEED * c {
+        return None;
+    }
+    let at = last.map(|r| format!(" after gauge strain {:.4} (stress {:.1} MPa)", r.gauge_strain, r.stress_Pa * 1e-6)).unwrap_or_default();
+    let reason = format!(
+        "element {who} moves at {vmax:.3e} m/s, {:.1} % of the bond wave speed {c:.3e} m/s{at}: numerically unstable \
+         (a fracture avalanche the time step does not resolve); the curve ends at the last record before it",
+        100.0 * vmax / c,
+    );
+    tracing::warn!("tensile run: {reason}");
+    Some(reason)
 }
 
 /// Unload a copy of the run from gauge strain `from` until the stress reaches zero.
@@ -1166,6 +1248,7 @@ pub fn curve_table(run: &TensileRun) -> crate::io::Table {
         .f64("gauge_height_m", f(&|x| x.gauge_height_m))
         .f64("inertial_number", f(&|x| x.inertial_number))
         .f64("pair_to_bond_force", f(&|x| x.pair_to_bond_force))
+        .f64("dt_s", f(&|x| x.dt_s))
 }
 
 /// The largest inertial number of the records whose stress is at least a tenth of the
