@@ -123,6 +123,6 @@ fn bad_ctf_and_crc_files_are_refused() {
     let e = ebsd::read(&d.path().join("cut.cpr")).unwrap_err().to_string();
     assert!(e.contains("cut.crc") && e.contains("does not match the header") && e.contains("25 B per point"), "{e}");
     // unknown format
-    let e = ebsd::read(&d.path().join("x.h5")).unwrap_err().to_string();
-    assert!(e.contains("x.h5") && e.contains("unknown EBSD format"), "{e}");
+    let e = ebsd::read(&d.path().join("x.xyz")).unwrap_err().to_string();
+    assert!(e.contains("x.xyz") && e.contains("unknown EBSD format"), "{e}");
 }

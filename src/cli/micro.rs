@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{bail, Context};
-use clap::Subcommand;
+use clap::{Args, Subcommand, ValueEnum};
 use rand::SeedableRng;
 
 use matpipe::micro::analysis::{analyse, AnalysisParams};
@@ -15,13 +15,83 @@ use matpipe::micro::taylor::mean_taylor_factor;
 use matpipe::micro::tessellation::fit::{fit, FitParams, Target};
 use matpipe::micro::{ebsd, inputs, phase_id};
 
+/// Euler-angle unit of a column text map.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum Angles {
+    Rad,
+    Deg,
+}
+
+/// Decimal mark of a column text map.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum Decimal {
+    Point,
+    Comma,
+}
+
+/// Euler frame of a column text map.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum Frame {
+    /// The map frame (x right, y down): no rotation.
+    Map,
+    /// OIM's frame: rotated by 90° about the normal, as for .ang.
+    Tsl,
+}
+
+/// How to read a column text map (any text file with one point per line).
+#[derive(Args, Debug, Clone)]
+pub struct MapText {
+    /// Columns of a column text map, in order, e.g. phi1,Phi,phi2,x,y,phase (`_` skips one; ci, iq, mad, bc, bs, bands, error, fit, sem are kept). Default: the file's header line.
+    #[arg(long)]
+    columns: Option<String>,
+    /// Euler-angle unit of a column text map (x, y are µm).
+    #[arg(long, value_enum)]
+    angles: Option<Angles>,
+    /// Decimal mark of a column text map.
+    #[arg(long, value_enum)]
+    decimal: Option<Decimal>,
+    /// Euler frame of a column text map (default: map).
+    #[arg(long, value_enum)]
+    euler_frame: Option<Frame>,
+}
+
+impl MapText {
+    fn options(&self) -> anyhow::Result<ebsd::TextOptions> {
+        let columns = self.columns.as_deref().map(ebsd::columns::parse_columns).transpose().map_err(|m| anyhow::anyhow!("--columns {m}"))?;
+        Ok(ebsd::TextOptions {
+            columns,
+            angles: self.angles.map(|a| match a {
+                Angles::Rad => ebsd::AngleUnit::Rad,
+                Angles::Deg => ebsd::AngleUnit::Deg,
+            }),
+            decimal_comma: matches!(self.decimal, Some(Decimal::Comma)),
+            frame: self.euler_frame.map(|f| match f {
+                Frame::Map => ebsd::EulerFrame::Map,
+                Frame::Tsl => ebsd::EulerFrame::Tsl,
+            }),
+        })
+    }
+    fn declared(&self) -> bool {
+        self.columns.is_some()
+    }
+    /// Refuse text options for a file that is read as a plain list, not a map.
+    fn refuse_for_list(&self, f: &std::path::Path) -> anyhow::Result<()> {
+        if self.angles.is_some() || self.decimal.is_some() || self.euler_frame.is_some() {
+            bail!("{}: --angles, --decimal and --euler-frame read a column text EBSD map; declare its columns with --columns (without them the file is a plain list)", f.display());
+        }
+        Ok(())
+    }
+}
+
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Analyse an EBSD map: grains, twins, size/shape statistics, Σ3/Σ9 fractions, Taylor factor.
     Ebsd {
-        /// Map file: .ang (EDAX/TSL), .ctf (Oxford), .cpr or .crc (Oxford binary; both files beside each other).
+        /// Map file: .ang (EDAX/TSL), .ctf (Oxford), .cpr or .crc (Oxford binary; both files beside each other), or column text (.txt, .csv, .tsv, .dat with a header line, or any file with --columns).
         #[arg(long)]
         input: PathBuf,
+        #[command(flatten)]
+        text: MapText,
         /// Grain-boundary disorientation threshold, degrees.
         #[arg(long, default_value_t = 15.0)]
         threshold_deg: f64,
@@ -55,6 +125,9 @@ pub enum Command {
         /// Orientation list (CSV/text: q_w,q_x,q_y,q_z or phi1_deg,Phi_deg,phi2_deg, optional weight), or an EBSD map (area-weighted grains).
         #[arg(long, conflicts_with = "random")]
         orientations: Option<PathBuf>,
+        /// Read --orientations as a column text EBSD map (with --columns).
+        #[command(flatten)]
+        text: MapText,
         /// Number of uniformly random orientations instead.
         #[arg(long)]
         random: Option<usize>,
@@ -76,6 +149,9 @@ pub enum Command {
         /// Target: an EBSD map (twins merged) or a list of section diameters (column ecd_um, µm).
         #[arg(long, conflicts_with = "ecd_lognormal")]
         target: Option<PathBuf>,
+        /// Read --target as a column text EBSD map (with --columns).
+        #[command(flatten)]
+        text: MapText,
         /// Target: log-normal section diameters MU,SIGMA (ln µm).
         #[arg(long)]
         ecd_lognormal: Option<String>,
@@ -121,9 +197,9 @@ fn is_map(p: &std::path::Path) -> bool {
 
 pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
     match cmd {
-        Command::Ebsd { input, threshold_deg, min_grain_px, phase, fill_passes, exclude_twins, min_ci, max_mad_deg, axis, json } => {
+        Command::Ebsd { input, text, threshold_deg, min_grain_px, phase, fill_passes, exclude_twins, min_ci, max_mad_deg, axis, json } => {
             let axis = parse_vec3(axis)?;
-            let map = ebsd::read(input)?;
+            let map = ebsd::read_with(input, &text.options()?)?;
             let phase = phase.as_deref().map(|n| phase_id(&map, n)).transpose()?;
             let prm = AnalysisParams {
                 segment: SegmentParams { threshold_deg: *threshold_deg, min_grain_px: *min_grain_px, phase, min_ci: *min_ci, max_mad: *max_mad_deg, fill_passes: *fill_passes },
@@ -143,16 +219,19 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
                 println!("analysis wall time {:.3} s", a.wall_s);
             }
         }
-        Command::Taylor { orientations, random, seed, axis, json } => {
+        Command::Taylor { orientations, text, random, seed, axis, json } => {
             let axis = parse_vec3(axis)?;
             let t0 = std::time::Instant::now();
             let (qs, w) = match (orientations, random) {
-                (Some(f), _) if is_map(f) => {
-                    let map = ebsd::read(f)?;
+                (Some(f), _) if is_map(f) || text.declared() => {
+                    let map = ebsd::read_with(f, &text.options()?)?;
                     let a = analyse(&map, &map_defaults())?;
                     (a.seg.grains.iter().map(|g| g.orientation).collect::<Vec<Quat>>(), Some(a.seg.grains.iter().map(|g| g.area_um2).collect::<Vec<f64>>()))
                 }
-                (Some(f), _) => inputs::read_orientations(f)?,
+                (Some(f), _) => {
+                    text.refuse_for_list(f)?;
+                    inputs::read_orientations(f)?
+                }
                 (None, Some(n)) => {
                     if *n == 0 {
                         bail!("--random: needs at least 1 orientation");
@@ -169,13 +248,16 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
                 println!("Taylor factor M = {m:.4} ({} orientations, axis {axis:?})", qs.len());
             }
         }
-        Command::Tessellate { grains, target, ecd_lognormal, seed, closed, iterations, voxels_per_grain, out, json } => {
+        Command::Tessellate { grains, target, text, ecd_lognormal, seed, closed, iterations, voxels_per_grain, out, json } => {
             let tgt = match (target, ecd_lognormal) {
-                (Some(f), _) if is_map(f) => {
-                    let map = ebsd::read(f)?;
+                (Some(f), _) if is_map(f) || text.declared() => {
+                    let map = ebsd::read_with(f, &text.options()?)?;
                     Target::Sample(analyse(&map, &map_defaults())?.twins_merged.ecd_um)
                 }
-                (Some(f), _) => Target::Sample(inputs::read_diameters(f)?),
+                (Some(f), _) => {
+                    text.refuse_for_list(f)?;
+                    Target::Sample(inputs::read_diameters(f)?)
+                }
                 (None, Some(s)) => {
                     let v: Vec<f64> = s.split(',').map(|t| t.trim().parse::<f64>()).collect::<Result<_, _>>().with_context(|| format!("--ecd-lognormal `{s}`: expected MU,SIGMA"))?;
                     if v.len() != 2 {

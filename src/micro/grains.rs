@@ -159,11 +159,23 @@ pub fn segment(map: &EbsdMap, prm: &SegmentParams) -> Result<Segmentation> {
     for ph in &map.phases {
         let used = prm.phase.map_or(true, |p| p == ph.id);
         if used && ph.symmetry != Symmetry::Cubic && map.phase.iter().any(|&p| p == ph.id) {
+            let cubic: Vec<String> = map.phases.iter().filter(|p| p.symmetry == Symmetry::Cubic).map(|p| format!("`{}`", p.name)).collect();
+            let choose = if cubic.is_empty() { "the map has no m-3m phase".to_owned() } else { format!("select one of the m-3m phases: {}", cubic.join(", ")) };
+            let why = if ph.symmetry.laue() == "m-3" {
+                " (m-3 is cubic, but its 12 proper rotations do not identify orientations 90° apart about ⟨100⟩, which an m-3m analysis merges)"
+            } else {
+                ""
+            };
             return Err(Error::input(
                 file,
                 None,
                 Some("phase"),
-                format!("phase {} `{}` has symmetry {:?}; only cubic (m-3m) phases can be analysed — select a cubic phase", ph.id, ph.name, ph.symmetry),
+                format!(
+                    "phase {} `{}` has {}; the grain, misorientation, twin and Taylor analysis handles only the cubic Laue class m-3m (point groups 432, -43m, m-3m){why}; {choose}",
+                    ph.id,
+                    ph.name,
+                    ph.symmetry.describe()
+                ),
             ));
         }
     }

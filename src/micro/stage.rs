@@ -4,7 +4,11 @@
 //!
 //! | key | default | meaning |
 //! |---|---|---|
-//! | `map` | `data/micro/defdap_ni_superalloy/testDataEBSD.cpr` | EBSD map (.ang, .ctf, .cpr/.crc) |
+//! | `map` | `data/micro/defdap_ni_superalloy/testDataEBSD.cpr` | EBSD map (.ang, .ctf, .cpr/.crc, column text .txt/.csv/.tsv/.dat) |
+//! | `columns` | from the header line | column text: the file's columns, e.g. `"phi1,Phi,phi2,x,y,phase"` ([`super::ebsd::columns`]) |
+//! | `angles` | from the header names | column text: Euler-angle unit, `"rad"` or `"deg"` |
+//! | `decimal` | `"point"` | column text: `"comma"` for a decimal comma |
+//! | `euler_frame` | `"map"` | column text: `"tsl"` for OIM's Euler frame (rotated 90° as in .ang) |
 //! | `phase` | all | phase name to analyse |
 //! | `threshold_deg` | 15 | segmentation threshold, ° |
 //! | `min_grain_px` | 5 | smallest grain, points |
@@ -83,6 +87,14 @@ fn d_swaps() -> usize {
 pub struct Params {
     #[serde(default = "d_map")]
     pub map: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub columns: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub angles: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub decimal: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub euler_frame: Option<String>,
     #[serde(default)]
     pub phase: Option<String>,
     #[serde(default = "d_thr")]
@@ -114,6 +126,16 @@ pub struct Params {
 /// The `micro` stage.
 pub struct MicroStage;
 
+/// The column-text options of `p`; `Err((key, message))` names the scene key.
+fn text_options(p: &Params) -> std::result::Result<ebsd::TextOptions, (&'static str, String)> {
+    Ok(ebsd::TextOptions {
+        columns: p.columns.as_deref().map(ebsd::columns::parse_columns).transpose().map_err(|m| ("micro.columns", m))?,
+        angles: p.angles.as_deref().map(ebsd::AngleUnit::parse).transpose().map_err(|m| ("micro.angles", m))?,
+        decimal_comma: p.decimal.as_deref().map(ebsd::columns::parse_decimal).transpose().map_err(|m| ("micro.decimal", m))?.unwrap_or(false),
+        frame: p.euler_frame.as_deref().map(ebsd::EulerFrame::parse).transpose().map_err(|m| ("micro.euler_frame", m))?,
+    })
+}
+
 /// Resolve a phase name to its id on `map` (error naming the file and the phases).
 pub fn phase_id(map: &ebsd::EbsdMap, name: &str) -> Result<u32> {
     map.phase_by_name(name).map(|p| p.id).ok_or_else(|| {
@@ -144,6 +166,14 @@ impl Stage for MicroStage {
             }
             inputs.push(other);
         }
+        let topt = text_options(&p).map_err(|(k, m)| scene.error(k, m))?;
+        let text_ext = ebsd::TEXT_EXTENSIONS.contains(&ext.as_str());
+        if topt.declares_text_options() && topt.columns.is_none() && !text_ext {
+            return Err(scene.error(
+                "micro.map",
+                format!("{}: `angles`, `decimal` and `euler_frame` apply to column text (.txt, .csv, .tsv, .dat, or declared `columns`)", map.display()),
+            ));
+        }
         scene.check_range("micro.threshold_deg", p.threshold_deg, 0.5, 62.0, "°")?;
         scene.check_range("micro.min_grain_px", p.min_grain_px as f64, 1.0, 1e6, "points")?;
         scene.check_range("micro.fill_passes", p.fill_passes as f64, 0.0, 100.0, "passes")?;
@@ -163,7 +193,8 @@ impl Stage for MicroStage {
         let p: Params = serde_json::from_value(cfg.params.clone()).map_err(|e| Error::stage("micro", e.to_string()))?;
         let out = ctx.out_dir.clone();
         let t0 = Instant::now();
-        let map = ebsd::read(&cfg.inputs[0])?;
+        let topt = text_options(&p).map_err(|(k, m)| Error::stage("micro", format!("{k}: {m}")))?;
+        let map = ebsd::read_with(&cfg.inputs[0], &topt)?;
         let t_read = t0.elapsed().as_secs_f64();
         let phase = p.phase.as_deref().map(|n| phase_id(&map, n)).transpose()?;
         let aprm = AnalysisParams {

@@ -25,7 +25,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use super::ctf::laue_symmetry;
+use super::ctf::{laue_symmetry, LAUE_ACCEPTED};
 use super::map::{square_rows, EbsdMap, Grid, Phase};
 use crate::error::{Error, Result};
 use crate::micro::orientation::from_bunge;
@@ -36,7 +36,7 @@ type Ini = BTreeMap<String, BTreeMap<String, (usize, String)>>;
 fn parse_ini(text: &str) -> Ini {
     let mut out: Ini = BTreeMap::new();
     let mut sec = String::new();
-    for (ln, line) in text.lines().enumerate() {
+    for (ln, line) in super::text::lines(text.strip_prefix('\u{feff}').unwrap_or(text)) {
         let t = line.trim();
         if let Some(s) = t.strip_prefix('[').and_then(|s| s.strip_suffix(']')) {
             sec = s.to_owned();
@@ -72,7 +72,7 @@ pub fn read(path: &Path) -> Result<EbsdMap> {
     let crc = path.with_extension("crc");
     let text = std::fs::read(&cpr).map_err(|e| Error::io(&cpr, e))?;
     let data = std::fs::read(&crc).map_err(|e| Error::io(&crc, e))?;
-    parse(&String::from_utf8_lossy(&text), &cpr, &data, &crc)
+    parse(&super::text::decode(&text, &cpr, ".cpr")?, &cpr, &data, &crc)
 }
 
 /// Parse a `.cpr` header and `.crc` bytes.
@@ -102,12 +102,15 @@ pub fn parse(cpr_text: &str, cpr: &Path, data: &[u8], crc: &Path) -> Result<Ebsd
     for k in 1..=np {
         let sec = format!("Phase{k}");
         let name = get(&sec, "StructureName")?.1;
-        let laue = get(&sec, "LaueGroup")?.1;
+        let (lln, laue) = get(&sec, "LaueGroup")?;
+        let symmetry = laue_symmetry(&laue).ok_or_else(|| {
+            Error::input(cpr, Some(lln), Some(&format!("[{sec}] LaueGroup")), format!("Laue group `{laue}` is not recognised; accepted: {LAUE_ACCEPTED}"))
+        })?;
         let lat: Vec<f64> = ["a", "b", "c", "alpha", "beta", "gamma"].iter().filter_map(|key| num(&sec, key).ok()).collect();
         phases.push(Phase {
             id: k as u32,
             name,
-            symmetry: laue_symmetry(&laue),
+            symmetry,
             lattice: (lat.len() == 6).then(|| [lat[0], lat[1], lat[2], lat[3], lat[4], lat[5]]),
         });
     }

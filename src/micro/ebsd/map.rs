@@ -24,19 +24,39 @@ pub enum Grid {
     Hex,
 }
 
-/// Crystal symmetry of a phase as far as this module needs it.
+/// Crystal symmetry of a phase as far as this module needs it: its Laue class (see
+/// [`super::symmetry`] for the codes each format writes).
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Symmetry {
-    /// Laue group m-3m (proper rotations 432).
+    /// Laue class m-3m (proper rotations 432).
     Cubic,
-    /// Any other symmetry (named by the file's code); orientation analysis refuses it.
+    /// Any other Laue class, by its symbol (`6/mmm`, `m-3`, `-3m`, ...); the
+    /// orientation analysis refuses it.
     Other(String),
+}
+
+impl Symmetry {
+    /// The Laue-class symbol.
+    pub fn laue(&self) -> &str {
+        match self {
+            Symmetry::Cubic => "m-3m",
+            Symmetry::Other(s) => s,
+        }
+    }
+    /// `Laue class 6/mmm (hexagonal)`, for messages.
+    pub fn describe(&self) -> String {
+        match super::symmetry::laue_by_symbol(self.laue()) {
+            Some(l) => format!("Laue class {} ({})", l.symbol, l.system),
+            None => format!("symmetry `{}`", self.laue()),
+        }
+    }
 }
 
 /// A phase of the map.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Phase {
-    /// Phase id as written in the data (1-based; 0 means not indexed).
+    /// Phase id of the map's `phase` column (≥ 1; 0 means not indexed). Readers whose
+    /// files number phases from 0 renumber them 1, 2, ... in header order.
     pub id: u32,
     /// Name.
     pub name: String,

@@ -1,31 +1,77 @@
-//! EBSD map readers: EDAX/TSL `.ang`, Oxford `.ctf`, Oxford binary `.cpr` + `.crc`.
+//! EBSD map readers: EDAX/TSL `.ang`, Oxford `.ctf`, Oxford binary `.cpr` + `.crc`, and
+//! column text with declared or headed columns.
 //!
 //! Every reader returns an [`EbsdMap`] in one convention: Bunge Euler angles turned
 //! into passive sample → crystal quaternions, expressed in the map's x–y frame (see
 //! each reader for the frame correction it applies), phase 0 for unindexed points,
-//! quality columns by name. Errors name the file, the line (text formats) or point
-//! (binary) and the field.
+//! quality columns by name, each phase's Laue class ([`symmetry`]). Errors name the
+//! file, the line (text formats) or point (binary) and the field. The text readers
+//! accept a UTF-8 BOM and LF, CRLF or CR line ends, and refuse binary data
+//! ([`text`]).
+//!
+//! HDF5 maps (`.h5ebsd`, `.h5oina`) are not read: convert them to `.ang`/`.ctf` (or
+//! column text) with the acquisition software, MTEX, orix or kikuchipy.
 
 pub mod ang;
+pub mod columns;
 pub mod cpr;
 pub mod ctf;
 pub mod map;
+pub mod symmetry;
+pub mod text;
 
 use std::path::Path;
 
+pub use columns::{AngleUnit, Column, EulerFrame, TextOptions};
 pub use map::{EbsdMap, Grid, Phase, Symmetry};
 
 use crate::error::{Error, Result};
 
-/// Read a map, choosing the reader from the extension (`.ang`, `.ctf`, `.cpr`, `.crc`).
+/// Extensions read as column text when no columns are declared.
+pub const TEXT_EXTENSIONS: [&str; 4] = ["txt", "csv", "tsv", "dat"];
+
+/// Read a map, choosing the reader from the extension (`.ang`, `.ctf`, `.cpr`, `.crc`;
+/// `.txt`, `.csv`, `.tsv`, `.dat` as column text with a header line).
 pub fn read(path: &Path) -> Result<EbsdMap> {
+    read_with(path, &TextOptions::default())
+}
+
+/// Read a map with column-text options: declared columns make any file column text
+/// (a `.ang`'s `#` lines are then comments); the other options need a column text
+/// file and are refused for the formats that carry their own units and frames.
+pub fn read_with(path: &Path, opt: &TextOptions) -> Result<EbsdMap> {
     let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
-    let map = match ext.as_str() {
-        "ang" => ang::read(path)?,
-        "ctf" => ctf::read(path)?,
-        "cpr" | "crc" => cpr::read(path)?,
-        _ => {
-            return Err(Error::input(path, None, None, "unknown EBSD format; expected a .ang, .ctf, .cpr or .crc file"))
+    let map = if opt.columns.is_some() || TEXT_EXTENSIONS.contains(&ext.as_str()) {
+        columns::read(path, opt)?
+    } else {
+        if opt.declares_text_options() {
+            return Err(Error::input(
+                path,
+                None,
+                None,
+                "angle unit, decimal mark and Euler frame are column-text options (with declared columns or a .txt/.csv/.tsv/.dat file); this format carries its own",
+            ));
+        }
+        match ext.as_str() {
+            "ang" => ang::read(path)?,
+            "ctf" => ctf::read(path)?,
+            "cpr" | "crc" => cpr::read(path)?,
+            "h5" | "hdf5" | "h5ebsd" | "h5oina" | "oh5" | "edaxh5" => {
+                return Err(Error::input(
+                    path,
+                    None,
+                    None,
+                    "HDF5 EBSD maps are not read; export the map as .ang, .ctf or column text (.txt/.csv with --columns) and give that",
+                ))
+            }
+            _ => {
+                return Err(Error::input(
+                    path,
+                    None,
+                    None,
+                    "unknown EBSD format; expected a .ang, .ctf, .cpr or .crc file, or column text (.txt, .csv, .tsv, .dat, or any file with declared columns)",
+                ))
+            }
         }
     };
     if map.is_empty() {
