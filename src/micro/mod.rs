@@ -7,7 +7,7 @@
 //! | [`quat`] | unit quaternions |
 //! | [`orientation`] | Bunge Euler angles, cubic symmetry, disorientation, mean orientation, IPF |
 //! | [`csl`] | Σ3 / Σ9 boundaries, Brandon criterion |
-//! | [`ebsd`] | `.ang`, `.ctf`, `.cpr/.crc` readers |
+//! | [`ebsd`] | `.ang`, `.ctf`, `.cpr/.crc` and column text readers (docs/ebsd.md) |
 //! | [`grains`] | segmentation, twin merging |
 //! | [`stats`] | size/shape distributions, log-normal fit, ellipse fit, KS and L2 distances |
 //! | [`texture`] | pole figures, inverse pole figures, fibre strength |
