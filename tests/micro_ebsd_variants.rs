@@ -445,6 +445,11 @@ fn bom_crlf_cr_truncation_and_binary_data_are_read_or_refused_by_line() {
         let line = 1 + text.as_bytes()[..200].iter().filter(|&&c| c == b'\n').count();
         assert!(e.contains(&format!("bin{name}")) && e.contains(&format!("line {line}")) && e.contains("binary data"), "{name}: {e}");
     }
+    // a corrupt header asking for more points than the file holds: refused, not allocated
+    let e = ebsd::read(&write(d.path(), "huge.ang", &ang.replace("# NROWS: 8", "# NROWS: 800000000000000"))).unwrap_err().to_string();
+    assert!(e.contains("huge.ang") && e.contains("line 30") && e.contains("NROWS 800000000000000") && e.contains("truncated"), "{e}");
+    let e = ebsd::read(&write(d.path(), "huge.ctf", &ctf.replace("XCells\t8", "XCells\t4000000000000"))).unwrap_err().to_string();
+    assert!(e.contains("huge.ctf") && e.contains("line 15") && e.contains("XCells 4000000000000"), "{e}");
     // a real binary (.crc) given as .ang
     let crc = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/micro/defdap_ni_superalloy/testDataEBSD.crc");
     let f = d.path().join("renamed.ang");

@@ -135,8 +135,8 @@ pub fn parse(cpr_text: &str, cpr: &Path, data: &[u8], crc: &Path) -> Result<Ebsd
             return Err(Error::input(cpr, None, Some("[Fields]"), format!("no {e} field listed")));
         }
     }
-    let n = nx * ny;
-    if data.len() != n * rec {
+    let n = nx.saturating_mul(ny);
+    if n.checked_mul(rec) != Some(data.len()) {
         return Err(Error::input(
             crc,
             None,
@@ -145,7 +145,7 @@ pub fn parse(cpr_text: &str, cpr: &Path, data: &[u8], crc: &Path) -> Result<Ebsd
                 "size {} B does not match the header {}: xCells {nx} × yCells {ny} × {rec} B per point = {} B",
                 data.len(),
                 cpr.display(),
-                n * rec
+                n.saturating_mul(rec)
             ),
         ));
     }

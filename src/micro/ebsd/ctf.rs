@@ -165,7 +165,18 @@ pub fn parse(text: &str, path: &Path) -> Result<EbsdMap> {
         .iter()
         .filter_map(|n| idx(n).map(|i| (n.to_string(), i)))
         .collect();
-    let n = nx * ny;
+    let line_count = text::lines(text).count();
+    let n = match nx.checked_mul(ny) {
+        Some(n) if n <= line_count => n,
+        _ => {
+            return Err(Error::input(
+                path,
+                Some(header_line + 1),
+                Some("XCells"),
+                format!("the header declares XCells {nx} × YCells {ny} points, more than the file's {line_count} lines (truncated file?)"),
+            ))
+        }
+    };
     let (mut x, mut y, mut q, mut ph) = (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
     let mut fields: BTreeMap<String, Vec<f32>> = extra.iter().map(|(k, _)| (k.clone(), Vec::with_capacity(n))).collect();
     let ncol = cols.len();
