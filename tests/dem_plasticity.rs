@@ -181,6 +181,30 @@ fn unstable_time_step_is_refused_naming_the_element() {
     assert_eq!(sim.steps(), 0, "nothing was integrated");
 }
 
+/// An element shot off at 3 km/s — far above 5 % of the bond wave speed (about 5 km/s),
+/// below the runaway guard's half radius a step; what a fracture avalanche the step does
+/// not resolve does — stops the loading at once, with the reason, instead of running on
+/// with an extensometer whose markers fly off.
+#[test]
+fn an_element_shot_off_stops_the_loading_with_its_reason() {
+    let p = TensileParams { elements: 800, spheres: 20, sphere_elements: 30.0, max_strain: 0.05, records: 200, ..TensileParams::table11() };
+    let mut spec = tensile::Specimen::generate(&p.specimen(), 1, |_| {}).unwrap();
+    let e = &spec.sim.elements;
+    let k = (0..e.len()).min_by(|&a, &b| (e.x[a] - spec.centre).norm().total_cmp(&(e.x[b] - spec.centre).norm())).unwrap();
+    spec.sim.elements.v[k] = nalgebra::Vector3::new(3e3, 0.0, 0.0);
+    let r = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap()
+        .install(|| tensile::run_on(spec, &p, None, 0.0, std::time::Instant::now(), |_, _| {}))
+        .unwrap();
+    assert!(r.stop.contains("bond wave speed") && r.stop.contains("numerically unstable"), "{}", r.stop);
+    assert!(r.records.len() <= 2, "{} records after the ejection", r.records.len());
+    // the same specimen without the kick loads to its maximum strain or fails
+    let q = run_on(2, &TensileParams { max_strain: 0.004, ..p });
+    assert!(!q.stop.contains("numerically unstable"), "{}", q.stop);
+}
+
 /// The unloading modulus of Figure 80 (unload to zero stress, symmetric trimming)
 /// matches the loading modulus.
 #[test]

@@ -7,7 +7,9 @@
 //!   measurement spheres' mean strains over the elastic section the R² procedure
 //!   chose (Tables 16–17 report both); `ν` their mean.
 //! * **Strain to failure** — the extensometer strain at which the stress, past the UTS,
-//!   first falls below `failure_fraction·UTS` (default ½), linearly interpolated.
+//!   first falls below `failure_fraction·UTS` (default ½), linearly interpolated; or,
+//!   when the loading ended past the UTS at an element's ejection (a fracture avalanche,
+//!   [`super::EJECTION_SPEED`]), the last record's strain: the fracture's onset.
 //! * **Volume** (§2.2.6.5, Eq. 66–68) of the gauge section from the centres of the
 //!   elements first in it: `ΔV/V₀`, the plastic part `ΔV/V₀ − σ(1 − 2ν)/E`,
 //!   `α = (ΔV/V₀ − σ(1 − 2ν)/E)/(ε − σ/E)` averaged from the 0.2 % yield to the UTS,
@@ -186,7 +188,9 @@ pub fn analyse(run: &TensileRun) -> Result<TensileSummary> {
     let time: Vec<f64> = r.iter().map(|x| x.time_s).collect();
     let iu = crate::tensile::properties::uts_index(&stress);
     // The curve up to failure (the analysis of a measured test sees no post-fracture tail).
-    let fail = failure_strain(&strain, &stress, run.params.failure_fraction);
+    // A loading that ended at an ejection past the UTS has failed there.
+    let fail = failure_strain(&strain, &stress, run.params.failure_fraction)
+        .or_else(|| (run.ejected && iu + 1 < strain.len()).then(|| strain[strain.len() - 1]));
     let end = match fail {
         Some(f) => strain.iter().position(|&e| e >= f).unwrap_or(strain.len()).max(iu + 1),
         None => strain.len(),

@@ -493,6 +493,11 @@ pub struct TensileRun {
     pub steps: u64,
     /// Why the run stopped.
     pub stop: String,
+    /// The loading ended at an element's ejection ([`EJECTION_SPEED`]): past the UTS the
+    /// analysis takes the last record's strain as the strain to failure (the fracture's
+    /// onset); before it the run has none.
+    #[serde(default)]
+    pub ejected: bool,
     /// Wall time of the box generation, s.
     pub generation_s: f64,
     /// Wall time of the loading, s.
@@ -704,6 +709,8 @@ struct Loading<'a> {
     max_strain: f64,
     /// Bond-chain wave speed, m/s (the [`EJECTION_SPEED`] guard).
     wave_speed: f64,
+    /// [`Loading::done`] by an ejection.
+    ejected: bool,
     done: Option<String>,
     error: Option<Error>,
 }
@@ -783,6 +790,7 @@ impl Driver for Loading<'_> {
         if let Some(why) = ejection(sim, self.wave_speed, self.records.last()) {
             // the state is already an artefact: no record of it
             self.done = Some(why);
+            self.ejected = true;
             return Ok(());
         }
         match self.record(sim) {
@@ -973,6 +981,7 @@ pub fn run_on(
         stop_fraction: params.stop_fraction,
         max_strain: params.max_strain,
         wave_speed: c,
+        ejected: false,
         done: None,
         error: None,
     };
@@ -1033,6 +1042,7 @@ pub fn run_on(
         }
     }
     let stop = drv.done.clone().unwrap_or_else(|| format!("step limit {max_steps} reached"));
+    let ejected = drv.ejected;
     let counts = drv.plast.as_ref().map(|p| p.counts).unwrap_or_default();
     let sites = drv.plast.as_ref().and_then(|p| p.sites.clone());
     let records = std::mem::take(&mut drv.records);
@@ -1065,6 +1075,7 @@ pub fn run_on(
         unloading,
         steps,
         stop,
+        ejected,
         generation_s,
         loading_s: t_load.elapsed().as_secs_f64(),
         wall_s: t0.elapsed().as_secs_f64(),
