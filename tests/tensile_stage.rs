@@ -3,6 +3,9 @@
 //! creep summaries against Table 5, the calibration targets (Table 14 or Tables 2–4), the
 //! report section, and scene and input errors.
 
+#[path = "common/noisy_curve.rs"]
+mod noisy_curve;
+
 use std::fs;
 use std::path::Path;
 
@@ -245,6 +248,61 @@ fn known_answer_curve_through_the_scene_and_report() {
     }
     let md = fs::read_to_string(d.path().join("reports/t/report.md")).unwrap();
     assert!(md.contains("DEM targets") && md.contains("seed Table 2") && md.contains("time to 2.00% creep strain"));
+}
+
+/// The scene text of a third curve, the noisy stainless-like one, and its file.
+fn noisy_entry(root: &Path, modulus: &str) -> String {
+    fs::write(root.join("data/tensile/noisy.csv"), noisy_curve::csv(7)).unwrap();
+    format!(
+        r#"{modulus}
+
+[[tensile.curves]]
+name = "noisy"
+file = "data/tensile/noisy.csv"
+material = "stainless-like"
+columns = {{ strain_col = "strain", strain_unit = "fraction", stress_col = "stress_MPa", stress_unit = "MPa" }}
+"#
+    )
+}
+
+#[test]
+fn noisy_curve_is_analysed_with_its_modulus_flagged_and_r2_min_in_the_scene() {
+    let d = fixture(false, "");
+    let scene = d.path().join("pipeline/t.toml");
+    let text = fs::read_to_string(&scene).unwrap();
+    let with = |modulus: &str| text.replacen("[tensile]
+", &format!("[tensile]
+{}", noisy_entry(d.path(), modulus)), 1);
+    fs::write(&scene, with("")).unwrap();
+    let v = run(d.path()).unwrap();
+    let noisy = v["curves"].as_array().unwrap().iter().find(|c| c["name"] == "noisy").unwrap();
+    let p = &noisy["properties"];
+    assert_eq!(p["E_reliable"], serde_json::json!(false), "{p}");
+    assert!(p["r2_max"].as_f64().unwrap() < 0.99);
+    let (uts, _) = noisy_curve::uts();
+    assert!((p["uts_MPa"].as_f64().unwrap() * 1e6 / uts - 1.0).abs() < 0.01);
+    assert!(p["yield_0p2_MPa"].as_f64().is_some());
+    for k in ["k1", "k2"] {
+        let c = v["curves"].as_array().unwrap().iter().find(|c| c["name"] == k).unwrap();
+        assert_eq!(c["properties"]["E_reliable"], serde_json::json!(true), "{k}");
+    }
+    let warned = |v: &serde_json::Value| {
+        v["warnings"].as_array().unwrap().iter().any(|w| {
+            let w = w.as_str().unwrap();
+            w.contains("curve `noisy`") && w.contains("not reliable") && w.contains("r2_min")
+        })
+    };
+    assert!(warned(&v), "{}", v["warnings"]);
+    // the calibration targets downstream stages read are untouched
+    assert!(v["calibration"]["E_GPa"].as_f64().unwrap() > 0.0);
+    let md = fs::read_to_string(d.path().join("reports/t/report.md")).unwrap();
+    assert!(md.contains("(unreliable)") && md.contains("curve `noisy`"), "report");
+    // the scene's criterion
+    fs::write(&scene, with("[tensile.analysis.modulus]\nr2_min = 0.95")).unwrap();
+    let v = run(d.path()).unwrap();
+    let noisy = v["curves"].as_array().unwrap().iter().find(|c| c["name"] == "noisy").unwrap();
+    assert_eq!(noisy["properties"]["E_reliable"], serde_json::json!(true));
+    assert!(!warned(&v));
 }
 
 #[test]

@@ -5,7 +5,7 @@ use std::process::ExitCode;
 
 use clap::{Args, Subcommand};
 
-use matpipe::tensile::analysis::{analyse_curve, AnalysisOptions};
+use matpipe::tensile::analysis::{analyse_curve_tolerant, unreliable_modulus_note, AnalysisOptions};
 use matpipe::tensile::creep::CreepCurve;
 use matpipe::tensile::curve::Curve;
 use matpipe::tensile::reader::{load_curve, strain_factor, time_factor, ColumnSpec, RawTable};
@@ -88,6 +88,10 @@ pub struct AnalyzeArgs {
     /// Toe handling in the R² procedure: auto | none.
     #[arg(long, default_value = "auto")]
     pub toe: String,
+    /// R² a fitting section must reach for E to count as reliable (0–1). Below it the
+    /// best section's E is used and flagged (`E_reliable: false`, a warning).
+    #[arg(long, default_value_t = 0.99)]
+    pub r2_min: f64,
     /// Serration threshold in units of the elastic-fit noise RMS.
     #[arg(long, default_value_t = 5.0)]
     pub serration_sigma: f64,
@@ -155,16 +159,27 @@ fn analyze(a: &AnalyzeArgs) -> anyhow::Result<ExitCode> {
     let curve = Curve::loading_envelope(&loaded.strain, &loaded.stress_pa, loaded.time_s.as_deref())
         .map_err(|e| anyhow::anyhow!("{}: {e}", a.input.display()))?;
     let mut opts = AnalysisOptions { offset_strain: a.offset, ..Default::default() };
+    if !(0.0..=1.0).contains(&a.r2_min) {
+        anyhow::bail!("--r2-min {}: expected a coefficient of determination, 0 ≤ R² ≤ 1", a.r2_min);
+    }
     opts.modulus.toe = a.toe.clone();
+    opts.modulus.r2_min = a.r2_min;
     opts.serrations.threshold_sigma = a.serration_sigma;
-    let an = analyse_curve(&curve, &opts).map_err(|e| anyhow::anyhow!("{}: {e}", a.input.display()))?;
+    let an = analyse_curve_tolerant(&curve, &opts).map_err(|e| anyhow::anyhow!("{}: {e}", a.input.display()))?;
     let s = an.summary();
+    let note = unreliable_modulus_note(&an.modulus, a.r2_min, "--r2-min");
+    if let Some(n) = &note {
+        eprintln!("warning: {}: {n}", a.input.display());
+    }
     if a.json {
         super::print_json(&serde_json::json!({
             "file": a.input,
             "provenance": loaded.provenance,
             "dropped_rows": loaded.dropped_rows,
             "E_GPa": s.E_GPa,
+            "E_reliable": s.E_reliable,
+            "r2_min": a.r2_min,
+            "warnings": note.iter().collect::<Vec<_>>(),
             "proportional_limit_MPa": s.proportional_limit_MPa,
             "r2_max": s.r2_max,
             "strain_shift": s.strain_shift,
@@ -189,8 +204,11 @@ fn analyze(a: &AnalyzeArgs) -> anyhow::Result<ExitCode> {
         let o = |x: Option<f64>| x.map_or("—".to_string(), |v| format!("{v:.4}"));
         println!("{}  ({})", a.input.display(), loaded.provenance);
         println!(
-            "  E                      {:.2} GPa   (R² max {:.5}, toe shift {:.2e})",
-            s.E_GPa, s.r2_max, s.strain_shift
+            "  E                      {:.2} GPa   (R² max {:.5}, toe shift {:.2e}){}",
+            s.E_GPa,
+            s.r2_max,
+            s.strain_shift,
+            if s.E_reliable { "" } else { "   UNRELIABLE: no section reaches --r2-min" }
         );
         println!("  proportional limit     {:.2} MPa", s.proportional_limit_MPa);
         println!("  0.2 % offset yield     {} MPa", o(s.yield_0p2_MPa));

@@ -6,6 +6,15 @@
 //! strain (0.2 % plastic), and ends at the UTS (the true curve is valid up to uniform
 //! elongation only). The measured strain rate, when the file has a time column, is the
 //! slope of engineering strain against time from the proportional limit to the UTS.
+//!
+//! **A curve without a linear region** (best R² below `r2_min`, e.g. a noisy elastic
+//! part): [`analyse_curve`] refuses it; [`analyse_curve_tolerant`] analyses it with the
+//! best section's modulus and flags it (`modulus.reliable = false`, `E_reliable` in the
+//! summary). What does not depend on E (UTS, uniform elongation, fracture) is then as
+//! good as on any curve. The offset yield, the crossing of `S = E (e − offset)` with the
+//! curve, moves by `Δσ_y/σ_y ≈ −θ/(E − θ) · ΔE/E` with the hardening rate θ = dS/de at
+//! the crossing, so an error of a few per cent in E shifts it far less where θ ≪ E. E,
+//! the proportional limit and the CRSS taken from it are not reliable.
 
 use serde::{Deserialize, Serialize};
 
@@ -13,7 +22,7 @@ use super::curve::{to_true, Curve};
 use super::hardening::{
     fit_kocks_mecking, fit_ramberg_osgood, hardening_rate, KocksMecking, RambergOsgood, ThetaSample,
 };
-use super::modulus::{fit_modulus, ModulusFit, ModulusOptions};
+use super::modulus::{best_modulus, fit_modulus, ModulusFit, ModulusOptions};
 use super::properties::{fracture, offset_yield, plateau, uts_index, Fracture, Plateau};
 use super::serrations::{analyse, SerrationOptions, Serrations};
 use crate::error::{Error, Result};
@@ -128,12 +137,45 @@ fn slope(x: &[f64], y: &[f64]) -> Option<f64> {
     (sxx > 0.0).then(|| sxy / sxx)
 }
 
-/// Analyse a monotonic curve (see module docs).
-pub fn analyse_curve(c: &Curve, opts: &AnalysisOptions) -> Result<CurveAnalysis> {
+fn check_options(opts: &AnalysisOptions) -> Result<()> {
     if !(opts.offset_strain > 0.0 && opts.offset_strain < 0.1) {
         return Err(Error::invalid("offset_strain", format!("{}: expected 0 < offset < 0.1", opts.offset_strain)));
     }
+    Ok(())
+}
+
+/// Analyse a monotonic curve (see module docs); a curve without a linear region (best
+/// R² below `opts.modulus.r2_min`) is an error.
+pub fn analyse_curve(c: &Curve, opts: &AnalysisOptions) -> Result<CurveAnalysis> {
+    check_options(opts)?;
     let m = fit_modulus(&c.strain, &c.stress, &opts.modulus)?;
+    analyse_with(c, opts, m)
+}
+
+/// Analyse a monotonic curve; a curve without a linear region is analysed with the best
+/// section's modulus and flagged (`modulus.reliable = false`) instead of refused.
+pub fn analyse_curve_tolerant(c: &Curve, opts: &AnalysisOptions) -> Result<CurveAnalysis> {
+    check_options(opts)?;
+    let m = best_modulus(&c.strain, &c.stress, &opts.modulus)?;
+    analyse_with(c, opts, m)
+}
+
+/// The note for a curve whose modulus is not reliable (`None` when it is); `setting`
+/// names where the criterion `r2_min` was set (a scene key or a CLI option).
+pub fn unreliable_modulus_note(m: &ModulusFit, r2_min: f64, setting: &str) -> Option<String> {
+    (!m.reliable).then(|| {
+        format!(
+            "no elastic section reaches R² ≥ {r2_min} (best R² {:.4}, from {:.1} to {:.1} MPa): E = {:.1} GPa is the best section's slope and is not reliable, nor are the proportional limit and CRSS taken from it; UTS, elongations and fracture are unaffected, the 0.2 % offset yield uses this E ({setting} = {r2_min}; a value at or below the best R² accepts the section)",
+            m.r2_max,
+            m.start_stress_pa / 1e6,
+            m.proportional_limit_pa / 1e6,
+            m.e_pa / 1e9
+        )
+    })
+}
+
+/// Everything after the R² procedure, on its fit `m`.
+fn analyse_with(c: &Curve, opts: &AnalysisOptions, m: ModulusFit) -> Result<CurveAnalysis> {
     let e = m.e_pa;
     let sc = c.shifted(m.strain_shift);
     let (yield_pa, yield_strain) = match offset_yield(&sc.strain, &sc.stress, e, opts.offset_strain) {
@@ -235,6 +277,9 @@ pub struct SerrationSummary {
 pub struct CurveSummary {
     /// Young's modulus, GPa.
     pub E_GPa: f64,
+    /// E passed the R² criterion (`false`: the best section's slope, best R² < r2_min).
+    #[serde(default = "yes")]
+    pub E_reliable: bool,
     /// Proportional limit, MPa.
     pub proportional_limit_MPa: f64,
     /// Maximum R² of the R² procedure.
@@ -291,6 +336,10 @@ pub struct CurveSummary {
     pub measured_rate_per_s: Option<f64>,
 }
 
+fn yes() -> bool {
+    true
+}
+
 impl CurveAnalysis {
     /// The summary in report units.
     pub fn summary(&self) -> CurveSummary {
@@ -305,6 +354,7 @@ impl CurveAnalysis {
         }
         CurveSummary {
             E_GPa: self.modulus.e_pa / 1e9,
+            E_reliable: self.modulus.reliable,
             proportional_limit_MPa: mpa(self.modulus.proportional_limit_pa),
             r2_max: self.modulus.r2_max,
             fit_start_MPa: mpa(self.modulus.start_stress_pa),

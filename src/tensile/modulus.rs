@@ -21,8 +21,11 @@
 //! strain origin moved there: `e0 = −b/E` (toe compensation), which also removes a
 //! preload's offset.
 //!
-//! A curve whose best R² stays below `r2_min` has no linear region: that is an error,
-//! not a modulus.
+//! A curve whose best R² stays below `r2_min` has no linear region by the criterion.
+//! [`fit_modulus`] refuses it (an error, not a modulus); [`best_modulus`] returns the
+//! best section's fit with `reliable = false`, so that the properties that depend on E
+//! only weakly (UTS, elongations, the offset yield) can still be measured on a noisy
+//! curve while E itself is flagged.
 
 use serde::{Deserialize, Serialize};
 
@@ -102,6 +105,14 @@ pub struct ModulusFit {
     /// The maximum sits at the smallest admissible section (`min_points`): the curve is
     /// too coarsely sampled in its elastic part to resolve the proportional limit.
     pub at_min_section: bool,
+    /// The best R² reaches `r2_min`; `false`: no section is linear by the criterion and
+    /// E (with the proportional limit) is the best section's, not a reliable modulus.
+    #[serde(default = "reliable_by_default")]
+    pub reliable: bool,
+}
+
+fn reliable_by_default() -> bool {
+    true
 }
 
 struct Sums {
@@ -173,8 +184,23 @@ fn line_fit(x: &[f64], y: &[f64]) -> (f64, f64, f64) {
     (slope, b, (ss / (n - 2.0).max(1.0)).sqrt())
 }
 
-/// The R² procedure on an engineering curve (strictly increasing strain; stress in Pa).
+/// The R² procedure on an engineering curve (strictly increasing strain; stress in Pa):
+/// an error when the best R² is below `opts.r2_min` ("no linear region").
 pub fn fit_modulus(strain: &[f64], stress: &[f64], opts: &ModulusOptions) -> Result<ModulusFit> {
+    let f = best_modulus(strain, stress, opts)?;
+    if !f.reliable {
+        return Err(Error::numerical(
+            "R² procedure",
+            format!("no linear region: the best R² is {:.4} < r2_min = {}", f.r2_max, opts.r2_min),
+        ));
+    }
+    Ok(f)
+}
+
+/// The R² procedure without the `r2_min` refusal: the best section's fit, with
+/// `reliable = (r2_max ≥ r2_min)`. Still an error when there is no section at all (too
+/// few points, no positive stress or slope, non-finite values).
+pub fn best_modulus(strain: &[f64], stress: &[f64], opts: &ModulusOptions) -> Result<ModulusFit> {
     let n = strain.len();
     if n != stress.len() {
         return Err(Error::invalid("fit_modulus", "strain and stress lengths differ"));
@@ -229,12 +255,6 @@ pub fn fit_modulus(strain: &[f64], stress: &[f64], opts: &ModulusOptions) -> Res
             format!("no fitting section of ≥ {} points with positive slope before the maximum stress", opts.min_points),
         )
     })?;
-    if r2_max < opts.r2_min {
-        return Err(Error::numerical(
-            "R² procedure",
-            format!("no linear region: the best R² is {r2_max:.4} < r2_min = {}", opts.r2_min),
-        ));
-    }
     let (e, b, rms) = line_fit(&strain[start..=end], &stress[start..=end]);
     if !(e > 0.0 && e.is_finite()) {
         return Err(Error::numerical("R² procedure", format!("fitted modulus {e} Pa is not positive")));
@@ -252,6 +272,7 @@ pub fn fit_modulus(strain: &[f64], stress: &[f64], opts: &ModulusOptions) -> Res
         residual_rms_pa: rms,
         r2_curve,
         at_min_section: end + 1 == start + opts.min_points,
+        reliable: r2_max >= opts.r2_min,
     })
 }
 
@@ -275,8 +296,14 @@ mod tests {
         let e: Vec<f64> = (1..100).map(|i| i as f64 * 1e-3).collect();
         let s: Vec<f64> =
             e.iter().map(|&x| 1e8 * x.sqrt() + if (x * 1e3) as i32 % 2 == 0 { 3e7 } else { -3e7 }).collect();
-        let r = fit_modulus(&e, &s, &ModulusOptions { r2_min: 0.999, ..Default::default() });
+        let opts = ModulusOptions { r2_min: 0.999, ..Default::default() };
+        let r = fit_modulus(&e, &s, &opts);
         assert!(r.unwrap_err().to_string().contains("no linear region"));
+        // the same section, flagged instead of refused
+        let b = best_modulus(&e, &s, &opts).unwrap();
+        assert!(!b.reliable && b.r2_max < 0.999 && b.e_pa > 0.0);
+        let loose = best_modulus(&e, &s, &ModulusOptions { r2_min: b.r2_max, ..Default::default() }).unwrap();
+        assert!(loose.reliable && loose.e_pa == b.e_pa);
     }
 
     #[test]

@@ -19,6 +19,10 @@
 //! [tensile.analysis]                   # AnalysisOptions: offset_strain, fracture_drop,
 //! # plateau_theta_MPa, theta_half_window, noise_MPa, [modulus], [serrations]
 //!
+//! [tensile.analysis.modulus]           # the R² procedure
+//! # r2_min = 0.99                      # below it E is flagged unreliable, not refused
+//! # min_points = 6, toe = "auto", fit_start_MPa = ...
+//!
 //! [[tensile.curves]]                   # measured curves
 //! name = "al6061-100C"
 //! file = "data/tensile/al6061_sandia/cleaned_6061-01-01-100C-L.csv"
@@ -37,6 +41,10 @@
 //! time_to_strain = [0.02, 0.04]
 //! columns = { time_col = "time_h", time_unit = "h", strain_col = "creep_strain", strain_unit = "fraction" }
 //! ```
+//!
+//! A curve whose best R² stays below `r2_min` is still analysed with the best section's
+//! modulus: its `properties.E_reliable` is `false` and a warning names it (UTS,
+//! elongations and the offset yield stay measured; see [`crate::tensile::analysis`]).
 //!
 //! Outputs: `results.json` (`targets` from Tables 2–4; `calibration`, the targets the
 //! calibrate and dem stages calibrate the plastic DEM to: with `calibration = "table14"`
@@ -69,7 +77,7 @@ use serde_json::{json, Value};
 use self::creep_curves::analyse_creep;
 use self::plots::{plot_creep, plot_serration_map, rate_sensitivity, write_curve_outputs};
 use self::results::{write_group_table, write_properties_table};
-use super::analysis::analyse_curve;
+use super::analysis::{analyse_curve_tolerant, unreliable_modulus_note};
 use super::creep::{norton, Norton};
 use super::crss::CrssCalibration;
 use super::curve::Curve;
@@ -265,8 +273,11 @@ fn analyse_curves(scene: &Scene, ctx: &RunContext<'_>, p: &Params, cal: &CrssCal
         let loaded = load_curve(&path, &c.columns)?;
         let curve = Curve::loading_envelope(&loaded.strain, &loaded.stress_pa, loaded.time_s.as_deref())
             .map_err(|e| Error::input(&path, None, None, format!("curve `{}`: {e}", c.name)))?;
-        let a = analyse_curve(&curve, &p.analysis)
+        let a = analyse_curve_tolerant(&curve, &p.analysis)
             .map_err(|e| Error::input(&path, None, None, format!("curve `{}`: {e}", c.name)))?;
+        if let Some(note) = unreliable_modulus_note(&a.modulus, p.analysis.modulus.r2_min, "tensile.analysis.modulus.r2_min") {
+            warnings.push(format!("curve `{}`: {note}", c.name));
+        }
         let (rate, rate_src) = match (c.strain_rate_per_s, a.measured_rate_per_s) {
             (Some(r), _) => (Some(r), "scene"),
             (None, Some(r)) => (Some(r), "measured"),

@@ -223,7 +223,7 @@ fn curve_blocks(dir: &Path, v: &serde_json::Value) -> Vec<Block> {
     if !curves.is_empty() {
         b.push(Block::Heading("Measured curves".into()));
         b.push(Block::Table {
-            caption: "Properties per curve (E and proportional limit by the R² procedure; CRSS by Eq. 4 with the calibration above)".into(),
+            caption: "Properties per curve (E and proportional limit by the R² procedure, \"unreliable\" where no section reaches r2_min; CRSS by Eq. 4 with the calibration above)".into(),
             header: [
                 "curve", "rate (1/s)", "E (GPa)", "σ_P (MPa)", "R²max", "CRSS (MPa)", "σ0.2 (MPa)", "UTS (MPa)", "e_u", "σ_f (MPa)", "e_f",
                 "σ_plateau (MPa)", "Δε_plateau (%)", "serrations",
@@ -238,7 +238,7 @@ fn curve_blocks(dir: &Path, v: &serde_json::Value) -> Vec<Block> {
                     vec![
                         r.name.clone(),
                         r.strain_rate_per_s.map_or("—".into(), |x| format!("{x:.2e}")),
-                        f(p.E_GPa),
+                        if p.E_reliable { f(p.E_GPa) } else { format!("{} (unreliable)", f(p.E_GPa)) },
                         f(p.proportional_limit_MPa),
                         format!("{:.5}", p.r2_max),
                         f(r.crss_MPa),

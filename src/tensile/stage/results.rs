@@ -123,6 +123,7 @@ pub(super) fn write_properties_table(out: &Path, results: &[CurveResult]) -> Res
         .str("group", results.iter().map(|r| r.group.clone()).collect())
         .f64("strain_rate_per_s", col(&|r| r.strain_rate_per_s))
         .f64("E_GPa", col(&|r| Some(r.properties.E_GPa)))
+        .i64("E_reliable", results.iter().map(|r| r.properties.E_reliable as i64).collect())
         .f64("proportional_limit_MPa", col(&|r| Some(r.properties.proportional_limit_MPa)))
         .f64("r2_max", col(&|r| Some(r.properties.r2_max)))
         .f64("crss_MPa", col(&|r| Some(r.crss_MPa)))
