@@ -222,11 +222,11 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
         Command::Analytic { c11, c12, c44, criterion, json } => {
             let t = Cubic { c11: *c11, c12: *c12, c44: *c44 };
             t.check_stable("target")?;
-            let crit = match criterion.as_str() {
-                "least-heterogeneity" => Criterion::LeastHeterogeneity,
-                "equal-anisotropy" => Criterion::EqualAnisotropy,
-                o => anyhow::bail!("--criterion `{o}`: expected `least-heterogeneity` or `equal-anisotropy`"),
-            };
+            let crit = matpipe::names::pick(
+                "--criterion",
+                criterion,
+                &[("least-heterogeneity", Criterion::LeastHeterogeneity), ("equal-anisotropy", Criterion::EqualAnisotropy)],
+            )?;
             let tr = [t.c12 / t.c11, t.c44 / t.c11];
             let q = OctantQuadrature::new(OCTANT_N);
             let bx = AlphaBox::seed();

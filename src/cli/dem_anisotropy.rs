@@ -240,10 +240,9 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
         Command::Stiffness { model, elements, seed, paths, run, json } => {
             let k0 = &run.k0;
             let m = model.model(*k0)?;
-            let p = match paths.as_str() {
+            let p = match matpipe::names::resolve("--paths", paths, &["six", "combined"])? {
                 "six" => six_paths(),
-                "combined" => vec![Path::Combined],
-                other => anyhow::bail!("--paths `{other}`: expected `six` or `combined`"),
+                _ => vec![Path::Combined],
             };
             let t0 = std::time::Instant::now();
             let mut asm = generate(*elements, *seed)?;
@@ -311,10 +310,9 @@ pub fn run(cmd: &Command) -> anyhow::Result<ExitCode> {
         Command::Mrv { model, sizes, repro_size, repro_seeds, seed, paths, run, tol, json } => {
             let RunArgs { k0, steps, spheres, whole } = run;
             let m = model.model(*k0)?;
-            let p = match paths.as_str() {
+            let p = match matpipe::names::resolve("--paths", paths, &["six", "combined"])? {
                 "six" => six_paths(),
-                "combined" => vec![Path::Combined],
-                other => anyhow::bail!("--paths `{other}`: expected `six` or `combined`"),
+                _ => vec![Path::Combined],
             };
             if sizes.is_empty() {
                 anyhow::bail!("--sizes: give at least one element count");

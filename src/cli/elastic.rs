@@ -40,7 +40,7 @@ pub enum Command {
         #[arg(long)]
         max_strain: Option<f64>,
         /// Bulk modulus entering C11 and C12.
-        #[arg(long, value_enum, default_value_t = Bulk::Polynomial)]
+        #[arg(long, value_enum, ignore_case = true, default_value_t = Bulk::Polynomial)]
         bulk: Bulk,
         /// Print one JSON object.
         #[arg(long)]

@@ -8,7 +8,8 @@ use clap::{Args, Subcommand};
 use matpipe::tensile::analysis::{analyse_curve_tolerant, unreliable_modulus_note, AnalysisOptions};
 use matpipe::tensile::creep::CreepCurve;
 use matpipe::tensile::curve::Curve;
-use matpipe::tensile::reader::{load_curve, strain_factor, time_factor, ColumnSpec, RawTable};
+use matpipe::names;
+use matpipe::tensile::reader::{load_curve, ColumnSpec, RawTable, STRAIN_UNITS, TIME_UNITS};
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
@@ -234,10 +235,8 @@ fn analyze(a: &AnalyzeArgs) -> anyhow::Result<ExitCode> {
 
 fn creep(c: &CreepArgs) -> anyhow::Result<ExitCode> {
     let t = RawTable::read(&c.input, None)?;
-    let tf = time_factor(&c.time_unit)
-        .ok_or_else(|| anyhow::anyhow!("unknown --time-unit `{}` (s, min, h)", c.time_unit))?;
-    let ef = strain_factor(&c.strain_unit)
-        .ok_or_else(|| anyhow::anyhow!("unknown --strain-unit `{}` (fraction, percent)", c.strain_unit))?;
+    let tf = names::pick("--time-unit", &c.time_unit, TIME_UNITS)?;
+    let ef = names::pick("--strain-unit", &c.strain_unit, STRAIN_UNITS)?;
     let (tv, ev) = (t.values(t.column_index(&c.time_col)?)?, t.values(t.column_index(&c.strain_col)?)?);
     let (mut ts, mut es) = (Vec::new(), Vec::new());
     for (a, b) in tv.iter().zip(&ev) {

@@ -63,7 +63,7 @@ pub enum BoundaryRule {
 impl BoundaryRule {
     /// Parse `series` or `mean`.
     pub fn parse(s: &str) -> Result<Self> {
-        match s {
+        match crate::names::resolve("grain-boundary rule", s, &["series", "mean"]).unwrap_or(s) {
             "series" => Ok(BoundaryRule::Series),
             "mean" => Ok(BoundaryRule::Mean),
             _ => Err(Error::invalid("grain-boundary rule", format!("{s:?}: expected \"series\" or \"mean\""))),

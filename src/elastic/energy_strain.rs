@@ -58,14 +58,23 @@ impl StrainMode {
             StrainMode::Orthorhombic => "orthorhombic",
         }
     }
-    /// Parse a CSV name (`volume`/`hydrostatic`, `tetragonal`, `orthorhombic`/`shear`).
+    /// The CSV names of the modes, with their aliases.
+    pub const NAMES: &'static [(&'static str, StrainMode)] = &[
+        ("volume", StrainMode::Volume),
+        ("hydrostatic", StrainMode::Volume),
+        ("v", StrainMode::Volume),
+        ("tetragonal", StrainMode::Tetragonal),
+        ("tet", StrainMode::Tetragonal),
+        ("cprime", StrainMode::Tetragonal),
+        ("orthorhombic", StrainMode::Orthorhombic),
+        ("ortho", StrainMode::Orthorhombic),
+        ("shear", StrainMode::Orthorhombic),
+        ("c44", StrainMode::Orthorhombic),
+    ];
+    /// Parse a CSV name (`volume`/`hydrostatic`, `tetragonal`, `orthorhombic`/`shear`;
+    /// as users write it, see [`crate::names`]).
     pub fn parse(s: &str) -> Option<StrainMode> {
-        match s.trim().to_ascii_lowercase().as_str() {
-            "volume" | "hydrostatic" | "v" => Some(StrainMode::Volume),
-            "tetragonal" | "tet" | "cprime" => Some(StrainMode::Tetragonal),
-            "orthorhombic" | "ortho" | "shear" | "c44" => Some(StrainMode::Orthorhombic),
-            _ => None,
-        }
+        crate::names::pick("strain mode", s, Self::NAMES).ok()
     }
 }
 
@@ -85,7 +94,7 @@ pub struct EnergyPoint {
 }
 
 /// How the bulk modulus entering C₁₁ and C₁₂ is taken.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum BulkModel {
     /// The seed's V₀·d²E/dV² of a polynomial fit (Eq. 12).
@@ -93,6 +102,18 @@ pub enum BulkModel {
     Polynomial,
     /// Third-order Birch–Murnaghan B₀.
     BirchMurnaghan,
+}
+
+impl BulkModel {
+    /// The scene's names (matched by [`crate::names`]).
+    pub const NAMES: &'static [(&'static str, BulkModel)] =
+        &[("polynomial", BulkModel::Polynomial), ("birch_murnaghan", BulkModel::BirchMurnaghan)];
+}
+
+impl<'de> Deserialize<'de> for BulkModel {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        crate::names::deserialize(d, "bulk model", Self::NAMES)
+    }
 }
 
 /// Fit options.

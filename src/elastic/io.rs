@@ -127,17 +127,21 @@ impl Csv {
     }
 }
 
-/// Find the one column among `prefix_<unit>` names; refuse several (mixed units).
+/// Find the one column among `prefix_<unit>` names (as users write them: `energy_ev` is
+/// `energy_eV`, see [`crate::names`]); refuse several (mixed units).
 fn unit_column(csv: &Csv, prefix: &str, units: &[(&str, f64)]) -> Result<(usize, f64, bool)> {
+    let mut cands = Vec::new();
+    for (u, f) in units {
+        for per_atom in [false, true] {
+            let name = if per_atom { format!("{prefix}_{u}_per_atom") } else { format!("{prefix}_{u}") };
+            cands.push((name, *f, per_atom));
+        }
+    }
+    let cand_names: Vec<&str> = cands.iter().map(|c| c.0.as_str()).collect();
     let mut found = Vec::new();
     for (k, h) in csv.header.iter().enumerate() {
-        for (u, f) in units {
-            for per_atom in [false, true] {
-                let name = if per_atom { format!("{prefix}_{u}_per_atom") } else { format!("{prefix}_{u}") };
-                if h == &name {
-                    found.push((k, *f, per_atom));
-                }
-            }
+        if let Ok(i) = crate::names::position("column", h, &cand_names) {
+            found.push((k, cands[i].1, cands[i].2));
         }
     }
     match found.len() {

@@ -47,7 +47,7 @@ use crate::plot::{Plot, Series as PSeries};
 use crate::report::Block;
 
 /// How the alloy's constants at temperature are obtained from the base metal's fit.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum AlloyShift {
     /// Add the DFT difference C_alloy − C_base to the base metal's C(T).
@@ -58,11 +58,21 @@ pub enum AlloyShift {
 }
 
 impl AlloyShift {
+    /// The scene's names (matched by [`crate::names`]).
+    pub const NAMES: &'static [(&'static str, AlloyShift)] =
+        &[("difference", AlloyShift::Difference), ("replace", AlloyShift::Replace)];
+
     fn name(self) -> &'static str {
         match self {
             AlloyShift::Difference => "difference",
             AlloyShift::Replace => "replace",
         }
+    }
+}
+
+impl<'de> Deserialize<'de> for AlloyShift {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        crate::names::deserialize(d, "alloy shift", Self::NAMES)
     }
 }
 
@@ -182,7 +192,7 @@ impl Stage for ElasticStage {
         &[]
     }
     fn configure(&self, scene: &Scene) -> Result<Configured> {
-        let p: Params = scene.section("elastic")?;
+        let mut p: Params = scene.section("elastic")?;
         let paths = resolve(scene, &p)?;
         if !(2..=8).contains(&p.poly_order) {
             return Err(scene.error("elastic.poly_order", format!("{}: expected 2 ≤ poly_order ≤ 8", p.poly_order)));
@@ -194,13 +204,11 @@ impl Stage for ElasticStage {
         if p.base == p.alloy {
             return Err(scene.error("elastic.alloy", "the alloy and the base metal must be different rows"));
         }
-        for (i, e) in p.energies.iter().enumerate() {
-            if e.material != p.base && e.material != p.alloy {
-                return Err(scene.error(
-                    &format!("elastic.energies[{i}].material"),
-                    format!("`{}`: expected the base (`{}`) or the alloy (`{}`)", e.material, p.base, p.alloy),
-                ));
-            }
+        let rows = [p.base.clone(), p.alloy.clone()];
+        for (i, e) in p.energies.iter_mut().enumerate() {
+            let k = crate::names::position("material (the base or the alloy)", &e.material, &rows)
+                .map_err(|err| scene.error(&format!("elastic.energies[{i}].material"), err.to_string()))?;
+            e.material = rows[k].clone();
         }
         let mut inputs = vec![paths.constants, paths.series, paths.polyref];
         for e in &paths.energies {
@@ -228,15 +236,12 @@ struct Zero {
     table: ConstantsRow,
 }
 
+/// The row of material `name` (as users write it, see [`crate::names`]).
 fn row<'a>(rows: &'a [ConstantsRow], name: &str, file: &Path) -> Result<&'a ConstantsRow> {
-    rows.iter().find(|r| r.material == name).ok_or_else(|| {
-        Error::input(
-            file,
-            None,
-            Some("material"),
-            format!("no row `{name}`; rows: {}", rows.iter().map(|r| r.material.as_str()).collect::<Vec<_>>().join(", ")),
-        )
-    })
+    let names: Vec<&str> = rows.iter().map(|r| r.material.as_str()).collect();
+    crate::names::position("material row", name, &names)
+        .map(|i| &rows[i])
+        .map_err(|e| Error::input(file, None, Some("material"), e.to_string()))
 }
 
 /// Derived properties of a stiffness as JSON (GPa, directions as unit vectors).

@@ -284,15 +284,8 @@ impl<'r> Engine<'r> {
         let mut sel = BTreeSet::new();
         let mut stack: Vec<&'static str> = Vec::new();
         for name in t {
-            let n = order.iter().copied().find(|s| s == name).ok_or_else(|| {
-                Error::stage(
-                    name,
-                    format!(
-                        "not in scene {} (its stages: {})",
-                        self.scene.file.display(),
-                        self.scene.meta.stages.join(", ")
-                    ),
-                )
+            let n = crate::names::resolve("stage", name, &order).map_err(|e| {
+                Error::stage(name, format!("{e} (not in scene {})", self.scene.file.display()))
             })?;
             stack.push(n);
         }

@@ -125,18 +125,15 @@ impl Scene {
         let meta_val = meta_tbl.ok_or_else(|| {
             Error::scene(file, "scene", "missing `[scene]` table (with at least `stages = [...]`)")
         })?;
-        let meta: SceneMeta = deserialize_value(meta_val, file, "scene")?;
+        let mut meta: SceneMeta = deserialize_value(meta_val, file, "scene")?;
         if meta.stages.is_empty() {
             return Err(Error::scene(file, "scene.stages", "empty; expected a list of stage names"));
         }
-        for s in &meta.stages {
-            if !known_stages.contains(&s.as_str()) {
-                return Err(Error::scene(
-                    file,
-                    "scene.stages",
-                    format!("unknown stage `{s}`; expected one of: {}", known_stages.join(", ")),
-                ));
-            }
+        for s in meta.stages.iter_mut() {
+            // As users write them (`Tensile` is `tensile`); the stage tables stay exact keys.
+            *s = crate::names::resolve("stage", s, known_stages)
+                .map_err(|e| Error::scene(file, "scene.stages", e.to_string()))?
+                .to_owned();
         }
         let mut seen = std::collections::BTreeSet::new();
         for s in &meta.stages {

@@ -50,6 +50,9 @@ pub struct ModulusOptions {
     pub fit_start_MPa: Option<f64>,
 }
 
+/// The accepted values of `toe`.
+pub const TOE_MODES: &[&str] = &["auto", "none"];
+
 fn d_min_points() -> usize {
     6
 }
@@ -224,19 +227,18 @@ pub fn best_modulus(strain: &[f64], stress: &[f64], opts: &ModulusOptions) -> Re
     if s_max <= 0.0 {
         return Err(Error::numerical("R² procedure", "no positive stress in the curve"));
     }
+    let toe = crate::names::resolve("toe handling", &opts.toe, TOE_MODES).map_err(|e| Error::invalid("toe", e.to_string()))?;
     let starts: Vec<usize> = if let Some(lo) = opts.fit_start_MPa {
         vec![stress.iter().position(|&s| s >= lo * 1e6).unwrap_or(n)]
-    } else if opts.toe == "auto" {
+    } else if toe == "auto" {
         let mut v: Vec<usize> = [0.0, 0.05, 0.10, 0.15, 0.20, 0.25, 0.30]
             .iter()
             .map(|f| if *f == 0.0 { 0 } else { stress.iter().position(|&s| s >= f * s_max).unwrap_or(n) })
             .collect();
         v.dedup();
         v
-    } else if opts.toe == "none" {
-        vec![0]
     } else {
-        return Err(Error::invalid("toe", format!("`{}`: expected `auto` or `none`", opts.toe)));
+        vec![0]
     };
     let mut best: Option<(usize, usize, f64, Vec<R2Point>)> = None;
     for &s0 in &starts {

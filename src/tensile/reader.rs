@@ -30,6 +30,7 @@ use polars::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::names;
 
 /// How the columns of a curve file are to be read, and in which units.
 #[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
@@ -88,58 +89,59 @@ pub struct ColumnSpec {
     pub separator: Option<String>,
 }
 
+/// Stress units → Pa (names matched as users write them, see [`crate::names`]).
+pub const STRESS_UNITS: &[(&str, f64)] = &[
+    ("Pa", 1.0),
+    ("kPa", 1e3),
+    ("MPa", 1e6),
+    ("N/mm2", 1e6),
+    ("N/mm^2", 1e6),
+    ("N/mm²", 1e6),
+    ("GPa", 1e9),
+    ("ksi", 6.894_757_293_168_361e6),
+    ("psi", 6_894.757_293_168_361),
+];
+/// Strain units → fraction.
+pub const STRAIN_UNITS: &[(&str, f64)] =
+    &[("fraction", 1.0), ("mm/mm", 1.0), ("in/in", 1.0), ("m/m", 1.0), ("-", 1.0), ("1", 1.0), ("percent", 0.01), ("%", 0.01)];
+/// Force units → N.
+pub const FORCE_UNITS: &[(&str, f64)] = &[
+    ("N", 1.0),
+    ("kN", 1e3),
+    ("lbf", 4.448_221_615_260_5),
+    ("lb", 4.448_221_615_260_5),
+    ("kip", 4_448.221_615_260_5),
+    ("kips", 4_448.221_615_260_5),
+];
+/// Length units → m.
+pub const LENGTH_UNITS: &[(&str, f64)] =
+    &[("m", 1.0), ("mm", 1e-3), ("um", 1e-6), ("µm", 1e-6), ("micron", 1e-6), ("in", 0.0254), ("inch", 0.0254)];
+/// Time units → s.
+pub const TIME_UNITS: &[(&str, f64)] = &[("s", 1.0), ("sec", 1.0), ("min", 60.0), ("h", 3600.0), ("hr", 3600.0), ("hour", 3600.0)];
+
 /// Stress unit → Pa.
 pub fn stress_factor(u: &str) -> Option<f64> {
-    Some(match u.trim().to_ascii_lowercase().as_str() {
-        "pa" => 1.0,
-        "kpa" => 1e3,
-        "mpa" | "n/mm2" | "n/mm^2" | "n/mm²" => 1e6,
-        "gpa" => 1e9,
-        "ksi" => 6.894_757_293_168_361e6,
-        "psi" => 6_894.757_293_168_361,
-        _ => return None,
-    })
+    names::pick("stress unit", u, STRESS_UNITS).ok()
 }
 
 /// Strain unit → fraction.
 pub fn strain_factor(u: &str) -> Option<f64> {
-    Some(match u.trim().to_ascii_lowercase().as_str() {
-        "fraction" | "mm/mm" | "in/in" | "m/m" | "-" | "1" => 1.0,
-        "percent" | "%" => 0.01,
-        _ => return None,
-    })
+    names::pick("strain unit", u, STRAIN_UNITS).ok()
 }
 
 /// Force unit → N.
 pub fn force_factor(u: &str) -> Option<f64> {
-    Some(match u.trim().to_ascii_lowercase().as_str() {
-        "n" => 1.0,
-        "kn" => 1e3,
-        "lbf" | "lb" => 4.448_221_615_260_5,
-        "kip" | "kips" => 4_448.221_615_260_5,
-        _ => return None,
-    })
+    names::pick("force unit", u, FORCE_UNITS).ok()
 }
 
 /// Length unit → m.
 pub fn length_factor(u: &str) -> Option<f64> {
-    Some(match u.trim().to_ascii_lowercase().as_str() {
-        "m" => 1.0,
-        "mm" => 1e-3,
-        "um" | "µm" | "micron" => 1e-6,
-        "in" | "inch" => 0.0254,
-        _ => return None,
-    })
+    names::pick("length unit", u, LENGTH_UNITS).ok()
 }
 
 /// Time unit → s.
 pub fn time_factor(u: &str) -> Option<f64> {
-    Some(match u.trim().to_ascii_lowercase().as_str() {
-        "s" | "sec" => 1.0,
-        "min" => 60.0,
-        "h" | "hr" | "hour" => 3600.0,
-        _ => return None,
-    })
+    names::pick("time unit", u, TIME_UNITS).ok()
 }
 
 /// A parsed table: column names, numeric cells (None = blank/NaN), physical line of each row.
@@ -204,12 +206,8 @@ impl RawTable {
             return Err(Error::input(path, None, None, "file is empty; expected a header line and numeric rows"));
         }
         let sep = match separator {
-            Some(s) => match s {
-                "," => b',',
-                ";" => b';',
-                "tab" | "\t" | "\\t" => b'\t',
-                other => return Err(Error::invalid("separator", format!("`{other}`: expected `,`, `;` or `tab`"))),
-            },
+            Some(s) => names::pick("separator", if s == "\t" { "tab" } else { s }, &[(",", b','), (";", b';'), ("tab", b'\t'), ("\\t", b'\t')])
+                .map_err(|e| Error::input(path, None, None, e.to_string()))?,
             None => detect_separator(&all),
         };
         // First line from which this and the next (up to 3) lines are numeric with ≥ 2 fields.
@@ -279,12 +277,12 @@ impl RawTable {
 
     /// Index of a column given by name (exact, then case-insensitive) or 1-based index.
     pub fn column_index(&self, col: &str) -> Result<usize> {
-        if let Some(i) = self.names.iter().position(|n| n == col) {
-            return Ok(i);
-        }
-        let low = col.trim().to_lowercase();
-        if let Some(i) = self.names.iter().position(|n| n.trim().to_lowercase() == low) {
-            return Ok(i);
+        match names::position("column", col, &self.names) {
+            Ok(i) => return Ok(i),
+            Err(e) if e.candidates.len() > 1 => {
+                return Err(Error::input(&self.file, self.header_line, Some(col), format!("{e} (or give a 1-based index)")))
+            }
+            Err(_) => {}
         }
         if let Ok(k) = col.trim().trim_start_matches('#').parse::<usize>() {
             if k >= 1 && k <= self.names.len() {
@@ -382,33 +380,20 @@ pub struct LoadedCurve {
     pub provenance: String,
 }
 
-fn need_unit<'a>(
-    t: &RawTable,
-    col: usize,
-    unit: &'a Option<String>,
-    key: &str,
-    choices: &str,
-    factor: fn(&str) -> Option<f64>,
-) -> Result<f64> {
+fn need_unit<'a>(t: &RawTable, col: usize, unit: &'a Option<String>, key: &str, units: &[(&str, f64)]) -> Result<f64> {
     let name = &t.names[col];
     let u = unit.as_deref().ok_or_else(|| {
         Error::input(
             &t.file,
             t.header_line,
             Some(name),
-            format!("unit not declared: set `{key}` to one of {choices} (units are never guessed)"),
+            format!("unit not declared: set `{key}` to one of {} (units are never guessed)", names::listed(units)),
         )
     })?;
-    let f = factor(u).ok_or_else(|| {
-        Error::input(
-            &t.file,
-            t.header_line,
-            Some(name),
-            format!("unknown unit `{u}` for `{key}`; expected one of {choices}"),
-        )
-    })?;
+    let f = names::pick(&format!("unit for `{key}`"), u, units)
+        .map_err(|e| Error::input(&t.file, t.header_line, Some(name), e.to_string()))?;
     if let Some(h) = header_unit(name) {
-        if let Some(fh) = factor(&h) {
+        if let Ok(fh) = names::pick("unit", &h, units) {
             if (fh / f - 1.0).abs() > 1e-9 {
                 return Err(Error::input(
                     &t.file,
@@ -439,7 +424,7 @@ pub fn load_curve(path: &Path, spec: &ColumnSpec) -> Result<LoadedCurve> {
 pub fn curve_from_table(t: &RawTable, spec: &ColumnSpec) -> Result<LoadedCurve> {
     let geom_len = |col: &str| -> Result<f64> {
         let i = t.column_index(col)?;
-        let f = need_unit(t, i, &spec.geometry_unit, "geometry_unit", "m, mm, um, in", length_factor)?;
+        let f = need_unit(t, i, &spec.geometry_unit, "geometry_unit", LENGTH_UNITS)?;
         Ok(t.first_value(i)? * f)
     };
     let mut prov = Vec::new();
@@ -447,12 +432,12 @@ pub fn curve_from_table(t: &RawTable, spec: &ColumnSpec) -> Result<LoadedCurve> 
     let strain_col = default_col(t, &spec.strain_col, &["engineering_strain", "strain"]);
     let strain: Vec<Option<f64>> = if let Some(c) = &strain_col {
         let i = t.column_index(c)?;
-        let f = need_unit(t, i, &spec.strain_unit, "strain_unit", "fraction, percent", strain_factor)?;
+        let f = need_unit(t, i, &spec.strain_unit, "strain_unit", STRAIN_UNITS)?;
         prov.push(format!("strain from `{}` ({})", t.names[i], spec.strain_unit.as_deref().unwrap_or("")));
         t.values(i)?.into_iter().map(|v| v.map(|x| x * f)).collect()
     } else if let Some(c) = &spec.extension_col {
         let i = t.column_index(c)?;
-        let f = need_unit(t, i, &spec.extension_unit, "extension_unit", "m, mm, um, in", length_factor)?;
+        let f = need_unit(t, i, &spec.extension_unit, "extension_unit", LENGTH_UNITS)?;
         let l0 = match (spec.gauge_length_mm, &spec.gauge_length_col) {
             (Some(l), _) => l * 1e-3,
             (None, Some(c)) => geom_len(c)?,
@@ -482,12 +467,12 @@ pub fn curve_from_table(t: &RawTable, spec: &ColumnSpec) -> Result<LoadedCurve> 
     let stress_col = default_col(t, &spec.stress_col, &["engineering_stress", "stress"]);
     let stress: Vec<Option<f64>> = if let Some(c) = &stress_col {
         let i = t.column_index(c)?;
-        let f = need_unit(t, i, &spec.stress_unit, "stress_unit", "Pa, kPa, MPa, GPa, ksi, psi", stress_factor)?;
+        let f = need_unit(t, i, &spec.stress_unit, "stress_unit", STRESS_UNITS)?;
         prov.push(format!("stress from `{}` ({})", t.names[i], spec.stress_unit.as_deref().unwrap_or("")));
         t.values(i)?.into_iter().map(|v| v.map(|x| x * f)).collect()
     } else if let Some(c) = &spec.load_col {
         let i = t.column_index(c)?;
-        let f = need_unit(t, i, &spec.load_unit, "load_unit", "N, kN, lbf, kip", force_factor)?;
+        let f = need_unit(t, i, &spec.load_unit, "load_unit", FORCE_UNITS)?;
         let area = match (spec.area_mm2, spec.diameter_mm, &spec.diameter_col) {
             (Some(a), _, _) => a * 1e-6,
             (None, Some(d), _) => std::f64::consts::PI * (d * 1e-3).powi(2) / 4.0,
@@ -517,7 +502,7 @@ pub fn curve_from_table(t: &RawTable, spec: &ColumnSpec) -> Result<LoadedCurve> 
     let time: Option<Vec<Option<f64>>> = match &spec.time_col {
         Some(c) => {
             let i = t.column_index(c)?;
-            let f = need_unit(t, i, &spec.time_unit, "time_unit", "s, min, h", time_factor)?;
+            let f = need_unit(t, i, &spec.time_unit, "time_unit", TIME_UNITS)?;
             Some(t.values(i)?.into_iter().map(|v| v.map(|x| x * f)).collect())
         }
         None => None,

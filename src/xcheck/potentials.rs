@@ -102,14 +102,11 @@ pub const ALL: &[Potential] = &[
     },
 ];
 
-/// The potential called `name`.
+/// The potential called `name` (as users write it: `Ni99` is `ni99`, see
+/// [`crate::names`]); an unknown name's error lists the potentials.
 pub fn by_name(name: &str) -> Result<&'static Potential> {
-    ALL.iter().find(|p| p.name == name).ok_or_else(|| {
-        Error::invalid(
-            "potential",
-            format!("unknown potential `{name}`; expected one of: {}", ALL.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")),
-        )
-    })
+    let names: Vec<&str> = ALL.iter().map(|p| p.name).collect();
+    crate::names::position("potential", name, &names).map(|i| &ALL[i]).map_err(|e| Error::invalid("potential", e.to_string()))
 }
 
 impl Potential {

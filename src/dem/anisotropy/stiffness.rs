@@ -120,7 +120,7 @@ pub enum Family {
 impl Family {
     /// Parse `z-gt-1` / `z-lt-1`.
     pub fn parse(s: &str) -> Result<Family> {
-        match s {
+        match crate::names::resolve("family", s, &["z-gt-1", "zgt1", "Z>1", "z-lt-1", "zlt1", "Z<1"]).unwrap_or(s) {
             "z-gt-1" | "zgt1" | "Z>1" => Ok(Family::ZGt1),
             "z-lt-1" | "zlt1" | "Z<1" => Ok(Family::ZLt1),
             _ => Err(Error::invalid("family", format!("`{s}`: expected `z-gt-1` or `z-lt-1`"))),

@@ -4,8 +4,9 @@
 use std::path::Path;
 
 use crate::error::{Error, Result};
+use crate::names;
 use crate::tensile::creep::{CreepCurve, CreepSummary};
-use crate::tensile::reader::{strain_factor, time_factor, RawTable};
+use crate::tensile::reader::{RawTable, STRAIN_UNITS, TIME_UNITS};
 
 use super::params::CreepEntry;
 
@@ -24,22 +25,14 @@ pub(super) fn analyse_creep(path: &Path, c: &CreepEntry) -> Result<(CreepCurve, 
         .ok_or_else(|| Error::input(path, None, None, "creep curve: set columns.strain_col"))?;
     let ti = t.column_index(tc)?;
     let ei = t.column_index(ec)?;
-    let tu = c.columns.time_unit.as_deref().and_then(time_factor).ok_or_else(|| {
-        Error::input(
-            path,
-            t.header_line,
-            Some(tc),
-            "time unit not declared or unknown: set columns.time_unit = s|min|h",
-        )
-    })?;
-    let eu = c.columns.strain_unit.as_deref().and_then(strain_factor).ok_or_else(|| {
-        Error::input(
-            path,
-            t.header_line,
-            Some(ec),
-            "strain unit not declared or unknown: set columns.strain_unit = fraction|percent",
-        )
-    })?;
+    let unit = |given: &Option<String>, key: &str, col: &str, units: &[(&str, f64)]| {
+        let u = given.as_deref().ok_or_else(|| {
+            Error::input(path, t.header_line, Some(col), format!("unit not declared: set columns.{key} to one of {}", names::listed(units)))
+        })?;
+        names::pick(&format!("columns.{key}"), u, units).map_err(|e| Error::input(path, t.header_line, Some(col), e.to_string()))
+    };
+    let tu = unit(&c.columns.time_unit, "time_unit", tc, TIME_UNITS)?;
+    let eu = unit(&c.columns.strain_unit, "strain_unit", ec, STRAIN_UNITS)?;
     let (tv, ev) = (t.values(ti)?, t.values(ei)?);
     let (mut ts, mut es) = (Vec::new(), Vec::new());
     for (a, b) in tv.iter().zip(&ev) {

@@ -116,8 +116,8 @@ impl Stage for TensileStage {
     }
 
     fn configure(&self, scene: &Scene) -> Result<Configured> {
-        let p: Params = scene.section("tensile")?;
-        let inputs = params::validate(scene, &p)?;
+        let mut p: Params = scene.section("tensile")?;
+        let inputs = params::validate(scene, &mut p)?;
         Ok(Configured { params: normalise(&p), inputs })
     }
 

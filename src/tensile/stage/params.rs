@@ -7,10 +7,12 @@ use std::path::PathBuf;
 use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
+use crate::names;
 use crate::pipeline::Scene;
 use crate::tensile::analysis::AnalysisOptions;
 use crate::tensile::crss::TAYLOR_RANDOM_FCC;
-use crate::tensile::reader::{force_factor, length_factor, strain_factor, stress_factor, time_factor, ColumnSpec};
+use crate::tensile::modulus::TOE_MODES;
+use crate::tensile::reader::{ColumnSpec, FORCE_UNITS, LENGTH_UNITS, STRAIN_UNITS, STRESS_UNITS, TIME_UNITS};
 
 /// A measured tensile curve in the scene.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -120,8 +122,9 @@ impl Default for Params {
     }
 }
 
-/// `tensile.calibration`: the set of calibration targets.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+/// `tensile.calibration`: the set of calibration targets (names as in
+/// [`CalibrationChoice::NAMES`], matched by [`crate::names`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
 pub enum CalibrationChoice {
     /// The seed's Table 14 experiments (Exp 1–3).
     #[default]
@@ -132,6 +135,18 @@ pub enum CalibrationChoice {
     Tables2to4,
 }
 
+impl CalibrationChoice {
+    /// The scene's names.
+    pub const NAMES: &'static [(&'static str, CalibrationChoice)] =
+        &[("table14", CalibrationChoice::Table14), ("tables2-4", CalibrationChoice::Tables2to4)];
+}
+
+impl<'de> Deserialize<'de> for CalibrationChoice {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        names::deserialize(d, "calibration source", Self::NAMES)
+    }
+}
+
 fn check_name(scene: &Scene, key: &str, name: &str) -> Result<()> {
     if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
         return Err(scene.error(key, format!("`{name}`: expected letters, digits, '-' or '_' (used in file names)")));
@@ -140,24 +155,17 @@ fn check_name(scene: &Scene, key: &str, name: &str) -> Result<()> {
 }
 
 fn check_units(scene: &Scene, key: &str, c: &ColumnSpec) -> Result<()> {
-    let checks: [(&str, &Option<String>, fn(&str) -> Option<f64>); 5] = [
-        ("strain_unit", &c.strain_unit, strain_factor),
-        ("extension_unit", &c.extension_unit, length_factor),
-        ("geometry_unit", &c.geometry_unit, length_factor),
-        ("time_unit", &c.time_unit, time_factor),
-        ("stress_unit", &c.stress_unit, stress_factor),
+    let checks: [(&str, &Option<String>, &[(&str, f64)]); 6] = [
+        ("strain_unit", &c.strain_unit, STRAIN_UNITS),
+        ("extension_unit", &c.extension_unit, LENGTH_UNITS),
+        ("geometry_unit", &c.geometry_unit, LENGTH_UNITS),
+        ("time_unit", &c.time_unit, TIME_UNITS),
+        ("stress_unit", &c.stress_unit, STRESS_UNITS),
+        ("load_unit", &c.load_unit, FORCE_UNITS),
     ];
-    for (k, v, f) in checks {
+    for (k, v, units) in checks {
         if let Some(u) = v {
-            if f(u).is_none() {
-                return Err(scene.error(&format!("{key}.columns.{k}"), format!("unknown unit `{u}`")));
-            }
-        }
-    }
-    if let Some(u) = &c.load_unit {
-        if force_factor(u).is_none() {
-            return Err(scene
-                .error(&format!("{key}.columns.load_unit"), format!("unknown unit `{u}`; expected N, kN, lbf, kip")));
+            names::pick("unit", u, units).map_err(|e| scene.error(&format!("{key}.columns.{k}"), e.to_string()))?;
         }
     }
     Ok(())
@@ -165,8 +173,9 @@ fn check_units(scene: &Scene, key: &str, c: &ColumnSpec) -> Result<()> {
 
 /// Check the scene's values, naming the key of the first one out of range, and return
 /// the stage's input files (the seed tables, Table 14 when it is the calibration source,
-/// every curve's file).
-pub(super) fn validate(scene: &Scene, p: &Params) -> Result<Vec<PathBuf>> {
+/// every curve's file); a mode written in another case (`toe = "Auto"`) is stored as
+/// the stage spells it.
+pub(super) fn validate(scene: &Scene, p: &mut Params) -> Result<Vec<PathBuf>> {
     let mut inputs = vec![
         scene.input_path("tensile.table2", &p.table2)?,
         scene.input_path("tensile.table3", &p.table3)?,
@@ -193,11 +202,9 @@ pub(super) fn validate(scene: &Scene, p: &Params) -> Result<Vec<PathBuf>> {
     if a.modulus.min_points < 3 {
         return Err(scene.error("tensile.analysis.modulus.min_points", "expected at least 3"));
     }
-    if a.modulus.toe != "auto" && a.modulus.toe != "none" {
-        return Err(
-            scene.error("tensile.analysis.modulus.toe", format!("`{}`: expected `auto` or `none`", a.modulus.toe))
-        );
-    }
+    p.analysis.modulus.toe = names::resolve("toe handling", &p.analysis.modulus.toe, TOE_MODES)
+        .map_err(|e| scene.error("tensile.analysis.modulus.toe", e.to_string()))?
+        .to_owned();
     let mut names = std::collections::BTreeSet::new();
     for (i, c) in p.curves.iter().enumerate() {
         let key = format!("tensile.curves[{i}]");

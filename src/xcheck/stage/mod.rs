@@ -78,8 +78,8 @@ impl Stage for XcheckStage {
         &[]
     }
     fn configure(&self, scene: &Scene) -> Result<Configured> {
-        let p: Params = scene.section("xcheck")?;
-        check(scene, &p)?;
+        let mut p: Params = scene.section("xcheck")?;
+        check(scene, &mut p)?;
         let mut inputs = vec![];
         let ni99 = scene.root.join("data/xcheck/potentials/Ni99.eam.alloy");
         if ni99.is_file() {

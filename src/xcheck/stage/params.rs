@@ -115,23 +115,27 @@ impl Default for Params {
     }
 }
 
-/// Check the scene's values, naming the key of the first one out of range.
-pub(super) fn check(scene: &Scene, p: &Params) -> Result<()> {
-    for (i, n) in p.potentials.iter().enumerate() {
+/// Check the scene's values, naming the key of the first one out of range, and write
+/// the names (potentials, PySCF mode) as the stage spells them (see [`crate::names`]).
+pub(super) fn check(scene: &Scene, p: &mut Params) -> Result<()> {
+    for (i, n) in p.potentials.iter_mut().enumerate() {
         let pot = potentials::by_name(n).map_err(|e| scene.error(&format!("xcheck.potentials[{i}]"), e.to_string()))?;
         if !pot.covers(&[Element::Ni]) {
             return Err(scene.error(&format!("xcheck.potentials[{i}]"), format!("`{n}` has no Ni")));
         }
+        *n = pot.name.to_owned();
     }
     let ap = potentials::by_name(&p.alloy_potential).map_err(|e| scene.error("xcheck.alloy_potential", e.to_string()))?;
     if !ap.covers(&[Element::Ni, Element::Cr]) {
         return Err(scene.error("xcheck.alloy_potential", format!("`{}` does not cover Ni and Cr (use meam2nn)", ap.name)));
     }
-    for (i, n) in p.md_potentials.iter().enumerate() {
+    p.alloy_potential = ap.name.to_owned();
+    for (i, n) in p.md_potentials.iter_mut().enumerate() {
         let pot = potentials::by_name(n).map_err(|e| scene.error(&format!("xcheck.md_potentials[{i}]"), e.to_string()))?;
         if !pot.covers(&[Element::Ni]) {
             return Err(scene.error(&format!("xcheck.md_potentials[{i}]"), format!("`{n}` has no Ni")));
         }
+        *n = pot.name.to_owned();
     }
     scene.check_range("xcheck.ni_cell", p.ni_cell as f64, 1.0, 12.0, "conventional cells")?;
     scene.check_range("xcheck.alloy_cr_mass_fraction", p.alloy_cr_mass_fraction, 0.0, 0.5, "")?;
@@ -148,9 +152,9 @@ pub(super) fn check(scene: &Scene, p: &Params) -> Result<()> {
     scene.check_range("xcheck.md_deform_steps", p.md_deform_steps as f64, 100.0, 1e8, "steps")?;
     scene.check_range("xcheck.lammps_timeout_s", p.lammps_timeout_s, 1.0, 1e6, "s")?;
     scene.check_range("xcheck.pyscf_timeout_s", p.pyscf_timeout_s, 1.0, 1e6, "s")?;
-    if !["off", "smoke", "study"].contains(&p.pyscf.as_str()) {
-        return Err(scene.error("xcheck.pyscf", format!("`{}`: expected \"off\", \"smoke\" or \"study\"", p.pyscf)));
-    }
+    p.pyscf = crate::names::resolve("PySCF mode", &p.pyscf, &["off", "smoke", "study"])
+        .map_err(|e| scene.error("xcheck.pyscf", e.to_string()))?
+        .to_owned();
     scene.check_each("xcheck.pyscf_kmeshes", p.pyscf_kmeshes.iter().map(|&k| k as f64), 1.0, 8.0, "k-points per direction")?;
     scene.check_each("xcheck.pyscf_strains", p.pyscf_strains.iter().copied(), 1e-4, 0.05, "")?;
     scene.check_each("xcheck.pyscf_ke_cutoffs_hartree", p.pyscf_ke_cutoffs_hartree.iter().copied(), 5.0, 2000.0, "Hartree")?;
