@@ -1,5 +1,6 @@
 //! Output helpers shared by every stage: atomic writes, content hashes, tables
-//! (CSV + Parquet through polars) and JSON.
+//! (CSV + Parquet through polars) and JSON; and the decoding of input files' text
+//! ([`utf8_text`] for scenes, [`lossy_text`] for data files).
 //!
 //! Every write goes to a temporary file in the destination folder and is renamed into
 //! place, so a reader never sees a half-written file and an interrupted write leaves
@@ -37,8 +38,35 @@ pub fn write_json<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<()> {
 
 /// Read and parse a JSON file.
 pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
-    let s = fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    serde_json::from_str(&s).map_err(|e| Error::input(path, Some(e.line()), None, e.to_string()))
+    let b = fs::read(path).map_err(|e| Error::io(path, e))?;
+    serde_json::from_slice(&b).map_err(|e| Error::input(path, Some(e.line().max(1)), None, e.to_string()))
+}
+
+/// The UTF-8 byte-order mark some editors put at the start of a text file.
+const BOM: &str = "\u{feff}";
+
+/// The text of a file whose format is UTF-8 (a scene): a leading byte-order mark is
+/// dropped; invalid UTF-8 is an error naming the line and the byte offset.
+pub fn utf8_text<'a>(bytes: &'a [u8], path: &Path) -> Result<&'a str> {
+    match std::str::from_utf8(bytes) {
+        Ok(t) => Ok(t.strip_prefix(BOM).unwrap_or(t)),
+        Err(e) => {
+            let at = e.valid_up_to();
+            let line = bytes[..at].iter().filter(|&&b| b == b'\n').count() + 1;
+            Err(Error::input(path, Some(line), Some(&format!("byte {at}")), "not UTF-8 text (save the file as UTF-8)"))
+        }
+    }
+}
+
+/// The text of a data file read by a tolerant reader (lab CSVs, VASP output, LAMMPS
+/// logs, EBSD headers): invalid UTF-8 becomes U+FFFD (it can only stand in names and
+/// comments, which are shown, never parsed as numbers), a leading byte-order mark is
+/// dropped.
+pub fn lossy_text(bytes: &[u8]) -> std::borrow::Cow<'_, str> {
+    match String::from_utf8_lossy(bytes) {
+        std::borrow::Cow::Borrowed(t) => std::borrow::Cow::Borrowed(t.strip_prefix(BOM).unwrap_or(t)),
+        std::borrow::Cow::Owned(t) => std::borrow::Cow::Owned(t.strip_prefix(BOM).map(str::to_owned).unwrap_or(t)),
+    }
 }
 
 /// blake3 hash of a file's content, hex encoded.

@@ -14,7 +14,8 @@
 //! | [`report`] | generated validation reports |
 //!
 //! [`pipeline`] is the engine that runs them; [`io`] and [`plot`] are shared output
-//! helpers, [`names`] the one rule by which user-facing names are matched. Units are SI inside the code; every input and output boundary states its
+//! helpers, [`names`] the one rule by which user-facing names are matched. Units are
+//! SI inside the code; every input and output boundary states its
 //! unit (column names such as `E_GPa`).
 
 pub mod error;

@@ -103,7 +103,7 @@ fn parse_rows(path: &Path, cols: usize) -> Result<Vec<Vec<f64>>> {
     let r = open_text(path)?;
     let mut out = vec![];
     for (ln, line) in r.lines().enumerate() {
-        let line = line.map_err(|e| Error::io(path, e))?;
+        let line = line.map_err(|e| Error::input(path, Some(ln + 1), None, format!("cannot read the line: {e}")))?;
         let t = line.trim();
         if t.is_empty() || t.starts_with('#') {
             continue;
@@ -147,6 +147,9 @@ pub fn load_dir(dir: &Path) -> Result<(Simulation, BenchCase)> {
         if a < 0.0 || b < 0.0 || a.fract() != 0.0 || b.fract() != 0.0 || a as usize >= n || b as usize >= n || a == b {
             return Err(Error::input(&bp, None, Some(&format!("bond {k}")), format!("({a}, {b}) are not two element ids in 0..{n}")));
         }
+        if !((x[a as usize] - x[b as usize]).norm() > 0.0) {
+            return Err(Error::input(&bp, None, Some(&format!("bond {k}")), format!("elements {a} and {b} are at the same place in {}", sp.display())));
+        }
         pairs.push((a as u32, b as u32));
     }
     let v: serde_json::Value = crate::io::read_json(&pp)?;
@@ -160,15 +163,22 @@ pub fn load_dir(dir: &Path) -> Result<(Simulation, BenchCase)> {
             .collect::<Option<Vec<u32>>>()
             .ok_or_else(|| Error::input(&pp, None, Some(k), format!("ids must be integers in 0..{n}")))
     };
+    let at_least = |k: &str, x: f64, zero: bool| -> Result<f64> {
+        if x > 0.0 || (zero && x == 0.0) {
+            Ok(x)
+        } else {
+            Err(Error::input(&pp, None, Some(k), format!("{x}: expected a {} number", if zero { "non-negative" } else { "positive" })))
+        }
+    };
     let case = BenchCase {
-        dt: Some(num("dt")?),
+        dt: Some(at_least("dt", num("dt")?, false)?),
         v_top: num("v_top")?,
         bottom: ids("bottom")?,
         top: ids("top")?,
-        e_pa: num("E")?,
-        ks_over_kn: num("kskn")?,
-        lambda: v.get("alpha").and_then(|x| x.as_f64()).unwrap_or(1.0),
-        density: num("rho")?,
+        e_pa: at_least("E", num("E")?, false)?,
+        ks_over_kn: at_least("kskn", num("kskn")?, true)?,
+        lambda: at_least("alpha", v.get("alpha").and_then(|x| x.as_f64()).unwrap_or(1.0), false)?,
+        density: at_least("rho", num("rho")?, false)?,
         steps: v.get("nsteps").and_then(|x| x.as_u64()).unwrap_or(1000),
     };
     let e = Elements::new(x, radius, case.density, 1.0);

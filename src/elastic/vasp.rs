@@ -117,7 +117,9 @@ pub fn read_run(path: &Path) -> Result<VaspResult> {
     } else {
         path.to_path_buf()
     };
-    let text = std::fs::read_to_string(&file).map_err(|e| Error::io(&file, e))?;
+    // vasprun.xml declares ISO-8859-1: bytes outside UTF-8 can only stand in names.
+    let bytes = std::fs::read(&file).map_err(|e| Error::io(&file, e))?;
+    let text = crate::io::lossy_text(&bytes);
     let is_xml = file.extension().is_some_and(|e| e == "xml") || text.trim_start().starts_with("<?xml");
     if is_xml {
         parse_vasprun(&text, &file)

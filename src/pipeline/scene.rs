@@ -83,8 +83,8 @@ impl Scene {
     /// Read and check a scene file. `known_stages` are the stage names the registry
     /// offers; `root` is the project root.
     pub fn load(file: &Path, root: &Path, known_stages: &[&str]) -> Result<Scene> {
-        let text = std::fs::read_to_string(file).map_err(|e| Error::io(file, e))?;
-        Self::parse(&text, file, root, known_stages)
+        let bytes = std::fs::read(file).map_err(|e| Error::io(file, e))?;
+        Self::parse(crate::io::utf8_text(&bytes, file)?, file, root, known_stages)
     }
 
     /// Parse scene text (`file` is used in messages).

@@ -190,8 +190,7 @@ impl RawTable {
     /// Read `path`; `separator` overrides detection (`,`, `tab`, `;`).
     pub fn read(path: &Path, separator: Option<&str>) -> Result<RawTable> {
         let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-        let text = String::from_utf8_lossy(&bytes).into_owned();
-        Self::parse(&text, path, separator)
+        Self::parse(&crate::io::lossy_text(&bytes), path, separator)
     }
 
     /// Parse file text (`path` is used in messages).
@@ -203,11 +202,11 @@ impl RawTable {
             .filter(|(_, l)| !l.trim().is_empty())
             .collect();
         if all.is_empty() {
-            return Err(Error::input(path, None, None, "file is empty; expected a header line and numeric rows"));
+            return Err(Error::input(path, Some(1), None, "file is empty; expected a header line and numeric rows"));
         }
         let sep = match separator {
             Some(s) => names::pick("separator", if s == "\t" { "tab" } else { s }, &[(",", b','), (";", b';'), ("tab", b'\t'), ("\\t", b'\t')])
-                .map_err(|e| Error::input(path, None, None, e.to_string()))?,
+                .map_err(|e| Error::input(path, None, Some("separator"), e.to_string()))?,
             None => detect_separator(&all),
         };
         // First line from which this and the next (up to 3) lines are numeric with ≥ 2 fields.
@@ -216,9 +215,12 @@ impl RawTable {
         let start = (0..all.len()).find(|&i| (i..all.len().min(i + 4)).all(|j| numeric[j])).ok_or_else(|| {
             Error::input(
                 path,
+                Some(all[0].0),
                 None,
-                None,
-                "no numeric data rows found (expected rows of numbers after an optional header)",
+                format!(
+                    "no numeric data rows from here to line {} (expected rows of at least two numbers, four in a row, after an optional header)",
+                    all[all.len() - 1].0
+                ),
             )
         })?;
         let ncols = fields[start].len();
@@ -252,12 +254,18 @@ impl RawTable {
             .with_infer_schema_length(Some(0))
             .map_parse_options(|p| p.with_separator(sep).with_missing_is_null(true).with_truncate_ragged_lines(true))
             .into_reader_with_file_handle(Cursor::new(buf.into_bytes()))
-            .finish()
-            .map_err(|e| Error::input(path, None, None, format!("cannot parse as delimited text: {e}")))?;
+            .finish();
+        // Where the delimited text goes wrong: the first data line with an odd number of
+        // quotes (a quoted field running over lines), else the first data line.
+        let bad_line = || all[start..].iter().find(|(_, l)| l.matches('"').count() % 2 == 1).map_or(all[start].0, |(n, _)| *n);
+        let df = df.map_err(|e| {
+            let first: String = e.to_string().lines().next().unwrap_or("").chars().take(160).collect();
+            Error::input(path, Some(bad_line()), None, format!("cannot parse as delimited text: {first}"))
+        })?;
         if df.height() != lines.len() {
             return Err(Error::input(
                 path,
-                None,
+                Some(bad_line()),
                 None,
                 format!("parsed {} rows but the file has {} data lines (quoted separators?)", df.height(), lines.len()),
             ));
@@ -425,7 +433,11 @@ pub fn curve_from_table(t: &RawTable, spec: &ColumnSpec) -> Result<LoadedCurve> 
     let geom_len = |col: &str| -> Result<f64> {
         let i = t.column_index(col)?;
         let f = need_unit(t, i, &spec.geometry_unit, "geometry_unit", LENGTH_UNITS)?;
-        Ok(t.first_value(i)? * f)
+        let v = t.first_value(i)? * f;
+        if !(v > 0.0 && v.is_finite()) {
+            return Err(Error::input(&t.file, None, Some(&t.names[i]), format!("{v} m: expected a positive length")));
+        }
+        Ok(v)
     };
     let mut prov = Vec::new();
     // Strain.
@@ -451,7 +463,7 @@ pub fn curve_from_table(t: &RawTable, spec: &ColumnSpec) -> Result<LoadedCurve> 
             }
         };
         if !(l0 > 0.0 && l0.is_finite()) {
-            return Err(Error::invalid("gauge_length", format!("{l0} m: expected a positive length")));
+            return Err(Error::input(&t.file, None, Some("gauge_length_mm"), format!("{l0} m: expected a positive length")));
         }
         prov.push(format!("strain = `{}` / L0 (L0 = {:.4} mm)", t.names[i], l0 * 1e3));
         t.values(i)?.into_iter().map(|v| v.map(|x| x * f / l0)).collect()
@@ -487,7 +499,7 @@ pub fn curve_from_table(t: &RawTable, spec: &ColumnSpec) -> Result<LoadedCurve> 
             }
         };
         if !(area > 0.0 && area.is_finite()) {
-            return Err(Error::invalid("area", format!("{area} m²: expected a positive area")));
+            return Err(Error::input(&t.file, None, Some("area_mm2"), format!("{area} m²: expected a positive area")));
         }
         prov.push(format!("stress = `{}` / A0 (A0 = {:.4} mm²)", t.names[i], area * 1e6));
         t.values(i)?.into_iter().map(|v| v.map(|x| x * f / area)).collect()
@@ -540,7 +552,7 @@ pub fn curve_from_table(t: &RawTable, spec: &ColumnSpec) -> Result<LoadedCurve> 
     if out.strain.len() < 2 {
         return Err(Error::input(
             &t.file,
-            None,
+            t.lines.first().copied().or(t.header_line),
             None,
             format!(
                 "only {} usable row(s) (strain and stress both numeric); a curve needs at least 2",

@@ -109,9 +109,10 @@ impl Lammps {
         if let Some(mut s) = child.stderr.take() {
             let _ = s.read_to_string(&mut stderr);
         }
-        let text = std::fs::read_to_string(&log).map_err(|e| {
+        let bytes = std::fs::read(&log).map_err(|e| {
             Error::external("lammps", format!("{}: no log written ({e}); stderr: {}", log.display(), stderr.trim()))
         })?;
+        let text = crate::io::lossy_text(&bytes);
         let parsed = Log::parse(&text, &log)?;
         if !status.success() {
             return Err(Error::external(
@@ -215,6 +216,13 @@ pub struct Log {
 }
 
 impl Log {
+    /// Read and parse the log file `path` (text other than UTF-8 is replaced, see
+    /// [`crate::io::lossy_text`]).
+    pub fn read(path: &Path) -> Result<Log> {
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        Self::parse(&crate::io::lossy_text(&bytes), path)
+    }
+
     /// Parse log `text` (`file` names it in errors). A line starting with `ERROR` is
     /// returned as an error together with the three lines before it.
     pub fn parse(text: &str, file: &Path) -> Result<Log> {

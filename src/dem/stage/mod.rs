@@ -166,7 +166,7 @@ impl Stage for DemStage {
             scene.check_range("dem.bench_elements", n as f64, 32.0, 1e7, "elements")?;
         }
         if let Some(t) = &p.tensile {
-            let t = TensileParams::from_table(t)?;
+            let t = TensileParams::from_table(t).map_err(|e| Error::scene(&scene.file, "dem.tensile", e.to_string()))?;
             scene.check_range("dem.tensile.elements", t.elements as f64, 200.0, 5e6, "elements")?;
         }
         scene.check_each("dem.tensile_sizes", p.tensile_sizes.iter().map(|&n| n as f64), 200.0, 5e6, "elements")?;

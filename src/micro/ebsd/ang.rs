@@ -113,21 +113,21 @@ pub fn parse(text: &str, path: &Path) -> Result<EbsdMap> {
     if phases.is_empty() {
         return Err(Error::input(path, None, Some("Phase"), "no `# Phase` block in the header"));
     }
-    let row_start = match grid {
-        Grid::Square => {
-            if ncols_even != ncols_odd {
-                return Err(Error::input(path, None, Some("NCOLS_EVEN"), "differs from NCOLS_ODD on a square grid"));
-            }
-            square_rows(nrows, ncols_odd)
-        }
-        Grid::Hex => hex_rows(nrows, ncols_odd, ncols_even),
+    if matches!(grid, Grid::Square) && ncols_even != ncols_odd {
+        return Err(Error::input(path, None, Some("NCOLS_EVEN"), "differs from NCOLS_ODD on a square grid"));
+    }
+    let declared = match grid {
+        Grid::Square => nrows.checked_mul(ncols_odd),
+        Grid::Hex => nrows.div_ceil(2).checked_mul(ncols_odd).zip((nrows / 2).checked_mul(ncols_even)).and_then(|(a, b)| a.checked_add(b)),
     };
-    let n = *row_start.last().unwrap_or(&0);
+    let n = super::check_declared(path, "NROWS", declared)?;
+    // Room for the points the file holds, not for what its header claims.
+    let cap = n.min(text.lines().skip(data_start_line).filter(|l| !l.trim().is_empty()).count());
     let single = phases.len() == 1;
     let known: Vec<u32> = phases.iter().map(|p| p.id).collect();
     let rot = tsl_frame_rotation();
-    let (mut x, mut y, mut q, mut ph) = (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
-    let (mut iq, mut ci) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    let (mut x, mut y, mut q, mut ph) = (Vec::with_capacity(cap), Vec::with_capacity(cap), Vec::with_capacity(cap), Vec::with_capacity(cap));
+    let (mut iq, mut ci) = (Vec::with_capacity(cap), Vec::with_capacity(cap));
     const NAMES: [&str; 8] = ["phi1", "Phi", "phi2", "x", "y", "IQ", "CI", "phase"];
     for (ln, line) in lines {
         let t = line.trim();
@@ -154,7 +154,7 @@ pub fn parse(text: &str, path: &Path) -> Result<EbsdMap> {
         if p == 0 && single {
             p = known[0] as i64;
         }
-        if p < 0 || !known.contains(&(p as u32)) {
+        if p < 0 || p > u32::MAX as i64 || !known.contains(&(p as u32)) {
             return Err(Error::input(
                 path,
                 Some(ln + 1),
@@ -181,6 +181,10 @@ pub fn parse(text: &str, path: &Path) -> Result<EbsdMap> {
             format!("header declares {n} points (NROWS {nrows}, NCOLS_ODD {ncols_odd}, NCOLS_EVEN {ncols_even}) but the file has {} data lines (truncated?)", q.len()),
         ));
     }
+    let row_start = match grid {
+        Grid::Square => square_rows(nrows, ncols_odd),
+        Grid::Hex => hex_rows(nrows, ncols_odd, ncols_even),
+    };
     let mut fields = std::collections::BTreeMap::new();
     fields.insert("IQ".to_owned(), iq);
     fields.insert("CI".to_owned(), ci);

@@ -132,12 +132,14 @@ pub fn parse(cpr_text: &str, cpr: &Path, data: &[u8], crc: &Path) -> Result<Ebsd
             return Err(Error::input(cpr, None, Some("[Fields]"), format!("no {e} field listed")));
         }
     }
-    let n = nx * ny;
+    // The size check below then bounds the count by the .crc before anything is allocated.
+    let n = super::check_declared(cpr, "[Job] xCells", nx.checked_mul(ny))?;
     if data.len() != n * rec {
+        let at = data.len().min(n * rec);
         return Err(Error::input(
             crc,
             None,
-            None,
+            Some(&format!("record {} (byte {at})", at / rec)),
             format!(
                 "size {} B does not match the header {}: xCells {nx} × yCells {ny} × {rec} B per point = {} B",
                 data.len(),

@@ -99,9 +99,11 @@ pub fn parse(text: &str, path: &Path) -> Result<EbsdMap> {
         .iter()
         .filter_map(|n| idx(n).map(|i| (n.to_string(), i)))
         .collect();
-    let n = nx * ny;
-    let (mut x, mut y, mut q, mut ph) = (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
-    let mut fields: BTreeMap<String, Vec<f32>> = extra.iter().map(|(k, _)| (k.clone(), Vec::with_capacity(n))).collect();
+    let n = super::check_declared(path, "XCells", nx.checked_mul(ny))?;
+    // Room for the points the file holds, not for what its header claims.
+    let cap = n.min(text.lines().skip(header_line + 1).filter(|l| !l.trim().is_empty()).count());
+    let (mut x, mut y, mut q, mut ph) = (Vec::with_capacity(cap), Vec::with_capacity(cap), Vec::with_capacity(cap), Vec::with_capacity(cap));
+    let mut fields: BTreeMap<String, Vec<f32>> = extra.iter().map(|(k, _)| (k.clone(), Vec::with_capacity(cap))).collect();
     let ncol = cols.len();
     let mut buf = vec![0.0f64; ncol];
     for (ln, line) in lines {
@@ -141,8 +143,8 @@ pub fn parse(text: &str, path: &Path) -> Result<EbsdMap> {
     if q.len() != n {
         return Err(Error::input(
             path,
-            None,
-            None,
+            Some(text.lines().count().max(1)),
+            Some("XCells"),
             format!("header declares {n} points (XCells {nx} × YCells {ny}) but the file has {} data lines (truncated?)", q.len()),
         ));
     }
