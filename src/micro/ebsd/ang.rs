@@ -281,6 +281,7 @@ pub fn parse(text: &str, path: &Path) -> Result<EbsdMap> {
         Grid::Square => nrows.checked_mul(ncols_odd),
         Grid::Hex => (nrows / 2).checked_mul(ncols_even).and_then(|e| ((nrows + 1) / 2).checked_mul(ncols_odd).and_then(|o| o.checked_add(e))),
     };
+    super::check_declared(path, "NROWS", declared)?;
     let line_count = text::lines(text).count();
     if declared.map_or(true, |d| d > line_count) {
         return Err(Error::input(

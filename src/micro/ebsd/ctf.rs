@@ -166,8 +166,8 @@ pub fn parse(text: &str, path: &Path) -> Result<EbsdMap> {
         .filter_map(|n| idx(n).map(|i| (n.to_string(), i)))
         .collect();
     let line_count = text::lines(text).count();
-    let n = match nx.checked_mul(ny) {
-        Some(n) if n <= line_count => n,
+    let n = match super::check_declared(path, "XCells", nx.checked_mul(ny))? {
+        n if n <= line_count => n,
         _ => {
             return Err(Error::input(
                 path,
@@ -228,7 +228,7 @@ pub fn parse(text: &str, path: &Path) -> Result<EbsdMap> {
         return Err(Error::input(
             path,
             Some(data_line + 1),
-            None,
+            Some("XCells"),
             format!("header declares {n} points (XCells {nx} × YCells {ny}) but the file has {} data lines (truncated?)", q.len()),
         ));
     }
