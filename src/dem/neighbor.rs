@@ -285,7 +285,7 @@ mod tests {
             }
         }
         assert_eq!(got, want);
-        assert!(want.contains(&(501, 502)), "the far pair is found");
+        assert!(want.contains(&(500, 501)), "the far pair is found");
         let mut visited = 0usize;
         g.visit(&Vector3::new(0.5, 0.5, 0.5), 1, |_| visited += 1);
         assert!(visited < 200, "a query visits its 27 cells, not the whole set ({visited} points)");
