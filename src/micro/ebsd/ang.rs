@@ -281,16 +281,19 @@ pub fn parse(text: &str, path: &Path) -> Result<EbsdMap> {
         Grid::Square => nrows.checked_mul(ncols_odd),
         Grid::Hex => (nrows / 2).checked_mul(ncols_even).and_then(|e| ((nrows + 1) / 2).checked_mul(ncols_odd).and_then(|o| o.checked_add(e))),
     };
-    super::check_declared(path, "NROWS", declared)?;
     let line_count = text::lines(text).count();
     if declared.map_or(true, |d| d > line_count) {
         return Err(Error::input(
             path,
             end,
             Some("NROWS"),
-            format!("the header declares NROWS {nrows} × NCOLS_ODD {ncols_odd} points, more than the file's {line_count} lines (truncated file?)"),
+            format!(
+                "the header declares NROWS {nrows} × NCOLS_ODD {ncols_odd} points, more than the file's {line_count} lines (truncated file?){}",
+                super::beyond_limit(declared)
+            ),
         ));
     }
+    super::check_declared(path, "NROWS", declared)?;
     let row_start = match grid {
         Grid::Square => {
             if ncols_even != ncols_odd {

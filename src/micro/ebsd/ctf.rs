@@ -166,14 +166,17 @@ pub fn parse(text: &str, path: &Path) -> Result<EbsdMap> {
         .filter_map(|n| idx(n).map(|i| (n.to_string(), i)))
         .collect();
     let line_count = text::lines(text).count();
-    let n = match super::check_declared(path, "XCells", nx.checked_mul(ny))? {
-        n if n <= line_count => n,
+    let n = match nx.checked_mul(ny) {
+        Some(n) if n <= line_count => super::check_declared(path, "XCells", Some(n))?,
         _ => {
             return Err(Error::input(
                 path,
                 Some(header_line + 1),
                 Some("XCells"),
-                format!("the header declares XCells {nx} × YCells {ny} points, more than the file's {line_count} lines (truncated file?)"),
+                format!(
+                    "the header declares XCells {nx} × YCells {ny} points, more than the file's {line_count} lines (truncated file?){}",
+                    super::beyond_limit(nx.checked_mul(ny))
+                ),
             ))
         }
     };

@@ -44,6 +44,16 @@ fn check_declared(path: &Path, field: &str, declared: Option<usize>) -> Result<u
 /// Extensions read as column text when no columns are declared.
 pub const TEXT_EXTENSIONS: [&str; 4] = ["txt", "csv", "tsv", "dat"];
 
+/// `"; the limit is … points"` when `declared` is beyond [`MAX_POINTS`] (a refusal for a
+/// count the file cannot hold says both), else `""`.
+fn beyond_limit(declared: Option<usize>) -> String {
+    if declared.map_or(true, |n| n > MAX_POINTS) {
+        format!("; the limit is {MAX_POINTS} points (ebsd::MAX_POINTS)")
+    } else {
+        String::new()
+    }
+}
+
 /// Read a map, choosing the reader from the extension (`.ang`, `.ctf`, `.cpr`, `.crc`;
 /// `.txt`, `.csv`, `.tsv`, `.dat` as column text with a header line).
 pub fn read(path: &Path) -> Result<EbsdMap> {
